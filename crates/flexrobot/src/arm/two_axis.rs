@@ -1,0 +1,288 @@
+//! The closed-form two-axis arm of MODEL.md (axes 2 and 3 of an industrial robot).
+//!
+//! Both joints rotate about world +y; a positive rotation turns +z towards +x. With the
+//! planar rotation $R(\theta)(x,z) = (x\cos\theta + z\sin\theta,\ -x\sin\theta + z\cos\theta)$
+//! and $\varphi = q_1 + q_2$, a point fixed at $w$ in the link-2 (tool) frame sits at
+//! $p = R(q_1)(0, l_1) + R(\varphi)\,w$, so the tool centre point is
+//! $p = (l_1\sin q_1 + l_2\cos\varphi,\ l_1\cos q_1 - l_2\sin\varphi)$.
+//!
+//! The Lagrangian of the two rigid links gives, with $a = m_2 l_1 c_2 l_2$,
+//! $A_1 = I_1 + m_1 c_1^2 l_1^2 + m_2 l_1^2$, $B = I_2 + m_2 c_2^2 l_2^2$ and $h = -a\cos q_2$:
+//!
+//! $$M_a = \begin{pmatrix} A_1 + B - 2a\sin q_2 & B - a\sin q_2\\ B - a\sin q_2 & B\end{pmatrix},\quad
+//! C = \begin{pmatrix} h\dot q_2 & h(\dot q_1+\dot q_2)\\ -h\dot q_1 & 0\end{pmatrix},$$
+//! $$V = g\,(m_1c_1l_1\cos q_1 + m_2(l_1\cos q_1 - c_2 l_2\sin\varphi)),\quad G = \partial V/\partial q.$$
+
+use super::SpecificForceDerivatives;
+use crate::error::{Error, Result};
+use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector2, Vector3};
+
+/// Geometry and inertia of the two-axis arm (SI units).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TwoAxisParams {
+    /// Shoulder → elbow length $l_1$ (m).
+    pub l1: f64,
+    /// Elbow → tool centre point length $l_2$ (m).
+    pub l2: f64,
+    /// Link masses (kg); link 2 includes wrist, tool and payload.
+    pub m1: f64,
+    /// Mass of link 2 (kg).
+    pub m2: f64,
+    /// Centre of mass of link 1 at $c_1 l_1$ from its joint.
+    pub c1: f64,
+    /// Centre of mass of link 2 at $c_2 l_2$ from its joint.
+    pub c2: f64,
+    /// Inertia of link 1 about y through its centre of mass (kg m²).
+    pub i1: f64,
+    /// Inertia of link 2 about y through its centre of mass (kg m²).
+    pub i2: f64,
+    /// Gravitational acceleration (m/s²), along −z.
+    pub g: f64,
+}
+
+impl TwoAxisParams {
+    /// The nominal arm of MODEL.md.
+    pub const NOMINAL: TwoAxisParams = TwoAxisParams {
+        l1: 1.10,
+        l2: 1.40,
+        m1: 90.0,
+        m2: 80.0,
+        c1: 0.5,
+        c2: 0.5,
+        i1: 12.0,
+        i2: 15.0,
+        g: 9.81,
+    };
+
+    /// Check that every parameter is finite and physically admissible.
+    pub fn validate(&self) -> Result<()> {
+        let positive = [
+            ("l1", self.l1),
+            ("l2", self.l2),
+            ("m1", self.m1),
+            ("m2", self.m2),
+            ("i1", self.i1),
+            ("i2", self.i2),
+        ];
+        for (name, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(Error::InvalidParameter {
+                    name: format!("arm {name}"),
+                    value,
+                    reason: "must be finite and > 0",
+                });
+            }
+        }
+        for (name, value) in [("c1", self.c1), ("c2", self.c2)] {
+            if !(value.is_finite() && (0.0..=1.0).contains(&value)) {
+                return Err(Error::InvalidParameter {
+                    name: format!("arm {name}"),
+                    value,
+                    reason: "must be finite and in [0, 1]",
+                });
+            }
+        }
+        if !(self.g.is_finite() && self.g >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "arm g".into(),
+                value: self.g,
+                reason: "must be finite and >= 0",
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Default for TwoAxisParams {
+    fn default() -> Self {
+        Self::NOMINAL
+    }
+}
+
+/// The closed-form two-axis arm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TwoAxisArm {
+    p: TwoAxisParams,
+    a1: f64,
+    b: f64,
+    a: f64,
+}
+
+/// Planar rotation about +y acting on (x, z).
+#[inline]
+fn rot(theta: f64, v: Vector2<f64>) -> Vector2<f64> {
+    let (s, c) = theta.sin_cos();
+    Vector2::new(v.x * c + v.y * s, -v.x * s + v.y * c)
+}
+
+/// The generator: $\frac{d}{d\theta}R(\theta)v = R(\theta)Sv$, $S(x,z) = (z,-x)$.
+#[inline]
+fn skew(v: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(v.y, -v.x)
+}
+
+#[inline]
+fn lift(v: Vector2<f64>) -> Vector3<f64> {
+    Vector3::new(v.x, 0.0, v.y)
+}
+
+impl TwoAxisArm {
+    /// Build the arm from validated parameters.
+    pub fn new(p: TwoAxisParams) -> Result<Self> {
+        p.validate()?;
+        Ok(Self {
+            a1: p.i1 + p.m1 * (p.c1 * p.l1).powi(2) + p.m2 * p.l1 * p.l1,
+            b: p.i2 + p.m2 * (p.c2 * p.l2).powi(2),
+            a: p.m2 * p.l1 * p.c2 * p.l2,
+            p,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &TwoAxisParams {
+        &self.p
+    }
+
+    fn elbow(&self) -> Vector2<f64> {
+        Vector2::new(0.0, self.p.l1)
+    }
+
+    fn offset(&self, r: &Vector3<f64>) -> Vector2<f64> {
+        Vector2::new(self.p.l2 + r.x, r.z)
+    }
+
+    pub(super) fn mass_matrix(&self, q: &[f64], m: &mut DMatrix<f64>) {
+        let s2 = q[1].sin();
+        m[(0, 0)] = self.a1 + self.b - 2.0 * self.a * s2;
+        m[(0, 1)] = self.b - self.a * s2;
+        m[(1, 0)] = m[(0, 1)];
+        m[(1, 1)] = self.b;
+    }
+
+    pub(super) fn gravity_torque(&self, q: &[f64], g: &mut [f64]) {
+        let p = &self.p;
+        let cphi = (q[0] + q[1]).cos();
+        g[0] = -p.g * (p.m1 * p.c1 * p.l1 + p.m2 * p.l1) * q[0].sin()
+            - p.g * p.m2 * p.c2 * p.l2 * cphi;
+        g[1] = -p.g * p.m2 * p.c2 * p.l2 * cphi;
+    }
+
+    pub(super) fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
+        let s2 = q[1].sin();
+        let h = -self.a * q[1].cos();
+        let m11 = self.a1 + self.b - 2.0 * self.a * s2;
+        let m12 = self.b - self.a * s2;
+        self.gravity_torque(q, tau);
+        tau[0] += m11 * qdd[0] + m12 * qdd[1] + h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]);
+        tau[1] += m12 * qdd[0] + self.b * qdd[1] - h * qd[0] * qd[0];
+    }
+
+    pub(super) fn coriolis_matrix(&self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
+        let h = -self.a * q[1].cos();
+        c[(0, 0)] = h * qd[1];
+        c[(0, 1)] = h * (qd[0] + qd[1]);
+        c[(1, 0)] = -h * qd[0];
+        c[(1, 1)] = 0.0;
+    }
+
+    pub(super) fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        dq: &mut DMatrix<f64>,
+        dqd: &mut DMatrix<f64>,
+    ) {
+        let p = &self.p;
+        let (s2, c2) = q[1].sin_cos();
+        let (s1, c1) = q[0].sin_cos();
+        let sphi = (q[0] + q[1]).sin();
+        let h = -self.a * c2;
+        let dh = self.a * s2; // ∂h/∂q2
+        let g2 = p.g * p.m2 * p.c2 * p.l2;
+        // ∂G/∂q
+        let dg11 = -p.g * (p.m1 * p.c1 * p.l1 + p.m2 * p.l1) * c1 + g2 * sphi;
+        let _ = s1;
+        dq[(0, 0)] = dg11;
+        dq[(1, 0)] = g2 * sphi;
+        // ∂(M q̈)/∂q2 = [2h q̈1 + h q̈2, h q̈1]  (∂M11/∂q2 = 2h, ∂M12/∂q2 = h)
+        dq[(0, 1)] =
+            2.0 * h * qdd[0] + h * qdd[1] + dh * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) + g2 * sphi;
+        dq[(1, 1)] = h * qdd[0] - dh * qd[0] * qd[0] + g2 * sphi;
+        dqd[(0, 0)] = 2.0 * h * qd[1];
+        dqd[(0, 1)] = 2.0 * h * (qd[0] + qd[1]);
+        dqd[(1, 0)] = -2.0 * h * qd[0];
+        dqd[(1, 1)] = 0.0;
+    }
+
+    pub(super) fn potential_energy(&self, q: &[f64]) -> f64 {
+        let p = &self.p;
+        p.g * (p.m1 * p.c1 * p.l1 * q[0].cos()
+            + p.m2 * (p.l1 * q[0].cos() - p.c2 * p.l2 * (q[0] + q[1]).sin()))
+    }
+
+    pub(super) fn tool_pose(&self, q: &[f64]) -> (Matrix3<f64>, Vector3<f64>) {
+        let phi = q[0] + q[1];
+        let (s, c) = phi.sin_cos();
+        let r = Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c);
+        let p = rot(q[0], self.elbow()) + rot(phi, Vector2::new(self.p.l2, 0.0));
+        (r, lift(p))
+    }
+
+    pub(super) fn point_jacobian(&self, q: &[f64], r: &Vector3<f64>, j: &mut Matrix3xX<f64>) {
+        let phi = q[0] + q[1];
+        let w = self.offset(r);
+        let c2 = rot(phi, skew(w));
+        let c1 = rot(q[0], skew(self.elbow())) + c2;
+        j.set_column(0, &lift(c1));
+        j.set_column(1, &lift(c2));
+    }
+
+    pub(super) fn point_acceleration_bias(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        r: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let phi = q[0] + q[1];
+        let phid = qd[0] + qd[1];
+        let w = self.offset(r);
+        lift(-qd[0] * qd[0] * rot(q[0], self.elbow()) - phid * phid * rot(phi, w))
+    }
+
+    /// (3.7) in the tool frame:
+    /// $f_t = R(-q_2)(\ddot q_1 S e - \dot q_1^2 e) + \ddot\varphi S w - \dot\varphi^2 w + R(-\varphi)(0, g)$.
+    pub(super) fn specific_force(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        r: &Vector3<f64>,
+        f: &mut Vector3<f64>,
+        derivs: Option<SpecificForceDerivatives<'_>>,
+    ) {
+        let phi = q[0] + q[1];
+        let phid = qd[0] + qd[1];
+        let phidd = qdd[0] + qdd[1];
+        let e = self.elbow();
+        let w = self.offset(r);
+        let gv = Vector2::new(0.0, self.p.g);
+        let se = skew(e);
+        let sw = skew(w);
+        let v1 = qdd[0] * se - qd[0] * qd[0] * e;
+        let t1 = rot(-q[1], v1);
+        let t3 = rot(-phi, gv);
+        *f = lift(t1 + phidd * sw - phid * phid * w + t3);
+        if let Some(d) = derivs {
+            let dt3 = -rot(-phi, skew(gv));
+            d.dq.set_column(0, &lift(dt3));
+            d.dq.set_column(1, &lift(-rot(-q[1], skew(v1)) + dt3));
+            let dphid = -2.0 * phid * w;
+            d.dqd
+                .set_column(0, &lift(rot(-q[1], -2.0 * qd[0] * e) + dphid));
+            d.dqd.set_column(1, &lift(dphid));
+            d.dqdd.set_column(0, &lift(rot(-q[1], se) + sw));
+            d.dqdd.set_column(1, &lift(sw));
+        }
+    }
+}

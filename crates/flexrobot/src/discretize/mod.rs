@@ -1,0 +1,302 @@
+//! Discretisation of the continuous dynamics: $x_{k+1} = F(x_k, u_k, w_k)$ over one
+//! sample $T_s$, with $u$ and the torque disturbance $w = (v_a, v_m)$ held constant
+//! (zero-order hold), and its exact Jacobians.
+//!
+//! The paper integrates with forward Euler and names its errors an open problem; here
+//! one sample is `substeps` steps of size $h = T_s/n$ of either scheme:
+//! - [`Scheme::Euler`]: $x^+ = x + h f(x)$ ([`euler`]),
+//! - [`Scheme::Rk4`]: the classical fourth-order Runge–Kutta step ([`rk4`]).
+//!
+//! The Jacobians are those of the discrete map itself, through every stage by the
+//! chain rule, not of the continuous model: $A_k = \partial F/\partial x$ and
+//! $B(x_k) = \partial F/\partial w$, so that the torque noise of the paper's (4.1)
+//! enters as (4.2): $x_{k+1} \approx F(x_k,u_k) + B(x_k)v_k$ and
+//! $Q_k = B(x_k)\,Q_v\,B(x_k)^\top$ ([`DiscreteRobot::process_noise`]).
+//! $\partial F/\partial u$ equals the last N columns of $B$ (the motor torque and
+//! $v_m$ enter alike).
+
+pub mod euler;
+pub mod rk4;
+
+use crate::error::{check_finite, check_len, check_shape, Error, Result};
+use crate::robot::{Robot, RobotData};
+use nalgebra::{DMatrix, DVector};
+
+/// An integration scheme for one sub-step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Scheme {
+    /// Forward Euler, order 1 (the paper's choice).
+    Euler,
+    /// Classical Runge–Kutta, order 4.
+    Rk4,
+}
+
+impl std::str::FromStr for Scheme {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "euler" => Ok(Scheme::Euler),
+            "rk4" => Ok(Scheme::Rk4),
+            other => Err(Error::InvalidSetting {
+                name: "scheme",
+                reason: format!("unknown scheme {other:?}; expected \"euler\" or \"rk4\""),
+            }),
+        }
+    }
+}
+
+/// How one sample is integrated: `substeps` steps of `scheme` of size `ts / substeps`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Discretization {
+    /// Integration scheme.
+    pub scheme: Scheme,
+    /// Sample time $T_s$ (s), > 0.
+    pub ts: f64,
+    /// Sub-steps per sample n ≥ 1 ("several time updates per sample").
+    pub substeps: usize,
+}
+
+impl Discretization {
+    /// Validated settings.
+    pub fn new(scheme: Scheme, ts: f64, substeps: usize) -> Result<Self> {
+        let d = Self {
+            scheme,
+            ts,
+            substeps,
+        };
+        d.validate()?;
+        Ok(d)
+    }
+
+    /// Check $T_s > 0$ finite and $1 \le n \le 10^4$.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.ts.is_finite() && self.ts > 0.0) {
+            return Err(Error::InvalidSetting {
+                name: "ts",
+                reason: format!("sample time must be finite and > 0, got {}", self.ts),
+            });
+        }
+        if self.substeps == 0 || self.substeps > 10_000 {
+            return Err(Error::InvalidSetting {
+                name: "substeps",
+                reason: format!("must be between 1 and 10000, got {}", self.substeps),
+            });
+        }
+        Ok(())
+    }
+
+    /// Sub-step size $h = T_s / n$.
+    pub fn h(&self) -> f64 {
+        self.ts / self.substeps as f64
+    }
+
+    /// Evaluations of $f$ per sample.
+    pub fn evaluations_per_sample(&self) -> usize {
+        self.substeps
+            * match self.scheme {
+                Scheme::Euler => 1,
+                Scheme::Rk4 => 4,
+            }
+    }
+}
+
+/// A robot with a discretisation: the discrete model $F$ of the paper's (3.3a).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DiscreteRobot {
+    robot: Robot,
+    disc: Discretization,
+}
+
+/// Workspace of a [`DiscreteRobot`]: stage states, stage Jacobians and accumulators.
+#[derive(Clone, Debug)]
+pub struct DiscreteData {
+    pub(crate) robot: RobotData,
+    pub(crate) s: DVector<f64>,
+    pub(crate) stage: DVector<f64>,
+    pub(crate) k: [DVector<f64>; 4],
+    /// Continuous Jacobians at the current stage.
+    pub(crate) fx: DMatrix<f64>,
+    pub(crate) fw: DMatrix<f64>,
+    /// Stage derivatives $D_i = \partial k_i/\partial x$, $E_i = \partial k_i/\partial w$.
+    pub(crate) d_prev: DMatrix<f64>,
+    pub(crate) d_next: DMatrix<f64>,
+    pub(crate) e_prev: DMatrix<f64>,
+    pub(crate) e_next: DMatrix<f64>,
+    /// One sub-step's $\Phi$ and $\Gamma$.
+    pub(crate) phi_step: DMatrix<f64>,
+    pub(crate) gam_step: DMatrix<f64>,
+    tmp_x: DMatrix<f64>,
+    tmp_w: DMatrix<f64>,
+    b: DMatrix<f64>,
+    bq: DMatrix<f64>,
+    x_next: DVector<f64>,
+}
+
+impl DiscreteData {
+    /// The robot workspace inside (for evaluating $h$ with the same data).
+    pub fn robot_data(&mut self) -> &mut RobotData {
+        &mut self.robot
+    }
+}
+
+impl DiscreteRobot {
+    /// The discrete model of `robot` with the settings `disc` (validated).
+    pub fn new(robot: Robot, disc: Discretization) -> Result<Self> {
+        disc.validate()?;
+        Ok(Self { robot, disc })
+    }
+
+    /// The continuous model.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The discretisation settings.
+    pub fn discretization(&self) -> &Discretization {
+        &self.disc
+    }
+
+    /// A workspace for this model.
+    pub fn new_data(&self) -> DiscreteData {
+        let nx = self.robot.n_state();
+        let nw = self.robot.n_disturbance();
+        let v = || DVector::zeros(nx);
+        DiscreteData {
+            robot: self.robot.new_data(),
+            s: v(),
+            stage: v(),
+            k: [v(), v(), v(), v()],
+            fx: DMatrix::zeros(nx, nx),
+            fw: DMatrix::zeros(nx, nw),
+            d_prev: DMatrix::zeros(nx, nx),
+            d_next: DMatrix::zeros(nx, nx),
+            e_prev: DMatrix::zeros(nx, nw),
+            e_next: DMatrix::zeros(nx, nw),
+            phi_step: DMatrix::zeros(nx, nx),
+            gam_step: DMatrix::zeros(nx, nw),
+            tmp_x: DMatrix::zeros(nx, nx),
+            tmp_w: DMatrix::zeros(nx, nw),
+            b: DMatrix::zeros(nx, nw),
+            bq: DMatrix::zeros(nx, nw),
+            x_next: v(),
+        }
+    }
+
+    fn check(&self, x: &[f64], u: &[f64], w: Option<&[f64]>, x_next: &[f64]) -> Result<()> {
+        let r = &self.robot;
+        check_len("x", x, r.n_state())?;
+        check_finite("x", x)?;
+        check_len("u", u, r.n_input())?;
+        check_finite("u", u)?;
+        if let Some(w) = w {
+            check_len("w (torque disturbance)", w, r.n_disturbance())?;
+            check_finite("w (torque disturbance)", w)?;
+        }
+        check_len("x_next", x_next, r.n_state())
+    }
+
+    /// One sample: $x_{k+1} = F(x_k, u_k, w_k)$ into `x_next` (length 4N).
+    pub fn step(
+        &self,
+        d: &mut DiscreteData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        x_next: &mut [f64],
+    ) -> Result<()> {
+        self.check(x, u, w, x_next)?;
+        let h = self.disc.h();
+        d.s.as_mut_slice().copy_from_slice(x);
+        for _ in 0..self.disc.substeps {
+            match self.disc.scheme {
+                Scheme::Euler => euler::step(&self.robot, d, h, u, w)?,
+                Scheme::Rk4 => rk4::step(&self.robot, d, h, u, w)?,
+            }
+        }
+        x_next.copy_from_slice(d.s.as_slice());
+        check_finite("F(x, u)", x_next)
+    }
+
+    /// One sample with its exact Jacobians: `fx` = $\partial F/\partial x$ (4N × 4N) and,
+    /// if given, `fw` = $B = \partial F/\partial w$ (4N × 2N).
+    pub fn step_jacobians(
+        &self,
+        d: &mut DiscreteData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        x_next: &mut [f64],
+        fx: &mut DMatrix<f64>,
+        mut fw: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        self.check(x, u, w, x_next)?;
+        let nx = self.robot.n_state();
+        check_shape("fx", fx, nx, nx)?;
+        if let Some(fw) = fw.as_deref() {
+            check_shape("fw", fw, nx, self.robot.n_disturbance())?;
+        }
+        let h = self.disc.h();
+        d.s.as_mut_slice().copy_from_slice(x);
+        for i in 0..self.disc.substeps {
+            match self.disc.scheme {
+                Scheme::Euler => euler::step_jacobians(&self.robot, d, h, u, w)?,
+                Scheme::Rk4 => rk4::step_jacobians(&self.robot, d, h, u, w)?,
+            }
+            if i == 0 {
+                fx.copy_from(&d.phi_step);
+                if let Some(fw) = fw.as_deref_mut() {
+                    fw.copy_from(&d.gam_step);
+                }
+            } else {
+                // chain rule over sub-steps: Φ ← Φ_i Φ, Γ ← Φ_i Γ + Γ_i
+                d.tmp_x.gemm(1.0, &d.phi_step, fx, 0.0);
+                fx.copy_from(&d.tmp_x);
+                if let Some(fw) = fw.as_deref_mut() {
+                    d.tmp_w.copy_from(&d.gam_step);
+                    d.tmp_w.gemm(1.0, &d.phi_step, fw, 1.0);
+                    fw.copy_from(&d.tmp_w);
+                }
+            }
+        }
+        x_next.copy_from_slice(d.s.as_slice());
+        check_finite("F(x, u)", x_next)?;
+        check_finite("∂F/∂x", fx.as_slice())
+    }
+
+    /// Discrete process noise of the torque disturbances, the paper's (4.2):
+    /// $Q = B(x)\,Q_v\,B(x)^\top$ (4N × 4N) with $B = \partial F/\partial w$ at $(x, u)$ and
+    /// $Q_v$ (2N × 2N) the covariance of $w = (v_a, v_m)$ held over the sample.
+    pub fn process_noise(
+        &self,
+        d: &mut DiscreteData,
+        x: &[f64],
+        u: &[f64],
+        qv: &DMatrix<f64>,
+        q: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let nx = self.robot.n_state();
+        let nw = self.robot.n_disturbance();
+        check_shape("Qv", qv, nw, nw)?;
+        check_shape("Q", q, nx, nx)?;
+        check_finite("Qv", qv.as_slice())?;
+        let mut x_next = std::mem::take(&mut d.x_next);
+        let mut fx = std::mem::take(&mut d.tmp_x);
+        let mut b = std::mem::take(&mut d.b);
+        let r = self.step_jacobians(d, x, u, None, x_next.as_mut_slice(), &mut fx, Some(&mut b));
+        d.x_next = x_next;
+        d.tmp_x = fx;
+        r?;
+        d.bq.gemm(1.0, &b, qv, 0.0);
+        q.gemm(1.0, &d.bq, &b.transpose(), 0.0);
+        d.b = b;
+        // symmetrise against rounding
+        for r in 0..nx {
+            for c in (r + 1)..nx {
+                let m = 0.5 * (q[(r, c)] + q[(c, r)]);
+                q[(r, c)] = m;
+                q[(c, r)] = m;
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,124 @@
+//! The structured error of the `flexrobot` crate.
+
+/// Everything that can go wrong when building or evaluating a robot model.
+///
+/// Each variant carries what a user needs to fix the input that caused it.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A vector or matrix had the wrong size.
+    #[error("{what} has {got}, expected {expected}")]
+    DimensionMismatch {
+        /// Which argument.
+        what: &'static str,
+        /// The size the model needs, e.g. "length 8".
+        expected: String,
+        /// The size that was given.
+        got: String,
+    },
+    /// A value was NaN or infinite.
+    #[error("{what} is not finite (entry {index} is {value})")]
+    NonFinite {
+        /// Which argument or result.
+        what: &'static str,
+        /// Index of the first offending entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// A physical parameter is out of its admissible range.
+    #[error("invalid parameter {name} = {value}: {reason}")]
+    InvalidParameter {
+        /// Parameter name, e.g. "joint 2 gear ratio".
+        name: String,
+        /// The offending value.
+        value: f64,
+        /// What it must satisfy.
+        reason: &'static str,
+    },
+    /// A setting (scheme, sample time, sub-steps, …) is impossible.
+    #[error("invalid setting {name}: {reason}")]
+    InvalidSetting {
+        /// Setting name.
+        name: &'static str,
+        /// Why it is rejected.
+        reason: String,
+    },
+    /// The arm's mass matrix is not positive definite at this configuration.
+    #[error("mass matrix is not positive definite (pivot {pivot})")]
+    MassMatrixNotPositiveDefinite {
+        /// The pivot at which the Cholesky factorisation failed.
+        pivot: usize,
+    },
+    /// A robot description (URDF or flexibility file) could not be used.
+    #[error("robot description {source_name}: {reason}")]
+    Description {
+        /// File name or "<string>".
+        source_name: String,
+        /// What is wrong, naming the link, joint or field.
+        reason: String,
+    },
+    /// The URDF parser rejected the file.
+    #[error("URDF could not be parsed: {0}")]
+    Urdf(#[from] urdf_rs::UrdfError),
+    /// The flexibility parameter file is not valid TOML of the expected shape.
+    #[error("flexibility file could not be parsed: {0}")]
+    Toml(#[from] toml::de::Error),
+    /// A file could not be read.
+    #[error("could not read {path}: {source}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+}
+
+/// `Result` with the crate's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Check that `v` has length `n`.
+#[inline]
+pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<()> {
+    if v.len() == n {
+        Ok(())
+    } else {
+        Err(Error::DimensionMismatch {
+            what,
+            expected: format!("length {n}"),
+            got: format!("length {}", v.len()),
+        })
+    }
+}
+
+/// Check that `m` is `rows × cols`.
+#[inline]
+pub(crate) fn check_shape(
+    what: &'static str,
+    m: &nalgebra::DMatrix<f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<()> {
+    if m.nrows() == rows && m.ncols() == cols {
+        Ok(())
+    } else {
+        Err(Error::DimensionMismatch {
+            what,
+            expected: format!("shape {rows}×{cols}"),
+            got: format!("shape {}×{}", m.nrows(), m.ncols()),
+        })
+    }
+}
+
+/// Check that every entry of `v` is finite.
+#[inline]
+pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(Error::NonFinite {
+            what,
+            index,
+            value: v[index],
+        }),
+    }
+}

@@ -1,0 +1,202 @@
+//! Joint flexibility and sensor parameters, with the nominal values of MODEL.md.
+
+use crate::error::{Error, Result};
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+/// One elastic joint, all quantities on the arm side of the gear (MODEL.md "Joints").
+///
+/// The motor-angle state $q_m$ is the motor shaft angle divided by the gear ratio, the
+/// input $u$ the motor torque times the gear ratio. The gear transmits
+/// $A = d(\dot q_a - \dot q_m) + k_1\delta + k_3\delta^3$, $\delta = q_a - q_m$, and the
+/// motor loses $\kappa = -(f_v\dot q_m + f_c\tanh(\alpha\dot q_m))$ to friction.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointParams {
+    /// Gear ratio r (> 0).
+    pub gear_ratio: f64,
+    /// Motor inertia on the motor side $J_m$ (kg m²); the arm-side inertia is $J_m r^2$.
+    pub motor_inertia: f64,
+    /// Linear gear stiffness $k_1$ (Nm/rad).
+    pub k1: f64,
+    /// Cubic gear stiffness $k_3$ (Nm/rad³), ≥ 0.
+    pub k3: f64,
+    /// Gear damping d (Nm s/rad), ≥ 0.
+    pub damping: f64,
+    /// Viscous motor friction $f_v$ (Nm s/rad), ≥ 0.
+    pub viscous_friction: f64,
+    /// Coulomb motor friction $f_c$ (Nm), ≥ 0.
+    pub coulomb_friction: f64,
+    /// Coulomb smoothing α (s/rad) of $\tanh(\alpha\dot q_m)$, > 0.
+    pub coulomb_smoothing: f64,
+}
+
+impl JointParams {
+    /// Axis 1 (the shoulder, the paper's axis 2) of MODEL.md.
+    pub const NOMINAL_AXIS1: JointParams = JointParams {
+        gear_ratio: 200.0,
+        motor_inertia: 5.0e-3,
+        k1: 7.0e5,
+        k3: 1.2e11,
+        damping: 500.0,
+        viscous_friction: 150.0,
+        coulomb_friction: 40.0,
+        coulomb_smoothing: 100.0,
+    };
+    /// Axis 2 (the elbow, the paper's axis 3) of MODEL.md.
+    pub const NOMINAL_AXIS2: JointParams = JointParams {
+        gear_ratio: 150.0,
+        motor_inertia: 4.0e-3,
+        k1: 3.5e5,
+        k3: 6.0e10,
+        damping: 250.0,
+        viscous_friction: 80.0,
+        coulomb_friction: 25.0,
+        coulomb_smoothing: 100.0,
+    };
+
+    /// Arm-side motor inertia $J_m r^2$ (kg m²): the diagonal entry of $M_m$.
+    pub fn arm_side_motor_inertia(&self) -> f64 {
+        self.motor_inertia * self.gear_ratio * self.gear_ratio
+    }
+
+    /// Check every field; `joint` names the joint in the error.
+    pub fn validate(&self, joint: &str) -> Result<()> {
+        let fields = [
+            ("gear_ratio", self.gear_ratio, true),
+            ("motor_inertia", self.motor_inertia, true),
+            ("k1", self.k1, true),
+            ("k3", self.k3, false),
+            ("damping", self.damping, false),
+            ("viscous_friction", self.viscous_friction, false),
+            ("coulomb_friction", self.coulomb_friction, false),
+            ("coulomb_smoothing", self.coulomb_smoothing, true),
+        ];
+        for (name, value, strict) in fields {
+            let ok = value.is_finite() && if strict { value > 0.0 } else { value >= 0.0 };
+            if !ok {
+                return Err(Error::InvalidParameter {
+                    name: format!("joint {joint} {name}"),
+                    value,
+                    reason: if strict {
+                        "must be finite and > 0"
+                    } else {
+                        "must be finite and >= 0"
+                    },
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The tool-mounted accelerometer (MODEL.md "Sensors", the paper's (3.7)).
+///
+/// It sits at `offset` in the tool frame with its axes rotated by `rotation`
+/// ($R_{ts}$: columns are the sensor axes in tool-frame coordinates), and measures the
+/// components `axes` of $a_s = R_{ts}^\top f_t + b$, where $f_t$ is the specific force at
+/// that point in tool axes and $b$ the bias.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Accelerometer {
+    /// $R_{ts}$, a rotation matrix (orthonormal, det +1).
+    pub rotation: Matrix3<f64>,
+    /// Position in the tool frame (m).
+    pub offset: Vector3<f64>,
+    /// Bias in sensor axes (m/s²).
+    pub bias: Vector3<f64>,
+    /// Measured sensor axes (0 = x, 1 = y, 2 = z), e.g. `[0, 2]` for the planar robot.
+    pub axes: Vec<usize>,
+    /// White-noise standard deviation per axis (m/s²).
+    pub noise_std: f64,
+}
+
+impl Accelerometer {
+    /// The nominal sensor of MODEL.md: at the TCP, axes of link 2, x and z measured.
+    pub fn nominal_planar() -> Self {
+        Self {
+            rotation: Matrix3::identity(),
+            offset: Vector3::zeros(),
+            bias: Vector3::zeros(),
+            axes: vec![0, 2],
+            noise_std: 0.05,
+        }
+    }
+
+    /// A sensor rotated by `angle` (rad) about the tool y axis, e.g. a mounting error.
+    pub fn rotation_about_y(angle: f64) -> Matrix3<f64> {
+        *Rotation3::from_axis_angle(&Vector3::y_axis(), angle).matrix()
+    }
+
+    /// Check the rotation is orthonormal, the axes valid, all numbers finite.
+    pub fn validate(&self) -> Result<()> {
+        for (what, v) in [
+            ("accelerometer rotation", self.rotation.as_slice()),
+            ("accelerometer offset", self.offset.as_slice()),
+            ("accelerometer bias", self.bias.as_slice()),
+        ] {
+            crate::error::check_finite(what, v)?;
+        }
+        let err = (self.rotation.transpose() * self.rotation - Matrix3::identity()).norm();
+        if err > 1e-9 || self.rotation.determinant() < 0.0 {
+            return Err(Error::InvalidParameter {
+                name: "accelerometer rotation".into(),
+                value: err,
+                reason: "must be a proper rotation matrix (RᵀR = I, det R = +1)",
+            });
+        }
+        if self.axes.is_empty() || self.axes.len() > 3 || self.axes.iter().any(|&a| a > 2) {
+            return Err(Error::InvalidSetting {
+                name: "accelerometer axes",
+                reason: format!("{:?}: need 1 to 3 distinct axes out of 0, 1, 2", self.axes),
+            });
+        }
+        let mut seen = [false; 3];
+        for &a in &self.axes {
+            if seen[a] {
+                return Err(Error::InvalidSetting {
+                    name: "accelerometer axes",
+                    reason: format!("{:?}: axis {a} repeated", self.axes),
+                });
+            }
+            seen[a] = true;
+        }
+        if !(self.noise_std.is_finite() && self.noise_std > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "accelerometer noise_std".into(),
+                value: self.noise_std,
+                reason: "must be finite and > 0",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The sensors: motor encoders and the accelerometer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sensors {
+    /// Encoder white-noise standard deviation, arm side (rad).
+    pub encoder_noise_std: f64,
+    /// The accelerometer.
+    pub accelerometer: Accelerometer,
+}
+
+impl Sensors {
+    /// The sensors of MODEL.md: σ = 1e-6 rad encoders, σ = 0.05 m/s² accelerometer.
+    pub fn nominal_planar() -> Self {
+        Self {
+            encoder_noise_std: 1e-6,
+            accelerometer: Accelerometer::nominal_planar(),
+        }
+    }
+
+    /// Validate both sensors.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.encoder_noise_std.is_finite() && self.encoder_noise_std > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "encoder_noise_std".into(),
+                value: self.encoder_noise_std,
+                reason: "must be finite and > 0",
+            });
+        }
+        self.accelerometer.validate()
+    }
+}

@@ -1,0 +1,601 @@
+//! The flexible-joint robot: an [`Arm`] behind elastic gears, with encoders and a
+//! tool-mounted accelerometer.
+//!
+//! State (the paper's (3.1)), length $4N$: $x = (q_a, q_m, \dot q_a, \dot q_m)$.
+//! Input, length $N$: motor torques $u$ (arm side). Torque disturbances, length $2N$:
+//! $w = (v_a, v_m)$, the paper's (4.1). Measurement, length $N + n_a$:
+//! $z = (q_m, a_s)$ with $n_a$ accelerometer axes, the paper's (3.6).
+//!
+//! Dynamics, the paper's (3.2) with the disturbances of (4.1):
+//! $$\ddot q_a = M_a(q_a)^{-1}\big(-C(q_a,\dot q_a)\dot q_a - G(q_a) - A(x) + v_a\big),\qquad
+//!   \ddot q_m = M_m^{-1}\big(A(x) + \kappa(\dot q_m) + u + v_m\big).$$
+
+use crate::arm::{Arm, ArmData, SpecificForceDerivatives, TwoAxisArm, TwoAxisParams};
+use crate::error::{check_finite, check_len, check_shape, Error, Result};
+use crate::linalg::{cholesky_in_place, cholesky_solve_column, cholesky_solve_vec};
+use crate::params::{JointParams, Sensors};
+use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
+
+/// An immutable flexible-joint robot model (Pinocchio's `Model`); evaluate it with a
+/// [`RobotData`] workspace from [`Robot::new_data`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Robot {
+    arm: Arm,
+    joints: Vec<JointParams>,
+    sensors: Sensors,
+    task_axes: Vec<usize>,
+}
+
+/// Preallocated scratch for one [`Robot`]: nothing allocates after it exists.
+#[derive(Clone, Debug)]
+pub struct RobotData {
+    arm: ArmData,
+    /// Cholesky factor of $M_a$ at the last evaluated configuration.
+    chol: DMatrix<f64>,
+    zeros: DVector<f64>,
+    tau: DVector<f64>,
+    gear: DVector<f64>,
+    stiffness: DVector<f64>,
+    qdd_a: DVector<f64>,
+    dtau_dq: DMatrix<f64>,
+    dtau_dqd: DMatrix<f64>,
+    /// $\partial\ddot q_a/\partial x$ (N × 4N).
+    dqdd_dx: DMatrix<f64>,
+    f_dq: Matrix3xX<f64>,
+    f_dqd: Matrix3xX<f64>,
+    f_dqdd: Matrix3xX<f64>,
+    jac: Matrix3xX<f64>,
+}
+
+/// A mode of the linearised dynamics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mode {
+    /// Undamped natural frequency $|\lambda|/2\pi$ (Hz).
+    pub frequency_hz: f64,
+    /// Damping ratio $-\mathrm{Re}\,\lambda/|\lambda|$.
+    pub damping_ratio: f64,
+    /// The eigenvalue's real part (1/s).
+    pub re: f64,
+    /// The eigenvalue's imaginary part (rad/s, ≥ 0: one of each conjugate pair).
+    pub im: f64,
+}
+
+impl Robot {
+    /// Assemble a robot, validating every parameter. `task_axes` are the Cartesian
+    /// components of the tool position that are reported (`[0, 2]`: x and z of a planar
+    /// arm; `[0, 1, 2]` in space).
+    pub fn new(
+        arm: Arm,
+        joints: Vec<JointParams>,
+        sensors: Sensors,
+        task_axes: Vec<usize>,
+    ) -> Result<Self> {
+        if joints.len() != arm.dof() {
+            return Err(Error::DimensionMismatch {
+                what: "joint parameters",
+                expected: format!("{} entries (one per arm joint)", arm.dof()),
+                got: format!("{} entries", joints.len()),
+            });
+        }
+        for (i, j) in joints.iter().enumerate() {
+            j.validate(&(i + 1).to_string())?;
+        }
+        sensors.validate()?;
+        if task_axes.is_empty() || task_axes.len() > 3 || task_axes.iter().any(|&a| a > 2) {
+            return Err(Error::InvalidSetting {
+                name: "task_axes",
+                reason: format!("{task_axes:?}: need 1 to 3 of the axes 0, 1, 2"),
+            });
+        }
+        Ok(Self {
+            arm,
+            joints,
+            sensors,
+            task_axes,
+        })
+    }
+
+    /// The nominal two-axis robot of MODEL.md, the project's embedded default.
+    pub fn two_axis_nominal() -> Self {
+        Self::two_axis(
+            TwoAxisParams::NOMINAL,
+            [JointParams::NOMINAL_AXIS1, JointParams::NOMINAL_AXIS2],
+            Sensors::nominal_planar(),
+        )
+        .expect("the nominal parameters are valid")
+    }
+
+    /// A two-axis robot with the given parameters.
+    pub fn two_axis(
+        arm: TwoAxisParams,
+        joints: [JointParams; 2],
+        sensors: Sensors,
+    ) -> Result<Self> {
+        Self::new(
+            Arm::TwoAxis(TwoAxisArm::new(arm)?),
+            joints.to_vec(),
+            sensors,
+            vec![0, 2],
+        )
+    }
+
+    /// The same robot with other joint parameters.
+    pub fn with_joints(&self, joints: Vec<JointParams>) -> Result<Self> {
+        Self::new(
+            self.arm.clone(),
+            joints,
+            self.sensors.clone(),
+            self.task_axes.clone(),
+        )
+    }
+
+    /// The same robot with other sensors (e.g. a mounting error).
+    pub fn with_sensors(&self, sensors: Sensors) -> Result<Self> {
+        Self::new(
+            self.arm.clone(),
+            self.joints.clone(),
+            sensors,
+            self.task_axes.clone(),
+        )
+    }
+
+    /// The same robot with another arm of the same number of joints.
+    pub fn with_arm(&self, arm: Arm) -> Result<Self> {
+        Self::new(
+            arm,
+            self.joints.clone(),
+            self.sensors.clone(),
+            self.task_axes.clone(),
+        )
+    }
+
+    /// The rigid arm.
+    pub fn arm(&self) -> &Arm {
+        &self.arm
+    }
+    /// Joint flexibility parameters, one per joint.
+    pub fn joints(&self) -> &[JointParams] {
+        &self.joints
+    }
+    /// The sensors.
+    pub fn sensors(&self) -> &Sensors {
+        &self.sensors
+    }
+    /// Reported Cartesian components of the tool position.
+    pub fn task_axes(&self) -> &[usize] {
+        &self.task_axes
+    }
+    /// Number of joints N.
+    pub fn n_joints(&self) -> usize {
+        self.joints.len()
+    }
+    /// State length $4N$.
+    pub fn n_state(&self) -> usize {
+        4 * self.n_joints()
+    }
+    /// Input length $N$.
+    pub fn n_input(&self) -> usize {
+        self.n_joints()
+    }
+    /// Disturbance length $2N$: $(v_a, v_m)$.
+    pub fn n_disturbance(&self) -> usize {
+        2 * self.n_joints()
+    }
+    /// Measurement length $N + n_a$.
+    pub fn n_measurement(&self) -> usize {
+        self.n_joints() + self.sensors.accelerometer.axes.len()
+    }
+    /// Length of the reported tool position.
+    pub fn n_task(&self) -> usize {
+        self.task_axes.len()
+    }
+
+    /// A workspace for this robot.
+    pub fn new_data(&self) -> RobotData {
+        let n = self.n_joints();
+        RobotData {
+            arm: self.arm.new_data(),
+            chol: DMatrix::zeros(n, n),
+            zeros: DVector::zeros(n),
+            tau: DVector::zeros(n),
+            gear: DVector::zeros(n),
+            stiffness: DVector::zeros(n),
+            qdd_a: DVector::zeros(n),
+            dtau_dq: DMatrix::zeros(n, n),
+            dtau_dqd: DMatrix::zeros(n, n),
+            dqdd_dx: DMatrix::zeros(n, 4 * n),
+            f_dq: Matrix3xX::zeros(n),
+            f_dqd: Matrix3xX::zeros(n),
+            f_dqdd: Matrix3xX::zeros(n),
+            jac: Matrix3xX::zeros(n),
+        }
+    }
+
+    fn check_x_u(&self, x: &[f64], u: &[f64], w: Option<&[f64]>) -> Result<()> {
+        check_len("x", x, self.n_state())?;
+        check_len("u", u, self.n_input())?;
+        if let Some(w) = w {
+            check_len("w (torque disturbance)", w, self.n_disturbance())?;
+        }
+        Ok(())
+    }
+
+    /// Gear torque $A(x)$ into `d.gear` and its stiffness $k_1 + 3k_3\delta^2$ into
+    /// `d.stiffness`.
+    fn gear_torque(&self, d: &mut RobotData, x: &[f64]) {
+        let n = self.n_joints();
+        for (i, j) in self.joints.iter().enumerate() {
+            let delta = x[i] - x[n + i];
+            let rate = x[2 * n + i] - x[3 * n + i];
+            d.gear[i] = j.damping * rate + j.k1 * delta + j.k3 * delta * delta * delta;
+            d.stiffness[i] = j.k1 + 3.0 * j.k3 * delta * delta;
+        }
+    }
+
+    /// Arm acceleration $\ddot q_a$ into `d.qdd_a`, factorising $M_a$ into `d.chol`.
+    fn arm_acceleration(&self, d: &mut RobotData, x: &[f64], va: Option<&[f64]>) -> Result<()> {
+        let n = self.n_joints();
+        let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
+        self.gear_torque(d, x);
+        self.arm.mass_matrix(&mut d.arm, q, &mut d.chol);
+        cholesky_in_place(&mut d.chol)
+            .map_err(|pivot| Error::MassMatrixNotPositiveDefinite { pivot })?;
+        self.arm
+            .inverse_dynamics(&mut d.arm, q, qd, d.zeros.as_slice(), d.tau.as_mut_slice());
+        for i in 0..n {
+            d.qdd_a[i] = -d.tau[i] - d.gear[i] + va.map_or(0.0, |v| v[i]);
+        }
+        cholesky_solve_vec(&d.chol, d.qdd_a.as_mut_slice());
+        Ok(())
+    }
+
+    /// $\partial\ddot q_a/\partial x$ into `d.dqdd_dx`, after [`Self::arm_acceleration`].
+    ///
+    /// From $M_a\ddot q_a + C\dot q_a + G = -A + v_a$:
+    /// $\partial\ddot q_a/\partial q_a = -M_a^{-1}(\partial\tau/\partial q + K)$,
+    /// $\partial\ddot q_a/\partial q_m = M_a^{-1}K$,
+    /// $\partial\ddot q_a/\partial\dot q_a = -M_a^{-1}(\partial\tau/\partial\dot q + D)$,
+    /// $\partial\ddot q_a/\partial\dot q_m = M_a^{-1}D$, with $\tau$ the inverse dynamics
+    /// at $\ddot q_a$, $K = \mathrm{diag}(k_1 + 3k_3\delta^2)$, $D = \mathrm{diag}(d)$.
+    fn arm_acceleration_jacobian(&self, d: &mut RobotData, x: &[f64]) {
+        let n = self.n_joints();
+        let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
+        self.arm.inverse_dynamics_derivatives(
+            &mut d.arm,
+            q,
+            qd,
+            d.qdd_a.as_slice(),
+            &mut d.dtau_dq,
+            &mut d.dtau_dqd,
+        );
+        let j = &mut d.dqdd_dx;
+        j.fill(0.0);
+        for c in 0..n {
+            for r in 0..n {
+                j[(r, c)] = -d.dtau_dq[(r, c)];
+                j[(r, 2 * n + c)] = -d.dtau_dqd[(r, c)];
+            }
+            j[(c, c)] -= d.stiffness[c];
+            j[(c, n + c)] = d.stiffness[c];
+            j[(c, 2 * n + c)] -= self.joints[c].damping;
+            j[(c, 3 * n + c)] = self.joints[c].damping;
+        }
+        for c in 0..4 * n {
+            cholesky_solve_column(&d.chol, j, 0, c);
+        }
+    }
+
+    /// Continuous dynamics $\dot x = f(x, u, w)$ (the paper's (3.2), (4.1)) into `xdot`
+    /// (length $4N$). `w = None` means no disturbance.
+    pub fn dynamics(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        xdot: &mut [f64],
+    ) -> Result<()> {
+        self.check_x_u(x, u, w)?;
+        check_len("xdot", xdot, self.n_state())?;
+        let n = self.n_joints();
+        self.arm_acceleration(d, x, w.map(|w| &w[..n]))?;
+        xdot[..2 * n].copy_from_slice(&x[2 * n..]);
+        xdot[2 * n..3 * n].copy_from_slice(d.qdd_a.as_slice());
+        for (i, j) in self.joints.iter().enumerate() {
+            let qmd = x[3 * n + i];
+            let kappa = -(j.viscous_friction * qmd
+                + j.coulomb_friction * (j.coulomb_smoothing * qmd).tanh());
+            let vm = w.map_or(0.0, |w| w[n + i]);
+            xdot[3 * n + i] = (d.gear[i] + kappa + u[i] + vm) / j.arm_side_motor_inertia();
+        }
+        check_finite("f(x, u)", xdot)
+    }
+
+    /// $f(x,u,w)$ and its exact Jacobians: `fx` = $\partial f/\partial x$ (4N × 4N) and, if
+    /// given, `fw` = $\partial f/\partial w$ (4N × 2N). $\partial f/\partial u$ is the last N
+    /// columns of `fw` ($u$ and $v_m$ enter alike).
+    pub fn dynamics_jacobians(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        xdot: &mut [f64],
+        fx: &mut DMatrix<f64>,
+        fw: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        let n = self.n_joints();
+        check_shape("fx", fx, 4 * n, 4 * n)?;
+        if let Some(fw) = fw.as_deref() {
+            check_shape("fw", fw, 4 * n, 2 * n)?;
+        }
+        self.dynamics(d, x, u, w, xdot)?;
+        self.arm_acceleration_jacobian(d, x);
+        fx.fill(0.0);
+        for i in 0..2 * n {
+            fx[(i, 2 * n + i)] = 1.0;
+        }
+        for c in 0..4 * n {
+            for r in 0..n {
+                fx[(2 * n + r, c)] = d.dqdd_dx[(r, c)];
+            }
+        }
+        for (i, j) in self.joints.iter().enumerate() {
+            let mm = j.arm_side_motor_inertia();
+            let qmd = x[3 * n + i];
+            let sech = 1.0 / (j.coulomb_smoothing * qmd).cosh();
+            let dkappa =
+                -(j.viscous_friction + j.coulomb_friction * j.coulomb_smoothing * sech * sech);
+            let r = 3 * n + i;
+            fx[(r, i)] = d.stiffness[i] / mm;
+            fx[(r, n + i)] = -d.stiffness[i] / mm;
+            fx[(r, 2 * n + i)] = j.damping / mm;
+            fx[(r, 3 * n + i)] = (-j.damping + dkappa) / mm;
+        }
+        if let Some(fw) = fw {
+            fw.fill(0.0);
+            for c in 0..n {
+                fw[(2 * n + c, c)] = 1.0;
+                cholesky_solve_column(&d.chol, fw, 2 * n, c);
+                fw[(3 * n + c, n + c)] = 1.0 / self.joints[c].arm_side_motor_inertia();
+            }
+        }
+        check_finite("∂f/∂x", fx.as_slice())
+    }
+
+    /// The accelerometer's reading without noise and its parts, after `arm_acceleration`.
+    fn accelerometer(&self, d: &mut RobotData, x: &[f64], z_acc: &mut [f64], jac: bool) {
+        let n = self.n_joints();
+        let acc = &self.sensors.accelerometer;
+        let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
+        let mut f = Vector3::zeros();
+        let derivs = jac.then_some(SpecificForceDerivatives {
+            dq: &mut d.f_dq,
+            dqd: &mut d.f_dqd,
+            dqdd: &mut d.f_dqdd,
+        });
+        self.arm.specific_force(
+            &mut d.arm,
+            q,
+            qd,
+            d.qdd_a.as_slice(),
+            &acc.offset,
+            &mut f,
+            derivs,
+        );
+        // (3.7): a_s = R_tsᵀ f_t + b
+        let a_s = acc.rotation.transpose() * f + acc.bias;
+        for (k, &axis) in acc.axes.iter().enumerate() {
+            z_acc[k] = a_s[axis];
+        }
+    }
+
+    /// Measurement $z = h(x,u) = (q_m, a_s)$ without noise (the paper's (3.6)–(3.7)), length
+    /// $N + n_a$. The accelerometer sees $\ddot q_a$ from the dynamics; in a joint-flexible
+    /// model $u$ drives only the motor side, so $\partial h/\partial u = 0$.
+    pub fn measurement(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        z: &mut [f64],
+    ) -> Result<()> {
+        self.check_x_u(x, u, None)?;
+        check_len("z", z, self.n_measurement())?;
+        let n = self.n_joints();
+        self.arm_acceleration(d, x, None)?;
+        z[..n].copy_from_slice(&x[n..2 * n]);
+        self.accelerometer(d, x, &mut z[n..], false);
+        check_finite("h(x, u)", z)
+    }
+
+    /// $h(x,u)$ and $H = \partial h/\partial x$ ($(N + n_a)$ × 4N).
+    pub fn measurement_jacobian(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        z: &mut [f64],
+        hx: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        self.check_x_u(x, u, None)?;
+        check_len("z", z, self.n_measurement())?;
+        let n = self.n_joints();
+        check_shape("hx", hx, self.n_measurement(), 4 * n)?;
+        self.arm_acceleration(d, x, None)?;
+        self.arm_acceleration_jacobian(d, x);
+        z[..n].copy_from_slice(&x[n..2 * n]);
+        self.accelerometer(d, x, &mut z[n..], true);
+        hx.fill(0.0);
+        for i in 0..n {
+            hx[(i, n + i)] = 1.0;
+        }
+        let acc = &self.sensors.accelerometer;
+        for (k, &axis) in acc.axes.iter().enumerate() {
+            // row of R_tsᵀ for this sensor axis: the axis's column of R_ts
+            let s = acc.rotation.column(axis);
+            for c in 0..4 * n {
+                let mut v = 0.0;
+                for a in 0..3 {
+                    let mut df = 0.0;
+                    for j in 0..n {
+                        df += d.f_dqdd[(a, j)] * d.dqdd_dx[(j, c)];
+                    }
+                    if c < n {
+                        df += d.f_dq[(a, c)];
+                    } else if (2 * n..3 * n).contains(&c) {
+                        df += d.f_dqd[(a, c - 2 * n)];
+                    }
+                    v += s[a] * df;
+                }
+                hx[(n + k, c)] = v;
+            }
+        }
+        check_finite("h(x, u)", z)?;
+        check_finite("∂h/∂x", hx.as_slice())
+    }
+
+    /// Tool centre point position $p(q_a)$, the task components (length `n_task`).
+    pub fn tool_position(&self, d: &mut RobotData, qa: &[f64], p: &mut [f64]) -> Result<()> {
+        check_len("qa", qa, self.n_joints())?;
+        check_len("p", p, self.n_task())?;
+        let (_, pw) = self.arm.tool_pose(&mut d.arm, qa);
+        for (k, &a) in self.task_axes.iter().enumerate() {
+            p[k] = pw[a];
+        }
+        Ok(())
+    }
+
+    /// Tool Jacobian $J = \partial p/\partial q_a$, task rows (`n_task` × N).
+    pub fn tool_jacobian(&self, d: &mut RobotData, qa: &[f64], j: &mut DMatrix<f64>) -> Result<()> {
+        check_len("qa", qa, self.n_joints())?;
+        check_shape("J", j, self.n_task(), self.n_joints())?;
+        self.arm
+            .point_jacobian(&mut d.arm, qa, &Vector3::zeros(), &mut d.jac);
+        for (k, &a) in self.task_axes.iter().enumerate() {
+            for c in 0..self.n_joints() {
+                j[(k, c)] = d.jac[(a, c)];
+            }
+        }
+        Ok(())
+    }
+
+    /// $\dot J(q_a,\dot q_a)\dot q_a$ of the tool centre point, task components.
+    pub fn tool_acceleration_bias(
+        &self,
+        d: &mut RobotData,
+        qa: &[f64],
+        qa_dot: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        check_len("qa", qa, self.n_joints())?;
+        check_len("qa_dot", qa_dot, self.n_joints())?;
+        check_len("out", out, self.n_task())?;
+        let b = self
+            .arm
+            .point_acceleration_bias(&mut d.arm, qa, qa_dot, &Vector3::zeros());
+        for (k, &a) in self.task_axes.iter().enumerate() {
+            out[k] = b[a];
+        }
+        Ok(())
+    }
+
+    /// Total mechanical energy: kinetic (arm and motors), gravity and gear springs
+    /// $\sum_i \tfrac12 k_{1,i}\delta_i^2 + \tfrac14 k_{3,i}\delta_i^4$ (J).
+    pub fn energy(&self, d: &mut RobotData, x: &[f64]) -> Result<f64> {
+        check_len("x", x, self.n_state())?;
+        let n = self.n_joints();
+        let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
+        self.arm.mass_matrix(&mut d.arm, q, &mut d.chol);
+        let mut e = 0.0;
+        for r in 0..n {
+            for c in 0..n {
+                e += 0.5 * qd[r] * d.chol[(r, c)] * qd[c];
+            }
+        }
+        for (i, j) in self.joints.iter().enumerate() {
+            let delta = x[i] - x[n + i];
+            let qmd = x[3 * n + i];
+            e += 0.5 * j.arm_side_motor_inertia() * qmd * qmd;
+            e += 0.5 * j.k1 * delta * delta + 0.25 * j.k3 * delta.powi(4);
+        }
+        Ok(e + self.arm.potential_energy(&mut d.arm, q))
+    }
+
+    /// The static equilibrium at arm angles `qa`: the state $x$ at rest and the holding
+    /// torque $u = G(q_a)$, with the deflection $\delta = q_a - q_m$ solving
+    /// $k_1\delta + k_3\delta^3 = -G(q_a)$ per joint (Newton on a monotone cubic).
+    pub fn static_equilibrium(
+        &self,
+        d: &mut RobotData,
+        qa: &[f64],
+        x: &mut [f64],
+        u: &mut [f64],
+    ) -> Result<()> {
+        check_len("qa", qa, self.n_joints())?;
+        check_finite("qa", qa)?;
+        check_len("x", x, self.n_state())?;
+        check_len("u", u, self.n_input())?;
+        let n = self.n_joints();
+        self.arm
+            .gravity_torque(&mut d.arm, qa, d.tau.as_mut_slice());
+        x.fill(0.0);
+        for (i, j) in self.joints.iter().enumerate() {
+            let delta = solve_stiffness(j.k1, j.k3, -d.tau[i]);
+            x[i] = qa[i];
+            x[n + i] = qa[i] - delta;
+            u[i] = d.tau[i];
+        }
+        Ok(())
+    }
+
+    /// Modes of the dynamics linearised about the static equilibrium at `qa`, sorted by
+    /// frequency; real eigenvalues are left out (they are not vibrations).
+    pub fn modes(&self, qa: &[f64]) -> Result<Vec<Mode>> {
+        let n = self.n_joints();
+        let mut d = self.new_data();
+        let mut x = vec![0.0; 4 * n];
+        let mut u = vec![0.0; n];
+        self.static_equilibrium(&mut d, qa, &mut x, &mut u)?;
+        let mut xdot = vec![0.0; 4 * n];
+        let mut fx = DMatrix::zeros(4 * n, 4 * n);
+        self.dynamics_jacobians(&mut d, &x, &u, None, &mut xdot, &mut fx, None)?;
+        let mut modes: Vec<Mode> = fx
+            .complex_eigenvalues()
+            .iter()
+            .filter(|l| l.im > 1e-9)
+            .map(|l| {
+                let w = l.norm();
+                Mode {
+                    frequency_hz: w / (2.0 * std::f64::consts::PI),
+                    damping_ratio: -l.re / w,
+                    re: l.re,
+                    im: l.im,
+                }
+            })
+            .collect();
+        modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+        Ok(modes)
+    }
+}
+
+/// The root of $k_1\delta + k_3\delta^3 = \tau$ ($k_1 > 0$, $k_3 \ge 0$: unique).
+pub(crate) fn solve_stiffness(k1: f64, k3: f64, tau: f64) -> f64 {
+    let mut delta = tau / k1;
+    if k3 > 0.0 {
+        // the cube-root branch is a better start when the cubic term dominates
+        let cubic = (tau / k3).cbrt();
+        if cubic.abs() < delta.abs() {
+            delta = cubic;
+        }
+    }
+    for _ in 0..60 {
+        let r = k1 * delta + k3 * delta.powi(3) - tau;
+        let step = r / (k1 + 3.0 * k3 * delta * delta);
+        delta -= step;
+        if step.abs() <= 1e-16 * (1.0 + delta.abs()) {
+            break;
+        }
+    }
+    delta
+}
