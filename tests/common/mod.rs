@@ -1,0 +1,96 @@
+//! Shared helpers of the integration tests: seeded random states and finite differences.
+#![allow(dead_code)]
+
+use flexrobot::{Robot, RobotData};
+use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A seeded RNG.
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// A random state near a static equilibrium of a random pose in the workspace, and an
+/// input near the holding torque: deflections of ~1e-3 rad, velocities of ~1 rad/s.
+pub fn random_state(robot: &Robot, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
+    let n = robot.n_joints();
+    let mut d = robot.new_data();
+    let qa: Vec<f64> = (0..n).map(|_| rng.random_range(-1.2..1.2)).collect();
+    let mut x = vec![0.0; 4 * n];
+    let mut u = vec![0.0; n];
+    robot
+        .static_equilibrium(&mut d, &qa, &mut x, &mut u)
+        .unwrap();
+    for i in 0..n {
+        x[n + i] += rng.random_range(-1e-3..1e-3);
+        x[2 * n + i] = rng.random_range(-1.0..1.0);
+        x[3 * n + i] = x[2 * n + i] + rng.random_range(-0.05..0.05);
+        u[i] += rng.random_range(-200.0..200.0);
+    }
+    (x, u)
+}
+
+/// Central finite-difference Jacobian of `g: R^n → R^m` at `x`, with per-component steps.
+pub fn fd_jacobian(
+    x: &[f64],
+    m: usize,
+    steps: &[f64],
+    mut g: impl FnMut(&[f64], &mut [f64]),
+) -> DMatrix<f64> {
+    let n = x.len();
+    let mut j = DMatrix::zeros(m, n);
+    let mut xp = x.to_vec();
+    let (mut fp, mut fm) = (vec![0.0; m], vec![0.0; m]);
+    for c in 0..n {
+        let h = steps[c];
+        xp[c] = x[c] + h;
+        g(&xp, &mut fp);
+        xp[c] = x[c] - h;
+        g(&xp, &mut fm);
+        xp[c] = x[c];
+        for r in 0..m {
+            j[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
+        }
+    }
+    j
+}
+
+/// Finite-difference steps for a state `(qa, qm, q̇a, q̇m)`: small for angles (deflections
+/// are ~1e-3 rad and the stiffness is 1e5–1e6 Nm/rad), larger for rates.
+pub fn state_steps(n: usize) -> Vec<f64> {
+    let mut s = vec![1e-7; 2 * n];
+    s.extend(vec![1e-5; 2 * n]);
+    s
+}
+
+/// Assert `a ≈ b` entrywise relative to the largest entry of each column of `b`
+/// (a column's scale is that of its variable), with tolerance `tol`.
+pub fn assert_columns_close(what: &str, a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) {
+    assert_eq!(a.shape(), b.shape(), "{what}: shapes differ");
+    for c in 0..a.ncols() {
+        let scale = b.column(c).amax().max(a.column(c).amax()).max(1e-12);
+        for r in 0..a.nrows() {
+            let e = (a[(r, c)] - b[(r, c)]).abs() / scale;
+            assert!(
+                e < tol,
+                "{what}[{r},{c}]: analytic {} vs reference {} (rel. {e:.2e} > {tol:.0e})",
+                a[(r, c)],
+                b[(r, c)]
+            );
+        }
+    }
+}
+
+/// Evaluate `f` into a fresh vector, panicking on error.
+pub fn eval_f(
+    robot: &Robot,
+    d: &mut RobotData,
+    x: &[f64],
+    u: &[f64],
+    w: Option<&[f64]>,
+) -> Vec<f64> {
+    let mut xdot = vec![0.0; robot.n_state()];
+    robot.dynamics(d, x, u, w, &mut xdot).unwrap();
+    xdot
+}
