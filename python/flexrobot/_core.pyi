@@ -1,0 +1,138 @@
+"""Type stubs of the native core ``flexrobot._core``.
+
+Sizes: N joints; state x = (qa, qm, qa_dot, qm_dot) of length 4N; input u of length
+N (motor torques, arm side); torque disturbance w = (va, vm) of length 2N;
+measurement z = (qm, a_s) of length N + n_a (n_a accelerometer axes); tool position
+of length n_task. Every array function takes one sample (1-D arrays) or a batch
+(2-D arrays, M rows); outputs gain a leading M axis for batches. Inputs are anything
+NumPy converts to float64.
+"""
+
+from __future__ import annotations
+
+from os import PathLike
+from typing import Any, Sequence, TypedDict
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__version__: str
+
+F64 = NDArray[np.float64]
+
+class ModeDict(TypedDict):
+    frequency_hz: float
+    damping_ratio: float
+    re: float
+    im: float
+
+class StudyRow(TypedDict):
+    scheme: str
+    substeps: int
+    ts: float
+    evaluations: int
+    tool_error: float
+    state_error: float
+    spectral_radius: float
+    stable: bool
+
+class Robot:
+    """A flexible-joint robot (immutable)."""
+
+    @staticmethod
+    def nominal() -> Robot:
+        """The nominal two-axis robot of MODEL.md (closed form)."""
+    @staticmethod
+    def two_axis(
+        arm: dict[str, float] | None = None,
+        joints: list[dict[str, float]] | None = None,
+        accelerometer: dict[str, Any] | None = None,
+        encoder_noise_std: float | None = None,
+    ) -> Robot:
+        """The two-axis robot with parameters overridden (missing keys keep nominal values).
+
+        arm keys: l1 l2 m1 m2 c1 c2 i1 i2 g; joint keys: gear_ratio motor_inertia k1 k3
+        damping viscous_friction coulomb_friction coulomb_smoothing; accelerometer keys:
+        rotation (3×3, sensor axes in tool frame) offset (3,) bias (3,) axes noise_std.
+        """
+    @staticmethod
+    def from_urdf(urdf_path: str | PathLike[str], flex_path: str | PathLike[str]) -> Robot:
+        """A robot from a URDF file and its joint flexibility file (TOML)."""
+    @staticmethod
+    def from_urdf_string(urdf: str, flex: str) -> Robot: ...
+    @staticmethod
+    def two_axis_from_urdf() -> Robot:
+        """The two-axis robot from its shipped URDF (a serial chain, RNEA)."""
+    @staticmethod
+    def two_axis_description() -> tuple[str, str]:
+        """The shipped URDF and flexibility TOML text of the two-axis robot."""
+    def with_joints(self, joints: list[dict[str, float]]) -> Robot: ...
+    def with_accelerometer(self, accelerometer: dict[str, Any]) -> Robot: ...
+    @property
+    def n_joints(self) -> int: ...
+    @property
+    def n_state(self) -> int: ...
+    @property
+    def n_input(self) -> int: ...
+    @property
+    def n_disturbance(self) -> int: ...
+    @property
+    def n_measurement(self) -> int: ...
+    @property
+    def n_task(self) -> int: ...
+    @property
+    def kind(self) -> str:
+        """"two_axis" (closed form) or "chain" (URDF)."""
+    def params(self) -> dict[str, Any]: ...
+    def dynamics(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None = None) -> F64:
+        """x_dot = f(x, u, w), (…, 4N): the paper's (3.2) with the torques of (4.1)."""
+    def dynamics_jacobians(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None = None) -> tuple[F64, F64, F64]:
+        """(x_dot (…, 4N), ∂f/∂x (…, 4N, 4N), ∂f/∂w (…, 4N, 2N)); ∂f/∂u = ∂f/∂w[..., N:]."""
+    def measurement(self, x: ArrayLike, u: ArrayLike) -> F64:
+        """z = h(x, u) without noise, (…, N + n_a): (3.6)–(3.7)."""
+    def measurement_jacobian(self, x: ArrayLike, u: ArrayLike) -> tuple[F64, F64]:
+        """(z (…, N + n_a), H = ∂h/∂x (…, N + n_a, 4N))."""
+    def tool_position(self, qa: ArrayLike) -> F64:
+        """p(qa), (…, n_task)."""
+    def tool_jacobian(self, qa: ArrayLike) -> F64:
+        """J = ∂p/∂qa, (…, n_task, N)."""
+    def tool_acceleration_bias(self, qa: ArrayLike, qa_dot: ArrayLike) -> F64:
+        """J̇ q̇, (…, n_task)."""
+    def mass_matrix(self, qa: ArrayLike) -> F64:
+        """Ma(qa), (…, N, N)."""
+    def coriolis_matrix(self, qa: ArrayLike, qa_dot: ArrayLike) -> F64:
+        """C(qa, qa_dot), (…, N, N), Christoffel form (Ṁ − 2C skew)."""
+    def gravity_torque(self, qa: ArrayLike) -> F64:
+        """G(qa), (…, N)."""
+    def inverse_dynamics(self, qa: ArrayLike, qa_dot: ArrayLike, qa_ddot: ArrayLike) -> F64:
+        """Ma q̈ + C q̇ + G, (…, N)."""
+    def energy(self, x: ArrayLike) -> F64:
+        """Kinetic + gravity + spring energy (J), (…,)."""
+    def static_equilibrium(self, qa: ArrayLike) -> tuple[F64, F64]:
+        """(x at rest (…, 4N), holding torque u = G(qa) (…, N))."""
+    def modes(self, qa: Sequence[float]) -> list[ModeDict]:
+        """Oscillatory modes of the linearisation at the static pose qa, by frequency."""
+
+class DiscreteModel:
+    """x_{k+1} = F(x_k, u_k, w_k): `substeps` steps of `scheme` per sample `ts`."""
+
+    def __init__(self, robot: Robot, scheme: str = "rk4", ts: float = 5e-4, substeps: int = 1) -> None: ...
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def scheme(self) -> str: ...
+    @property
+    def ts(self) -> float: ...
+    @property
+    def substeps(self) -> int: ...
+    def step(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None = None) -> F64:
+        """x_{k+1}, (…, 4N)."""
+    def step_jacobians(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None = None) -> tuple[F64, F64, F64]:
+        """(x_{k+1}, A = ∂F/∂x (…, 4N, 4N), B = ∂F/∂w (…, 4N, 2N)), exact through the stages."""
+    def process_noise(self, x: ArrayLike, u: ArrayLike, qv: ArrayLike) -> F64:
+        """Q = B(x) Qv B(x)ᵀ (…, 4N, 4N) for Qv (2N, 2N): the paper's (4.2)."""
+
+def discretisation_study(
+    robot: Robot, ts: Sequence[float], variants: Sequence[tuple[str, int]] | None = None, seed: int = 0
+) -> list[StudyRow]:
+    """One-sample error against a fine RK4 reference and stability per (Ts, scheme, n)."""

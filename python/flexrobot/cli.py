@@ -1,0 +1,76 @@
+"""The ``flexrobot`` command line.
+
+``flexrobot demo`` prints the embedded default robot's flexible modes and the
+discretisation study (one-sample error against a fine RK4 reference, and stability,
+for Euler, RK4 and sub-steps at several sample times). The paper's full reproduction
+(``flexrobot reproduce``) replaces it as the main job when the estimators land.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from . import _core
+from .errors import FlexrobotError
+
+
+
+def _reference_pose() -> list[float]:
+    import math
+
+    l1, l2, x, z = 1.10, 1.40, 1.20, 1.05
+    q2 = -math.asin((x * x + z * z - l1 * l1 - l2 * l2) / (2 * l1 * l2))
+    vx, vz = l2 * math.cos(q2), l1 - l2 * math.sin(q2)
+    return [math.atan2(vz, vx) - math.atan2(z, x), q2]
+
+
+def _demo(args: argparse.Namespace) -> int:
+    if args.urdf:
+        if not args.flex:
+            raise FlexrobotError("--urdf needs --flex (the joint flexibility file)")
+        robot = _core.Robot.from_urdf(args.urdf, args.flex)
+    else:
+        robot = _core.Robot.nominal()
+    qa = _reference_pose()
+    print(f"robot: {robot!r}")
+    print(f"flexible modes linearised at qa = ({qa[0]:.4f}, {qa[1]:.4f}) rad (path corner (1.20, 1.05) m):")
+    for m in robot.modes(qa):
+        print(f"  {m['frequency_hz']:7.2f} Hz   damping {100 * m['damping_ratio']:5.2f} %")
+    ts = [float(t) * 1e-3 for t in args.ts.split(",")]
+    t0 = time.perf_counter()
+    rows = _core.discretisation_study(robot, ts, None, args.seed)
+    elapsed = time.perf_counter() - t0
+    print()
+    print("one-sample error against RK4 with h = 1 µs, and stability of the discrete map at rest:")
+    print(f"  {'scheme':<7}{'n':>3}{'Ts ms':>7}{'f evals':>9}{'tool err µm':>14}{'state err':>11}{'ρ(∂F/∂x)':>11}  stable")
+    for r in rows:
+        print(
+            f"  {r['scheme']:<7}{r['substeps']:>3}{1e3 * r['ts']:>7.2f}{r['evaluations']:>9}"
+            f"{1e6 * r['tool_error']:>14.4g}{r['state_error']:>11.3g}{r['spectral_radius']:>11.6f}  "
+            f"{'yes' if r['stable'] else 'NO'}"
+        )
+    print(f"\n(study took {elapsed:.2f} s)")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="flexrobot", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    demo = sub.add_parser("demo", help="print the robot's modes and the discretisation study")
+    demo.add_argument("--ts", default="0.25,0.5,1,2", help="sample times in ms, comma separated")
+    demo.add_argument("--seed", type=int, default=0, help="seed of the test states")
+    demo.add_argument("--urdf", help="a URDF file instead of the embedded robot")
+    demo.add_argument("--flex", help="the joint flexibility file (TOML) for --urdf")
+    demo.set_defaults(run=_demo)
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except (FlexrobotError, ValueError, OSError) as e:
+        print(f"flexrobot {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

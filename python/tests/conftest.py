@@ -1,0 +1,51 @@
+"""Shared fixtures: the nominal robot and seeded random states near equilibrium."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import flexrobot
+
+
+@pytest.fixture(scope="session")
+def robot() -> flexrobot.Robot:
+    return flexrobot.Robot.nominal()
+
+
+@pytest.fixture()
+def rng() -> np.random.Generator:
+    return np.random.default_rng(12345)
+
+
+def random_states(robot: flexrobot.Robot, rng: np.random.Generator, count: int):
+    """States near static equilibria with ~1e-3 rad deflections and ~1 rad/s rates."""
+    n = robot.n_joints
+    qa = rng.uniform(-1.2, 1.2, size=(count, n))
+    x, u = robot.static_equilibrium(qa)
+    x = x.copy()
+    x[:, n : 2 * n] += rng.uniform(-1e-3, 1e-3, size=(count, n))
+    x[:, 2 * n : 3 * n] = rng.uniform(-1.0, 1.0, size=(count, n))
+    x[:, 3 * n :] = x[:, 2 * n : 3 * n] + rng.uniform(-0.05, 0.05, size=(count, n))
+    return x, u + rng.uniform(-200, 200, size=(count, n))
+
+
+def fd_jacobian(fun, x: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """Central finite differences of fun: R^n -> R^m, batched over the 2n perturbations."""
+    n = x.size
+    pert = np.repeat(x[None, :], 2 * n, axis=0)
+    for c in range(n):
+        pert[2 * c, c] += steps[c]
+        pert[2 * c + 1, c] -= steps[c]
+    f = fun(pert)
+    return ((f[0::2] - f[1::2]) / (2 * steps[:, None])).T
+
+
+def state_steps(n: int) -> np.ndarray:
+    return np.concatenate([np.full(2 * n, 1e-7), np.full(2 * n, 1e-5)])
+
+
+def assert_columns_close(a: np.ndarray, b: np.ndarray, tol: float, what: str) -> None:
+    scale = np.maximum(np.abs(b).max(axis=0), 1e-12)
+    err = np.abs(a - b) / scale
+    assert err.max() < tol, f"{what}: worst relative error {err.max():.2e} at {np.unravel_index(err.argmax(), err.shape)}"
