@@ -106,3 +106,51 @@ pub fn add_scaled(a: &mut DMatrix<f64>, alpha: f64, b: &DMatrix<f64>) {
         *x += alpha * y;
     }
 }
+
+/// $C \leftarrow \alpha A B + \beta C$ without allocating (nalgebra's `gemm` packs its
+/// operands into fresh buffers through matrixmultiply; at these sizes a plain
+/// column-major loop is both allocation-free and faster).
+pub fn gemm(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
+    let (m, k, n) = (a.nrows(), a.ncols(), b.ncols());
+    assert!(
+        b.nrows() == k && c.nrows() == m && c.ncols() == n,
+        "gemm: shapes do not agree"
+    );
+    let (a, bs) = (a.as_slice(), b.as_slice());
+    let cs = c.as_mut_slice();
+    for j in 0..n {
+        let cj = &mut cs[j * m..(j + 1) * m];
+        if beta == 0.0 {
+            cj.fill(0.0);
+        } else if beta != 1.0 {
+            cj.iter_mut().for_each(|v| *v *= beta);
+        }
+        for p in 0..k {
+            let s = alpha * bs[j * k + p];
+            if s != 0.0 {
+                let ap = &a[p * m..(p + 1) * m];
+                for (ci, ai) in cj.iter_mut().zip(ap) {
+                    *ci += s * ai;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod gemm_tests {
+    use super::*;
+
+    #[test]
+    fn gemm_equals_the_matrix_product() {
+        let a = DMatrix::from_fn(5, 3, |i, j| (i as f64 + 1.0) * 0.3 - j as f64);
+        let b = DMatrix::from_fn(3, 4, |i, j| (i * j) as f64 - 0.7 * i as f64 + 0.1);
+        let c0 = DMatrix::from_fn(5, 4, |i, j| (i + 2 * j) as f64);
+        for (alpha, beta) in [(1.0, 0.0), (0.5, 1.0), (-2.0, 0.25)] {
+            let mut c = c0.clone();
+            gemm(&mut c, alpha, &a, &b, beta);
+            let expect = alpha * &a * &b + beta * &c0;
+            assert!((c - expect).amax() < 1e-13);
+        }
+    }
+}

@@ -19,6 +19,7 @@ pub mod euler;
 pub mod rk4;
 
 use crate::error::{check_finite, check_len, check_shape, Error, Result};
+use crate::linalg::gemm;
 use crate::robot::{Robot, RobotData};
 use nalgebra::{DMatrix, DVector};
 
@@ -127,6 +128,8 @@ pub struct DiscreteData {
     pub(crate) gam_step: DMatrix<f64>,
     tmp_x: DMatrix<f64>,
     tmp_w: DMatrix<f64>,
+    /// $A$, $B$ and $BQ_v$ of [`DiscreteRobot::process_noise`].
+    a: DMatrix<f64>,
     b: DMatrix<f64>,
     bq: DMatrix<f64>,
     x_next: DVector<f64>,
@@ -176,6 +179,7 @@ impl DiscreteRobot {
             gam_step: DMatrix::zeros(nx, nw),
             tmp_x: DMatrix::zeros(nx, nx),
             tmp_w: DMatrix::zeros(nx, nw),
+            a: DMatrix::zeros(nx, nx),
             b: DMatrix::zeros(nx, nw),
             bq: DMatrix::zeros(nx, nw),
             x_next: v(),
@@ -249,11 +253,11 @@ impl DiscreteRobot {
                 }
             } else {
                 // chain rule over sub-steps: Φ ← Φ_i Φ, Γ ← Φ_i Γ + Γ_i
-                d.tmp_x.gemm(1.0, &d.phi_step, fx, 0.0);
+                gemm(&mut d.tmp_x, 1.0, &d.phi_step, fx, 0.0);
                 fx.copy_from(&d.tmp_x);
                 if let Some(fw) = fw.as_deref_mut() {
                     d.tmp_w.copy_from(&d.gam_step);
-                    d.tmp_w.gemm(1.0, &d.phi_step, fw, 1.0);
+                    gemm(&mut d.tmp_w, 1.0, &d.phi_step, fw, 1.0);
                     fw.copy_from(&d.tmp_w);
                 }
             }
@@ -280,23 +284,25 @@ impl DiscreteRobot {
         check_shape("Q", q, nx, nx)?;
         check_finite("Qv", qv.as_slice())?;
         let mut x_next = std::mem::take(&mut d.x_next);
-        let mut fx = std::mem::take(&mut d.tmp_x);
+        let mut fx = std::mem::take(&mut d.a);
         let mut b = std::mem::take(&mut d.b);
         let r = self.step_jacobians(d, x, u, None, x_next.as_mut_slice(), &mut fx, Some(&mut b));
         d.x_next = x_next;
-        d.tmp_x = fx;
+        d.a = fx;
         r?;
-        d.bq.gemm(1.0, &b, qv, 0.0);
-        q.gemm(1.0, &d.bq, &b.transpose(), 0.0);
-        d.b = b;
-        // symmetrise against rounding
-        for r in 0..nx {
-            for c in (r + 1)..nx {
-                let m = 0.5 * (q[(r, c)] + q[(c, r)]);
-                q[(r, c)] = m;
-                q[(c, r)] = m;
+        gemm(&mut d.bq, 1.0, &b, qv, 0.0);
+        // Q = (B Qv) Bᵀ, the upper triangle mirrored so that Q is exactly symmetric
+        for c in 0..nx {
+            for r in 0..=c {
+                let mut s = 0.0;
+                for k in 0..nw {
+                    s += d.bq[(r, k)] * b[(c, k)];
+                }
+                q[(r, c)] = s;
+                q[(c, r)] = s;
             }
         }
+        d.b = b;
         Ok(())
     }
 }

@@ -11,7 +11,7 @@
 
 use super::DiscreteData;
 use crate::error::Result;
-use crate::linalg::add_scaled;
+use crate::linalg::{add_scaled, gemm};
 use crate::robot::Robot;
 
 const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
@@ -74,8 +74,8 @@ pub(crate) fn step_jacobians(
         d.d_next.copy_from(&d.fx);
         d.e_next.copy_from(&d.fw);
         if i > 0 {
-            d.d_next.gemm(C[i] * h, &d.fx, &d.d_prev, 1.0);
-            d.e_next.gemm(C[i] * h, &d.fx, &d.e_prev, 1.0);
+            gemm(&mut d.d_next, C[i] * h, &d.fx, &d.d_prev, 1.0);
+            gemm(&mut d.e_next, C[i] * h, &d.fx, &d.e_prev, 1.0);
         }
         add_scaled(&mut d.phi_step, B[i] * h / 6.0, &d.d_next);
         add_scaled(&mut d.gam_step, B[i] * h / 6.0, &d.e_next);

@@ -1,0 +1,108 @@
+//! After the workspaces exist, evaluating the model and stepping the discrete model
+//! allocate nothing (the real-time path), for the closed-form and the URDF robot.
+
+#![allow(unsafe_code)] // a counting global allocator needs it; nothing else here is unsafe
+use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
+use nalgebra::DMatrix;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// Delegates to the system allocator, only counting.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn count<R>(f: impl FnOnce() -> R) -> (usize, R) {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let r = f();
+    (ALLOCATIONS.load(Ordering::SeqCst) - before, r)
+}
+
+#[test]
+fn model_and_discrete_steps_allocate_nothing() {
+    // one test, so no other test thread allocates while counting
+    let robots = [
+        Robot::two_axis_nominal(),
+        flexrobot::urdf::two_axis_from_urdf().unwrap(),
+    ];
+    for robot in robots {
+        let (nx, nw, nz) = (
+            robot.n_state(),
+            robot.n_disturbance(),
+            robot.n_measurement(),
+        );
+        let mut d = robot.new_data();
+        let (mut x, mut u) = (vec![0.0; nx], vec![0.0; robot.n_input()]);
+        robot
+            .static_equilibrium(&mut d, &[0.3, -0.2], &mut x, &mut u)
+            .unwrap();
+        x[4] = 0.5;
+        let w = vec![1.0; nw];
+        let (mut xdot, mut z) = (vec![0.0; nx], vec![0.0; nz]);
+        let (mut fx, mut fw, mut hx) = (
+            DMatrix::zeros(nx, nx),
+            DMatrix::zeros(nx, nw),
+            DMatrix::zeros(nz, nx),
+        );
+        let mut p = vec![0.0; robot.n_task()];
+        let (n, _) = count(|| {
+            for _ in 0..100 {
+                robot.dynamics(&mut d, &x, &u, Some(&w), &mut xdot).unwrap();
+                robot
+                    .dynamics_jacobians(&mut d, &x, &u, Some(&w), &mut xdot, &mut fx, Some(&mut fw))
+                    .unwrap();
+                robot.measurement(&mut d, &x, &u, &mut z).unwrap();
+                robot
+                    .measurement_jacobian(&mut d, &x, &u, &mut z, &mut hx)
+                    .unwrap();
+                robot.tool_position(&mut d, &x[..2], &mut p).unwrap();
+            }
+        });
+        assert_eq!(
+            n, 0,
+            "continuous model allocated {n} times in 100 evaluations"
+        );
+        let qv = DMatrix::from_diagonal_element(nw, nw, 4.0);
+        let mut q = DMatrix::zeros(nx, nx);
+        for (scheme, sub) in [
+            (Scheme::Euler, 1),
+            (Scheme::Euler, 4),
+            (Scheme::Rk4, 1),
+            (Scheme::Rk4, 3),
+        ] {
+            let model = DiscreteRobot::new(
+                robot.clone(),
+                Discretization::new(scheme, 5e-4, sub).unwrap(),
+            )
+            .unwrap();
+            let mut dd = model.new_data();
+            let mut x_next = vec![0.0; nx];
+            let (n, _) = count(|| {
+                for _ in 0..100 {
+                    model.step(&mut dd, &x, &u, Some(&w), &mut x_next).unwrap();
+                    model
+                        .step_jacobians(&mut dd, &x, &u, None, &mut x_next, &mut fx, Some(&mut fw))
+                        .unwrap();
+                    model.process_noise(&mut dd, &x, &u, &qv, &mut q).unwrap();
+                }
+            });
+            assert_eq!(n, 0, "{scheme:?}×{sub} allocated {n} times in 100 steps");
+        }
+    }
+}
