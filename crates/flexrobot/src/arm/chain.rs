@@ -1,30 +1,512 @@
-//! A serial chain of revolute joints (STUB — being written).
-#![allow(missing_docs, unused_variables)]
-use super::SpecificForceDerivatives;
-use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
+//! A serial chain of revolute joints on a fixed base, e.g. a six-axis robot from URDF.
+//!
+//! # Frames
+//! Link 0 is the base, fixed at the world frame (x forward, z up). Joint $i$
+//! ($i = 1 \dots N$) connects link $i-1$ (parent) to link $i$ (child); the child frame
+//! sits at the joint and, relative to the parent frame,
+//! $${}^{i-1}R_i(q_i) = R_{o,i}\,\mathrm{Rot}(a_i, q_i),\qquad {}^{i-1}p_i = p_{o,i},$$
+//! with $R_{o,i}$, $p_{o,i}$ the joint origin (URDF `<origin>`) and $a_i$ the unit axis in
+//! the child frame (URDF `<axis>`):
+//! $\mathrm{Rot}(a,\theta) = \cos\theta\,E + \sin\theta\,[a]_\times + (1-\cos\theta)\,a a^\top$.
+//! The tool frame is fixed in link $N$ at $(R_{Nt}, p_{Nt})$.
+//!
+//! # Algorithms
+//! - Inverse dynamics by the recursive Newton–Euler algorithm (RNEA; Featherstone,
+//!   *Rigid Body Dynamics Algorithms*, 2008, §5.3, here in its 3-vector form in link
+//!   frames, Luh–Walker–Paul). Gravity enters as a base acceleration $-g_w = (0,0,g)$.
+//!   Outward, with $R = {}^{i-1}R_i$ and $p = p_{o,i}$:
+//!   $$\omega_i = R^\top\omega_{i-1} + a_i\dot q_i,\quad
+//!   \dot\omega_i = R^\top\dot\omega_{i-1} + a_i\ddot q_i + (R^\top\omega_{i-1})\times a_i\dot q_i,$$
+//!   $$\alpha_i = R^\top\big(\alpha_{i-1} + \dot\omega_{i-1}\times p + \omega_{i-1}\times(\omega_{i-1}\times p)\big),$$
+//!   and inward, with the link's mass $m_i$, centre of mass $c_i$ and inertia $I_i$ about it,
+//!   $$F_i = m_i(\alpha_i + \dot\omega_i\times c_i + \omega_i\times(\omega_i\times c_i)),\quad
+//!   f_i = F_i + {}^iR_{i+1}f_{i+1},$$
+//!   $$n_i = I_i\dot\omega_i + \omega_i\times I_i\omega_i + c_i\times F_i
+//!   + {}^iR_{i+1}n_{i+1} + p_{o,i+1}\times{}^iR_{i+1}f_{i+1},\qquad \tau_i = a_i^\top n_i.$$
+//! - $G(q)$ is the RNEA at $\dot q = \ddot q = 0$; column $j$ of $M(q)$ the RNEA at
+//!   $\dot q = 0$, $\ddot q = e_j$ without gravity.
+//! - Derivatives are exact (to rounding): the same code runs on dual numbers
+//!   ([`num_dual::Dual64`]), one seeded direction at a time. The Christoffel-symbol
+//!   Coriolis matrix needs only $N + 1$ seeded passes:
+//!   $$C = \tfrac12\big(\dot M + Y - Y^\top\big),\qquad \dot M = \textstyle\sum_k \partial_k M\,\dot q_k,
+//!   \quad Y_{ij} = \partial (M\dot q)_i/\partial q_j,$$
+//!   which is $C_{ij} = \tfrac12\sum_k(\partial_k M_{ij} + \partial_j M_{ik} - \partial_i M_{jk})\dot q_k$.
+//!
+//! Nothing allocates after [`SerialChain::new_data`]: all per-link scratch lives in
+//! [`ChainData`].
 
+use super::SpecificForceDerivatives;
+use crate::error::{Error, Result};
+use nalgebra::{DMatrix, Matrix3, Matrix3xX, RealField, Vector3};
+use num_dual::Dual64;
+
+/// A revolute joint of a [`SerialChain`].
 #[derive(Clone, Debug, PartialEq)]
-pub struct ChainJoint {}
+pub struct ChainJoint {
+    /// Joint name (URDF joint name), used in messages.
+    pub name: String,
+    /// $R_{o}$: rotation of the joint (child) frame at $q = 0$ in the parent-link frame.
+    pub origin_rotation: Matrix3<f64>,
+    /// $p_{o}$: position of the joint (child-frame origin) in the parent-link frame (m).
+    pub origin_translation: Vector3<f64>,
+    /// Unit rotation axis $a$ in the joint (child) frame.
+    pub axis: Vector3<f64>,
+}
+
+/// The rigid body moved by one joint of a [`SerialChain`].
 #[derive(Clone, Debug, PartialEq)]
-pub struct ChainLink {}
+pub struct ChainLink {
+    /// Link name (URDF link name), used in messages.
+    pub name: String,
+    /// Mass $m$ (kg), > 0.
+    pub mass: f64,
+    /// Centre of mass $c$ in the link frame (m).
+    pub com: Vector3<f64>,
+    /// Inertia tensor $I$ about the centre of mass, in link-frame axes (kg m²):
+    /// symmetric positive semi-definite.
+    pub inertia: Matrix3<f64>,
+}
+
+/// A serial chain of $N \ge 1$ revolute joints on a fixed base (see the module docs).
 #[derive(Clone, Debug, PartialEq)]
-pub struct SerialChain {}
+pub struct SerialChain {
+    joints: Vec<ChainJoint>,
+    links: Vec<ChainLink>,
+    tool_rotation: Matrix3<f64>,
+    tool_translation: Vector3<f64>,
+    gravity: f64,
+}
+
+/// The per-link quantities of one RNEA pass over the scalar `T` (`f64` or a dual number).
 #[derive(Clone, Debug)]
-pub struct ChainData {}
+struct Pass<T: nalgebra::Scalar> {
+    q: Vec<T>,
+    qd: Vec<T>,
+    qdd: Vec<T>,
+    tau: Vec<T>,
+    /// ${}^{i-1}R_i(q_i)$.
+    rot: Vec<Matrix3<T>>,
+    /// $\omega_i$, $\dot\omega_i$, $\alpha_i$ (origin acceleration minus gravity), frame $i$.
+    w: Vec<Vector3<T>>,
+    wd: Vec<Vector3<T>>,
+    acc: Vec<Vector3<T>>,
+    /// Force and moment that link $i-1$ exerts on link $i$, frame $i$.
+    f: Vec<Vector3<T>>,
+    n: Vec<Vector3<T>>,
+}
+
+impl<T: Scalar> Pass<T> {
+    fn new(n: usize) -> Self {
+        let z = Vector3::zeros();
+        Self {
+            q: vec![T::zero(); n],
+            qd: vec![T::zero(); n],
+            qdd: vec![T::zero(); n],
+            tau: vec![T::zero(); n],
+            rot: vec![Matrix3::identity(); n],
+            w: vec![z; n],
+            wd: vec![z; n],
+            acc: vec![z; n],
+            f: vec![z; n],
+            n: vec![z; n],
+        }
+    }
+}
+
+/// Scratch space for [`SerialChain`] evaluations, sized once by [`SerialChain::new_data`].
+#[derive(Clone, Debug)]
+pub struct ChainData {
+    re: Pass<f64>,
+    du: Pass<Dual64>,
+    /// World rotation and position of each link frame.
+    rot_w: Vec<Matrix3<f64>>,
+    pos_w: Vec<Vector3<f64>>,
+    /// $Y = \partial(M\dot q)/\partial q$ for the Coriolis matrix (N × N).
+    y: DMatrix<f64>,
+}
+
+/// The scalars the RNEA runs on: `f64`, and [`Dual64`] for exact derivatives.
+trait Scalar: RealField + Copy + From<f64> {}
+impl<T: RealField + Copy + From<f64>> Scalar for T {}
+
+#[inline]
+fn lift<T: Scalar>(v: &Vector3<f64>) -> Vector3<T> {
+    v.map(T::from)
+}
+
+#[inline]
+fn lift_m<T: Scalar>(m: &Matrix3<f64>) -> Matrix3<T> {
+    m.map(T::from)
+}
+
+/// $\mathrm{Rot}(a,\theta) = \cos\theta\,E + \sin\theta\,[a]_\times + (1-\cos\theta)\,a a^\top$
+/// (exact for the principal axes, so a planar chain reproduces the closed form).
+#[inline]
+fn axis_rotation<T: Scalar>(a: &Vector3<f64>, theta: T) -> Matrix3<T> {
+    let (s, c) = theta.sin_cos();
+    let v = T::one() - c;
+    let (x, y, z) = (T::from(a.x), T::from(a.y), T::from(a.z));
+    Matrix3::new(
+        c + v * x * x,
+        v * x * y - s * z,
+        v * x * z + s * y,
+        v * x * y + s * z,
+        c + v * y * y,
+        v * y * z - s * x,
+        v * x * z - s * y,
+        v * y * z + s * x,
+        c + v * z * z,
+    )
+}
+
+fn check_rotation(name: String, r: &Matrix3<f64>) -> Result<()> {
+    let err = (r.transpose() * r - Matrix3::identity()).norm();
+    if !r.iter().all(|v| v.is_finite()) || err > 1e-9 || r.determinant() <= 0.0 {
+        return Err(Error::InvalidParameter {
+            name,
+            value: err,
+            reason: "must be a finite proper rotation matrix (RᵀR = I, det R = +1)",
+        });
+    }
+    Ok(())
+}
+
+fn check_finite_vec(name: String, v: &Vector3<f64>) -> Result<()> {
+    match v.iter().find(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(&value) => Err(Error::InvalidParameter {
+            name,
+            value,
+            reason: "must be finite",
+        }),
+    }
+}
+
+impl ChainJoint {
+    fn validate(&self) -> Result<()> {
+        let j = &self.name;
+        check_rotation(
+            format!("joint '{j}' origin rotation"),
+            &self.origin_rotation,
+        )?;
+        check_finite_vec(
+            format!("joint '{j}' origin translation"),
+            &self.origin_translation,
+        )?;
+        let norm = self.axis.norm();
+        if !norm.is_finite() || (norm - 1.0).abs() > 1e-9 {
+            return Err(Error::InvalidParameter {
+                name: format!("joint '{j}' axis norm"),
+                value: norm,
+                reason: "the axis must be a finite unit vector",
+            });
+        }
+        Ok(())
+    }
+}
+
+impl ChainLink {
+    pub(crate) fn validate(&self) -> Result<()> {
+        let l = &self.name;
+        if !(self.mass.is_finite() && self.mass > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: format!("link '{l}' mass"),
+                value: self.mass,
+                reason: "must be finite and > 0",
+            });
+        }
+        check_finite_vec(format!("link '{l}' centre of mass"), &self.com)?;
+        let i = &self.inertia;
+        if let Some(&value) = i.iter().find(|x| !x.is_finite()) {
+            return Err(Error::InvalidParameter {
+                name: format!("link '{l}' inertia"),
+                value,
+                reason: "must be finite",
+            });
+        }
+        let scale = i.norm().max(f64::MIN_POSITIVE);
+        let asym = (i - i.transpose()).norm();
+        if asym > 1e-9 * scale {
+            return Err(Error::InvalidParameter {
+                name: format!("link '{l}' inertia asymmetry ‖I − Iᵀ‖"),
+                value: asym,
+                reason: "the inertia tensor must be symmetric",
+            });
+        }
+        let min_eig = i.symmetric_eigenvalues().min();
+        if min_eig < -1e-9 * scale {
+            return Err(Error::InvalidParameter {
+                name: format!("link '{l}' inertia smallest eigenvalue"),
+                value: min_eig,
+                reason: "the inertia tensor must be positive semi-definite",
+            });
+        }
+        Ok(())
+    }
+}
 
 impl SerialChain {
+    /// Build a chain of `joints.len()` revolute joints; `links[i]` is moved by `joints[i]`.
+    /// The tool frame sits at (`tool_rotation`, `tool_translation`) in the last link frame;
+    /// gravity `gravity` (m/s², ≥ 0) acts along world −z.
+    ///
+    /// Errors name the offending joint or link: [`Error::InvalidParameter`] for a
+    /// non-unit axis, an improper rotation, a mass ≤ 0, an inertia that is not symmetric
+    /// positive semi-definite or anything non-finite; [`Error::Description`] for an empty
+    /// chain or lengths that disagree.
+    pub fn new(
+        joints: Vec<ChainJoint>,
+        links: Vec<ChainLink>,
+        tool_rotation: Matrix3<f64>,
+        tool_translation: Vector3<f64>,
+        gravity: f64,
+    ) -> Result<Self> {
+        if joints.is_empty() || joints.len() != links.len() {
+            return Err(Error::Description {
+                source_name: "serial chain".into(),
+                reason: format!(
+                    "{} joints and {} links: need at least one joint and one link per joint",
+                    joints.len(),
+                    links.len()
+                ),
+            });
+        }
+        for j in &joints {
+            j.validate()?;
+        }
+        for l in &links {
+            l.validate()?;
+        }
+        check_rotation("tool rotation".into(), &tool_rotation)?;
+        check_finite_vec("tool translation".into(), &tool_translation)?;
+        if !(gravity.is_finite() && gravity >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "gravity".into(),
+                value: gravity,
+                reason: "must be finite and >= 0",
+            });
+        }
+        Ok(Self {
+            joints,
+            links,
+            tool_rotation,
+            tool_translation,
+            gravity,
+        })
+    }
+
+    /// The joints, base to tool.
+    pub fn joints(&self) -> &[ChainJoint] {
+        &self.joints
+    }
+
+    /// The links; `links()[i]` is moved by `joints()[i]`.
+    pub fn links(&self) -> &[ChainLink] {
+        &self.links
+    }
+
+    /// Rotation $R_{Nt}$ of the tool frame in the last link frame.
+    pub fn tool_rotation(&self) -> &Matrix3<f64> {
+        &self.tool_rotation
+    }
+
+    /// Position $p_{Nt}$ of the tool frame in the last link frame (m).
+    pub fn tool_translation(&self) -> &Vector3<f64> {
+        &self.tool_translation
+    }
+
+    /// The same chain with link `link_index` (0-based) `factor` times as heavy: its mass
+    /// and its inertia scaled, its centre of mass kept (e.g. a "m2 +5 %" model error is
+    /// `scale_link_mass(1, 1.05)`).
+    pub fn scale_link_mass(&self, link_index: usize, factor: f64) -> Result<Self> {
+        if link_index >= self.links.len() {
+            return Err(Error::InvalidParameter {
+                name: "link index".into(),
+                value: link_index as f64,
+                reason: "is not a link of the chain",
+            });
+        }
+        if !(factor.is_finite() && factor > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: format!("mass factor of link '{}'", self.links[link_index].name),
+                value: factor,
+                reason: "must be finite and > 0",
+            });
+        }
+        let mut links = self.links.clone();
+        links[link_index].mass *= factor;
+        links[link_index].inertia *= factor;
+        Self::new(
+            self.joints.clone(),
+            links,
+            self.tool_rotation,
+            self.tool_translation,
+            self.gravity,
+        )
+    }
+
+    /// Number of joints N.
     pub fn dof(&self) -> usize {
-        todo!()
+        self.joints.len()
     }
+
+    /// A workspace for this chain.
     pub fn new_data(&self) -> ChainData {
-        todo!()
+        let n = self.dof();
+        ChainData {
+            re: Pass::new(n),
+            du: Pass::new(n),
+            rot_w: vec![Matrix3::identity(); n],
+            pos_w: vec![Vector3::zeros(); n],
+            y: DMatrix::zeros(n, n),
+        }
     }
+
+    /// Gravitational acceleration g (m/s²), along world −z.
     pub fn gravity(&self) -> f64 {
-        todo!()
+        self.gravity
     }
+
+    // ---------------------------------------------------------------- the RNEA kernels
+
+    /// ${}^{i-1}R_i(q_i)$ for all links, from `s.q`.
+    fn rotations<T: Scalar>(&self, s: &mut Pass<T>) {
+        for (i, j) in self.joints.iter().enumerate() {
+            s.rot[i] = lift_m::<T>(&j.origin_rotation) * axis_rotation(&j.axis, s.q[i]);
+        }
+    }
+
+    /// The outward pass from `s.rot`, `s.qd`, `s.qdd` with base acceleration `acc0`
+    /// ($-g_w$, or 0 without gravity).
+    fn outward<T: Scalar>(&self, s: &mut Pass<T>, acc0: Vector3<T>) {
+        let (mut w, mut wd, mut acc) = (Vector3::<T>::zeros(), Vector3::<T>::zeros(), acc0);
+        for (i, j) in self.joints.iter().enumerate() {
+            let rt = s.rot[i].transpose();
+            let p = lift::<T>(&j.origin_translation);
+            let a = lift::<T>(&j.axis);
+            acc = rt * (acc + wd.cross(&p) + w.cross(&w.cross(&p)));
+            let w_in = rt * w;
+            w = w_in + a * s.qd[i];
+            wd = rt * wd + a * s.qdd[i] + w_in.cross(&a) * s.qd[i];
+            s.w[i] = w;
+            s.wd[i] = wd;
+            s.acc[i] = acc;
+        }
+    }
+
+    /// The inward pass after [`Self::outward`]: joint torques into `s.tau`.
+    fn inward<T: Scalar>(&self, s: &mut Pass<T>) {
+        let n = self.dof();
+        for i in (0..n).rev() {
+            let l = &self.links[i];
+            let (m, c, inertia) = (T::from(l.mass), lift::<T>(&l.com), lift_m::<T>(&l.inertia));
+            let (w, wd) = (s.w[i], s.wd[i]);
+            let force = (s.acc[i] + wd.cross(&c) + w.cross(&w.cross(&c))) * m;
+            let mut f = force;
+            let mut moment = inertia * wd + w.cross(&(inertia * w)) + c.cross(&force);
+            if i + 1 < n {
+                let r = s.rot[i + 1];
+                let f_child = r * s.f[i + 1];
+                f += f_child;
+                moment += r * s.n[i + 1]
+                    + lift::<T>(&self.joints[i + 1].origin_translation).cross(&f_child);
+            }
+            s.f[i] = f;
+            s.n[i] = moment;
+            s.tau[i] = lift::<T>(&self.joints[i].axis).dot(&moment);
+        }
+    }
+
+    /// $-g_w = (0, 0, g)$ or zero.
+    fn base_acc<T: Scalar>(&self, gravity: bool) -> Vector3<T> {
+        Vector3::new(
+            T::zero(),
+            T::zero(),
+            T::from(if gravity { self.gravity } else { 0.0 }),
+        )
+    }
+
+    /// Column `j` of $M$ into `s.tau`, after [`Self::rotations`].
+    fn mass_column<T: Scalar>(&self, s: &mut Pass<T>, j: usize) {
+        s.qd.fill(T::zero());
+        s.qdd.fill(T::zero());
+        s.qdd[j] = T::one();
+        self.outward(s, Vector3::zeros());
+        self.inward(s);
+    }
+
+    /// Acceleration minus gravity (if `acc0` held it) of the point `r` of the tool frame,
+    /// in link-$N$ axes, after [`Self::outward`].
+    fn point_acc<T: Scalar>(&self, s: &Pass<T>, r: &Vector3<f64>) -> Vector3<T> {
+        let n = self.dof() - 1;
+        let x = lift::<T>(&(self.tool_translation + self.tool_rotation * r));
+        let (w, wd) = (s.w[n], s.wd[n]);
+        s.acc[n] + wd.cross(&x) + w.cross(&w.cross(&x))
+    }
+
+    /// World poses of the link frames into `d.rot_w`, `d.pos_w`.
+    fn world_poses(&self, d: &mut ChainData, q: &[f64]) {
+        let (mut r, mut p) = (Matrix3::identity(), Vector3::zeros());
+        for (i, j) in self.joints.iter().enumerate() {
+            p += r * j.origin_translation;
+            r = r * j.origin_rotation * axis_rotation(&j.axis, q[i]);
+            d.rot_w[i] = r;
+            d.pos_w[i] = p;
+        }
+    }
+
+    fn check_sizes(&self, q: &[f64], qd: &[f64], qdd: &[f64]) {
+        let n = self.dof();
+        debug_assert_eq!(
+            q.len(),
+            n,
+            "q has length {}, the chain has {n} joints",
+            q.len()
+        );
+        debug_assert!(qd.is_empty() || qd.len() == n, "q̇ has length {}", qd.len());
+        debug_assert!(
+            qdd.is_empty() || qdd.len() == n,
+            "q̈ has length {}",
+            qdd.len()
+        );
+    }
+
+    /// Load real values into the dual pass, all derivative parts zero.
+    fn load_dual(s: &mut Pass<Dual64>, q: &[f64], qd: &[f64], qdd: &[f64]) {
+        for i in 0..q.len() {
+            s.q[i] = Dual64::from_re(q[i]);
+            s.qd[i] = Dual64::from_re(qd[i]);
+            s.qdd[i] = Dual64::from_re(qdd[i]);
+        }
+    }
+
+    // ---------------------------------------------------------------- public evaluations
+
+    /// Mass matrix $M(q)$ into `m` (N × N, symmetric positive definite), by N RNEA passes
+    /// ($\dot q = 0$, $\ddot q = e_j$, no gravity).
     pub fn mass_matrix(&self, d: &mut ChainData, q: &[f64], m: &mut DMatrix<f64>) {
-        todo!()
+        self.check_sizes(q, &[], &[]);
+        let s = &mut d.re;
+        s.q.copy_from_slice(q);
+        self.rotations(s);
+        for j in 0..self.dof() {
+            self.mass_column(s, j);
+            for i in 0..self.dof() {
+                m[(i, j)] = s.tau[i];
+            }
+        }
+        // symmetric by construction up to rounding; make it exact
+        for j in 0..self.dof() {
+            for i in 0..j {
+                let v = 0.5 * (m[(i, j)] + m[(j, i)]);
+                m[(i, j)] = v;
+                m[(j, i)] = v;
+            }
+        }
     }
+
+    /// Inverse dynamics $\tau = M(q)\ddot q + C(q,\dot q)\dot q + G(q)$ into `tau`
+    /// (length N), by the RNEA.
     pub fn inverse_dynamics(
         &self,
         d: &mut ChainData,
@@ -33,14 +515,73 @@ impl SerialChain {
         qdd: &[f64],
         tau: &mut [f64],
     ) {
-        todo!()
+        self.check_sizes(q, qd, qdd);
+        let s = &mut d.re;
+        s.q.copy_from_slice(q);
+        s.qd.copy_from_slice(qd);
+        s.qdd.copy_from_slice(qdd);
+        self.rotations(s);
+        self.outward(s, self.base_acc(true));
+        self.inward(s);
+        tau.copy_from_slice(&s.tau);
     }
+
+    /// Gravity torque $G(q) = \partial V/\partial q$ into `g` (length N): the RNEA at rest.
     pub fn gravity_torque(&self, d: &mut ChainData, q: &[f64], g: &mut [f64]) {
-        todo!()
+        self.check_sizes(q, &[], &[]);
+        let s = &mut d.re;
+        s.q.copy_from_slice(q);
+        s.qd.fill(0.0);
+        s.qdd.fill(0.0);
+        self.rotations(s);
+        self.outward(s, self.base_acc(true));
+        self.inward(s);
+        g.copy_from_slice(&s.tau);
     }
+
+    /// Coriolis matrix $C(q,\dot q)$ of the Christoffel symbols into `c` (N × N), so that
+    /// $\dot M - 2C$ is skew-symmetric and $C\dot q$ is the velocity term of the inverse
+    /// dynamics: $C = \tfrac12(\dot M + Y - Y^\top)$ with $Y = \partial(M\dot q)/\partial q$,
+    /// from N + 1 dual-number passes.
     pub fn coriolis_matrix(&self, d: &mut ChainData, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
-        todo!()
+        self.check_sizes(q, qd, &[]);
+        let n = self.dof();
+        let s = &mut d.du;
+        // Ṁ: the mass matrix along q(t) = q + t q̇
+        for i in 0..n {
+            s.q[i] = Dual64::new(q[i], qd[i]);
+        }
+        self.rotations(s);
+        for j in 0..n {
+            self.mass_column(s, j);
+            for i in 0..n {
+                c[(i, j)] = 0.5 * s.tau[i].eps;
+            }
+        }
+        // Y: ∂/∂q_j of M(q) q̇ = RNEA(q, 0, q̇) without gravity
+        for j in 0..n {
+            for i in 0..n {
+                s.q[i] = Dual64::new(q[i], if i == j { 1.0 } else { 0.0 });
+                s.qd[i] = Dual64::from_re(0.0);
+                s.qdd[i] = Dual64::from_re(qd[i]);
+            }
+            self.rotations(s);
+            self.outward(s, Vector3::zeros());
+            self.inward(s);
+            for i in 0..n {
+                d.y[(i, j)] = s.tau[i].eps;
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                c[(i, j)] += 0.5 * (d.y[(i, j)] - d.y[(j, i)]);
+            }
+        }
     }
+
+    /// Exact partial derivatives of the inverse dynamics at $(q,\dot q,\ddot q)$ into `dq`
+    /// ($\partial\tau/\partial q$) and `dqd` ($\partial\tau/\partial\dot q$), N × N each,
+    /// from 2N dual-number RNEA passes.
     pub fn inverse_dynamics_derivatives(
         &self,
         d: &mut ChainData,
@@ -50,14 +591,58 @@ impl SerialChain {
         dq: &mut DMatrix<f64>,
         dqd: &mut DMatrix<f64>,
     ) {
-        todo!()
+        self.check_sizes(q, qd, qdd);
+        let n = self.dof();
+        let s = &mut d.du;
+        Self::load_dual(s, q, qd, qdd);
+        for j in 0..n {
+            s.q[j].eps = 1.0;
+            self.rotations(s);
+            s.q[j].eps = 0.0;
+            self.outward(s, self.base_acc(true));
+            self.inward(s);
+            for i in 0..n {
+                dq[(i, j)] = s.tau[i].eps;
+            }
+        }
+        self.rotations(s);
+        for j in 0..n {
+            s.qd[j].eps = 1.0;
+            self.outward(s, self.base_acc(true));
+            s.qd[j].eps = 0.0;
+            self.inward(s);
+            for i in 0..n {
+                dqd[(i, j)] = s.tau[i].eps;
+            }
+        }
     }
+
+    /// Potential energy of gravity $V(q) = \sum_i m_i\,g\,z_{c,i}(q)$ (J), $z_{c,i}$ the world
+    /// height of link $i$'s centre of mass; $G = \partial V/\partial q$.
     pub fn potential_energy(&self, d: &mut ChainData, q: &[f64]) -> f64 {
-        todo!()
+        self.check_sizes(q, &[], &[]);
+        self.world_poses(d, q);
+        let mut v = 0.0;
+        for (i, l) in self.links.iter().enumerate() {
+            let com = d.pos_w[i] + d.rot_w[i] * l.com;
+            v += l.mass * self.gravity * com.z;
+        }
+        v
     }
+
+    /// World pose of the tool frame: $R_{wt} = R_{wN}R_{Nt}$ and
+    /// $p = p_{wN} + R_{wN}p_{Nt}$.
     pub fn tool_pose(&self, d: &mut ChainData, q: &[f64]) -> (Matrix3<f64>, Vector3<f64>) {
-        todo!()
+        self.check_sizes(q, &[], &[]);
+        self.world_poses(d, q);
+        let n = self.dof() - 1;
+        let (r, p) = (d.rot_w[n], d.pos_w[n]);
+        (r * self.tool_rotation, p + r * self.tool_translation)
     }
+
+    /// Linear Jacobian $J_r$ (3 × N, world frame) of the point fixed at `r` in the tool
+    /// frame: column $i$ is $z_i \times (p_r - o_i)$ with $z_i$, $o_i$ the world axis and
+    /// origin of joint $i$.
     pub fn point_jacobian(
         &self,
         d: &mut ChainData,
@@ -65,8 +650,18 @@ impl SerialChain {
         r: &Vector3<f64>,
         j: &mut Matrix3xX<f64>,
     ) {
-        todo!()
+        self.check_sizes(q, &[], &[]);
+        self.world_poses(d, q);
+        let n = self.dof() - 1;
+        let point = d.pos_w[n] + d.rot_w[n] * (self.tool_translation + self.tool_rotation * r);
+        for (i, joint) in self.joints.iter().enumerate() {
+            let z = d.rot_w[i] * joint.axis;
+            j.set_column(i, &z.cross(&(point - d.pos_w[i])));
+        }
     }
+
+    /// $\dot J_r(q,\dot q)\,\dot q$ of the point `r` (tool frame), world frame: the point's
+    /// acceleration at $\ddot q = 0$ without gravity.
     pub fn point_acceleration_bias(
         &self,
         d: &mut ChainData,
@@ -74,8 +669,25 @@ impl SerialChain {
         qd: &[f64],
         r: &Vector3<f64>,
     ) -> Vector3<f64> {
-        todo!()
+        self.check_sizes(q, qd, &[]);
+        let s = &mut d.re;
+        s.q.copy_from_slice(q);
+        s.qd.copy_from_slice(qd);
+        s.qdd.fill(0.0);
+        self.rotations(s);
+        self.outward(s, Vector3::zeros());
+        let a = self.point_acc(s, r);
+        self.world_poses(d, q);
+        d.rot_w[self.dof() - 1] * a
     }
+
+    /// Specific force at the point `r` of the tool frame, in tool-frame axes (the paper's
+    /// (3.7) before the sensor's own rotation):
+    /// $f_t = R_{wt}^\top(J_r\ddot q + \dot J_r\dot q - g_w)$, $g_w = (0,0,-g)$; it is the
+    /// outward pass with base acceleration $-g_w$, evaluated at the point.
+    ///
+    /// With `derivs`, also $\partial f_t/\partial q$ and $\partial f_t/\partial\dot q$
+    /// (exact, 2N dual passes) and $\partial f_t/\partial\ddot q = R_{wt}^\top J_r$, 3 × N each.
     pub fn specific_force(
         &self,
         d: &mut ChainData,
@@ -86,6 +698,48 @@ impl SerialChain {
         f: &mut Vector3<f64>,
         derivs: Option<SpecificForceDerivatives<'_>>,
     ) {
-        todo!()
+        self.check_sizes(q, qd, qdd);
+        let rt_tool = self.tool_rotation.transpose();
+        {
+            let s = &mut d.re;
+            s.q.copy_from_slice(q);
+            s.qd.copy_from_slice(qd);
+            s.qdd.copy_from_slice(qdd);
+            self.rotations(s);
+            self.outward(s, self.base_acc(true));
+            *f = rt_tool * self.point_acc(s, r);
+        }
+        let Some(derivs) = derivs else { return };
+        let n = self.dof();
+        let s = &mut d.du;
+        Self::load_dual(s, q, qd, qdd);
+        let rt_tool_d = lift_m::<Dual64>(&rt_tool);
+        for j in 0..n {
+            s.q[j].eps = 1.0;
+            self.rotations(s);
+            s.q[j].eps = 0.0;
+            self.outward(s, self.base_acc(true));
+            let df = rt_tool_d * self.point_acc(s, r);
+            derivs.dq.set_column(j, &df.map(|v| v.eps));
+        }
+        self.rotations(s);
+        for j in 0..n {
+            s.qd[j].eps = 1.0;
+            self.outward(s, self.base_acc(true));
+            s.qd[j].eps = 0.0;
+            let df = rt_tool_d * self.point_acc(s, r);
+            derivs.dqd.set_column(j, &df.map(|v| v.eps));
+        }
+        self.world_poses(d, q);
+        let last = n - 1;
+        let point =
+            d.pos_w[last] + d.rot_w[last] * (self.tool_translation + self.tool_rotation * r);
+        let r_tw = (d.rot_w[last] * self.tool_rotation).transpose();
+        for (j, joint) in self.joints.iter().enumerate() {
+            let z = d.rot_w[j] * joint.axis;
+            derivs
+                .dqdd
+                .set_column(j, &(r_tw * z.cross(&(point - d.pos_w[j]))));
+        }
     }
 }

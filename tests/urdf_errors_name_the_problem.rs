@@ -1,0 +1,373 @@
+//! A bad robot description gives an error that names the offending joint, link, field
+//! or file.
+
+use flexrobot::arm::{ChainJoint, ChainLink};
+use flexrobot::urdf::{
+    chain_from_urdf_str, robot_from_urdf_files, robot_from_urdf_str, TWO_AXIS_FLEX, TWO_AXIS_URDF,
+};
+use flexrobot::{Error, SerialChain};
+use nalgebra::{Matrix3, Vector3};
+use std::path::PathBuf;
+
+/// `text` with `from` replaced by `to`; `from` must occur.
+fn edit(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "the test edit expects {from:?}");
+    text.replacen(from, to, 1)
+}
+
+/// A `Description` error whose reason contains every one of `needles`; returns it.
+fn expect_description(r: flexrobot::Result<impl std::fmt::Debug>, needles: &[&str]) -> String {
+    match r {
+        Err(e @ Error::Description { .. }) => {
+            let msg = e.to_string();
+            for n in needles {
+                assert!(msg.contains(n), "{msg:?} does not mention {n:?}");
+            }
+            msg
+        }
+        other => panic!("expected a Description error mentioning {needles:?}, got {other:?}"),
+    }
+}
+
+fn expect_message(msg: String, needles: &[&str]) {
+    for n in needles {
+        assert!(msg.contains(n), "{msg:?} does not mention {n:?}");
+    }
+}
+
+const LINK2_INERTIAL: &str = r#"    <inertial>
+      <origin xyz="0.70 0 0" rpy="0 0 0"/>
+      <mass value="80"/>
+      <inertia ixx="1.2" ixy="0" ixz="0" iyy="15.0" iyz="0" izz="15.0"/>
+    </inertial>
+"#;
+
+#[test]
+fn the_shipped_description_loads() {
+    let robot = robot_from_urdf_str(TWO_AXIS_URDF, TWO_AXIS_FLEX).unwrap();
+    assert_eq!(robot.n_joints(), 2);
+}
+
+#[test]
+fn xml_that_does_not_parse_is_a_urdf_error() {
+    let bad = edit(TWO_AXIS_URDF, "</robot>", "");
+    let bad = edit(&bad, "<link name=\"tool\"/>", "<link name=\"tool\">");
+    match robot_from_urdf_str(&bad, TWO_AXIS_FLEX) {
+        Err(e @ Error::Urdf(_)) => expect_message(e.to_string(), &["URDF"]),
+        other => panic!("expected Error::Urdf, got {other:?}"),
+    }
+    assert!(matches!(
+        chain_from_urdf_str("<robot name='x'><link", "tool", 9.81),
+        Err(Error::Urdf(_))
+    ));
+}
+
+#[test]
+fn a_missing_tool_link_is_named() {
+    let flex = edit(
+        TWO_AXIS_FLEX,
+        "tool_link = \"tool\"",
+        "tool_link = \"flange\"",
+    );
+    expect_description(
+        robot_from_urdf_str(TWO_AXIS_URDF, &flex),
+        &["tool link 'flange'", "<urdf string>"],
+    );
+    expect_description(
+        chain_from_urdf_str(TWO_AXIS_URDF, "gripper", 9.81),
+        &["tool link 'gripper'"],
+    );
+}
+
+#[test]
+fn unsupported_joint_types_are_named() {
+    for kind in ["prismatic", "planar", "floating"] {
+        let urdf = edit(
+            TWO_AXIS_URDF,
+            r#"name="joint2" type="revolute""#,
+            &format!(r#"name="joint2" type="{kind}""#),
+        );
+        expect_description(
+            robot_from_urdf_str(&urdf, TWO_AXIS_FLEX),
+            &[&format!(
+                "joint 'joint2' is {kind}; only revolute and continuous joints are supported"
+            )],
+        );
+    }
+    // continuous is fine
+    let urdf = edit(
+        TWO_AXIS_URDF,
+        r#"name="joint2" type="revolute""#,
+        r#"name="joint2" type="continuous""#,
+    );
+    robot_from_urdf_str(&urdf, TWO_AXIS_FLEX).unwrap();
+}
+
+#[test]
+fn a_link_without_inertial_is_named() {
+    let urdf = edit(TWO_AXIS_URDF, LINK2_INERTIAL, "");
+    expect_description(
+        robot_from_urdf_str(&urdf, TWO_AXIS_FLEX),
+        &["link 'link2' has no inertial"],
+    );
+    let urdf = edit(
+        TWO_AXIS_URDF,
+        r#"<mass value="80"/>"#,
+        r#"<mass value="0"/>"#,
+    );
+    expect_description(
+        robot_from_urdf_str(&urdf, TWO_AXIS_FLEX),
+        &["link 'link2' has no inertial"],
+    );
+    // a negative mass is a bad parameter of that link
+    let urdf = edit(
+        TWO_AXIS_URDF,
+        r#"<mass value="80"/>"#,
+        r#"<mass value="-80"/>"#,
+    );
+    match robot_from_urdf_str(&urdf, TWO_AXIS_FLEX) {
+        Err(e @ Error::InvalidParameter { .. }) => expect_message(e.to_string(), &["link 'link2'"]),
+        other => panic!("expected InvalidParameter, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_bad_inertia_is_named() {
+    let urdf = edit(TWO_AXIS_URDF, r#"ixx="1.2""#, r#"ixx="-30""#);
+    match robot_from_urdf_str(&urdf, TWO_AXIS_FLEX) {
+        Err(e @ Error::InvalidParameter { .. }) => expect_message(
+            e.to_string(),
+            &["link 'link2' inertia", "positive semi-definite"],
+        ),
+        other => panic!("expected InvalidParameter, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_zero_axis_is_named() {
+    let urdf = edit(
+        TWO_AXIS_URDF,
+        r#"<axis xyz="0 1 0"/>"#,
+        r#"<axis xyz="0 0 0"/>"#,
+    );
+    expect_description(
+        robot_from_urdf_str(&urdf, TWO_AXIS_FLEX),
+        &["joint 'joint1' has axis"],
+    );
+}
+
+#[test]
+fn a_chain_without_movable_joints_is_rejected() {
+    expect_description(
+        chain_from_urdf_str(TWO_AXIS_URDF, "base_link", 9.81),
+        &["no revolute or continuous joint", "'base_link'"],
+    );
+}
+
+#[test]
+fn a_joint_missing_from_the_flexibility_file_is_named() {
+    let start = TWO_AXIS_FLEX.find("[joints.joint2]").unwrap();
+    let flex = &TWO_AXIS_FLEX[..start];
+    let msg = expect_description(
+        robot_from_urdf_str(TWO_AXIS_URDF, flex),
+        &["joint 'joint2' has no entry in the flexibility file"],
+    );
+    expect_message(msg, &["<flexibility string>"]);
+}
+
+#[test]
+fn a_flexibility_entry_for_a_joint_not_in_the_chain_is_named() {
+    let extra = format!(
+        "{TWO_AXIS_FLEX}\n{}",
+        &TWO_AXIS_FLEX[TWO_AXIS_FLEX.find("[joints.joint2]").unwrap()..]
+            .replace("joint2", "joint3")
+    );
+    expect_description(
+        robot_from_urdf_str(TWO_AXIS_URDF, &extra),
+        &["joint 'joint3'"],
+    );
+    // a fixed joint of the URDF is not a chain joint either
+    let fixed = format!(
+        "{TWO_AXIS_FLEX}\n{}",
+        &TWO_AXIS_FLEX[TWO_AXIS_FLEX.find("[joints.joint2]").unwrap()..]
+            .replace("joint2", "tool_joint")
+    );
+    expect_description(
+        robot_from_urdf_str(TWO_AXIS_URDF, &fixed),
+        &["joint 'tool_joint'"],
+    );
+}
+
+#[test]
+fn toml_that_does_not_parse_is_a_toml_error() {
+    let bad = edit(TWO_AXIS_FLEX, "k1 = 7.0e5", "k1 = = 7.0e5");
+    assert!(matches!(
+        robot_from_urdf_str(TWO_AXIS_URDF, &bad),
+        Err(Error::Toml(_))
+    ));
+    // a required field missing
+    let bad = edit(TWO_AXIS_FLEX, "encoder_noise_std = 1e-6", "");
+    match robot_from_urdf_str(TWO_AXIS_URDF, &bad) {
+        Err(e @ Error::Toml(_)) => expect_message(e.to_string(), &["encoder_noise_std"]),
+        other => panic!("expected Error::Toml, got {other:?}"),
+    }
+}
+
+#[test]
+fn unknown_fields_are_named() {
+    for (from, to, field) in [
+        ("k1 = 3.5e5", "k1 = 3.5e5\nk2 = 1.0", "k2"),
+        ("noise_std = 0.05", "noise_std = 0.05\nscale = 1.0", "scale"),
+        (
+            "gravity = 9.81",
+            "gravity = 9.81\ngravity_dir = 1.0",
+            "gravity_dir",
+        ),
+    ] {
+        let bad = edit(TWO_AXIS_FLEX, from, to);
+        match robot_from_urdf_str(TWO_AXIS_URDF, &bad) {
+            Err(e @ Error::Toml(_)) => expect_message(e.to_string(), &["unknown field", field]),
+            other => panic!("expected Error::Toml for {field}, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn bad_axis_names_are_named() {
+    let bad = edit(
+        TWO_AXIS_FLEX,
+        r#"task_axes = ["x", "z"]"#,
+        r#"task_axes = ["x", "w"]"#,
+    );
+    expect_description(
+        robot_from_urdf_str(TWO_AXIS_URDF, &bad),
+        &["task_axes", "'w'"],
+    );
+    let bad = edit(
+        TWO_AXIS_FLEX,
+        r#"axes = ["x", "z"] "#,
+        r#"axes = ["x", "up"] "#,
+    );
+    expect_description(
+        robot_from_urdf_str(TWO_AXIS_URDF, &bad),
+        &["accelerometer.axes", "'up'"],
+    );
+}
+
+#[test]
+fn out_of_range_flexibility_values_name_the_joint() {
+    let bad = edit(TWO_AXIS_FLEX, "k1 = 3.5e5", "k1 = -3.5e5");
+    match robot_from_urdf_str(TWO_AXIS_URDF, &bad) {
+        Err(e @ Error::InvalidParameter { .. }) => {
+            expect_message(e.to_string(), &["joint 'joint2' k1"])
+        }
+        other => panic!("expected InvalidParameter, got {other:?}"),
+    }
+}
+
+fn robots_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("crates/flexrobot/robots")
+}
+
+#[test]
+fn files_load_and_file_errors_name_the_path() {
+    let dir = robots_dir();
+    let robot =
+        robot_from_urdf_files(dir.join("two_axis.urdf"), dir.join("two_axis.flex.toml")).unwrap();
+    assert_eq!(
+        robot,
+        robot_from_urdf_str(TWO_AXIS_URDF, TWO_AXIS_FLEX).unwrap()
+    );
+
+    let missing = dir.join("no_such_robot.urdf");
+    match robot_from_urdf_files(&missing, dir.join("two_axis.flex.toml")) {
+        Err(e @ Error::Io { .. }) => expect_message(e.to_string(), &["no_such_robot.urdf"]),
+        other => panic!("expected Error::Io, got {other:?}"),
+    }
+
+    // a description error from a file names that file
+    let tmp = std::env::temp_dir().join(format!("flexrobot-urdf-errors-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let flex = tmp.join("partial.flex.toml");
+    let start = TWO_AXIS_FLEX.find("[joints.joint2]").unwrap();
+    std::fs::write(&flex, &TWO_AXIS_FLEX[..start]).unwrap();
+    let r = robot_from_urdf_files(dir.join("two_axis.urdf"), &flex);
+    std::fs::remove_dir_all(&tmp).unwrap();
+    expect_description(r, &["partial.flex.toml", "joint 'joint2' has no entry"]);
+}
+
+fn link(name: &str, mass: f64) -> ChainLink {
+    ChainLink {
+        name: name.into(),
+        mass,
+        com: Vector3::new(0.1, 0.0, 0.0),
+        inertia: Matrix3::identity(),
+    }
+}
+
+fn joint(name: &str, axis: Vector3<f64>) -> ChainJoint {
+    ChainJoint {
+        name: name.into(),
+        origin_rotation: Matrix3::identity(),
+        origin_translation: Vector3::zeros(),
+        axis,
+    }
+}
+
+fn build(joints: Vec<ChainJoint>, links: Vec<ChainLink>) -> flexrobot::Result<SerialChain> {
+    SerialChain::new(joints, links, Matrix3::identity(), Vector3::zeros(), 9.81)
+}
+
+#[test]
+fn serial_chain_parameters_name_the_joint_or_link() {
+    let ok = || {
+        (
+            vec![joint("a", Vector3::z()), joint("b", Vector3::y())],
+            vec![link("la", 1.0), link("lb", 2.0)],
+        )
+    };
+    let (j, l) = ok();
+    build(j, l).unwrap();
+
+    let (j, mut l) = ok();
+    l[1].mass = 0.0;
+    expect_message(build(j, l).unwrap_err().to_string(), &["link 'lb' mass"]);
+
+    let (mut j, l) = ok();
+    j[0].axis = Vector3::new(0.0, 0.0, 2.0);
+    expect_message(build(j, l).unwrap_err().to_string(), &["joint 'a' axis"]);
+
+    let (mut j, l) = ok();
+    j[1].origin_rotation = Matrix3::identity() * 2.0;
+    expect_message(
+        build(j, l).unwrap_err().to_string(),
+        &["joint 'b' origin rotation"],
+    );
+
+    let (j, mut l) = ok();
+    l[0].inertia[(0, 1)] = 0.5;
+    expect_message(
+        build(j, l).unwrap_err().to_string(),
+        &["link 'la' inertia", "symmetric"],
+    );
+
+    let (j, mut l) = ok();
+    l[0].com.x = f64::NAN;
+    expect_message(
+        build(j, l).unwrap_err().to_string(),
+        &["link 'la' centre of mass"],
+    );
+
+    let (j, mut l) = ok();
+    l.pop();
+    expect_description(build(j, l), &["2 joints and 1 links"]);
+    expect_description(build(vec![], vec![]), &["0 joints"]);
+
+    let (j, l) = ok();
+    let chain = build(j, l).unwrap();
+    assert!(chain.scale_link_mass(2, 1.05).is_err());
+    assert!(chain.scale_link_mass(0, -1.0).is_err());
+    let heavier = chain.scale_link_mass(1, 1.05).unwrap();
+    assert_eq!(heavier.links()[1].mass, 2.0 * 1.05);
+    assert_eq!(heavier.links()[1].inertia, Matrix3::identity() * 1.05);
+}
