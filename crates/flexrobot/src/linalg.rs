@@ -17,7 +17,7 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
         for k in 0..j {
             d -= a[(j, k)] * a[(j, k)];
         }
-        if !(d > 0.0) || !d.is_finite() {
+        if !(d.is_finite() && d > 0.0) {
             return Err(j);
         }
         let d = d.sqrt();
@@ -151,6 +151,53 @@ mod gemm_tests {
             gemm(&mut c, alpha, &a, &b, beta);
             let expect = alpha * &a * &b + beta * &c0;
             assert!((c - expect).amax() < 1e-13);
+        }
+    }
+}
+
+/// $C \leftarrow \alpha A B^\top + \beta C$ without allocating.
+pub fn gemm_nt(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
+    let (m, k, n) = (a.nrows(), a.ncols(), b.nrows());
+    assert!(b.ncols() == k && c.nrows() == m && c.ncols() == n, "gemm_nt: shapes do not agree");
+    for j in 0..n {
+        for i in 0..m {
+            let mut s = 0.0;
+            for p in 0..k {
+                s += a[(i, p)] * b[(j, p)];
+            }
+            c[(i, j)] = alpha * s + if beta == 0.0 { 0.0 } else { beta * c[(i, j)] };
+        }
+    }
+}
+
+/// Solve $x S = b$ for row `row` of `b` in place, with $S = LL^\top$ symmetric (so the
+/// row solves like a column): used for gains $K = P H^\top S^{-1}$.
+pub fn cholesky_solve_row(l: &DMatrix<f64>, b: &mut DMatrix<f64>, row: usize) {
+    let n = l.nrows();
+    for i in 0..n {
+        let mut s = b[(row, i)];
+        for k in 0..i {
+            s -= l[(i, k)] * b[(row, k)];
+        }
+        b[(row, i)] = s / l[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[(row, i)];
+        for k in (i + 1)..n {
+            s -= l[(k, i)] * b[(row, k)];
+        }
+        b[(row, i)] = s / l[(i, i)];
+    }
+}
+
+/// $A \leftarrow \tfrac12(A + A^\top)$.
+pub fn symmetrize(a: &mut DMatrix<f64>) {
+    let n = a.nrows();
+    for c in 0..n {
+        for r in (c + 1)..n {
+            let m = 0.5 * (a[(r, c)] + a[(c, r)]);
+            a[(r, c)] = m;
+            a[(c, r)] = m;
         }
     }
 }

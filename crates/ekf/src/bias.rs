@@ -1,0 +1,232 @@
+//! Bias states: the state augmented with sensor biases that follow a random walk, so a
+//! constant offset (sim3's accelerometer bias) is estimated online.
+//!
+//! Augmented state $(x, b)$, $b \in \mathbb R^{n_b}$: $b_{k+1} = b_k + w_b$,
+//! $z = h(x,u) + E b$ where $E$ puts bias $i$ on measurement row `rows[i]`. The
+//! augmented noise input is $(w, w_b)$, so $B_{aug} = \mathrm{blockdiag}(B, I)$ and a
+//! random-walk variance per bias enters through the same $Q_v$ mechanism.
+
+use crate::error::{Error, Result};
+use crate::model::{MeasurementModel, OutputModel, SystemModel};
+use nalgebra::DMatrix;
+
+/// A system augmented with `nb` random-walk bias states.
+#[derive(Clone, Debug)]
+pub struct BiasSystem<S> {
+    /// The underlying system.
+    pub inner: S,
+    nb: usize,
+}
+
+/// A measurement with biases added to some rows.
+#[derive(Clone, Debug)]
+pub struct BiasMeasurement<M> {
+    /// The underlying measurement.
+    pub inner: M,
+    rows: Vec<usize>,
+}
+
+/// An output of the underlying state (biases ignored).
+#[derive(Clone, Debug)]
+pub struct BiasOutput<O> {
+    /// The underlying output.
+    pub inner: O,
+    nx: usize,
+}
+
+/// Workspace of the bias wrappers.
+#[derive(Clone, Debug)]
+pub struct BiasData<D> {
+    inner: D,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    h: DMatrix<f64>,
+    w: Vec<f64>,
+}
+
+impl<S: SystemModel> BiasSystem<S> {
+    /// Augment `inner` with `nb` bias states.
+    pub fn new(inner: S, nb: usize) -> Self {
+        Self { inner, nb }
+    }
+}
+
+impl<M: MeasurementModel> BiasMeasurement<M> {
+    /// Bias `i` adds to measurement row `rows[i]`.
+    pub fn new(inner: M, rows: Vec<usize>) -> Result<Self> {
+        if let Some(&r) = rows.iter().find(|&&r| r >= inner.nz()) {
+            return Err(Error::InvalidSetting {
+                name: "bias rows",
+                reason: format!("row {r} is past the measurement's {} rows", inner.nz()),
+            });
+        }
+        Ok(Self { inner, rows })
+    }
+}
+
+impl<O: OutputModel> BiasOutput<O> {
+    /// `nx` is the state length of the underlying system.
+    pub fn new(inner: O, nx: usize) -> Self {
+        Self { inner, nx }
+    }
+}
+
+impl<S: SystemModel> SystemModel for BiasSystem<S> {
+    type Data = BiasData<S::Data>;
+    fn new_data(&self) -> Self::Data {
+        let (n, nw) = (self.inner.nx(), self.inner.nw());
+        BiasData {
+            inner: self.inner.new_data(),
+            a: DMatrix::zeros(n, n),
+            b: DMatrix::zeros(n, nw),
+            h: DMatrix::zeros(0, 0),
+            w: vec![0.0; nw],
+        }
+    }
+    fn nx(&self) -> usize {
+        self.inner.nx() + self.nb
+    }
+    fn nu(&self) -> usize {
+        self.inner.nu()
+    }
+    fn nw(&self) -> usize {
+        self.inner.nw() + self.nb
+    }
+    fn transition(
+        &self,
+        d: &mut Self::Data,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        x_next: &mut [f64],
+    ) -> Result<()> {
+        let (n, nw) = (self.inner.nx(), self.inner.nw());
+        match w {
+            Some(w) => {
+                d.w.copy_from_slice(&w[..nw]);
+                self.inner
+                    .transition(&mut d.inner, &x[..n], u, Some(&d.w), &mut x_next[..n])?;
+                for i in 0..self.nb {
+                    x_next[n + i] = x[n + i] + w[nw + i];
+                }
+            }
+            None => {
+                self.inner
+                    .transition(&mut d.inner, &x[..n], u, None, &mut x_next[..n])?;
+                x_next[n..].copy_from_slice(&x[n..]);
+            }
+        }
+        Ok(())
+    }
+    fn transition_jacobians(
+        &self,
+        d: &mut Self::Data,
+        x: &[f64],
+        u: &[f64],
+        x_next: &mut [f64],
+        a: &mut DMatrix<f64>,
+        b: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        let (n, nw) = (self.inner.nx(), self.inner.nw());
+        let want_b = b.is_some();
+        self.inner.transition_jacobians(
+            &mut d.inner,
+            &x[..n],
+            u,
+            &mut x_next[..n],
+            &mut d.a,
+            if want_b { Some(&mut d.b) } else { None },
+        )?;
+        x_next[n..].copy_from_slice(&x[n..]);
+        a.fill(0.0);
+        a.view_mut((0, 0), (n, n)).copy_from(&d.a);
+        for i in 0..self.nb {
+            a[(n + i, n + i)] = 1.0;
+        }
+        if let Some(b) = b {
+            b.fill(0.0);
+            b.view_mut((0, 0), (n, nw)).copy_from(&d.b);
+            for i in 0..self.nb {
+                b[(n + i, nw + i)] = 1.0;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl<M: MeasurementModel> MeasurementModel for BiasMeasurement<M> {
+    type Data = BiasData<M::Data>;
+    fn new_data(&self) -> Self::Data {
+        BiasData {
+            inner: self.inner.new_data(),
+            a: DMatrix::zeros(0, 0),
+            b: DMatrix::zeros(0, 0),
+            h: DMatrix::zeros(self.inner.nz(), self.inner.nx()),
+            w: Vec::new(),
+        }
+    }
+    fn nx(&self) -> usize {
+        self.inner.nx() + self.rows.len()
+    }
+    fn nz(&self) -> usize {
+        self.inner.nz()
+    }
+    fn measure(&self, d: &mut Self::Data, x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()> {
+        let n = self.inner.nx();
+        self.inner.measure(&mut d.inner, &x[..n], u, z)?;
+        for (i, &r) in self.rows.iter().enumerate() {
+            z[r] += x[n + i];
+        }
+        Ok(())
+    }
+    fn measure_jacobian(
+        &self,
+        d: &mut Self::Data,
+        x: &[f64],
+        u: &[f64],
+        z: &mut [f64],
+        h: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let (n, nz) = (self.inner.nx(), self.inner.nz());
+        self.inner
+            .measure_jacobian(&mut d.inner, &x[..n], u, z, &mut d.h)?;
+        h.fill(0.0);
+        h.view_mut((0, 0), (nz, n)).copy_from(&d.h);
+        for (i, &r) in self.rows.iter().enumerate() {
+            z[r] += x[n + i];
+            h[(r, n + i)] = 1.0;
+        }
+        Ok(())
+    }
+}
+
+impl<O: OutputModel> OutputModel for BiasOutput<O> {
+    type Data = (O::Data, DMatrix<f64>);
+    fn new_data(&self) -> Self::Data {
+        (
+            self.inner.new_data(),
+            DMatrix::zeros(self.inner.ny(), self.nx),
+        )
+    }
+    fn ny(&self) -> usize {
+        self.inner.ny()
+    }
+    fn output(
+        &self,
+        d: &mut Self::Data,
+        x: &[f64],
+        y: &mut [f64],
+        jac: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        let n = self.nx;
+        match jac {
+            None => self.inner.output(&mut d.0, &x[..n], y, None),
+            Some(j) => {
+                self.inner.output(&mut d.0, &x[..n], y, Some(&mut d.1))?;
+                j.fill(0.0);
+                j.view_mut((0, 0), (self.inner.ny(), n)).copy_from(&d.1);
+                Ok(())
+            }
+        }
+    }
+}

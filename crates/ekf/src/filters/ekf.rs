@@ -1,0 +1,185 @@
+//! The extended Kalman filter of the paper's (3.3)–(3.5).
+//!
+//! Measurement update (3.4): $K_k = P_{k|k-1}H_k^\top(H_kP_{k|k-1}H_k^\top + R)^{-1}$,
+//! $\hat x_{k|k} = \hat x_{k|k-1} + K_k(z_k - h(\hat x_{k|k-1}, u_k))$,
+//! $P_{k|k} = P_{k|k-1} - K_kH_kP_{k|k-1}$ (or the Joseph form).
+//! Time update (3.5): $\hat x_{k+1|k} = F(\hat x_{k|k}, u_k)$,
+//! $P_{k+1|k} = A_kP_{k|k}A_k^\top + Q_k$, with $Q_k$ additive or $B(\hat x)Q_vB(\hat x)^\top$ (4.2).
+
+use super::{check_estimate, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch};
+use crate::error::{check_len, Error, Result};
+use crate::model::{MeasurementModel, SystemModel};
+use flexrobot::linalg::{gemm, gemm_nt, symmetrize};
+use nalgebra::DMatrix;
+
+/// Settings of the [`Ekf`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EkfSettings {
+    /// Use the Joseph form $P = (I-KH)P(I-KH)^\top + KRK^\top$ (default `true`): a few
+    /// more flops, and $P$ stays positive semi-definite under rounding.
+    pub joseph: bool,
+}
+
+impl Default for EkfSettings {
+    fn default() -> Self {
+        Self { joseph: true }
+    }
+}
+
+/// The EKF on a system `S` and a measurement `M` (immutable; state lives in a
+/// [`Gaussian`], scratch in an [`EkfWorkspace`]).
+#[derive(Clone, Debug)]
+pub struct Ekf<S, M> {
+    sys: S,
+    meas: M,
+    noise: ProcessNoise,
+    r: DMatrix<f64>,
+    settings: EkfSettings,
+}
+
+/// Scratch of an [`Ekf`].
+pub struct EkfWorkspace<S: SystemModel, M: MeasurementModel> {
+    sys: S::Data,
+    meas: M::Data,
+    x_next: Vec<f64>,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    bq: DMatrix<f64>,
+    ap: DMatrix<f64>,
+    h: DMatrix<f64>,
+    up: UpdateScratch,
+}
+
+impl<S: SystemModel, M: MeasurementModel> Ekf<S, M> {
+    /// Validate sizes and covariances ($Q$ or $Q_v$ PSD, $R$ positive definite).
+    pub fn new(
+        sys: S,
+        meas: M,
+        noise: ProcessNoise,
+        r: DMatrix<f64>,
+        settings: EkfSettings,
+    ) -> Result<Self> {
+        if meas.nx() != sys.nx() {
+            return Err(Error::DimensionMismatch {
+                what: "measurement model state",
+                expected: format!("length {} (the system's)", sys.nx()),
+                got: format!("length {}", meas.nx()),
+            });
+        }
+        noise.validate(sys.nx(), sys.nw())?;
+        crate::error::check_covariance("R", &r, meas.nz(), true)?;
+        Ok(Self {
+            sys,
+            meas,
+            noise,
+            r,
+            settings,
+        })
+    }
+
+    /// The system model.
+    pub fn system(&self) -> &S {
+        &self.sys
+    }
+    /// The measurement model.
+    pub fn measurement(&self) -> &M {
+        &self.meas
+    }
+    /// The process noise.
+    pub fn process_noise(&self) -> &ProcessNoise {
+        &self.noise
+    }
+    /// $R$.
+    pub fn r(&self) -> &DMatrix<f64> {
+        &self.r
+    }
+}
+
+impl<S: SystemModel, M: MeasurementModel> Estimator for Ekf<S, M> {
+    type Workspace = EkfWorkspace<S, M>;
+
+    fn nx(&self) -> usize {
+        self.sys.nx()
+    }
+    fn nu(&self) -> usize {
+        self.sys.nu()
+    }
+    fn nz(&self) -> usize {
+        self.meas.nz()
+    }
+
+    fn new_workspace(&self) -> Self::Workspace {
+        let (nx, nw, nz) = (self.sys.nx(), self.sys.nw(), self.meas.nz());
+        EkfWorkspace {
+            sys: self.sys.new_data(),
+            meas: self.meas.new_data(),
+            x_next: vec![0.0; nx],
+            a: DMatrix::zeros(nx, nx),
+            b: DMatrix::zeros(nx, nw),
+            bq: DMatrix::zeros(nx, nw),
+            ap: DMatrix::zeros(nx, nx),
+            h: DMatrix::zeros(nz, nx),
+            up: UpdateScratch::new(nx, nz),
+        }
+    }
+
+    fn update(
+        &self,
+        est: &mut Gaussian,
+        ws: &mut Self::Workspace,
+        z: &[f64],
+        u: &[f64],
+    ) -> Result<UpdateInfo> {
+        let (nx, nz) = (self.sys.nx(), self.meas.nz());
+        check_len("x̂", est.x.as_slice(), nx)?;
+        ws.up.mark(z, u, nz, self.sys.nu())?;
+        self.meas.measure_jacobian(
+            &mut ws.meas,
+            est.x.as_slice(),
+            u,
+            &mut ws.up.z_pred,
+            &mut ws.h,
+        )?;
+        // Pxz = P Hᵀ, S0 = H P Hᵀ
+        gemm_nt(&mut ws.up.pxz, 1.0, &est.p, &ws.h, 0.0);
+        gemm(&mut ws.up.s, 1.0, &ws.h, &ws.up.pxz, 0.0);
+        let joseph = self.settings.joseph.then_some(&ws.h);
+        ws.up.apply(est, z, &self.r, joseph)
+    }
+
+    fn predict(&self, est: &mut Gaussian, ws: &mut Self::Workspace, u: &[f64]) -> Result<()> {
+        check_len("u", u, self.sys.nu())?;
+        let want_b = matches!(self.noise, ProcessNoise::Input(_));
+        self.sys.transition_jacobians(
+            &mut ws.sys,
+            est.x.as_slice(),
+            u,
+            &mut ws.x_next,
+            &mut ws.a,
+            if want_b { Some(&mut ws.b) } else { None },
+        )?;
+        est.x.as_mut_slice().copy_from_slice(&ws.x_next);
+        // P ← A P Aᵀ + Q
+        gemm(&mut ws.ap, 1.0, &ws.a, &est.p, 0.0);
+        gemm_nt(&mut est.p, 1.0, &ws.ap, &ws.a, 0.0);
+        match &self.noise {
+            ProcessNoise::Additive(q) => flexrobot::linalg::add_scaled(&mut est.p, 1.0, q),
+            ProcessNoise::Input(qv) => {
+                gemm(&mut ws.bq, 1.0, &ws.b, qv, 0.0);
+                gemm_nt(&mut est.p, 1.0, &ws.bq, &ws.b, 1.0);
+            }
+        }
+        symmetrize(&mut est.p);
+        check_estimate(est)
+    }
+
+    fn innovation<'a>(&self, ws: &'a Self::Workspace) -> &'a [f64] {
+        &ws.up.y
+    }
+    fn innovation_covariance<'a>(&self, ws: &'a Self::Workspace) -> &'a DMatrix<f64> {
+        &ws.up.s
+    }
+    fn transition_jacobian<'a>(&self, ws: &'a Self::Workspace) -> Option<&'a DMatrix<f64>> {
+        Some(&ws.a)
+    }
+}

@@ -1,0 +1,361 @@
+//! The unscented Kalman filter with scaled sigma points (Julier; Van der Merwe's
+//! weights), and its augmented form for noise that enters through the dynamics.
+//!
+//! **Convention** (shared by filterpy, pykalman and dynamax): with $L$ the lower
+//! Cholesky factor of $P$ and $\lambda = \alpha^2(n+\kappa) - n$, the $2n+1$ points are
+//! $\chi_0 = \hat x$, $\chi_i = \hat x + \sqrt{n+\lambda}\,L_{:,i}$,
+//! $\chi_{n+i} = \hat x - \sqrt{n+\lambda}\,L_{:,i}$ ($i = 1..n$), with weights
+//! $W^m_0 = \lambda/(n+\lambda)$, $W^c_0 = W^m_0 + 1 - \alpha^2 + \beta$,
+//! $W^m_i = W^c_i = 1/(2(n+\lambda))$. Defaults $\alpha = 1$, $\beta = 2$, $\kappa = 0$:
+//! $\alpha = 10^{-3}$, common in textbooks, gives $W_0 \approx -10^6$ at these sizes and
+//! loses the covariance to cancellation.
+//!
+//! The UKF never asks for a Jacobian. Process noise is additive ($Q$), or — the
+//! augmented UKF — torques $w$ with covariance $Q_v$ that go through $F(x,u,w)$ itself:
+//! the sigma points then span $(x, w)$ with covariance $\mathrm{blockdiag}(P, Q_v)$.
+
+use super::{check_estimate, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch};
+use crate::error::{check_len, Error, Result};
+use crate::model::{MeasurementModel, SystemModel};
+use flexrobot::linalg::{cholesky_in_place, symmetrize};
+use nalgebra::DMatrix;
+
+/// Scaling of the sigma points.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UkfSettings {
+    /// Spread α (> 0), default 1.
+    pub alpha: f64,
+    /// Prior knowledge β (2 is optimal for Gaussians), default 2.
+    pub beta: f64,
+    /// Secondary scaling κ, default 0.
+    pub kappa: f64,
+}
+
+impl Default for UkfSettings {
+    fn default() -> Self {
+        Self {
+            alpha: 1.0,
+            beta: 2.0,
+            kappa: 0.0,
+        }
+    }
+}
+
+/// Weights of the $2n+1$ scaled sigma points.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SigmaWeights {
+    /// State dimension n.
+    pub n: usize,
+    /// $\sqrt{n+\lambda}$.
+    pub gamma: f64,
+    /// Mean weights $W^m$.
+    pub wm: Vec<f64>,
+    /// Covariance weights $W^c$.
+    pub wc: Vec<f64>,
+}
+
+impl SigmaWeights {
+    /// The weights for dimension `n` (errors if $n + \lambda \le 0$).
+    pub fn new(n: usize, s: &UkfSettings) -> Result<Self> {
+        if !(s.alpha.is_finite() && s.alpha > 0.0 && s.beta.is_finite() && s.kappa.is_finite()) {
+            return Err(Error::InvalidSetting {
+                name: "UKF α, β, κ",
+                reason: format!(
+                    "need finite values and α > 0, got α = {}, β = {}, κ = {}",
+                    s.alpha, s.beta, s.kappa
+                ),
+            });
+        }
+        let nf = n as f64;
+        let lambda = s.alpha * s.alpha * (nf + s.kappa) - nf;
+        if nf + lambda <= 0.0 {
+            return Err(Error::InvalidSetting {
+                name: "UKF κ",
+                reason: format!("n + λ = {} must be > 0", nf + lambda),
+            });
+        }
+        let w = 1.0 / (2.0 * (nf + lambda));
+        let mut wm = vec![w; 2 * n + 1];
+        let mut wc = vec![w; 2 * n + 1];
+        wm[0] = lambda / (nf + lambda);
+        wc[0] = wm[0] + 1.0 - s.alpha * s.alpha + s.beta;
+        Ok(Self {
+            n,
+            gamma: (nf + lambda).sqrt(),
+            wm,
+            wc,
+        })
+    }
+}
+
+/// Sigma points of $\mathcal N(x, P)$ into the columns of `chi` ($n × (2n+1)$), using
+/// `l` ($n × n$) for the Cholesky factor.
+pub fn sigma_points(
+    x: &[f64],
+    p: &DMatrix<f64>,
+    w: &SigmaWeights,
+    l: &mut DMatrix<f64>,
+    chi: &mut DMatrix<f64>,
+) -> Result<()> {
+    let n = w.n;
+    l.copy_from(p);
+    cholesky_in_place(l).map_err(|pivot| Error::NotPositiveDefinite {
+        what: "P (for the sigma points)",
+        kind: "",
+        value: p[(pivot, pivot)],
+    })?;
+    for r in 0..n {
+        chi[(r, 0)] = x[r];
+        for c in 0..n {
+            let d = w.gamma * l[(r, c)];
+            chi[(r, 1 + c)] = x[r] + d;
+            chi[(r, 1 + n + c)] = x[r] - d;
+        }
+    }
+    Ok(())
+}
+
+/// The UKF on a system `S` and a measurement `M`.
+#[derive(Clone, Debug)]
+pub struct Ukf<S, M> {
+    sys: S,
+    meas: M,
+    noise: ProcessNoise,
+    r: DMatrix<f64>,
+    w: SigmaWeights,
+    /// Weights over the augmented $(x, w)$ (input noise only).
+    w_aug: Option<SigmaWeights>,
+}
+
+/// Scratch of a [`Ukf`].
+pub struct UkfWorkspace<S: SystemModel, M: MeasurementModel> {
+    sys: S::Data,
+    meas: M::Data,
+    l: DMatrix<f64>,
+    chi: DMatrix<f64>,
+    y: DMatrix<f64>,
+    zs: DMatrix<f64>,
+    p_aug: DMatrix<f64>,
+    l_aug: DMatrix<f64>,
+    chi_aug: DMatrix<f64>,
+    col: Vec<f64>,
+    out: Vec<f64>,
+    zout: Vec<f64>,
+    mean: Vec<f64>,
+    up: UpdateScratch,
+}
+
+impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
+    /// With [`ProcessNoise::Additive`] the plain UKF; with [`ProcessNoise::Input`] the
+    /// augmented UKF.
+    pub fn new(
+        sys: S,
+        meas: M,
+        noise: ProcessNoise,
+        r: DMatrix<f64>,
+        settings: UkfSettings,
+    ) -> Result<Self> {
+        if meas.nx() != sys.nx() {
+            return Err(Error::DimensionMismatch {
+                what: "measurement model state",
+                expected: format!("length {} (the system's)", sys.nx()),
+                got: format!("length {}", meas.nx()),
+            });
+        }
+        noise.validate(sys.nx(), sys.nw())?;
+        crate::error::check_covariance("R", &r, meas.nz(), true)?;
+        let w = SigmaWeights::new(sys.nx(), &settings)?;
+        let w_aug = match noise {
+            ProcessNoise::Input(_) => Some(SigmaWeights::new(sys.nx() + sys.nw(), &settings)?),
+            ProcessNoise::Additive(_) => None,
+        };
+        Ok(Self {
+            sys,
+            meas,
+            noise,
+            r,
+            w,
+            w_aug,
+        })
+    }
+
+    /// The sigma-point weights over the state.
+    pub fn weights(&self) -> &SigmaWeights {
+        &self.w
+    }
+
+    /// Weighted mean of the columns of `pts` (rows `0..n`) into `mean`.
+    fn weighted_mean(pts: &DMatrix<f64>, wm: &[f64], mean: &mut [f64]) {
+        mean.fill(0.0);
+        for (c, &w) in wm.iter().enumerate() {
+            for (r, m) in mean.iter_mut().enumerate() {
+                *m += w * pts[(r, c)];
+            }
+        }
+    }
+}
+
+impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
+    type Workspace = UkfWorkspace<S, M>;
+
+    fn nx(&self) -> usize {
+        self.sys.nx()
+    }
+    fn nu(&self) -> usize {
+        self.sys.nu()
+    }
+    fn nz(&self) -> usize {
+        self.meas.nz()
+    }
+
+    fn new_workspace(&self) -> Self::Workspace {
+        let (nx, nw, nz) = (self.sys.nx(), self.sys.nw(), self.meas.nz());
+        let na = if self.w_aug.is_some() { nx + nw } else { 0 };
+        let npts = 2 * nx.max(na) + 1;
+        UkfWorkspace {
+            sys: self.sys.new_data(),
+            meas: self.meas.new_data(),
+            l: DMatrix::zeros(nx, nx),
+            chi: DMatrix::zeros(nx, 2 * nx + 1),
+            y: DMatrix::zeros(nx, npts),
+            zs: DMatrix::zeros(nz, 2 * nx + 1),
+            p_aug: DMatrix::zeros(na, na),
+            l_aug: DMatrix::zeros(na, na),
+            chi_aug: DMatrix::zeros(na, 2 * na + 1),
+            col: vec![0.0; nx],
+            out: vec![0.0; nx],
+            zout: vec![0.0; nz],
+            mean: vec![0.0; nx],
+            up: UpdateScratch::new(nx, nz),
+        }
+    }
+
+    fn update(
+        &self,
+        est: &mut Gaussian,
+        ws: &mut Self::Workspace,
+        z: &[f64],
+        u: &[f64],
+    ) -> Result<UpdateInfo> {
+        let (nx, nz) = (self.sys.nx(), self.meas.nz());
+        check_len("x̂", est.x.as_slice(), nx)?;
+        ws.up.mark(z, u, nz, self.sys.nu())?;
+        sigma_points(est.x.as_slice(), &est.p, &self.w, &mut ws.l, &mut ws.chi)?;
+        let npts = 2 * nx + 1;
+        for c in 0..npts {
+            for r in 0..nx {
+                ws.col[r] = ws.chi[(r, c)];
+            }
+            self.meas.measure(&mut ws.meas, &ws.col, u, &mut ws.zout)?;
+            for r in 0..nz {
+                ws.zs[(r, c)] = ws.zout[r];
+            }
+        }
+        Self::weighted_mean(&ws.zs, &self.w.wm, &mut ws.up.z_pred);
+        ws.up.s.fill(0.0);
+        ws.up.pxz.fill(0.0);
+        for c in 0..npts {
+            let wc = self.w.wc[c];
+            for i in 0..nz {
+                let dz_i = ws.zs[(i, c)] - ws.up.z_pred[i];
+                for j in 0..nz {
+                    ws.up.s[(i, j)] += wc * dz_i * (ws.zs[(j, c)] - ws.up.z_pred[j]);
+                }
+                for r in 0..nx {
+                    ws.up.pxz[(r, i)] += wc * (ws.chi[(r, c)] - est.x[r]) * dz_i;
+                }
+            }
+        }
+        ws.up.apply(est, z, &self.r, None)
+    }
+
+    fn predict(&self, est: &mut Gaussian, ws: &mut Self::Workspace, u: &[f64]) -> Result<()> {
+        check_len("u", u, self.sys.nu())?;
+        let nx = self.sys.nx();
+        let (w, npts) = match (&self.noise, &self.w_aug) {
+            (ProcessNoise::Input(qv), Some(wa)) => {
+                // sigma points over (x, w) ~ N((x̂, 0), blockdiag(P, Qv))
+                let nw = self.sys.nw();
+                let na = nx + nw;
+                ws.p_aug.fill(0.0);
+                ws.p_aug.view_mut((0, 0), (nx, nx)).copy_from(&est.p);
+                ws.p_aug.view_mut((nx, nx), (nw, nw)).copy_from(qv);
+                // the augmented mean is (x̂, 0)
+                ws.l_aug.copy_from(&ws.p_aug);
+                cholesky_in_place(&mut ws.l_aug).map_err(|pivot| Error::NotPositiveDefinite {
+                    what: "blockdiag(P, Qv) (for the sigma points)",
+                    kind: "",
+                    value: ws.p_aug[(pivot, pivot)],
+                })?;
+                for r in 0..na {
+                    let m = if r < nx { est.x[r] } else { 0.0 };
+                    ws.chi_aug[(r, 0)] = m;
+                    for c in 0..na {
+                        let d = wa.gamma * ws.l_aug[(r, c)];
+                        ws.chi_aug[(r, 1 + c)] = m + d;
+                        ws.chi_aug[(r, 1 + na + c)] = m - d;
+                    }
+                }
+                let npts = 2 * na + 1;
+                for c in 0..npts {
+                    let na_rows = ws.chi_aug.nrows();
+                    let col = &ws.chi_aug.as_slice()[c * na_rows..(c + 1) * na_rows];
+                    let (xs, wsl) = col.split_at(nx);
+                    self.sys
+                        .transition(&mut ws.sys, xs, u, Some(wsl), &mut ws.out)?;
+                    for r in 0..nx {
+                        ws.y[(r, c)] = ws.out[r];
+                    }
+                }
+                (wa, npts)
+            }
+            _ => {
+                sigma_points(est.x.as_slice(), &est.p, &self.w, &mut ws.l, &mut ws.chi)?;
+                let npts = 2 * nx + 1;
+                for c in 0..npts {
+                    for r in 0..nx {
+                        ws.col[r] = ws.chi[(r, c)];
+                    }
+                    self.sys
+                        .transition(&mut ws.sys, &ws.col, u, None, &mut ws.out)?;
+                    for r in 0..nx {
+                        ws.y[(r, c)] = ws.out[r];
+                    }
+                }
+                (&self.w, npts)
+            }
+        };
+        ws.mean.fill(0.0);
+        for c in 0..npts {
+            for r in 0..nx {
+                ws.mean[r] += w.wm[c] * ws.y[(r, c)];
+            }
+        }
+        est.p.fill(0.0);
+        for c in 0..npts {
+            let wc = w.wc[c];
+            for j in 0..nx {
+                let dj = wc * (ws.y[(j, c)] - ws.mean[j]);
+                for i in 0..nx {
+                    est.p[(i, j)] += (ws.y[(i, c)] - ws.mean[i]) * dj;
+                }
+            }
+        }
+        if let ProcessNoise::Additive(q) = &self.noise {
+            flexrobot::linalg::add_scaled(&mut est.p, 1.0, q);
+        }
+        est.x.as_mut_slice().copy_from_slice(&ws.mean);
+        symmetrize(&mut est.p);
+        check_estimate(est)
+    }
+
+    fn innovation<'a>(&self, ws: &'a Self::Workspace) -> &'a [f64] {
+        &ws.up.y
+    }
+    fn innovation_covariance<'a>(&self, ws: &'a Self::Workspace) -> &'a DMatrix<f64> {
+        &ws.up.s
+    }
+    fn transition_jacobian<'a>(&self, _: &'a Self::Workspace) -> Option<&'a DMatrix<f64>> {
+        None
+    }
+}

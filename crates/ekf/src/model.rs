@@ -1,0 +1,87 @@
+//! The model traits every estimator works with (mherb/kalman, filterpy): a discrete
+//! system and a measurement, kept apart from the filters.
+//!
+//! Vectors are slices, matrices `nalgebra::DMatrix<f64>` (column-major) sized by the
+//! caller; implementations write into them and allocate nothing.
+
+use crate::error::Result;
+use nalgebra::DMatrix;
+
+/// A discrete system $x_{k+1} = F(x_k, u_k, w_k)$, the paper's (3.3a)/(4.2).
+///
+/// `w` are the process-noise inputs of length [`SystemModel::nw`] (0 if the model has
+/// none, e.g. purely additive noise); `w = None` means $w = 0$.
+pub trait SystemModel {
+    /// Workspace of one evaluation thread.
+    type Data;
+    /// A fresh workspace.
+    fn new_data(&self) -> Self::Data;
+    /// State length $n_x$.
+    fn nx(&self) -> usize;
+    /// Input length $n_u$.
+    fn nu(&self) -> usize;
+    /// Noise-input length $n_w$.
+    fn nw(&self) -> usize;
+    /// $x_{k+1} = F(x, u, w)$.
+    fn transition(
+        &self,
+        d: &mut Self::Data,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        x_next: &mut [f64],
+    ) -> Result<()>;
+    /// $F(x,u,0)$, $A = \partial F/\partial x$ ($n_x × n_x$) and, if asked,
+    /// $B = \partial F/\partial w$ ($n_x × n_w$).
+    fn transition_jacobians(
+        &self,
+        d: &mut Self::Data,
+        x: &[f64],
+        u: &[f64],
+        x_next: &mut [f64],
+        a: &mut DMatrix<f64>,
+        b: Option<&mut DMatrix<f64>>,
+    ) -> Result<()>;
+}
+
+/// A measurement $z_k = h(x_k, u_k) + v_k$, the paper's (3.3b).
+pub trait MeasurementModel {
+    /// Workspace of one evaluation thread.
+    type Data;
+    /// A fresh workspace.
+    fn new_data(&self) -> Self::Data;
+    /// State length $n_x$.
+    fn nx(&self) -> usize;
+    /// Measurement length $n_z$.
+    fn nz(&self) -> usize;
+    /// $z = h(x, u)$.
+    fn measure(&self, d: &mut Self::Data, x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()>;
+    /// $h(x,u)$ and $H = \partial h/\partial x$ ($n_z × n_x$).
+    fn measure_jacobian(
+        &self,
+        d: &mut Self::Data,
+        x: &[f64],
+        u: &[f64],
+        z: &mut [f64],
+        h: &mut DMatrix<f64>,
+    ) -> Result<()>;
+}
+
+/// A quantity of interest computed from the state, e.g. the tool position $p(q_a)$, with
+/// its Jacobian so that its covariance $J P J^\top$ can be reported.
+pub trait OutputModel {
+    /// Workspace.
+    type Data;
+    /// A fresh workspace.
+    fn new_data(&self) -> Self::Data;
+    /// Output length $n_y$.
+    fn ny(&self) -> usize;
+    /// $y = g(x)$ and, if asked, $\partial g/\partial x$ ($n_y × n_x$).
+    fn output(
+        &self,
+        d: &mut Self::Data,
+        x: &[f64],
+        y: &mut [f64],
+        jac: Option<&mut DMatrix<f64>>,
+    ) -> Result<()>;
+}

@@ -1,0 +1,220 @@
+//! Batch filtering: one call runs a whole log, the way Python drives it (one crossing
+//! per batch). Arrays are row-major, one row per sample.
+
+use crate::error::{check_len, Error, Result};
+use crate::filters::{Estimator, Gaussian};
+use crate::model::OutputModel;
+use nalgebra::DMatrix;
+
+/// What a batch run stores besides $\hat x_{k|k}$.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RunOptions {
+    /// Store the full $P_{k|k}$ for every sample (large: $M n_x^2$).
+    pub store_covariance: bool,
+    /// Store what the RTS smoother needs ($\hat x_{k+1|k}$, $P_{k+1|k}$, $A_k$).
+    pub store_for_smoother: bool,
+}
+
+/// The per-sample outputs of a batch run, row-major.
+#[derive(Clone, Debug, Default)]
+pub struct RunOutput {
+    /// Samples M.
+    pub len: usize,
+    /// State length.
+    pub nx: usize,
+    /// Measurement length.
+    pub nz: usize,
+    /// Output length ($n_y$, 0 without an output model).
+    pub ny: usize,
+    /// $\hat x_{k|k}$, M × $n_x$.
+    pub x: Vec<f64>,
+    /// $\mathrm{diag}\,P_{k|k}$, M × $n_x$.
+    pub p_diag: Vec<f64>,
+    /// $P_{k|k}$, M × $n_x$ × $n_x$ (if stored).
+    pub p: Option<Vec<f64>>,
+    /// $g(\hat x_{k|k})$ (e.g. the tool position), M × $n_y$.
+    pub y: Vec<f64>,
+    /// $J P_{k|k} J^\top$, M × $n_y$ × $n_y$.
+    pub y_cov: Vec<f64>,
+    /// Innovations $y_k$ (NaN on rows not measured), M × $n_z$.
+    pub innovation: Vec<f64>,
+    /// NIS per sample.
+    pub nis: Vec<f64>,
+    /// Rows measured per sample (the NIS's degrees of freedom).
+    pub n_active: Vec<usize>,
+    /// $\log p(z_k\mid z_{1:k-1})$ per sample.
+    pub log_likelihood: Vec<f64>,
+    /// NEES $(x_k - \hat x_{k|k})^\top P_{k|k}^{-1}(x_k - \hat x_{k|k})$ when the truth is given.
+    pub nees: Option<Vec<f64>>,
+    /// For the smoother: $\hat x_{k+1|k}$ (M × $n_x$), $P_{k|k}$, $P_{k+1|k}$, $A_k$ (M × $n_x^2$ each).
+    pub smoother: Option<SmootherInput>,
+}
+
+/// What the RTS smoother needs from the forward pass.
+#[derive(Clone, Debug, Default)]
+pub struct SmootherInput {
+    /// $P_{k|k}$, column-major per sample.
+    pub p_filt: Vec<f64>,
+    /// $\hat x_{k+1|k}$.
+    pub x_pred: Vec<f64>,
+    /// $P_{k+1|k}$.
+    pub p_pred: Vec<f64>,
+    /// $A_k$.
+    pub a: Vec<f64>,
+}
+
+/// Run `est` over M samples: at each k the measurement update with $z_k$ and $u_k$
+/// (3.4), then the time update with $u_k$ (3.5), from the prior $(x_0, P_0)$ at $k = 0$.
+/// `u` is M × $n_u$, `z` M × $n_z$ (NaN = not measured), `truth` (optional) M × $n_x$.
+/// A failure at sample k is reported as [`Error::Diverged`] with k.
+pub fn run<E: Estimator, O: OutputModel>(
+    est: &E,
+    output: Option<&O>,
+    prior: &Gaussian,
+    u: &[f64],
+    z: &[f64],
+    truth: Option<&[f64]>,
+    opts: RunOptions,
+) -> Result<RunOutput> {
+    let (nx, nu, nz) = (est.nx(), est.nu(), est.nz());
+    check_len("x0", prior.x.as_slice(), nx)?;
+    if nu == 0 || u.len() % nu != 0 {
+        return Err(Error::DimensionMismatch {
+            what: "u",
+            expected: format!("M × {nu} values"),
+            got: format!("{} values", u.len()),
+        });
+    }
+    let m = u.len() / nu;
+    check_len("z (M × nz)", z, m * nz)?;
+    if let Some(t) = truth {
+        check_len("truth (M × nx)", t, m * nx)?;
+    }
+    let ny = output.map_or(0, |o| o.ny());
+    let mut out = RunOutput {
+        len: m,
+        nx,
+        nz,
+        ny,
+        x: Vec::with_capacity(m * nx),
+        p_diag: Vec::with_capacity(m * nx),
+        p: opts
+            .store_covariance
+            .then(|| Vec::with_capacity(m * nx * nx)),
+        y: Vec::with_capacity(m * ny),
+        y_cov: Vec::with_capacity(m * ny * ny),
+        innovation: Vec::with_capacity(m * nz),
+        nis: Vec::with_capacity(m),
+        n_active: Vec::with_capacity(m),
+        log_likelihood: Vec::with_capacity(m),
+        nees: truth.map(|_| Vec::with_capacity(m)),
+        smoother: opts.store_for_smoother.then(|| SmootherInput {
+            p_filt: Vec::with_capacity(m * nx * nx),
+            x_pred: Vec::with_capacity(m * nx),
+            p_pred: Vec::with_capacity(m * nx * nx),
+            a: Vec::with_capacity(m * nx * nx),
+        }),
+    };
+    if opts.store_for_smoother && est.transition_jacobian(&est.new_workspace()).is_none() {
+        return Err(Error::InvalidSetting {
+            name: "store_for_smoother",
+            reason: "the extended RTS smoother needs an estimator that linearises (the EKF)".into(),
+        });
+    }
+    let mut g = prior.clone();
+    let mut ws = est.new_workspace();
+    let mut od = output.map(|o| o.new_data());
+    let mut yv = vec![0.0; ny];
+    let mut jy = DMatrix::zeros(ny, nx);
+    let mut jp = DMatrix::zeros(ny, nx);
+    let mut l = DMatrix::zeros(nx, nx);
+    let mut e = vec![0.0; nx];
+    for k in 0..m {
+        let uk = &u[k * nu..(k + 1) * nu];
+        let zk = &z[k * nz..(k + 1) * nz];
+        let info = est
+            .update(&mut g, &mut ws, zk, uk)
+            .map_err(|e| diverged(k, e))?;
+        out.x.extend_from_slice(g.x.as_slice());
+        out.p_diag.extend((0..nx).map(|i| g.p[(i, i)]));
+        if let Some(p) = out.p.as_mut() {
+            p.extend_from_slice(g.p.as_slice());
+        }
+        let y = est.innovation(&ws);
+        out.innovation.extend(
+            y.iter()
+                .zip(zk)
+                .map(|(&v, z)| if z.is_nan() { f64::NAN } else { v }),
+        );
+        out.nis.push(info.nis);
+        out.n_active.push(info.n_active);
+        out.log_likelihood.push(info.log_likelihood);
+        if let (Some(o), Some(d)) = (output, od.as_mut()) {
+            o.output(d, g.x.as_slice(), &mut yv, Some(&mut jy))
+                .map_err(|e| diverged(k, e))?;
+            out.y.extend_from_slice(&yv);
+            flexrobot::linalg::gemm(&mut jp, 1.0, &jy, &g.p, 0.0);
+            for c in 0..ny {
+                for r in 0..ny {
+                    let mut s = 0.0;
+                    for i in 0..nx {
+                        s += jp[(r, i)] * jy[(c, i)];
+                    }
+                    out.y_cov.push(s);
+                }
+            }
+        }
+        if let (Some(t), Some(nees)) = (truth, out.nees.as_mut()) {
+            for i in 0..nx {
+                e[i] = t[k * nx + i] - g.x[i];
+            }
+            nees.push(mahalanobis(&g.p, &mut l, &mut e).map_err(|e| diverged(k, e))?);
+        }
+        if let Some(s) = out.smoother.as_mut() {
+            s.p_filt.extend_from_slice(g.p.as_slice());
+        }
+        est.predict(&mut g, &mut ws, uk)
+            .map_err(|e| diverged(k, e))?;
+        if let Some(s) = out.smoother.as_mut() {
+            s.x_pred.extend_from_slice(g.x.as_slice());
+            s.p_pred.extend_from_slice(g.p.as_slice());
+            s.a.extend_from_slice(
+                est.transition_jacobian(&ws)
+                    .expect("checked above")
+                    .as_slice(),
+            );
+        }
+    }
+    Ok(out)
+}
+
+fn diverged(step: usize, e: Error) -> Error {
+    match e {
+        Error::Diverged { .. } => e,
+        e => Error::Diverged {
+            step,
+            source: Box::new(e),
+        },
+    }
+}
+
+/// $e^\top P^{-1} e$ via the Cholesky factor of $P$ (in `l`); `e` is overwritten.
+pub(crate) fn mahalanobis(p: &DMatrix<f64>, l: &mut DMatrix<f64>, e: &mut [f64]) -> Result<f64> {
+    l.copy_from(p);
+    flexrobot::linalg::cholesky_in_place(l).map_err(|pivot| Error::NotPositiveDefinite {
+        what: "P (for the NEES)",
+        kind: "",
+        value: p[(pivot, pivot)],
+    })?;
+    let n = e.len();
+    let mut s2 = 0.0;
+    for i in 0..n {
+        let mut s = e[i];
+        for k in 0..i {
+            s -= l[(i, k)] * e[k];
+        }
+        e[i] = s / l[(i, i)];
+        s2 += e[i] * e[i];
+    }
+    Ok(s2)
+}

@@ -1,0 +1,65 @@
+//! The extended Rauch–Tung–Striebel smoother, for offline use (estimation-based ILC,
+//! identification): from the filter's forward pass,
+//! $G_k = P_{k|k}A_k^\top P_{k+1|k}^{-1}$,
+//! $\hat x_{k|M} = \hat x_{k|k} + G_k(\hat x_{k+1|M} - \hat x_{k+1|k})$,
+//! $P_{k|M} = P_{k|k} + G_k(P_{k+1|M} - P_{k+1|k})G_k^\top$.
+
+use crate::error::{Error, Result};
+use crate::run::RunOutput;
+use nalgebra::DMatrix;
+
+/// Smoothed means ($M × n_x$, row-major) and covariances ($M × n_x × n_x$, column-major
+/// per sample) from a run made with `store_for_smoother`.
+#[derive(Clone, Debug)]
+pub struct Smoothed {
+    /// $\hat x_{k|M}$.
+    pub x: Vec<f64>,
+    /// $P_{k|M}$.
+    pub p: Vec<f64>,
+}
+
+/// Run the backward pass over a forward run.
+pub fn rts_smooth(run: &RunOutput) -> Result<Smoothed> {
+    let s = run.smoother.as_ref().ok_or(Error::InvalidSetting {
+        name: "smoother",
+        reason: "the run was made without store_for_smoother".into(),
+    })?;
+    let (m, n) = (run.len, run.nx);
+    let mut xs = run.x.clone();
+    let mut ps = s.p_filt.clone();
+    if m == 0 {
+        return Ok(Smoothed { x: xs, p: ps });
+    }
+    let mat =
+        |v: &[f64], k: usize| DMatrix::from_column_slice(n, n, &v[k * n * n..(k + 1) * n * n]);
+    for k in (0..m - 1).rev() {
+        let p_f = mat(&s.p_filt, k);
+        let a = mat(&s.a, k);
+        let p_pred = mat(&s.p_pred, k);
+        // G = P A ᵀ P_pred⁻¹  ⇔  P_pred Gᵀ = A P
+        let chol = p_pred
+            .clone()
+            .cholesky()
+            .ok_or(Error::NotPositiveDefinite {
+                what: "P_{k+1|k} (smoother)",
+                kind: "",
+                value: f64::NAN,
+            })?;
+        let g = chol.solve(&(&a * &p_f)).transpose();
+        let dx: Vec<f64> = (0..n)
+            .map(|i| xs[(k + 1) * n + i] - s.x_pred[k * n + i])
+            .collect();
+        for i in 0..n {
+            let mut v = 0.0;
+            for j in 0..n {
+                v += g[(i, j)] * dx[j];
+            }
+            xs[k * n + i] += v;
+        }
+        let p_next = mat(&ps, k + 1);
+        let mut p_s = &p_f + &g * (p_next - p_pred) * g.transpose();
+        flexrobot::linalg::symmetrize(&mut p_s);
+        ps[k * n * n..(k + 1) * n * n].copy_from_slice(p_s.as_slice());
+    }
+    Ok(Smoothed { x: xs, p: ps })
+}
