@@ -26,6 +26,7 @@ pub mod error;
 pub mod linalg;
 pub mod params;
 pub mod robot;
+pub mod study;
 pub mod urdf;
 
 pub use arm::{Arm, ArmData, SerialChain, TwoAxisArm, TwoAxisParams};
@@ -33,3 +34,8 @@ pub use discretize::{DiscreteData, DiscreteRobot, Discretization, Scheme};
 pub use error::{Error, Result};
 pub use params::{Accelerometer, JointParams, Sensors};
 pub use robot::{Mode, Robot, RobotData};
+
+/// The README's Rust example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
