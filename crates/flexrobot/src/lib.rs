@@ -26,6 +26,7 @@ pub mod error;
 pub mod linalg;
 pub mod params;
 pub mod robot;
+pub mod sim;
 pub mod study;
 pub mod urdf;
 

@@ -12,66 +12,73 @@ use nalgebra::DMatrix;
 pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     let n = a.nrows();
     debug_assert_eq!(n, a.ncols());
+    let l = a.as_mut_slice();
+    // column-major, left-looking: column j -= Σ_{k<j} L[j,k] · column k
     for j in 0..n {
-        let mut d = a[(j, j)];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            let ljk = l[k * n + j];
+            if ljk != 0.0 {
+                let (head, tail) = l.split_at_mut(j * n);
+                let ck = &head[k * n + j..(k + 1) * n];
+                for (x, y) in tail[j..n].iter_mut().zip(ck) {
+                    *x -= ljk * y;
+                }
+            }
         }
+        let d = l[j * n + j];
         if !(d.is_finite() && d > 0.0) {
             return Err(j);
         }
         let d = d.sqrt();
-        a[(j, j)] = d;
-        for i in (j + 1)..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s / d;
-        }
-        for i in 0..j {
-            a[(i, j)] = 0.0;
-        }
+        let col = &mut l[j * n..(j + 1) * n];
+        col[..j].fill(0.0);
+        col[j] = d;
+        let inv = 1.0 / d;
+        col[j + 1..].iter_mut().for_each(|x| *x *= inv);
     }
     Ok(())
+}
+
+/// Solve $L L^\top y = b$ in place on a contiguous slice of length n.
+#[inline]
+fn cholesky_solve_slice(l: &[f64], n: usize, b: &mut [f64]) {
+    // L y = b: column-oriented forward substitution
+    for k in 0..n {
+        let yk = b[k] / l[k * n + k];
+        b[k] = yk;
+        if yk != 0.0 {
+            for (x, y) in b[k + 1..n].iter_mut().zip(&l[k * n + k + 1..(k + 1) * n]) {
+                *x -= yk * y;
+            }
+        }
+    }
+    // Lᵀ x = y: row i of Lᵀ is column i of L
+    for i in (0..n).rev() {
+        let col = &l[i * n + i + 1..(i + 1) * n];
+        let s: f64 = col.iter().zip(&b[i + 1..n]).map(|(a, x)| a * x).sum();
+        b[i] = (b[i] - s) / l[i * n + i];
+    }
 }
 
 /// Solve $L L^\top y = b$ for the column `col` of `b`, rows `row0 .. row0 + n`, in place.
 pub fn cholesky_solve_column(l: &DMatrix<f64>, b: &mut DMatrix<f64>, row0: usize, col: usize) {
     let n = l.nrows();
-    for i in 0..n {
-        let mut s = b[(row0 + i, col)];
-        for k in 0..i {
-            s -= l[(i, k)] * b[(row0 + k, col)];
-        }
-        b[(row0 + i, col)] = s / l[(i, i)];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[(row0 + i, col)];
-        for k in (i + 1)..n {
-            s -= l[(k, i)] * b[(row0 + k, col)];
-        }
-        b[(row0 + i, col)] = s / l[(i, i)];
-    }
+    let r = b.nrows();
+    assert!(
+        row0 + n <= r && col < b.ncols(),
+        "cholesky_solve_column: out of range"
+    );
+    cholesky_solve_slice(
+        l.as_slice(),
+        n,
+        &mut b.as_mut_slice()[col * r + row0..col * r + row0 + n],
+    );
 }
 
 /// Solve $L L^\top y = b$ for a vector in place.
 pub fn cholesky_solve_vec(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[(i, k)] * b[k];
-        }
-        b[i] = s / l[(i, i)];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in (i + 1)..n {
-            s -= l[(k, i)] * b[k];
-        }
-        b[i] = s / l[(i, i)];
-    }
+    cholesky_solve_slice(l.as_slice(), n, &mut b[..n]);
 }
 
 #[cfg(test)]
@@ -89,6 +96,22 @@ mod tests {
         let y = nalgebra::DVector::from_column_slice(&b);
         let r = &a * y - nalgebra::DVector::from_column_slice(&[1.0, -2.0, 0.5]);
         assert!(r.norm() < 1e-14);
+    }
+
+    #[test]
+    fn right_solve_gives_x_with_x_s_equal_b() {
+        let a = DMatrix::from_row_slice(3, 3, &[4.0, 2.0, 0.4, 2.0, 5.0, 1.0, 0.4, 1.0, 3.0]);
+        let mut l = a.clone();
+        cholesky_in_place(&mut l).unwrap();
+        let b = DMatrix::from_fn(5, 3, |i, j| (i as f64) - 0.5 * j as f64 + 0.3);
+        let mut x = b.clone();
+        cholesky_solve_right(&l, &mut x);
+        assert!((&x * &a - &b).amax() < 1e-13);
+        let mut c = DMatrix::from_fn(6, 2, |i, j| (i + j) as f64);
+        let col = DMatrix::from_fn(3, 1, |i, _| i as f64 + 1.0);
+        c.view_mut((2, 1), (3, 1)).copy_from(&col);
+        cholesky_solve_column(&l, &mut c, 2, 1);
+        assert!((&a * c.view((2, 1), (3, 1)) - col).amax() < 1e-13);
     }
 
     #[test]
@@ -116,23 +139,100 @@ pub fn gemm(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>
         b.nrows() == k && c.nrows() == m && c.ncols() == n,
         "gemm: shapes do not agree"
     );
-    let (a, bs) = (a.as_slice(), b.as_slice());
-    let cs = c.as_mut_slice();
+    gemm_dispatch::<false>(
+        c.as_mut_slice(),
+        alpha,
+        a.as_slice(),
+        b.as_slice(),
+        beta,
+        m,
+        k,
+        n,
+    );
+}
+
+/// $C \leftarrow \alpha A B^\top + \beta C$ without allocating.
+pub fn gemm_nt(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
+    let (m, k, n) = (a.nrows(), a.ncols(), b.nrows());
+    assert!(
+        b.ncols() == k && c.nrows() == m && c.ncols() == n,
+        "gemm_nt: shapes do not agree"
+    );
+    gemm_dispatch::<true>(
+        c.as_mut_slice(),
+        alpha,
+        a.as_slice(),
+        b.as_slice(),
+        beta,
+        m,
+        k,
+        n,
+    );
+}
+
+/// Column-major $C$ (m × n) $\leftarrow \alpha A B + \beta C$ ($A$: m × k; $B$: k × n, or
+/// n × k when `TRANS_B`). Row counts up to 16 run a kernel with the column held in a
+/// fixed-size array, which the compiler unrolls and vectorises; larger ones the loop.
+#[allow(clippy::too_many_arguments)]
+fn gemm_dispatch<const TRANS_B: bool>(
+    c: &mut [f64],
+    alpha: f64,
+    a: &[f64],
+    b: &[f64],
+    beta: f64,
+    m: usize,
+    k: usize,
+    n: usize,
+) {
+    macro_rules! fixed {
+        ($($mm:literal)*) => {
+            match m {
+                $($mm => return gemm_fixed::<$mm, TRANS_B>(c, alpha, a, b, beta, k, n),)*
+                _ => {}
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
     for j in 0..n {
-        let cj = &mut cs[j * m..(j + 1) * m];
+        let cj = &mut c[j * m..(j + 1) * m];
         if beta == 0.0 {
             cj.fill(0.0);
         } else if beta != 1.0 {
             cj.iter_mut().for_each(|v| *v *= beta);
         }
         for p in 0..k {
-            let s = alpha * bs[j * k + p];
+            let s = alpha * if TRANS_B { b[p * n + j] } else { b[j * k + p] };
             if s != 0.0 {
-                let ap = &a[p * m..(p + 1) * m];
-                for (ci, ai) in cj.iter_mut().zip(ap) {
+                for (ci, ai) in cj.iter_mut().zip(&a[p * m..(p + 1) * m]) {
                     *ci += s * ai;
                 }
             }
+        }
+    }
+}
+
+#[inline]
+fn gemm_fixed<const M: usize, const TRANS_B: bool>(
+    c: &mut [f64],
+    alpha: f64,
+    a: &[f64],
+    b: &[f64],
+    beta: f64,
+    k: usize,
+    n: usize,
+) {
+    let (a_cols, _) = a.as_chunks::<M>();
+    let (c_cols, _) = c.as_chunks_mut::<M>();
+    for (j, cj) in c_cols.iter_mut().enumerate().take(n) {
+        let mut acc = [0.0; M];
+        for (p, ap) in a_cols.iter().enumerate().take(k) {
+            let s = if TRANS_B { b[p * n + j] } else { b[j * k + p] };
+            for i in 0..M {
+                acc[i] += s * ap[i];
+            }
+        }
+        for i in 0..M {
+            cj[i] = alpha * acc[i] + if beta == 0.0 { 0.0 } else { beta * cj[i] };
         }
     }
 }
@@ -152,41 +252,66 @@ mod gemm_tests {
             let expect = alpha * &a * &b + beta * &c0;
             assert!((c - expect).amax() < 1e-13);
         }
-    }
-}
-
-/// $C \leftarrow \alpha A B^\top + \beta C$ without allocating.
-pub fn gemm_nt(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
-    let (m, k, n) = (a.nrows(), a.ncols(), b.nrows());
-    assert!(b.ncols() == k && c.nrows() == m && c.ncols() == n, "gemm_nt: shapes do not agree");
-    for j in 0..n {
-        for i in 0..m {
-            let mut s = 0.0;
-            for p in 0..k {
-                s += a[(i, p)] * b[(j, p)];
-            }
-            c[(i, j)] = alpha * s + if beta == 0.0 { 0.0 } else { beta * c[(i, j)] };
+        // every fixed-size kernel and the general loop, plain and transposed
+        for m in [1, 3, 8, 16, 17, 24] {
+            let a = DMatrix::from_fn(m, 5, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+            let b = DMatrix::from_fn(5, 4, |i, j| ((i * 5 + j) % 7) as f64 * 0.5 - 1.0);
+            let c0 = DMatrix::from_fn(m, 4, |i, j| (i + j) as f64);
+            let mut c = c0.clone();
+            gemm(&mut c, 0.5, &a, &b, 2.0);
+            assert!(
+                (&c - (0.5 * &a * &b + 2.0 * &c0)).amax() < 1e-12,
+                "gemm m = {m}"
+            );
+            let bt = b.transpose();
+            let mut c = c0.clone();
+            gemm_nt(&mut c, -1.0, &a, &bt, 1.0);
+            assert!(
+                (&c - (-1.0 * &a * &b + &c0)).amax() < 1e-12,
+                "gemm_nt m = {m}"
+            );
         }
     }
 }
 
-/// Solve $x S = b$ for row `row` of `b` in place, with $S = LL^\top$ symmetric (so the
-/// row solves like a column): used for gains $K = P H^\top S^{-1}$.
-pub fn cholesky_solve_row(l: &DMatrix<f64>, b: &mut DMatrix<f64>, row: usize) {
+/// Solve $X S = B$ in place (`b` ← $X$, any number of rows), with $S = LL^\top$ given by
+/// its factor `l`: the gain $K = P_{xz}S^{-1}$. Column operations only, so contiguous.
+pub fn cholesky_solve_right(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
     let n = l.nrows();
+    let m = b.nrows();
+    assert_eq!(b.ncols(), n, "cholesky_solve_right: shapes do not agree");
+    let ls = l.as_slice();
+    let bs = b.as_mut_slice();
+    // Y Lᵀ = B: Y[:, i] = (B[:, i] − Σ_{k<i} Y[:, k] L[i, k]) / L[i, i]
     for i in 0..n {
-        let mut s = b[(row, i)];
+        let (done, rest) = bs.split_at_mut(i * m);
+        let bi = &mut rest[..m];
         for k in 0..i {
-            s -= l[(i, k)] * b[(row, k)];
+            let lik = ls[k * n + i];
+            if lik != 0.0 {
+                for (x, y) in bi.iter_mut().zip(&done[k * m..(k + 1) * m]) {
+                    *x -= lik * y;
+                }
+            }
         }
-        b[(row, i)] = s / l[(i, i)];
+        let inv = 1.0 / ls[i * n + i];
+        bi.iter_mut().for_each(|x| *x *= inv);
     }
+    // X L = Y: X[:, i] = (Y[:, i] − Σ_{k>i} X[:, k] L[k, i]) / L[i, i], i descending
     for i in (0..n).rev() {
-        let mut s = b[(row, i)];
+        let (head, done) = bs.split_at_mut((i + 1) * m);
+        let bi = &mut head[i * m..];
         for k in (i + 1)..n {
-            s -= l[(k, i)] * b[(row, k)];
+            let lki = ls[i * n + k];
+            if lki != 0.0 {
+                let xk = &done[(k - i - 1) * m..(k - i) * m];
+                for (x, y) in bi.iter_mut().zip(xk) {
+                    *x -= lki * y;
+                }
+            }
         }
-        b[(row, i)] = s / l[(i, i)];
+        let inv = 1.0 / ls[i * n + i];
+        bi.iter_mut().for_each(|x| *x *= inv);
     }
 }
 

@@ -32,6 +32,8 @@ pub struct RobotData {
     arm: ArmData,
     /// Cholesky factor of $M_a$ at the last evaluated configuration.
     chol: DMatrix<f64>,
+    /// $M_a^{-1}$, after a Jacobian evaluation.
+    minv: DMatrix<f64>,
     zeros: DVector<f64>,
     tau: DVector<f64>,
     gear: DVector<f64>,
@@ -196,6 +198,7 @@ impl Robot {
         RobotData {
             arm: self.arm.new_data(),
             chol: DMatrix::zeros(n, n),
+            minv: DMatrix::zeros(n, n),
             zeros: DVector::zeros(n),
             tau: DVector::zeros(n),
             gear: DVector::zeros(n),
@@ -268,20 +271,27 @@ impl Robot {
             &mut d.dtau_dq,
             &mut d.dtau_dqd,
         );
-        let j = &mut d.dqdd_dx;
-        j.fill(0.0);
+        // M⁻¹ once (N solves), then every block is M⁻¹ times a small matrix
+        d.minv.fill(0.0);
         for c in 0..n {
-            for r in 0..n {
-                j[(r, c)] = -d.dtau_dq[(r, c)];
-                j[(r, 2 * n + c)] = -d.dtau_dqd[(r, c)];
-            }
-            j[(c, c)] -= d.stiffness[c];
-            j[(c, n + c)] = d.stiffness[c];
-            j[(c, 2 * n + c)] -= self.joints[c].damping;
-            j[(c, 3 * n + c)] = self.joints[c].damping;
+            d.minv[(c, c)] = 1.0;
+            cholesky_solve_column(&d.chol, &mut d.minv, 0, c);
         }
-        for c in 0..4 * n {
-            cholesky_solve_column(&d.chol, j, 0, c);
+        let j = &mut d.dqdd_dx;
+        for c in 0..n {
+            let (k, damping) = (d.stiffness[c], self.joints[c].damping);
+            for r in 0..n {
+                let (mut a, mut b) = (0.0, 0.0);
+                for i in 0..n {
+                    a += d.minv[(r, i)] * d.dtau_dq[(i, c)];
+                    b += d.minv[(r, i)] * d.dtau_dqd[(i, c)];
+                }
+                let m = d.minv[(r, c)];
+                j[(r, c)] = -a - m * k;
+                j[(r, n + c)] = m * k;
+                j[(r, 2 * n + c)] = -b - m * damping;
+                j[(r, 3 * n + c)] = m * damping;
+            }
         }
     }
 
@@ -355,8 +365,9 @@ impl Robot {
         if let Some(fw) = fw {
             fw.fill(0.0);
             for c in 0..n {
-                fw[(2 * n + c, c)] = 1.0;
-                cholesky_solve_column(&d.chol, fw, 2 * n, c);
+                for r in 0..n {
+                    fw[(2 * n + r, c)] = d.minv[(r, c)];
+                }
                 fw[(3 * n + c, n + c)] = 1.0 / self.joints[c].arm_side_motor_inertia();
             }
         }

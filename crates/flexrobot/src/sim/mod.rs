@@ -1,0 +1,28 @@
+//! The simulated truth of MODEL.md: reference trajectories, inverse kinematics, the
+//! motor-side tracking controller and the closed-loop simulation of a true robot with
+//! sensor and torque noise, giving the data sets a filter is run on.
+//!
+//! - [`trajectory`]: jerk-limited rest-to-rest moves (the reference polygon, circle,
+//!   figure-eight, random moves), sampled at $T_s$;
+//! - [`ik`]: closed-form two-axis inverse kinematics and joint rates;
+//! - [`controller`]: feedforward with static deflection compensation plus PD on $q_m$;
+//! - [`mod@simulate`]: [`Scenario`] (the paper's Sim1–Sim3) and [`simulate()`].
+//!
+//! ```
+//! use flexrobot::sim::{simulate, Scenario, Trajectory};
+//! let scenario = Scenario::sim2();
+//! let path = Trajectory::reference_path(scenario.ts).unwrap();
+//! let data = simulate(&scenario, &path, 42).unwrap();
+//! assert_eq!(data.z.shape(), (path.len(), 4)); // (qm1, qm2, a_x, a_z)
+//! assert_eq!(data.x_true.shape(), (path.len(), 8));
+//! ```
+
+pub mod controller;
+pub mod ik;
+pub mod simulate;
+pub mod trajectory;
+
+pub use controller::{Controller, ControllerReference, ControllerSettings};
+pub use ik::{inverse_kinematics, two_axis_ik, Elbow, JointTrajectory};
+pub use simulate::{simulate, DataSet, NoiseLevels, Scenario, Series};
+pub use trajectory::{JerkLimits, SCurve, Trajectory, TrajectorySettings};

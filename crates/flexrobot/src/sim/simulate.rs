@@ -1,0 +1,465 @@
+//! Closed-loop simulation of a true robot following a reference, with noisy sensors and
+//! torque disturbances: the data sets of the paper's Sim1–Sim3 (MODEL.md "The simulated
+//! truth", "Scenarios").
+//!
+//! Per sample $k$ ($t_k = kT_s$), in this order:
+//! 1. measure $z_k = h_{\text{true}}(x_k, u) + e_k$, $e_k \sim N(0, \mathrm{diag}(\sigma_{\text{enc}}^2 I_N, \sigma_{\text{acc}}^2 I_{n_a}))$
+//!    ([`Robot::measurement`] of the true robot: its mounting errors and bias included,
+//!    $\ddot q_a$ from the undisturbed dynamics as in the filter's (3.6));
+//! 2. the controller (nominal model) computes $u_k$ from the measured $q_m$;
+//! 3. draw $w_k = (v_a, v_m) \sim N(0, \mathrm{diag}(\sigma_a^2 I_N, \sigma_m^2 I_N))$, held over the sample;
+//! 4. $x_{k+1} = F_{\text{true}}(x_k, u_k, w_k)$: RK4 with `substeps` (default 10) steps of $T_s/10$.
+//!
+//! The random numbers come from one `ChaCha8Rng` seeded with `seed`, drawn in that fixed
+//! order (all of them even where a σ is zero), so a seed gives bit-identical data.
+//! The truth starts at its own static equilibrium at the reference's first pose.
+
+use super::controller::{Controller, ControllerSettings};
+use super::ik::JointTrajectory;
+use super::trajectory::Trajectory;
+use crate::arm::{Arm, TwoAxisArm};
+use crate::discretize::{DiscreteRobot, Discretization, Scheme};
+use crate::error::{Error, Result};
+use crate::params::{Accelerometer, JointParams, Sensors};
+use crate::robot::Robot;
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+/// Standard deviations of everything random in a simulation (0 turns a source off).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseLevels {
+    /// Encoder noise σ (rad, arm side).
+    pub encoder: f64,
+    /// Accelerometer noise σ per axis (m/s²).
+    pub accelerometer: f64,
+    /// Motor-side torque disturbance σ (Nm, arm side), added to $u$.
+    pub motor_torque: f64,
+    /// Arm-side torque disturbance σ (Nm), added to the arm equation.
+    pub arm_torque: f64,
+}
+
+impl NoiseLevels {
+    /// MODEL.md: 1e-6 rad, 0.05 m/s², 5 Nm, 2 Nm.
+    pub const MODEL: NoiseLevels = NoiseLevels {
+        encoder: 1e-6,
+        accelerometer: 0.05,
+        motor_torque: 5.0,
+        arm_torque: 2.0,
+    };
+    /// No noise at all.
+    pub const NONE: NoiseLevels = NoiseLevels {
+        encoder: 0.0,
+        accelerometer: 0.0,
+        motor_torque: 0.0,
+        arm_torque: 0.0,
+    };
+
+    /// Check every σ is finite and ≥ 0.
+    pub fn validate(&self) -> Result<()> {
+        for (name, value) in [
+            ("encoder noise σ", self.encoder),
+            ("accelerometer noise σ", self.accelerometer),
+            ("motor torque disturbance σ", self.motor_torque),
+            ("arm torque disturbance σ", self.arm_torque),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(Error::InvalidParameter {
+                    name: name.into(),
+                    value,
+                    reason: "must be finite and >= 0",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for NoiseLevels {
+    fn default() -> Self {
+        Self::MODEL
+    }
+}
+
+/// A simulation scenario: the nominal robot (the controller's, and the filter's), the
+/// true robot (with its true sensors: mounting errors and bias), and the noise.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Name, e.g. "sim2".
+    pub name: String,
+    /// What the truth differs by, for the data set's description.
+    pub differences: String,
+    /// The nominal model.
+    pub nominal: Robot,
+    /// The true robot and sensors.
+    pub truth: Robot,
+    /// Noise levels drawn by the simulation (the `noise_std` fields of the truth's
+    /// [`Sensors`] are not used).
+    pub noise: NoiseLevels,
+    /// The controller.
+    pub controller: ControllerSettings,
+    /// Sample time $T_s$ (s, default 0.5 ms).
+    pub ts: f64,
+    /// RK4 sub-steps of the truth per sample (default 10).
+    pub substeps: usize,
+}
+
+impl Scenario {
+    /// A scenario from its parts, with MODEL.md's $T_s$ = 0.5 ms, 10 RK4 sub-steps and
+    /// the default controller.
+    pub fn new(
+        name: impl Into<String>,
+        differences: impl Into<String>,
+        nominal: Robot,
+        truth: Robot,
+        noise: NoiseLevels,
+    ) -> Result<Self> {
+        let s = Self {
+            name: name.into(),
+            differences: differences.into(),
+            nominal,
+            truth,
+            noise,
+            controller: ControllerSettings::default(),
+            ts: 5e-4,
+            substeps: 10,
+        };
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Check the two robots agree in size and the settings are valid.
+    pub fn validate(&self) -> Result<()> {
+        self.noise.validate()?;
+        self.controller.validate()?;
+        Discretization::new(Scheme::Rk4, self.ts, self.substeps)?;
+        let (a, b) = (&self.nominal, &self.truth);
+        if a.n_joints() != b.n_joints()
+            || a.n_measurement() != b.n_measurement()
+            || a.task_axes() != b.task_axes()
+        {
+            return Err(Error::DimensionMismatch {
+                what: "true robot",
+                expected: format!(
+                    "{} joints, {} measurements, task axes {:?} (the nominal robot's)",
+                    a.n_joints(),
+                    a.n_measurement(),
+                    a.task_axes()
+                ),
+                got: format!(
+                    "{} joints, {} measurements, task axes {:?}",
+                    b.n_joints(),
+                    b.n_measurement(),
+                    b.task_axes()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// The same scenario without any noise.
+    pub fn noise_free(mut self) -> Self {
+        self.noise = NoiseLevels::NONE;
+        self
+    }
+
+    /// sim1: the truth is the nominal robot of MODEL.md.
+    pub fn sim1() -> Self {
+        let r = Robot::two_axis_nominal();
+        Self::new("sim1", "nothing", r.clone(), r, NoiseLevels::MODEL)
+            .expect("the nominal scenario is valid")
+    }
+
+    /// sim3: the nominal robot with the sensor calibration errors of
+    /// [`Scenario::sim3_sensors`].
+    pub fn sim3() -> Self {
+        let nominal = Robot::two_axis_nominal();
+        Self::sim3_of(nominal).expect("the nominal scenario is valid")
+    }
+
+    /// sim3 for any nominal robot: its sensors replaced by [`Scenario::sim3_sensors`].
+    pub fn sim3_of(nominal: Robot) -> Result<Self> {
+        let truth = nominal.with_sensors(Self::sim3_sensors(nominal.sensors()))?;
+        Self::new("sim3", SIM3_TEXT, nominal, truth, NoiseLevels::MODEL)
+    }
+
+    /// sim2: sim3 plus the model errors of [`Scenario::sim2_model_errors`].
+    pub fn sim2() -> Self {
+        Self::sim2_of(Robot::two_axis_nominal()).expect("the nominal scenario is valid")
+    }
+
+    /// sim2 for any nominal robot.
+    pub fn sim2_of(nominal: Robot) -> Result<Self> {
+        let truth = Self::sim2_model_errors(&nominal)?
+            .with_sensors(Self::sim3_sensors(nominal.sensors()))?;
+        Self::new(
+            "sim2",
+            format!("{SIM3_TEXT}; {SIM2_TEXT}"),
+            nominal,
+            truth,
+            NoiseLevels::MODEL,
+        )
+    }
+
+    /// A scenario by name: "sim1", "sim2" or "sim3".
+    pub fn by_name(name: &str) -> Result<Self> {
+        match name.to_ascii_lowercase().as_str() {
+            "sim1" => Ok(Self::sim1()),
+            "sim2" => Ok(Self::sim2()),
+            "sim3" => Ok(Self::sim3()),
+            other => Err(Error::InvalidSetting {
+                name: "scenario",
+                reason: format!("unknown scenario {other:?}; expected sim1, sim2 or sim3"),
+            }),
+        }
+    }
+
+    /// The true sensors of sim3 (MODEL.md): the accelerometer rotated +0.5° about y,
+    /// 10 mm further along link 2 (tool x) and 5 mm along tool z, with bias
+    /// (0.08, ·, −0.05) m/s² on the sensor's x and z; encoders unchanged.
+    pub fn sim3_sensors(nominal: &Sensors) -> Sensors {
+        Sensors {
+            encoder_noise_std: nominal.encoder_noise_std,
+            accelerometer: Accelerometer {
+                rotation: Accelerometer::rotation_about_y(0.5_f64.to_radians()),
+                offset: Vector3::new(0.010, 0.0, 0.005),
+                bias: Vector3::new(0.08, 0.0, -0.05),
+                axes: nominal.accelerometer.axes.clone(),
+                noise_std: nominal.accelerometer.noise_std,
+            },
+        }
+    }
+
+    /// The model errors of sim2 applied to `robot`: every joint's $k_1$ and $k_3$ +10 %,
+    /// $d$ −30 %, $f_v$ +20 %, $f_c$ −20 %, $J_m$ +5 %, and link 2 (the second link) 5 %
+    /// heavier. "m2 +5 %" scales the link's inertia $I_2$ with its mass, its centre of
+    /// mass kept, as [`crate::SerialChain::scale_link_mass`] does, so that the closed
+    /// form and the URDF chain of the same robot get the same true robot (a heavier
+    /// payload of the same shape).
+    pub fn sim2_model_errors(robot: &Robot) -> Result<Robot> {
+        let joints: Vec<JointParams> = robot
+            .joints()
+            .iter()
+            .map(|j| JointParams {
+                k1: j.k1 * 1.10,
+                k3: j.k3 * 1.10,
+                damping: j.damping * 0.70,
+                viscous_friction: j.viscous_friction * 1.20,
+                coulomb_friction: j.coulomb_friction * 0.80,
+                motor_inertia: j.motor_inertia * 1.05,
+                ..*j
+            })
+            .collect();
+        let arm = match robot.arm() {
+            Arm::TwoAxis(a) => {
+                let mut p = *a.params();
+                p.m2 *= 1.05;
+                p.i2 *= 1.05;
+                Arm::TwoAxis(TwoAxisArm::new(p)?)
+            }
+            Arm::Chain(c) => {
+                if c.dof() < 2 {
+                    return Err(Error::InvalidSetting {
+                        name: "sim2 model errors",
+                        reason: format!(
+                            "need a second link to make heavier, the chain has {}",
+                            c.dof()
+                        ),
+                    });
+                }
+                Arm::Chain(c.scale_link_mass(1, 1.05)?)
+            }
+        };
+        robot.with_arm(arm)?.with_joints(joints)
+    }
+}
+
+const SIM3_TEXT: &str = "accelerometer rotated 0.5° about y, offset (10, 0, 5) mm in the tool frame, bias (0.08, -0.05) m/s²";
+const SIM2_TEXT: &str = "k1, k3 +10 %, d -30 %, fv +20 %, fc -20 %, m2 (and I2) +5 %, Jm +5 %";
+
+/// A row-major matrix of samples: `rows` × `cols`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series {
+    /// Number of rows (samples M).
+    pub rows: usize,
+    /// Number of columns.
+    pub cols: usize,
+    /// Row-major data, length `rows * cols`.
+    pub data: Vec<f64>,
+}
+
+impl Series {
+    fn zeros(rows: usize, cols: usize) -> Self {
+        Self {
+            rows,
+            cols,
+            data: vec![0.0; rows * cols],
+        }
+    }
+
+    /// Row `k`.
+    pub fn row(&self, k: usize) -> &[f64] {
+        &self.data[k * self.cols..(k + 1) * self.cols]
+    }
+
+    fn row_mut(&mut self, k: usize) -> &mut [f64] {
+        &mut self.data[k * self.cols..(k + 1) * self.cols]
+    }
+
+    /// Entry (k, c).
+    pub fn at(&self, k: usize, c: usize) -> f64 {
+        self.data[k * self.cols + c]
+    }
+
+    /// Shape (rows, cols).
+    pub fn shape(&self) -> (usize, usize) {
+        (self.rows, self.cols)
+    }
+}
+
+/// A simulated data set: M samples of a robot with N joints, $n_a$ accelerometer axes
+/// and $n_{task}$ task components.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DataSet {
+    /// Sample time (s).
+    pub ts: f64,
+    /// Sample times $t_k = kT_s$ (length M).
+    pub t: Vec<f64>,
+    /// Applied input without the disturbances (M × N): what the filter is given.
+    pub u: Series,
+    /// Measurements $z = (q_m, a_s)$ with noise (M × (N + n_a)).
+    pub z: Series,
+    /// True state $x = (q_a, q_m, \dot q_a, \dot q_m)$ at $t_k$ (M × 4N).
+    pub x_true: Series,
+    /// True tool position $p(q_a)$ (M × n_task).
+    pub p_true: Series,
+    /// True accelerometer signal without noise (bias and mounting included), (M × n_a).
+    pub a_true: Series,
+    /// Reference tool position (M × n_task).
+    pub p_ref: Series,
+    /// The torque disturbances $w = (v_a, v_m)$ drawn for each sample (M × 2N).
+    pub w: Series,
+    /// What was simulated: scenario, differences, noise, seed, trajectory, controller.
+    pub description: String,
+}
+
+impl DataSet {
+    /// Number of samples M.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// Simulate `scenario` following `trajectory` (sampled at the scenario's $T_s$) with the
+/// random numbers of `seed` (see the module docs for the order of events).
+pub fn simulate(scenario: &Scenario, trajectory: &Trajectory, seed: u64) -> Result<DataSet> {
+    scenario.validate()?;
+    if (trajectory.ts - scenario.ts).abs() > 1e-12 * scenario.ts {
+        return Err(Error::InvalidSetting {
+            name: "trajectory ts",
+            reason: format!(
+                "the trajectory is sampled at {} s, the scenario at {} s",
+                trajectory.ts, scenario.ts
+            ),
+        });
+    }
+    let nominal = &scenario.nominal;
+    let truth = &scenario.truth;
+    let joint = JointTrajectory::new(nominal, trajectory)?;
+    let mut ctrl = Controller::new(nominal, &joint, scenario.ts, &scenario.controller)?;
+    let model = DiscreteRobot::new(
+        truth.clone(),
+        Discretization::new(Scheme::Rk4, scenario.ts, scenario.substeps)?,
+    )?;
+    let mut dd = model.new_data();
+    let mut rd = truth.new_data();
+
+    let n = truth.n_joints();
+    let nz = truth.n_measurement();
+    let nt = truth.n_task();
+    let m = trajectory.len();
+    let noise = scenario.noise;
+
+    let mut x = vec![0.0; 4 * n];
+    let mut x_next = vec![0.0; 4 * n];
+    let mut u = vec![0.0; n];
+    truth.static_equilibrium(&mut rd, &joint.q[..n], &mut x, &mut u)?;
+
+    let mut out = DataSet {
+        ts: scenario.ts,
+        t: trajectory.t.clone(),
+        u: Series::zeros(m, n),
+        z: Series::zeros(m, nz),
+        x_true: Series::zeros(m, 4 * n),
+        p_true: Series::zeros(m, nt),
+        a_true: Series::zeros(m, nz - n),
+        p_ref: Series {
+            rows: m,
+            cols: nt,
+            data: trajectory.position.clone(),
+        },
+        w: Series::zeros(m, 2 * n),
+        description: String::new(),
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut h = vec![0.0; nz];
+    let mut w = vec![0.0; 2 * n];
+    for k in 0..m {
+        // 1. measure
+        truth.measurement(&mut rd, &x, &u, &mut h)?;
+        out.a_true.row_mut(k).copy_from_slice(&h[n..]);
+        let z = out.z.row_mut(k);
+        for i in 0..nz {
+            let sigma = if i < n {
+                noise.encoder
+            } else {
+                noise.accelerometer
+            };
+            let e: f64 = rng.sample(StandardNormal);
+            z[i] = h[i] + sigma * e;
+        }
+        // 2. control from the measured motor angles
+        ctrl.update(k, &out.z.row(k)[..n], &mut u)?;
+        // 3. the torque disturbances of this sample
+        for i in 0..2 * n {
+            let sigma = if i < n {
+                noise.arm_torque
+            } else {
+                noise.motor_torque
+            };
+            let e: f64 = rng.sample(StandardNormal);
+            w[i] = sigma * e;
+        }
+        out.u.row_mut(k).copy_from_slice(&u);
+        out.w.row_mut(k).copy_from_slice(&w);
+        out.x_true.row_mut(k).copy_from_slice(&x);
+        truth.tool_position(&mut rd, &x[..n], out.p_true.row_mut(k))?;
+        // 4. the truth over the sample
+        model.step(&mut dd, &x, &u, Some(&w), &mut x_next)?;
+        std::mem::swap(&mut x, &mut x_next);
+    }
+    out.description = format!(
+        "scenario {}: true robot differs by {}; noise σ encoder {} rad, accelerometer {} m/s², \
+         motor torque {} Nm, arm torque {} Nm; seed {seed}; truth RK4 with {} sub-steps per Ts = {} s; \
+         controller Kp {:?} Nm/rad, Kd {:?} Nm s/rad; trajectory: {}; {} samples",
+        scenario.name,
+        scenario.differences,
+        noise.encoder,
+        noise.accelerometer,
+        noise.motor_torque,
+        noise.arm_torque,
+        scenario.substeps,
+        scenario.ts,
+        ctrl.kp(),
+        ctrl.kd(),
+        trajectory.description,
+        m
+    );
+    Ok(out)
+}

@@ -1,0 +1,221 @@
+//! The jerk-limited trajectories: limits respected, corners reached at rest, sampled
+//! derivatives consistent with the returned ones.
+
+use flexrobot::sim::{JerkLimits, SCurve, Trajectory, TrajectorySettings};
+use flexrobot::{Error, Robot};
+
+const TS: f64 = 5e-4;
+
+fn norm(v: &[f64], k: usize) -> f64 {
+    v[2 * k].hypot(v[2 * k + 1])
+}
+
+#[test]
+fn reference_path_respects_v_a_j_limits() {
+    let tr = Trajectory::reference_path(TS).unwrap();
+    let l = JerkLimits::MODEL;
+    let tol = 1e-9;
+    let (mut vmax, mut amax, mut jmax) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..tr.len() {
+        vmax = vmax.max(norm(&tr.velocity, k));
+        amax = amax.max(norm(&tr.acceleration, k));
+        jmax = jmax.max(norm(&tr.jerk, k));
+    }
+    assert!(vmax <= l.v_max * (1.0 + tol), "peak speed {vmax}");
+    assert!(amax <= l.a_max * (1.0 + tol), "peak acceleration {amax}");
+    assert!(jmax <= l.j_max * (1.0 + tol), "peak jerk {jmax}");
+    // every segment is long enough to reach both v_max and a_max (L ≥ 0.15 m > 0.12 m)
+    assert!(
+        vmax > 0.999 * l.v_max,
+        "peak speed {vmax} should reach v_max"
+    );
+    assert!(
+        amax > 0.999 * l.a_max,
+        "peak acceleration {amax} should reach a_max"
+    );
+}
+
+#[test]
+fn reference_path_stops_at_every_corner() {
+    let tr = Trajectory::reference_path(TS).unwrap();
+    assert_eq!(tr.waypoints.len(), 6);
+    assert_eq!(tr.waypoint_times.len(), 6);
+    for (i, (&w, &t)) in tr.waypoints.iter().zip(&tr.waypoint_times).enumerate() {
+        assert_eq!(w, Trajectory::REFERENCE_WAYPOINTS[i]);
+        let [p, v, a, _] = tr.eval(t);
+        assert!(
+            (p[0] - w[0]).abs() < 1e-12 && (p[1] - w[1]).abs() < 1e-12,
+            "corner {i}: at {p:?}, expected {w:?}"
+        );
+        assert!(v[0].hypot(v[1]) < 1e-12, "corner {i}: velocity {v:?}");
+        assert!(a[0].hypot(a[1]) < 1e-9, "corner {i}: acceleration {a:?}");
+    }
+    // 0.2 s at rest at both ends, starting and ending at the first corner
+    let first = Trajectory::REFERENCE_WAYPOINTS[0];
+    for k in [
+        0,
+        (0.19 / TS) as usize,
+        tr.len() - 1,
+        tr.len() - (0.19 / TS) as usize,
+    ] {
+        assert_eq!(tr.p(k), first, "sample {k}");
+        assert_eq!(norm(&tr.velocity, k), 0.0, "sample {k}");
+    }
+    assert!((tr.waypoint_times[0] - 0.2).abs() < 1e-15);
+    assert!((tr.duration() - tr.waypoint_times[5] - 0.2).abs() < 1e-12);
+    // segment times: each of the five segments takes 0.12 s + L / v_max
+    let length: f64 = Trajectory::REFERENCE_WAYPOINTS
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum();
+    let expected = 0.4 + 5.0 * 0.12 + length;
+    assert!(
+        (tr.duration() - expected).abs() < 1e-12,
+        "{} vs {expected}",
+        tr.duration()
+    );
+}
+
+#[test]
+fn s_curve_short_segments_drop_phases_and_stay_in_limits() {
+    let l = JerkLimits::MODEL;
+    // L = 0.12 m: exactly v_max reached; 0.05 m: no cruise; 1e-3 m: no constant acceleration
+    for length in [2.0, 0.12, 0.05, 0.016, 1e-3, 1e-7] {
+        let s = SCurve::new(length, &l).unwrap();
+        let n = 20_000;
+        let (mut vp, mut ap, mut jp) = (0.0f64, 0.0f64, 0.0f64);
+        let mut prev_s = 0.0;
+        for i in 0..=n {
+            let [p, v, a, j] = s.eval(s.duration() * i as f64 / n as f64);
+            assert!(p >= prev_s - 1e-15, "monotone");
+            prev_s = p;
+            vp = vp.max(v.abs());
+            ap = ap.max(a.abs());
+            jp = jp.max(j.abs());
+        }
+        assert!(vp <= l.v_max + 1e-12 && ap <= l.a_max + 1e-9 && jp <= l.j_max + 1e-9);
+        let end = s.eval(s.duration() - 1e-12);
+        assert!(
+            (end[0] - length).abs() < 1e-9 * length.max(1e-3),
+            "L = {length}: ends at {}",
+            end[0]
+        );
+        assert!(end[1].abs() < 1e-6, "L = {length}: ends moving {}", end[1]);
+        if length == 0.05 {
+            // no cruise: the peak acceleration is a_max but the peak speed below v_max
+            assert!((ap - l.a_max).abs() < 1e-9 && vp < l.v_max);
+        }
+        if length <= 1e-3 {
+            assert!(ap < l.a_max);
+            // triangular jerk: T = 4 (L / 2j)^(1/3)
+            let t = 4.0 * (length / (2.0 * l.j_max)).cbrt();
+            assert!((s.duration() - t).abs() < 1e-12);
+        }
+    }
+    assert_eq!(SCurve::new(0.0, &l).unwrap().duration(), 0.0);
+}
+
+fn check_derivatives(tr: &Trajectory, what: &str, j_max: f64) {
+    // central differences: error ≤ p⃛ Ts²/6 for ṗ; ≤ j Ts/2 for p̈ where the jerk switches
+    let ts = tr.ts;
+    for k in 1..tr.len() - 1 {
+        for c in 0..2 {
+            let dp = (tr.position[2 * (k + 1) + c] - tr.position[2 * (k - 1) + c]) / (2.0 * ts);
+            let dv = (tr.velocity[2 * (k + 1) + c] - tr.velocity[2 * (k - 1) + c]) / (2.0 * ts);
+            let da =
+                (tr.acceleration[2 * (k + 1) + c] - tr.acceleration[2 * (k - 1) + c]) / (2.0 * ts);
+            let ev = (dp - tr.velocity[2 * k + c]).abs();
+            let ea = (dv - tr.acceleration[2 * k + c]).abs();
+            assert!(
+                ev <= j_max * ts * ts / 6.0 + 1e-9,
+                "{what} sample {k} axis {c}: ṗ off by {ev}"
+            );
+            assert!(
+                ea <= j_max * ts / 2.0 + 1e-6,
+                "{what} sample {k} axis {c}: p̈ off by {ea}"
+            );
+            // jerk: only where the jerk is the same at both neighbours (no switch between)
+            let (jl, jr) = (tr.jerk[2 * (k - 1) + c], tr.jerk[2 * (k + 1) + c]);
+            if (jl - jr).abs() < 1e-9 * j_max && (jl - tr.jerk[2 * k + c]).abs() < 1e-9 * j_max {
+                let ej = (da - tr.jerk[2 * k + c]).abs();
+                assert!(
+                    ej <= 1e-3 * j_max,
+                    "{what} sample {k} axis {c}: p⃛ off by {ej}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn sampled_positions_differentiate_to_the_returned_rates() {
+    let s = TrajectorySettings::default();
+    check_derivatives(
+        &Trajectory::reference_path(TS).unwrap(),
+        "reference path",
+        500.0,
+    );
+    let circle = Trajectory::circle([1.3, 0.85], 0.15, 1.0, &s).unwrap();
+    // circle jerk bound: j + 3 v a / r + v³/r² with v = 1, a = 10, r = 0.15
+    check_derivatives(&circle, "circle", 500.0 + 200.0 + 45.0);
+    let eight = Trajectory::figure_eight([1.3, 0.85], 0.15, 0.1, &s).unwrap();
+    check_derivatives(&eight, "figure-eight", 3000.0);
+    let (p0, p1) = (circle.p(0), circle.p(circle.len() - 1));
+    assert!((p0[0] - 1.45).abs() < 1e-12 && (p0[1] - 0.85).abs() < 1e-12);
+    assert!(
+        (p0[0] - p1[0]).abs() < 1e-12 && (p0[1] - p1[1]).abs() < 1e-12,
+        "closed circle"
+    );
+    // the figure-eight's speed respects v_max (its parametric scaling is by max |p'|)
+    for k in 0..eight.len() {
+        assert!(norm(&eight.velocity, k) <= 1.0 + 1e-9);
+    }
+}
+
+#[test]
+fn random_moves_are_seeded_reachable_and_stop_at_each_point() {
+    let robot = Robot::two_axis_nominal();
+    let s = TrajectorySettings::default();
+    let (lo, hi) = ([1.0, 0.4], [1.6, 1.2]);
+    let a = Trajectory::random_moves(&robot, lo, hi, 5, &s, 7).unwrap();
+    let b = Trajectory::random_moves(&robot, lo, hi, 5, &s, 7).unwrap();
+    let c = Trajectory::random_moves(&robot, lo, hi, 5, &s, 8).unwrap();
+    assert_eq!(a, b);
+    assert_ne!(a.waypoints, c.waypoints);
+    assert_eq!(a.waypoints.len(), 6);
+    for (&w, &t) in a.waypoints.iter().zip(&a.waypoint_times) {
+        assert!(w[0] >= lo[0] && w[0] < hi[0] && w[1] >= lo[1] && w[1] < hi[1]);
+        let [p, v, _, _] = a.eval(t);
+        assert!(
+            (p[0] - w[0]).abs() < 1e-12 && (p[1] - w[1]).abs() < 1e-12 && v[0].hypot(v[1]) < 1e-12
+        );
+    }
+    a.check_reachable(&robot).unwrap();
+}
+
+#[test]
+fn invalid_limits_and_unreachable_points_are_named() {
+    let bad = TrajectorySettings {
+        limits: JerkLimits {
+            v_max: 1.0,
+            a_max: -1.0,
+            j_max: 500.0,
+        },
+        ..Default::default()
+    };
+    let e = Trajectory::polyline(&[[1.2, 1.0], [1.3, 1.0]], &bad).unwrap_err();
+    assert!(matches!(e, Error::InvalidParameter { .. }));
+    assert!(e.to_string().contains("a_max"), "{e}");
+    let e = Trajectory::polyline(&[[1.2, 1.0], [f64::NAN, 1.0]], &Default::default()).unwrap_err();
+    assert!(e.to_string().contains("waypoint 1"), "{e}");
+    let robot = Robot::two_axis_nominal();
+    let far = Trajectory::polyline(&[[1.2, 1.0], [3.0, 1.0]], &Default::default()).unwrap();
+    let e = far.check_reachable(&robot).unwrap_err();
+    assert!(
+        e.to_string().contains("waypoint 1") && e.to_string().contains("(3, 1)"),
+        "{e}"
+    );
+    let e = Trajectory::random_moves(&robot, [5.0, 5.0], [6.0, 6.0], 2, &Default::default(), 1)
+        .unwrap_err();
+    assert!(e.to_string().contains("no reachable"), "{e}");
+}
