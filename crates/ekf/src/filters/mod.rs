@@ -5,7 +5,7 @@ pub mod ekf;
 pub mod ukf;
 
 use crate::error::{check_finite, check_len, Error, Result};
-use flexrobot::linalg::{cholesky_in_place, cholesky_solve_row, gemm_nt, symmetrize};
+use flexrobot::linalg::{cholesky_in_place, cholesky_solve_right, gemm_nt, symmetrize};
 use nalgebra::{DMatrix, DVector};
 
 /// A Gaussian estimate $\mathcal N(\hat x, P)$.
@@ -207,11 +207,9 @@ impl UpdateScratch {
             nis += self.w[i] * self.w[i];
             logdet += 2.0 * self.l[(i, i)].ln();
         }
-        // K = Pxz S⁻¹, row by row
+        // K = Pxz S⁻¹
         self.k.copy_from(&self.pxz);
-        for row in 0..nx {
-            cholesky_solve_row(&self.l, &mut self.k, row);
-        }
+        cholesky_solve_right(&self.l, &mut self.k);
         for row in 0..nx {
             let mut dx = 0.0;
             for i in 0..nz {
