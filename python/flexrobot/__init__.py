@@ -1,8 +1,9 @@
 """flexrobot: tool position estimation for flexible industrial robots.
 
-A Rust core (models, discretisations, estimators) with a thin Python layer. Every
-array function takes one sample (1-D arrays) or a batch (2-D arrays, one row per
-sample) and crosses into Rust once per call.
+A Rust core (models, discretisations, simulator, estimators) with a thin Python layer.
+Every array function takes one sample (1-D arrays) or a batch (2-D arrays, one row per
+sample) and crosses into Rust once per call; simulations and filter runs loop in Rust
+with the GIL released.
 
 >>> import flexrobot
 >>> robot = flexrobot.Robot.nominal()
@@ -14,20 +15,46 @@ True
 from __future__ import annotations
 
 from . import errors
-from ._core import DiscreteModel, Robot, __version__, discretisation_study
+from ._core import (
+    DiscreteModel,
+    Robot,
+    Scenario,
+    Trajectory,
+    __version__,
+    chi2_interval,
+    discretisation_study,
+    inverse_kinematics_xz,
+)
+from .data import DataSet
 from .errors import (
+    DataError,
     DescriptionError,
+    DivergenceError,
     FlexrobotError,
     NonFiniteError,
     NumericalError,
     ParameterError,
     ShapeError,
 )
+from .estimation import Estimate, Filter, default_noise, initial_state
+from .simulation import scenario, simulate, tool_deflection
 
 __all__ = [
     "Robot",
     "DiscreteModel",
+    "Trajectory",
+    "Scenario",
+    "DataSet",
+    "Filter",
+    "Estimate",
+    "simulate",
+    "scenario",
+    "tool_deflection",
+    "default_noise",
+    "initial_state",
     "discretisation_study",
+    "chi2_interval",
+    "inverse_kinematics_xz",
     "errors",
     "FlexrobotError",
     "ShapeError",
@@ -35,5 +62,7 @@ __all__ = [
     "ParameterError",
     "DescriptionError",
     "NumericalError",
+    "DivergenceError",
+    "DataError",
     "__version__",
 ]

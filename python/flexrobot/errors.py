@@ -13,6 +13,8 @@ __all__ = [
     "ParameterError",
     "DescriptionError",
     "NumericalError",
+    "DivergenceError",
+    "DataError",
 ]
 
 
@@ -38,3 +40,11 @@ class DescriptionError(FlexrobotError, ValueError):
 
 class NumericalError(FlexrobotError, ArithmeticError):
     """A numerical failure, e.g. a mass matrix that is not positive definite."""
+
+
+class DivergenceError(FlexrobotError, ArithmeticError):
+    """A filter diverged: the message names the sample and what failed there."""
+
+
+class DataError(FlexrobotError, ValueError):
+    """A data set file is malformed: missing columns, lengths that disagree."""

@@ -18,7 +18,7 @@ use pyo3::types::{PyDict, PyList, PyType};
 
 /// A Python exception of the hierarchy in `flexrobot/errors.py` (defined in Python so
 /// that the input errors can also be `ValueError`s).
-fn py_error(kind: &'static str, msg: impl Into<String>) -> PyErr {
+pub(crate) fn py_error(kind: &'static str, msg: impl Into<String>) -> PyErr {
     let msg = msg.into();
     Python::attach(|py| {
         let cls = py
@@ -33,7 +33,7 @@ fn py_error(kind: &'static str, msg: impl Into<String>) -> PyErr {
 }
 
 #[allow(non_snake_case)]
-mod errors {
+pub(crate) mod errors {
     use super::*;
     pub fn ShapeError(m: impl Into<String>) -> PyErr {
         py_error("ShapeError", m)
@@ -56,8 +56,11 @@ mod errors {
 }
 use errors::*;
 
+mod filters;
+mod sim;
+
 /// Map a Rust error to the fitting Python exception; `row` names the batch row.
-fn to_py(e: flexrobot::Error, row: Option<usize>) -> PyErr {
+pub(crate) fn to_py(e: flexrobot::Error, row: Option<usize>) -> PyErr {
     use flexrobot::Error as E;
     let msg = match row {
         Some(r) if r > 0 || matches!(e, E::NonFinite { .. }) => format!("row {r}: {e}"),
@@ -184,7 +187,7 @@ fn run_batch<'py, W: Send>(
 }
 
 /// Copy a column-major nalgebra matrix into a row-major buffer.
-fn write_row_major(m: &DMatrix<f64>, out: &mut [f64]) {
+pub(crate) fn write_row_major(m: &DMatrix<f64>, out: &mut [f64]) {
     let c = m.ncols();
     for i in 0..m.nrows() {
         for j in 0..c {
@@ -193,7 +196,7 @@ fn write_row_major(m: &DMatrix<f64>, out: &mut [f64]) {
     }
 }
 
-fn matrix_from(
+pub(crate) fn matrix_from(
     name: &'static str,
     a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
     rows: usize,
@@ -212,7 +215,7 @@ fn matrix_from(
     Ok(DMatrix::from_fn(rows, cols, |i, j| v[[i, j]]))
 }
 
-type Arr<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+pub(crate) type Arr<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
 
 fn one(mut v: Vec<Bound<'_, PyArrayDyn<f64>>>) -> Bound<'_, PyArrayDyn<f64>> {
     v.remove(0)
@@ -352,7 +355,7 @@ fn joint_dict<'py>(py: Python<'py>, j: &JointParams) -> PyResult<Bound<'py, PyDi
 #[pyclass(module = "flexrobot._core", name = "Robot", frozen)]
 #[derive(Clone)]
 pub struct PyRobot {
-    robot: Robot,
+    pub(crate) robot: Robot,
 }
 
 impl PyRobot {
@@ -979,7 +982,7 @@ impl PyDiscreteModel {
     }
 }
 
-fn parse_scheme(s: &str) -> PyResult<Scheme> {
+pub(crate) fn parse_scheme(s: &str) -> PyResult<Scheme> {
     s.parse::<Scheme>().map_err(|e| to_py(e, None))
 }
 
@@ -1225,6 +1228,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRobot>()?;
     m.add_class::<PyDiscreteModel>()?;
     m.add_function(wrap_pyfunction!(discretisation_study, m)?)?;
+    sim::register(m)?;
+    filters::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

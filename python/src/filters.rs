@@ -1,0 +1,536 @@
+//! Binding of the `ekf` crate on robot models: EKF, UKF, smoother, bound.
+
+use crate::errors::*;
+use crate::{matrix_from, parse_scheme, PyRobot};
+use ekf::bias::{BiasMeasurement, BiasOutput, BiasSystem};
+use ekf::robot::{RobotMeasurement, RobotSystem, ToolPosition};
+use ekf::run::{run, RunOptions, RunOutput};
+use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise, Ukf, UkfSettings};
+use flexrobot::{DiscreteRobot, Discretization, Robot};
+use nalgebra::DMatrix;
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::sync::Mutex;
+
+type Sys = RobotSystem;
+type Meas = RobotMeasurement;
+type BSys = BiasSystem<RobotSystem>;
+type BMeas = BiasMeasurement<RobotMeasurement>;
+
+enum AnyFilter {
+    Ekf(Ekf<Sys, Meas>),
+    EkfBias(Ekf<BSys, BMeas>),
+    Ukf(Ukf<Sys, Meas>),
+    UkfBias(Ukf<BSys, BMeas>),
+}
+
+/// Run `$body` with `$f` bound to the concrete estimator and `$out` to its output model.
+macro_rules! with_filter {
+    ($self:expr, $f:ident, $out:ident => $body:expr) => {
+        match &$self.filter {
+            AnyFilter::Ekf($f) => {
+                let $out = ToolPosition($self.robot.clone());
+                $body
+            }
+            AnyFilter::Ukf($f) => {
+                let $out = ToolPosition($self.robot.clone());
+                $body
+            }
+            AnyFilter::EkfBias($f) => {
+                let $out =
+                    BiasOutput::new(ToolPosition($self.robot.clone()), $self.robot.n_state());
+                $body
+            }
+            AnyFilter::UkfBias($f) => {
+                let $out =
+                    BiasOutput::new(ToolPosition($self.robot.clone()), $self.robot.n_state());
+                $body
+            }
+        }
+    };
+}
+
+/// The online state of a filter for `step`.
+struct Online {
+    est: Gaussian,
+    ws: OnlineWorkspace,
+}
+
+enum OnlineWorkspace {
+    Ekf(ekf::EkfWorkspace<Sys, Meas>),
+    EkfBias(ekf::EkfWorkspace<BSys, BMeas>),
+    Ukf(ekf::UkfWorkspace<Sys, Meas>),
+    UkfBias(ekf::UkfWorkspace<BSys, BMeas>),
+}
+
+/// An estimator on a robot model (EKF or UKF, with or without bias states).
+#[pyclass(module = "flexrobot._core", name = "Filter", frozen)]
+pub struct PyFilter {
+    filter: AnyFilter,
+    robot: Robot,
+    kind: &'static str,
+    noise_kind: &'static str,
+    bias: bool,
+    online: Mutex<Option<Online>>,
+}
+
+fn ek(e: ekf::Error) -> PyErr {
+    use ekf::Error as E;
+    let msg = e.to_string();
+    match e {
+        E::DimensionMismatch { .. } => ShapeError(msg),
+        E::NonFinite { .. } => NonFiniteError(msg),
+        E::NotPositiveDefinite { .. } | E::NotSymmetric { .. } => ParameterError(msg),
+        E::InvalidSetting { .. } => ParameterError(msg),
+        E::Diverged { .. } => crate::py_error("DivergenceError", msg),
+        E::Model(inner) => crate::to_py(inner, None),
+        _ => FlexrobotError(msg),
+    }
+}
+
+fn arr2<'py>(py: Python<'py>, v: Vec<f64>, cols: usize) -> Bound<'py, numpy::PyArray2<f64>> {
+    let rows = if cols == 0 { 0 } else { v.len() / cols };
+    Array2::from_shape_vec((rows, cols), v)
+        .expect("sizes")
+        .into_pyarray(py)
+}
+
+fn arr3<'py>(py: Python<'py>, v: Vec<f64>, a: usize, b: usize) -> Bound<'py, numpy::PyArray3<f64>> {
+    let rows = if a * b == 0 { 0 } else { v.len() / (a * b) };
+    Array3::from_shape_vec((rows, a, b), v)
+        .expect("sizes")
+        .into_pyarray(py)
+}
+
+/// Column-major per-sample matrices into row-major (M, n, n).
+fn per_sample_row_major(v: &[f64], n: usize) -> Vec<f64> {
+    let mut out = Vec::with_capacity(v.len());
+    for m in v.chunks(n * n) {
+        for r in 0..n {
+            for c in 0..n {
+                out.push(m[c * n + r]);
+            }
+        }
+    }
+    out
+}
+
+/// Rows of a 2-D array with `cols` columns, checked; NaN allowed where `nan_ok`.
+fn rows_of(
+    name: &'static str,
+    a: &crate::Arr<'_>,
+    cols: usize,
+    nan_ok: bool,
+) -> PyResult<(usize, Vec<f64>)> {
+    let v = a.as_array();
+    let shape = v.shape().to_vec();
+    if shape.len() != 2 || shape[1] != cols {
+        return Err(ShapeError(format!(
+            "{name} has shape {shape:?}, expected (M, {cols})"
+        )));
+    }
+    let data: Vec<f64> = v.iter().copied().collect();
+    if let Some(k) = data.iter().position(|x| {
+        if nan_ok {
+            x.is_infinite()
+        } else {
+            !x.is_finite()
+        }
+    }) {
+        return Err(NonFiniteError(format!(
+            "{name} is not finite at row {}, column {} ({}){}",
+            k / cols,
+            k % cols,
+            data[k],
+            if nan_ok {
+                "; NaN marks a missing measurement, ±inf is not allowed"
+            } else {
+                ""
+            }
+        )));
+    }
+    Ok((shape[0], data))
+}
+
+fn vector_of(name: &'static str, a: &crate::Arr<'_>, n: usize) -> PyResult<Vec<f64>> {
+    let v = a.as_array();
+    if v.shape() != [n] {
+        return Err(ShapeError(format!(
+            "{name} has shape {:?}, expected ({n},)",
+            v.shape()
+        )));
+    }
+    let data: Vec<f64> = v.iter().copied().collect();
+    if let Some(k) = data.iter().position(|x| !x.is_finite()) {
+        return Err(NonFiniteError(format!(
+            "{name} is not finite at entry {k} ({})",
+            data[k]
+        )));
+    }
+    Ok(data)
+}
+
+fn run_output<'py>(py: Python<'py>, o: RunOutput) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let (nx, nz, ny) = (o.nx, o.nz, o.ny);
+    d.set_item("x", arr2(py, o.x, nx))?;
+    d.set_item("p_diag", arr2(py, o.p_diag, nx))?;
+    if let Some(p) = o.p {
+        d.set_item("p", arr3(py, per_sample_row_major(&p, nx), nx, nx))?;
+    }
+    d.set_item("tool", arr2(py, o.y, ny))?;
+    d.set_item("tool_cov", arr3(py, o.y_cov, ny, ny))?;
+    d.set_item("innovation", arr2(py, o.innovation, nz))?;
+    d.set_item("nis", Array1::from_vec(o.nis).into_pyarray(py))?;
+    d.set_item(
+        "n_active",
+        Array1::from_vec(o.n_active.iter().map(|&v| v as f64).collect()).into_pyarray(py),
+    )?;
+    d.set_item(
+        "log_likelihood",
+        Array1::from_vec(o.log_likelihood).into_pyarray(py),
+    )?;
+    if let Some(n) = o.nees {
+        d.set_item("nees", Array1::from_vec(n).into_pyarray(py))?;
+    }
+    Ok(d)
+}
+
+#[pymethods]
+impl PyFilter {
+    /// See `flexrobot.Filter` (python/flexrobot/estimation.py) for the friendly signature.
+    #[new]
+    #[pyo3(signature = (robot, kind, scheme, ts, substeps, noise, q, r, joseph=true, bias_walk=None, alpha=1.0, beta=2.0, kappa=0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        robot: &PyRobot,
+        kind: &str,
+        scheme: &str,
+        ts: f64,
+        substeps: usize,
+        noise: &str,
+        q: crate::Arr<'_>,
+        r: crate::Arr<'_>,
+        joseph: bool,
+        bias_walk: Option<f64>,
+        alpha: f64,
+        beta: f64,
+        kappa: f64,
+    ) -> PyResult<Self> {
+        let rb = robot.robot.clone();
+        let disc = Discretization::new(parse_scheme(scheme)?, ts, substeps)
+            .map_err(|e| crate::to_py(e, None))?;
+        let sys =
+            RobotSystem(DiscreteRobot::new(rb.clone(), disc).map_err(|e| crate::to_py(e, None))?);
+        let meas = RobotMeasurement(rb.clone());
+        let (nx, nw, nz, n) = (
+            rb.n_state(),
+            rb.n_disturbance(),
+            rb.n_measurement(),
+            rb.n_joints(),
+        );
+        let nb = if bias_walk.is_some() { nz - n } else { 0 };
+        let r = matrix_from("R", &r, nz, nz)?;
+        let (noise_kind, pn) = match noise {
+            "additive" => {
+                let mut q = matrix_from("Q", &q, nx, nx)?;
+                if let Some(walk) = bias_walk {
+                    let mut qa = DMatrix::zeros(nx + nb, nx + nb);
+                    qa.view_mut((0, 0), (nx, nx)).copy_from(&q);
+                    for i in 0..nb {
+                        qa[(nx + i, nx + i)] = walk;
+                    }
+                    q = qa;
+                }
+                ("additive", ProcessNoise::Additive(q))
+            }
+            "torque" => {
+                let mut qv = matrix_from("Qv", &q, nw, nw)?;
+                if let Some(walk) = bias_walk {
+                    let mut qa = DMatrix::zeros(nw + nb, nw + nb);
+                    qa.view_mut((0, 0), (nw, nw)).copy_from(&qv);
+                    for i in 0..nb {
+                        qa[(nw + i, nw + i)] = walk;
+                    }
+                    qv = qa;
+                }
+                ("torque", ProcessNoise::Input(qv))
+            }
+            other => {
+                return Err(ParameterError(format!(
+                    "noise {other:?}: expected \"additive\" or \"torque\""
+                )))
+            }
+        };
+        if let Some(w) = bias_walk {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(ParameterError(format!(
+                    "bias_walk must be finite and >= 0, got {w}"
+                )));
+            }
+        }
+        let ukf_settings = UkfSettings { alpha, beta, kappa };
+        let rows: Vec<usize> = (n..nz).collect();
+        let filter = match (kind, bias_walk.is_some()) {
+            ("ekf", false) => {
+                AnyFilter::Ekf(Ekf::new(sys, meas, pn, r, EkfSettings { joseph }).map_err(ek)?)
+            }
+            ("ekf", true) => AnyFilter::EkfBias(
+                Ekf::new(
+                    BiasSystem::new(sys, nb),
+                    BiasMeasurement::new(meas, rows).map_err(ek)?,
+                    pn,
+                    r,
+                    EkfSettings { joseph },
+                )
+                .map_err(ek)?,
+            ),
+            ("ukf", false) => AnyFilter::Ukf(Ukf::new(sys, meas, pn, r, ukf_settings).map_err(ek)?),
+            ("ukf", true) => AnyFilter::UkfBias(
+                Ukf::new(
+                    BiasSystem::new(sys, nb),
+                    BiasMeasurement::new(meas, rows).map_err(ek)?,
+                    pn,
+                    r,
+                    ukf_settings,
+                )
+                .map_err(ek)?,
+            ),
+            (other, _) => {
+                return Err(ParameterError(format!(
+                    "kind {other:?}: expected \"ekf\" or \"ukf\""
+                )))
+            }
+        };
+        let kind = if kind == "ekf" { "ekf" } else { "ukf" };
+        Ok(Self {
+            filter,
+            robot: rb,
+            kind,
+            noise_kind,
+            bias: bias_walk.is_some(),
+            online: Mutex::new(None),
+        })
+    }
+
+    /// "ekf" or "ukf".
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.kind
+    }
+    /// "additive" or "torque".
+    #[getter]
+    fn noise(&self) -> &'static str {
+        self.noise_kind
+    }
+    /// Whether the state carries accelerometer bias states.
+    #[getter]
+    fn bias(&self) -> bool {
+        self.bias
+    }
+    /// Length of the filter's state (4N, plus the bias states).
+    #[getter]
+    fn n_state(&self) -> usize {
+        with_filter!(self, f, _o => f.nx())
+    }
+
+    /// Filter a whole log in one call (GIL released): u (M, N), z (M, N + n_a) with NaN
+    /// for samples not measured, prior x0 (n,), P0 (n, n); truth (M, n) gives the NEES.
+    /// Returns a dict: x (M, n) = x̂_{k|k}, p_diag, p (if store_covariance), tool (M,
+    /// n_task) = p(q̂a), tool_cov (M, n_task, n_task) = J P Jᵀ, innovation, nis, n_active,
+    /// log_likelihood, nees.
+    #[pyo3(signature = (u, z, x0, p0, truth=None, store_covariance=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn run<'py>(
+        &self,
+        py: Python<'py>,
+        u: crate::Arr<'py>,
+        z: crate::Arr<'py>,
+        x0: crate::Arr<'py>,
+        p0: crate::Arr<'py>,
+        truth: Option<crate::Arr<'py>>,
+        store_covariance: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let nx = self.n_state();
+        let (m, u) = rows_of("u", &u, self.robot.n_input(), false)?;
+        let (mz, z) = rows_of("z", &z, self.robot.n_measurement(), true)?;
+        if mz != m {
+            return Err(ShapeError(format!("z has {mz} rows but u has {m}")));
+        }
+        let truth = match truth {
+            Some(t) => {
+                let (mt, t) = rows_of("truth", &t, nx, false)?;
+                if mt != m {
+                    return Err(ShapeError(format!("truth has {mt} rows but u has {m}")));
+                }
+                Some(t)
+            }
+            None => None,
+        };
+        let prior = Gaussian::new(&vector_of("x0", &x0, nx)?, matrix_from("P0", &p0, nx, nx)?)
+            .map_err(ek)?;
+        let opts = RunOptions {
+            store_covariance,
+            store_for_smoother: false,
+        };
+        let out = py
+            .detach(|| with_filter!(self, f, o => run(f, Some(&o), &prior, &u, &z, truth.as_deref(), opts)))
+            .map_err(ek)?;
+        run_output(py, out)
+    }
+
+    /// The extended RTS smoother over a log (EKF only): returns x (M, n), p_diag, tool.
+    fn smooth<'py>(
+        &self,
+        py: Python<'py>,
+        u: crate::Arr<'py>,
+        z: crate::Arr<'py>,
+        x0: crate::Arr<'py>,
+        p0: crate::Arr<'py>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let nx = self.n_state();
+        let (m, u) = rows_of("u", &u, self.robot.n_input(), false)?;
+        let (mz, z) = rows_of("z", &z, self.robot.n_measurement(), true)?;
+        if mz != m {
+            return Err(ShapeError(format!("z has {mz} rows but u has {m}")));
+        }
+        let prior = Gaussian::new(&vector_of("x0", &x0, nx)?, matrix_from("P0", &p0, nx, nx)?)
+            .map_err(ek)?;
+        let opts = RunOptions {
+            store_covariance: false,
+            store_for_smoother: true,
+        };
+        let robot = self.robot.clone();
+        let (xs, ps, tool) = py
+            .detach(|| -> ekf::Result<_> {
+                let out = with_filter!(self, f, o => run(f, Some(&o), &prior, &u, &z, None, opts))?;
+                let s = ekf::smoother::rts_smooth(&out)?;
+                let mut d = robot.new_data();
+                let n = robot.n_joints();
+                let nt = robot.n_task();
+                let mut tool = vec![0.0; m * nt];
+                for k in 0..m {
+                    robot.tool_position(
+                        &mut d,
+                        &s.x[k * nx..k * nx + n],
+                        &mut tool[k * nt..(k + 1) * nt],
+                    )?;
+                }
+                let pd: Vec<f64> = (0..m)
+                    .flat_map(|k| (0..nx).map(move |i| (k, i)))
+                    .map(|(k, i)| s.p[k * nx * nx + i * nx + i])
+                    .collect();
+                Ok((s.x, pd, tool))
+            })
+            .map_err(ek)?;
+        let d = PyDict::new(py);
+        d.set_item("x", arr2(py, xs, nx))?;
+        d.set_item("p_diag", arr2(py, ps, nx))?;
+        d.set_item("tool", arr2(py, tool, self.robot.n_task()))?;
+        Ok(d)
+    }
+
+    /// The posterior Cramér–Rao bound along the true states x_true (M, n) with inputs u
+    /// (M, N) and prior covariance P0, using this filter's noise models (EKF only).
+    /// Returns p_diag (M, n), tool_cov (M, n_task, n_task), tool_rms (M,) in m.
+    fn crb<'py>(
+        &self,
+        py: Python<'py>,
+        x_true: crate::Arr<'py>,
+        u: crate::Arr<'py>,
+        p0: crate::Arr<'py>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let nx = self.n_state();
+        let (m, u) = rows_of("u", &u, self.robot.n_input(), false)?;
+        let (mt, t) = rows_of("x_true", &x_true, nx, false)?;
+        if mt != m {
+            return Err(ShapeError(format!("x_true has {mt} rows but u has {m}")));
+        }
+        let p0 = matrix_from("P0", &p0, nx, nx)?;
+        let b = py
+            .detach(
+                || with_filter!(self, f, o => ekf::bound::posterior_crb(f, Some(&o), &p0, &t, &u)),
+            )
+            .map_err(ek)?;
+        let nt = self.robot.n_task();
+        let d = PyDict::new(py);
+        d.set_item("p_diag", arr2(py, b.p_diag, nx))?;
+        d.set_item("tool_cov", arr3(py, b.y_cov, nt, nt))?;
+        d.set_item("tool_rms", Array1::from_vec(b.y_rms).into_pyarray(py))?;
+        Ok(d)
+    }
+
+    /// Start online filtering from the prior (x0, P0).
+    fn reset(&self, x0: crate::Arr<'_>, p0: crate::Arr<'_>) -> PyResult<()> {
+        let nx = self.n_state();
+        let est = Gaussian::new(&vector_of("x0", &x0, nx)?, matrix_from("P0", &p0, nx, nx)?)
+            .map_err(ek)?;
+        let ws = match &self.filter {
+            AnyFilter::Ekf(f) => OnlineWorkspace::Ekf(f.new_workspace()),
+            AnyFilter::EkfBias(f) => OnlineWorkspace::EkfBias(f.new_workspace()),
+            AnyFilter::Ukf(f) => OnlineWorkspace::Ukf(f.new_workspace()),
+            AnyFilter::UkfBias(f) => OnlineWorkspace::UkfBias(f.new_workspace()),
+        };
+        *self.online.lock().expect("not poisoned") = Some(Online { est, ws });
+        Ok(())
+    }
+
+    /// One sample online: the update with z (N + n_a,) and u (N,), then the time update;
+    /// returns (x̂_{k|k}, nis). Call `reset` first.
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        z: crate::Arr<'py>,
+        u: crate::Arr<'py>,
+    ) -> PyResult<(Bound<'py, numpy::PyArray1<f64>>, f64)> {
+        let zv: Vec<f64> = z.as_array().iter().copied().collect();
+        let uv = vector_of("u", &u, self.robot.n_input())?;
+        let mut guard = self.online.lock().expect("not poisoned");
+        let online = guard
+            .as_mut()
+            .ok_or_else(|| FlexrobotError("call reset(x0, P0) before step"))?;
+        let Online { est, ws } = online;
+        macro_rules! go {
+            ($f:expr, $w:expr) => {{
+                let info = $f.update(est, $w, &zv, &uv).map_err(ek)?;
+                let x = est.x.as_slice().to_vec();
+                $f.predict(est, $w, &uv).map_err(ek)?;
+                (x, info.nis)
+            }};
+        }
+        let (x, nis) = match (&self.filter, ws) {
+            (AnyFilter::Ekf(f), OnlineWorkspace::Ekf(w)) => go!(f, w),
+            (AnyFilter::EkfBias(f), OnlineWorkspace::EkfBias(w)) => go!(f, w),
+            (AnyFilter::Ukf(f), OnlineWorkspace::Ukf(w)) => go!(f, w),
+            (AnyFilter::UkfBias(f), OnlineWorkspace::UkfBias(w)) => go!(f, w),
+            _ => unreachable!("the workspace is made for this filter in reset"),
+        };
+        Ok((numpy::PyArray1::from_vec(py, x), nis))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Filter(kind={:?}, noise={:?}, bias={}, n_state={})",
+            self.kind,
+            self.noise_kind,
+            self.bias,
+            self.n_state()
+        )
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyFilter>()?;
+    m.add_function(wrap_pyfunction!(chi2_interval, m)?)?;
+    Ok(())
+}
+
+/// The two-sided `prob` interval of the average of `samples` independent χ²(`dof`)
+/// variables: the acceptance region of an average NEES or NIS (Bar-Shalom §5.4).
+#[pyfunction]
+#[pyo3(signature = (dof, samples, prob=0.95))]
+pub(crate) fn chi2_interval(dof: f64, samples: usize, prob: f64) -> PyResult<(f64, f64)> {
+    ekf::consistency::average_chi2_interval(dof, samples, prob).map_err(ek)
+}

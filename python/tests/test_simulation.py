@@ -1,0 +1,146 @@
+"""Simulated data sets from Python: scenarios, trajectories, files, statistics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import flexrobot
+from flexrobot import DataError, DataSet
+
+
+@pytest.fixture(scope="module")
+def sim1():
+    return flexrobot.simulate("sim1", seed=3)
+
+
+def test_reference_path_respects_limits_and_stops_at_corners():
+    tr = flexrobot.Trajectory.reference_path()
+    v = np.linalg.norm(tr.velocity, axis=1)
+    a = np.linalg.norm(tr.acceleration, axis=1)
+    j = np.linalg.norm(tr.jerk, axis=1)
+    # each segment is straight: the norms are the 1-D profile's
+    assert v.max() <= 1.0 + 1e-9 and a.max() <= 10.0 + 1e-9 and j.max() <= 500.0 + 1e-9
+    for t, (x, z) in zip(tr.waypoint_times, tr.waypoints):
+        k = int(round(t / tr.ts))
+        # the corner time lies between samples: within half a sample the jerk-limited
+        # start has reached at most v = j (Ts/2)² / 2 and moved j (Ts/2)³ / 6
+        np.testing.assert_allclose(tr.position[k], [x, z], atol=500 * (tr.ts / 2) ** 3 / 6 + 1e-12)
+        assert v[k] <= 500 * (tr.ts / 2) ** 2 / 2 + 1e-12
+    # sampled derivatives agree with the returned rates
+    dp = np.gradient(tr.position, tr.ts, axis=0)
+    assert np.abs(dp - tr.velocity)[1:-1].max() < 2e-3
+    assert tr.waypoints[0] == (1.20, 1.05)
+
+
+def test_simulation_returns_consistent_arrays(sim1):
+    m = len(sim1)
+    assert m == len(flexrobot.Trajectory.reference_path())
+    assert sim1.u.shape == (m, 2) and sim1.z.shape == (m, 4) and sim1.x_true.shape == (m, 8)
+    robot = flexrobot.Robot.nominal()
+    np.testing.assert_allclose(robot.tool_position(sim1.x_true[:, :2]), sim1.p_true, atol=1e-15)
+    np.testing.assert_allclose(robot.measurement(sim1.x_true, sim1.u)[:, 2:], sim1.a_true, atol=1e-9)
+
+
+def test_noise_matches_the_specified_sigma(sim1):
+    robot = flexrobot.Robot.nominal()
+    res = sim1.z - robot.measurement(sim1.x_true, sim1.u)
+    m = len(sim1)
+    for cols, sigma in [([0, 1], 1e-6), ([2, 3], 0.05)]:
+        r = res[:, cols]
+        assert np.abs(r.mean(axis=0)).max() < 4 * sigma / np.sqrt(m)
+        # the sample σ of a normal has standard error σ/√(2m)
+        assert np.abs(r.std(axis=0) / sigma - 1).max() < 4 / np.sqrt(2 * m)
+
+
+def test_sim3_bias_shows_in_the_accelerometer():
+    d = flexrobot.simulate(flexrobot.Scenario.sim3().noise_free(), seed=0)
+    truth = flexrobot.Scenario.sim3().truth
+    np.testing.assert_allclose(truth.measurement(d.x_true, d.u)[:, 2:], d.z[:, 2:], atol=1e-9)
+    p = truth.params()["accelerometer"]
+    assert p["bias"] == [0.08, 0.0, -0.05]
+    np.testing.assert_allclose(p["offset"], [0.010, 0.0, 0.005])
+
+
+def test_sim2_differs_by_the_listed_percentages():
+    s2 = flexrobot.Scenario.sim2()
+    nom, tru = s2.nominal.params(), s2.truth.params()
+    for jn, jt in zip(nom["joints"], tru["joints"]):
+        for key, factor in [("k1", 1.1), ("k3", 1.1), ("damping", 0.7), ("viscous_friction", 1.2), ("coulomb_friction", 0.8), ("motor_inertia", 1.05)]:
+            assert jt[key] == pytest.approx(factor * jn[key], rel=1e-12), key
+    assert tru["arm"]["m2"] == pytest.approx(1.05 * nom["arm"]["m2"], rel=1e-12)
+    s1 = flexrobot.Scenario.sim1()
+    assert s1.truth.params() == s1.nominal.params()
+
+
+def test_seeds_reproduce_and_differ():
+    a = flexrobot.simulate("sim2", seed=11)
+    b = flexrobot.simulate("sim2", seed=11)
+    c = flexrobot.simulate("sim2", seed=12)
+    np.testing.assert_array_equal(a.z, b.z)
+    np.testing.assert_array_equal(a.x_true, b.x_true)
+    assert np.abs(a.z - c.z).max() > 0
+
+
+def test_tracking_error_of_the_noise_free_sim1_is_bounded():
+    d = flexrobot.simulate(flexrobot.Scenario.sim1().noise_free())
+    err = np.linalg.norm(d.p_true - d.p_ref, axis=1)
+    # the motor-side PD cannot see the arm: the dynamic deflection, up to a few mm, is
+    # what remains (the Rust test derives the 3.27 mm bound from the deflection)
+    assert err.max() < 3.27e-3
+    defl = flexrobot.tool_deflection(flexrobot.Robot.nominal(), d)
+    assert 1e-3 < defl.max() < 1e-2  # the path excites millimetres of deflection
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".csv"])
+def test_data_set_round_trips_through_a_file(tmp_path, sim1, suffix):
+    path = tmp_path / f"log{suffix}"
+    sim1.save(path)
+    back = DataSet.load(path)
+    for name in ("t", "u", "z", "x_true", "p_true", "a_true", "p_ref", "w"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(sim1, name), err_msg=name)
+    assert back.ts == sim1.ts
+    assert back.description == sim1.description
+
+
+def test_bad_data_files_raise_named_errors(tmp_path, sim1):
+    np.savez(tmp_path / "no_z.npz", t=sim1.t, u=sim1.u)
+    with pytest.raises(DataError, match="missing column.*z"):
+        DataSet.load(tmp_path / "no_z.npz")
+    np.savez(tmp_path / "short.npz", t=sim1.t, u=sim1.u[:-5], z=sim1.z)
+    with pytest.raises(DataError, match="u has .* rows but t has"):
+        DataSet.load(tmp_path / "short.npz")
+    (tmp_path / "bad.csv").write_text("t,u0,u1\n0.0,1.0,2.0\n")
+    with pytest.raises(DataError, match="missing column.*z"):
+        DataSet.load(tmp_path / "bad.csv")
+    (tmp_path / "junk.npz").write_text("not a zip")
+    with pytest.raises(DataError, match="junk.npz"):
+        DataSet.load(tmp_path / "junk.npz")
+    with pytest.raises(DataError, match="no such file"):
+        DataSet.load(tmp_path / "absent.npz")
+
+
+def test_user_trajectories_and_errors():
+    robot = flexrobot.Robot.nominal()
+    for tr in [
+        flexrobot.Trajectory.circle((1.3, 0.85), 0.1),
+        flexrobot.Trajectory.figure_eight((1.3, 0.85), 0.15, 0.08),
+        flexrobot.Trajectory.random_moves(robot, (1.1, 0.6), (1.5, 1.1), 4, seed=2),
+        flexrobot.Trajectory.polyline([(1.2, 0.9), (1.4, 0.9)]),
+    ]:
+        tr.check_reachable(robot)
+        d = flexrobot.simulate("sim1", tr, seed=0)
+        assert len(d) == len(tr)
+    with pytest.raises(flexrobot.ParameterError, match=r"\(5, 0\)|5"):
+        flexrobot.Trajectory.polyline([(1.2, 0.9), (5.0, 0.0)]).check_reachable(robot)
+    with pytest.raises(flexrobot.ParameterError):
+        flexrobot.Trajectory.polyline([(1.2, 0.9), (1.3, 0.9)], v_max=-1)
+    with pytest.raises(flexrobot.ParameterError, match="sim9|scenario"):
+        flexrobot.simulate("sim9")
+
+
+def test_inverse_kinematics_round_trips():
+    robot = flexrobot.Robot.nominal()
+    p = np.array([[1.2, 1.05], [1.45, 0.8], [1.35, 0.65]])
+    q = flexrobot.inverse_kinematics_xz(robot, p)
+    np.testing.assert_allclose(robot.tool_position(q), p, atol=1e-12)
