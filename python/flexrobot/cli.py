@@ -55,6 +55,44 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _simulate(args: argparse.Namespace) -> int:
+    from .plots import plot_deflection, plot_path
+    from .simulation import simulate, tool_deflection
+
+    data = simulate(args.scenario, None, args.seed)
+    data.save(args.out)
+    robot = _core.Robot.nominal()
+    defl = tool_deflection(robot, data)
+    print(f"{args.scenario}: {len(data)} samples ({data.t[-1]:.3f} s) written to {args.out}")
+    print(f"  peak tool deflection {1e3 * defl.max():.3f} mm, peak |accelerometer| {abs(data.a_true).max():.2f} m/s²")
+    if args.plot:
+        import os
+
+        os.makedirs(args.plot, exist_ok=True)
+        plot_path(_core.Trajectory.reference_path(data.ts), os.path.join(args.plot, "reference_path.png"))
+        plot_deflection(data.t, defl, os.path.join(args.plot, "tool_deflection.png"), title=f"Tool deflection along the reference path ({args.scenario})")
+        print(f"  figures in {args.plot}/")
+    return 0
+
+
+def _filter(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .data import DataSet
+    from .estimation import Filter
+
+    data = DataSet.load(args.data)
+    f = Filter(kind=args.kind, scheme=args.scheme, substeps=args.substeps, noise=args.noise, ts=data.ts, bias=args.bias)
+    est = f.run(data)
+    np.savez(args.out, x=est.x, p_diag=est.p_diag, tool=est.tool, tool_cov=est.tool_cov, innovation=est.innovation, nis=est.nis)
+    print(f"{f!r} on {args.data}: {len(data)} samples, estimates written to {args.out}")
+    if data.p_true is not None:
+        e = 1e3 * est.tool_error(data)
+        print(f"  tool error: max {e.max():.4f} mm, mean {e.mean():.4f} mm")
+    print(f"  average NIS {np.mean(est.nis):.2f} (measurement rows {int(np.max(est.n_active))})")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="flexrobot", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -64,6 +102,21 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument("--urdf", help="a URDF file instead of the embedded robot")
     demo.add_argument("--flex", help="the joint flexibility file (TOML) for --urdf")
     demo.set_defaults(run=_demo)
+    sim = sub.add_parser("simulate", help="simulate a scenario on the reference path and write the data set")
+    sim.add_argument("--scenario", default="sim1", choices=["sim1", "sim2", "sim3"])
+    sim.add_argument("--seed", type=int, default=0)
+    sim.add_argument("--out", default="data.npz", help="data set file (.npz or .csv)")
+    sim.add_argument("--plot", metavar="DIR", help="also write the path and deflection figures to DIR")
+    sim.set_defaults(run=_simulate)
+    flt = sub.add_parser("filter", help="run a filter on a data set file and write the estimates")
+    flt.add_argument("data", help="data set file (.npz or .csv): t, u, z and optionally the truth")
+    flt.add_argument("--kind", default="ekf", choices=["ekf", "ukf"])
+    flt.add_argument("--scheme", default="rk4", choices=["euler", "rk4"])
+    flt.add_argument("--substeps", type=int, default=1)
+    flt.add_argument("--noise", default="torque", choices=["additive", "torque"])
+    flt.add_argument("--bias", action="store_true", help="estimate the accelerometer bias")
+    flt.add_argument("--out", default="estimates.npz")
+    flt.set_defaults(run=_filter)
     args = parser.parse_args(argv)
     try:
         return args.run(args)
