@@ -13,6 +13,23 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     let n = a.nrows();
     debug_assert_eq!(n, a.ncols());
     let l = a.as_mut_slice();
+    // sizes up to 8 (mass matrices, innovation covariances) run the same algorithm with
+    // n a constant, which the compiler unrolls: the loop overhead was most of the cost
+    macro_rules! fixed {
+        ($($nn:literal)*) => {
+            match n {
+                $($nn => return cholesky_slice(&mut l[..$nn * $nn], $nn),)*
+                _ => {}
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8);
+    cholesky_slice(l, n)
+}
+
+/// [`cholesky_in_place`] on a column-major n × n slice.
+#[inline(always)]
+fn cholesky_slice(l: &mut [f64], n: usize) -> Result<(), usize> {
     // column-major, left-looking: column j -= Σ_{k<j} L[j,k] · column k
     for j in 0..n {
         for k in 0..j {
@@ -40,11 +57,29 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
 }
 
 /// Solve $L L^\top y = b$ in place on a contiguous slice of length n.
+///
+/// Each step multiplies by the reciprocal of the pivot rather than dividing by it: the
+/// reciprocals depend on $L$ alone, so they leave the dependency chain through $b$ (at
+/// these sizes the divisions' latency was most of the solve).
 #[inline]
 fn cholesky_solve_slice(l: &[f64], n: usize, b: &mut [f64]) {
+    macro_rules! fixed {
+        ($($nn:literal)*) => {
+            match n {
+                $($nn => return cholesky_solve_dyn(&l[..$nn * $nn], $nn, &mut b[..$nn]),)*
+                _ => {}
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6 7 8);
+    cholesky_solve_dyn(l, n, b)
+}
+
+#[inline(always)]
+fn cholesky_solve_dyn(l: &[f64], n: usize, b: &mut [f64]) {
     // L y = b: column-oriented forward substitution
     for k in 0..n {
-        let yk = b[k] / l[k * n + k];
+        let yk = b[k] * (1.0 / l[k * n + k]);
         b[k] = yk;
         if yk != 0.0 {
             for (x, y) in b[k + 1..n].iter_mut().zip(&l[k * n + k + 1..(k + 1) * n]) {
@@ -56,7 +91,7 @@ fn cholesky_solve_slice(l: &[f64], n: usize, b: &mut [f64]) {
     for i in (0..n).rev() {
         let col = &l[i * n + i + 1..(i + 1) * n];
         let s: f64 = col.iter().zip(&b[i + 1..n]).map(|(a, x)| a * x).sum();
-        b[i] = (b[i] - s) / l[i * n + i];
+        b[i] = (b[i] - s) * (1.0 / l[i * n + i]);
     }
 }
 
@@ -325,4 +360,24 @@ pub fn symmetrize(a: &mut DMatrix<f64>) {
             a[(c, r)] = m;
         }
     }
+}
+
+/// Whether every entry of `v` is finite, without branching per entry (so that it
+/// vectorises); callers find the offending entry only when this says no.
+#[inline]
+pub fn all_finite(v: &[f64]) -> bool {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    // an entry is inf or NaN exactly when its exponent bits are all set
+    let mut acc = [0u64; 4];
+    let (chunks, rest) = v.as_chunks::<4>();
+    for c in chunks {
+        for i in 0..4 {
+            acc[i] |= u64::from(c[i].to_bits() & EXP == EXP);
+        }
+    }
+    let mut any = acc.iter().fold(0, |a, b| a | b);
+    for x in rest {
+        any |= u64::from(x.to_bits() & EXP == EXP);
+    }
+    any == 0
 }

@@ -11,10 +11,20 @@
 //!   \ddot q_m = M_m^{-1}\big(A(x) + \kappa(\dot q_m) + u + v_m\big).$$
 
 use crate::arm::{Arm, ArmData, SpecificForceDerivatives, TwoAxisArm, TwoAxisParams};
-use crate::error::{check_finite, check_len, check_shape, Error, Result};
-use crate::linalg::{cholesky_in_place, cholesky_solve_column, cholesky_solve_vec};
+use crate::error::{check_len, check_shape, Error, Result};
+use crate::linalg::{cholesky_in_place, cholesky_solve_vec};
 use crate::params::{JointParams, Sensors};
 use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
+
+/// [`crate::error::check_finite`] behind a branch-free test of the common case.
+#[inline]
+fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
+    if crate::linalg::all_finite(v) {
+        Ok(())
+    } else {
+        crate::error::check_finite(what, v)
+    }
+}
 
 /// An immutable flexible-joint robot model (Pinocchio's `Model`); evaluate it with a
 /// [`RobotData`] workspace from [`Robot::new_data`].
@@ -39,6 +49,10 @@ pub struct RobotData {
     gear: DVector<f64>,
     stiffness: DVector<f64>,
     qdd_a: DVector<f64>,
+    /// $\tanh(c\,\dot q_m)$ of the Coulomb friction, kept for its derivative.
+    friction_tanh: DVector<f64>,
+    /// One row of $R_{ts}^\top\,\partial f_t/\partial\ddot q$ (length N).
+    h_row: DVector<f64>,
     dtau_dq: DMatrix<f64>,
     dtau_dqd: DMatrix<f64>,
     /// $\partial\ddot q_a/\partial x$ (N × 4N).
@@ -204,6 +218,8 @@ impl Robot {
             gear: DVector::zeros(n),
             stiffness: DVector::zeros(n),
             qdd_a: DVector::zeros(n),
+            friction_tanh: DVector::zeros(n),
+            h_row: DVector::zeros(n),
             dtau_dq: DMatrix::zeros(n, n),
             dtau_dqd: DMatrix::zeros(n, n),
             dqdd_dx: DMatrix::zeros(n, 4 * n),
@@ -252,7 +268,8 @@ impl Robot {
         Ok(())
     }
 
-    /// $\partial\ddot q_a/\partial x$ into `d.dqdd_dx`, after [`Self::arm_acceleration`].
+    /// $\partial\ddot q_a/\partial x$ into `d.dqdd_dx` and $M_a^{-1}$ into `d.minv`, after
+    /// [`Self::arm_acceleration`].
     ///
     /// From $M_a\ddot q_a + C\dot q_a + G = -A + v_a$:
     /// $\partial\ddot q_a/\partial q_a = -M_a^{-1}(\partial\tau/\partial q + K)$,
@@ -272,25 +289,37 @@ impl Robot {
             &mut d.dtau_dqd,
         );
         // M⁻¹ once (N solves), then every block is M⁻¹ times a small matrix
-        d.minv.fill(0.0);
-        for c in 0..n {
-            d.minv[(c, c)] = 1.0;
-            cholesky_solve_column(&d.chol, &mut d.minv, 0, c);
+        let minv = d.minv.as_mut_slice();
+        minv.fill(0.0);
+        for (c, col) in minv.chunks_exact_mut(n).enumerate() {
+            col[c] = 1.0;
+            cholesky_solve_vec(&d.chol, col);
         }
-        let j = &mut d.dqdd_dx;
+        let minv = d.minv.as_slice();
+        let (tq, tqd) = (d.dtau_dq.as_slice(), d.dtau_dqd.as_slice());
+        // column-major N × 4N: the blocks of q_a, q_m, q̇_a, q̇_m side by side
+        let (jq, rest) = d.dqdd_dx.as_mut_slice().split_at_mut(n * n);
+        let (jm, rest) = rest.split_at_mut(n * n);
+        let (jqd, jmd) = rest.split_at_mut(n * n);
         for c in 0..n {
             let (k, damping) = (d.stiffness[c], self.joints[c].damping);
-            for r in 0..n {
-                let (mut a, mut b) = (0.0, 0.0);
-                for i in 0..n {
-                    a += d.minv[(r, i)] * d.dtau_dq[(i, c)];
-                    b += d.minv[(r, i)] * d.dtau_dqd[(i, c)];
+            let (a, b) = (&mut jq[c * n..(c + 1) * n], &mut jqd[c * n..(c + 1) * n]);
+            a.fill(0.0);
+            b.fill(0.0);
+            for (i, mi) in minv.chunks_exact(n).enumerate() {
+                let (ti, tdi) = (tq[c * n + i], tqd[c * n + i]);
+                for r in 0..n {
+                    a[r] += mi[r] * ti;
+                    b[r] += mi[r] * tdi;
                 }
-                let m = d.minv[(r, c)];
-                j[(r, c)] = -a - m * k;
-                j[(r, n + c)] = m * k;
-                j[(r, 2 * n + c)] = -b - m * damping;
-                j[(r, 3 * n + c)] = m * damping;
+            }
+            let mc = &minv[c * n..(c + 1) * n];
+            for r in 0..n {
+                let m = mc[r];
+                a[r] = -a[r] - m * k;
+                jm[c * n + r] = m * k;
+                b[r] = -b[r] - m * damping;
+                jmd[c * n + r] = m * damping;
             }
         }
     }
@@ -307,14 +336,27 @@ impl Robot {
     ) -> Result<()> {
         self.check_x_u(x, u, w)?;
         check_len("xdot", xdot, self.n_state())?;
+        self.dynamics_unchecked(d, x, u, w, xdot)
+    }
+
+    /// [`Self::dynamics`] for arguments of checked lengths.
+    fn dynamics_unchecked(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        xdot: &mut [f64],
+    ) -> Result<()> {
         let n = self.n_joints();
         self.arm_acceleration(d, x, w.map(|w| &w[..n]))?;
         xdot[..2 * n].copy_from_slice(&x[2 * n..]);
         xdot[2 * n..3 * n].copy_from_slice(d.qdd_a.as_slice());
         for (i, j) in self.joints.iter().enumerate() {
             let qmd = x[3 * n + i];
-            let kappa = -(j.viscous_friction * qmd
-                + j.coulomb_friction * (j.coulomb_smoothing * qmd).tanh());
+            let t = (j.coulomb_smoothing * qmd).tanh();
+            d.friction_tanh[i] = t;
+            let kappa = -(j.viscous_friction * qmd + j.coulomb_friction * t);
             let vm = w.map_or(0.0, |w| w[n + i]);
             xdot[3 * n + i] = (d.gear[i] + kappa + u[i] + vm) / j.arm_side_motor_inertia();
         }
@@ -324,6 +366,10 @@ impl Robot {
     /// $f(x,u,w)$ and its exact Jacobians: `fx` = $\partial f/\partial x$ (4N × 4N) and, if
     /// given, `fw` = $\partial f/\partial w$ (4N × 2N). $\partial f/\partial u$ is the last N
     /// columns of `fw` ($u$ and $v_m$ enter alike).
+    ///
+    /// $\partial f/\partial x$ has the structure
+    /// $\begin{pmatrix}0 & I\\ \partial\ddot q_a/\partial x\\ K_m\end{pmatrix}$ with $I$ of
+    /// size 2N and the motor rows $K_m$ made of four diagonal N × N blocks.
     pub fn dynamics_jacobians(
         &self,
         d: &mut RobotData,
@@ -334,44 +380,114 @@ impl Robot {
         fx: &mut DMatrix<f64>,
         fw: Option<&mut DMatrix<f64>>,
     ) -> Result<()> {
+        self.check_x_u(x, u, w)?;
+        check_len("xdot", xdot, self.n_state())?;
+        self.dynamics_jacobians_unchecked(d, x, u, w, xdot, fx, fw)?;
+        check_finite("∂f/∂x", fx.as_slice())
+    }
+
+    /// [`Self::dynamics_jacobians`] for arguments of checked lengths, without the final
+    /// check that $\partial f/\partial x$ is finite (the discretisation checks its
+    /// $\partial F/\partial x$, which every stage's enters).
+    pub(crate) fn dynamics_jacobians_unchecked(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        xdot: &mut [f64],
+        fx: &mut DMatrix<f64>,
+        fw: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
         let n = self.n_joints();
-        check_shape("fx", fx, 4 * n, 4 * n)?;
+        let nx = 4 * n;
+        check_shape("fx", fx, nx, nx)?;
         if let Some(fw) = fw.as_deref() {
-            check_shape("fw", fw, 4 * n, 2 * n)?;
+            check_shape("fw", fw, nx, 2 * n)?;
         }
-        self.dynamics(d, x, u, w, xdot)?;
+        self.dynamics_unchecked(d, x, u, w, xdot)?;
         self.arm_acceleration_jacobian(d, x);
-        fx.fill(0.0);
+        // column-major: entry (r, c) at c * nx + r
+        let f = fx.as_mut_slice();
+        f.fill(0.0);
         for i in 0..2 * n {
-            fx[(i, 2 * n + i)] = 1.0;
+            f[(2 * n + i) * nx + i] = 1.0;
         }
-        for c in 0..4 * n {
-            for r in 0..n {
-                fx[(2 * n + r, c)] = d.dqdd_dx[(r, c)];
-            }
+        for (col, jc) in f
+            .chunks_exact_mut(nx)
+            .zip(d.dqdd_dx.as_slice().chunks_exact(n))
+        {
+            col[2 * n..3 * n].copy_from_slice(jc);
         }
         for (i, j) in self.joints.iter().enumerate() {
             let mm = j.arm_side_motor_inertia();
-            let qmd = x[3 * n + i];
-            let sech = 1.0 / (j.coulomb_smoothing * qmd).cosh();
-            let dkappa =
-                -(j.viscous_friction + j.coulomb_friction * j.coulomb_smoothing * sech * sech);
+            // sech² = 1 − tanh² from the tanh the dynamics just computed
+            let t = d.friction_tanh[i];
+            let sech2 = (1.0 - t) * (1.0 + t);
+            let dkappa = -(j.viscous_friction + j.coulomb_friction * j.coulomb_smoothing * sech2);
             let r = 3 * n + i;
-            fx[(r, i)] = d.stiffness[i] / mm;
-            fx[(r, n + i)] = -d.stiffness[i] / mm;
-            fx[(r, 2 * n + i)] = j.damping / mm;
-            fx[(r, 3 * n + i)] = (-j.damping + dkappa) / mm;
+            f[i * nx + r] = d.stiffness[i] / mm;
+            f[(n + i) * nx + r] = -d.stiffness[i] / mm;
+            f[(2 * n + i) * nx + r] = j.damping / mm;
+            f[(3 * n + i) * nx + r] = (-j.damping + dkappa) / mm;
         }
         if let Some(fw) = fw {
-            fw.fill(0.0);
-            for c in 0..n {
-                for r in 0..n {
-                    fw[(2 * n + r, c)] = d.minv[(r, c)];
-                }
-                fw[(3 * n + c, n + c)] = 1.0 / self.joints[c].arm_side_motor_inertia();
+            let g = fw.as_mut_slice();
+            g.fill(0.0);
+            for (c, mc) in d.minv.as_slice().chunks_exact(n).enumerate() {
+                g[c * nx + 2 * n..c * nx + 3 * n].copy_from_slice(mc);
+                g[(n + c) * nx + 3 * n + c] = 1.0 / self.joints[c].arm_side_motor_inertia();
             }
         }
-        check_finite("∂f/∂x", fx.as_slice())
+        Ok(())
+    }
+
+    /// $C \leftarrow C + \alpha\,(\partial f/\partial x)\,X$ (`x`, `c`: 4N × m) for the
+    /// $\partial f/\partial x$ that [`Self::dynamics_jacobians`] left in `fx`, by its
+    /// structure: the identity rows copy, the motor rows have four entries each; only the
+    /// N arm rows are a dense product. Each entry sums the same nonzero terms in the same
+    /// order as the dense product.
+    pub(crate) fn add_state_jacobian_times(
+        &self,
+        fx: &DMatrix<f64>,
+        alpha: f64,
+        x: &DMatrix<f64>,
+        c: &mut DMatrix<f64>,
+    ) {
+        let n = self.n_joints();
+        let nx = 4 * n;
+        assert!(
+            fx.shape() == (nx, nx) && x.nrows() == nx && c.shape() == x.shape(),
+            "add_state_jacobian_times: shapes do not agree"
+        );
+        let f = fx.as_slice();
+        for (xj, cj) in x
+            .as_slice()
+            .chunks_exact(nx)
+            .zip(c.as_mut_slice().chunks_exact_mut(nx))
+        {
+            // (0 I) rows: q̇ of x
+            for r in 0..2 * n {
+                cj[r] += alpha * xj[2 * n + r];
+            }
+            // arm rows: dense
+            for r in 2 * n..3 * n {
+                let mut s = 0.0;
+                for p in 0..nx {
+                    s += f[p * nx + r] * xj[p];
+                }
+                cj[r] += alpha * s;
+            }
+            // motor rows: diagonal blocks
+            for i in 0..n {
+                let r = 3 * n + i;
+                let s = f[i * nx + r] * xj[i]
+                    + f[(n + i) * nx + r] * xj[n + i]
+                    + f[(2 * n + i) * nx + r] * xj[2 * n + i]
+                    + f[(3 * n + i) * nx + r] * xj[3 * n + i];
+                cj[r] += alpha * s;
+            }
+        }
     }
 
     /// The accelerometer's reading without noise and its parts, after `arm_acceleration`.
@@ -437,29 +553,36 @@ impl Robot {
         self.arm_acceleration_jacobian(d, x);
         z[..n].copy_from_slice(&x[n..2 * n]);
         self.accelerometer(d, x, &mut z[n..], true);
-        hx.fill(0.0);
+        let nz = hx.nrows();
+        let h = hx.as_mut_slice();
+        h.fill(0.0);
         for i in 0..n {
-            hx[(i, n + i)] = 1.0;
+            h[(n + i) * nz + i] = 1.0;
         }
         let acc = &self.sensors.accelerometer;
+        let (f_dq, f_dqd, f_dqdd) = (d.f_dq.as_slice(), d.f_dqd.as_slice(), d.f_dqdd.as_slice());
+        let jac = d.dqdd_dx.as_slice();
+        let g = d.h_row.as_mut_slice();
         for (k, &axis) in acc.axes.iter().enumerate() {
-            // row of R_tsᵀ for this sensor axis: the axis's column of R_ts
+            // row sᵀ of R_tsᵀ for this sensor axis (the axis's column of R_ts):
+            // ∂a/∂x = sᵀ(∂f/∂q̈ ∂q̈_a/∂x + [∂f/∂q, 0, ∂f/∂q̇, 0])
             let s = acc.rotation.column(axis);
-            for c in 0..4 * n {
+            let dot =
+                |m: &[f64], j: usize| s[0] * m[3 * j] + s[1] * m[3 * j + 1] + s[2] * m[3 * j + 2];
+            for (j, gj) in g.iter_mut().enumerate() {
+                *gj = dot(f_dqdd, j);
+            }
+            for (c, jc) in jac.chunks_exact(n).enumerate() {
                 let mut v = 0.0;
-                for a in 0..3 {
-                    let mut df = 0.0;
-                    for j in 0..n {
-                        df += d.f_dqdd[(a, j)] * d.dqdd_dx[(j, c)];
-                    }
-                    if c < n {
-                        df += d.f_dq[(a, c)];
-                    } else if (2 * n..3 * n).contains(&c) {
-                        df += d.f_dqd[(a, c - 2 * n)];
-                    }
-                    v += s[a] * df;
+                for (gj, dj) in g.iter().zip(jc) {
+                    v += gj * dj;
                 }
-                hx[(n + k, c)] = v;
+                if c < n {
+                    v += dot(f_dq, c);
+                } else if (2 * n..3 * n).contains(&c) {
+                    v += dot(f_dqd, c - 2 * n);
+                }
+                h[c * nz + n + k] = v;
             }
         }
         check_finite("h(x, u)", z)?;

@@ -5,7 +5,7 @@ pub mod ekf;
 pub mod ukf;
 
 use crate::error::{check_finite, check_len, Error, Result};
-use flexrobot::linalg::{cholesky_in_place, cholesky_solve_right, gemm_nt, symmetrize};
+use flexrobot::linalg::{all_finite, cholesky_in_place, cholesky_solve_right, gemm_nt, symmetrize};
 use nalgebra::{DMatrix, DVector};
 
 /// A Gaussian estimate $\mathcal N(\hat x, P)$.
@@ -244,8 +244,10 @@ impl UpdateScratch {
 
 /// A finite mean and a covariance with a positive diagonal, or the reason why not.
 pub(crate) fn check_estimate(est: &Gaussian) -> Result<()> {
-    check_finite("x̂", est.x.as_slice())?;
-    check_finite("P", est.p.as_slice())?;
+    if !(all_finite(est.x.as_slice()) && all_finite(est.p.as_slice())) {
+        check_finite("x̂", est.x.as_slice())?;
+        check_finite("P", est.p.as_slice())?;
+    }
     for i in 0..est.x.len() {
         if !(est.p[(i, i)] >= 0.0) {
             return Err(Error::NotPositiveDefinite {

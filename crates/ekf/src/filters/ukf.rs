@@ -17,7 +17,7 @@
 use super::{check_estimate, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch};
 use crate::error::{check_len, Error, Result};
 use crate::model::{MeasurementModel, SystemModel};
-use flexrobot::linalg::{cholesky_in_place, symmetrize};
+use flexrobot::linalg::{cholesky_in_place, gemm_nt, symmetrize};
 use nalgebra::DMatrix;
 
 /// Scaling of the sigma points.
@@ -142,6 +142,10 @@ pub struct UkfWorkspace<S: SystemModel, M: MeasurementModel> {
     out: Vec<f64>,
     zout: Vec<f64>,
     mean: Vec<f64>,
+    /// The weighted deviations $W^c_i(\mathcal Y_i - \bar y)$ and $W^c_i(\mathcal Z_i - \hat z)$,
+    /// so that each covariance is one product.
+    wy: DMatrix<f64>,
+    wz: DMatrix<f64>,
     up: UpdateScratch,
 }
 
@@ -226,6 +230,8 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
             out: vec![0.0; nx],
             zout: vec![0.0; nz],
             mean: vec![0.0; nx],
+            wy: DMatrix::zeros(nx, npts),
+            wz: DMatrix::zeros(nz, 2 * nx + 1),
             up: UpdateScratch::new(nx, nz),
         }
     }
@@ -252,20 +258,23 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
             }
         }
         Self::weighted_mean(&ws.zs, &self.w.wm, &mut ws.up.z_pred);
-        ws.up.s.fill(0.0);
-        ws.up.pxz.fill(0.0);
+        // S₀ = Σ Wᶜ_i dz_i dz_iᵀ and P_xz = Σ Wᶜ_i dx_i dz_iᵀ as products with the
+        // weighted deviations: the sigma points become their deviations in place
         for c in 0..npts {
             let wc = self.w.wc[c];
+            let zc = &mut ws.zs.as_mut_slice()[c * nz..(c + 1) * nz];
+            let wzc = &mut ws.wz.as_mut_slice()[c * nz..(c + 1) * nz];
             for i in 0..nz {
-                let dz_i = ws.zs[(i, c)] - ws.up.z_pred[i];
-                for j in 0..nz {
-                    ws.up.s[(i, j)] += wc * dz_i * (ws.zs[(j, c)] - ws.up.z_pred[j]);
-                }
-                for r in 0..nx {
-                    ws.up.pxz[(r, i)] += wc * (ws.chi[(r, c)] - est.x[r]) * dz_i;
-                }
+                zc[i] -= ws.up.z_pred[i];
+                wzc[i] = wc * zc[i];
+            }
+            let xc = &mut ws.chi.as_mut_slice()[c * nx..(c + 1) * nx];
+            for (v, m) in xc.iter_mut().zip(est.x.iter()) {
+                *v -= m;
             }
         }
+        gemm_nt(&mut ws.up.s, 1.0, &ws.wz, &ws.zs, 0.0);
+        gemm_nt(&mut ws.up.pxz, 1.0, &ws.chi, &ws.wz, 0.0);
         ws.up.apply(est, z, &self.r, None)
     }
 
@@ -331,16 +340,18 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
                 ws.mean[r] += w.wm[c] * ws.y[(r, c)];
             }
         }
-        est.p.fill(0.0);
+        // P = Σ Wᶜ_i (Y_i − ȳ)(Y_i − ȳ)ᵀ, one product with the weighted deviations
+        debug_assert_eq!(ws.y.ncols(), npts);
         for c in 0..npts {
             let wc = w.wc[c];
-            for j in 0..nx {
-                let dj = wc * (ws.y[(j, c)] - ws.mean[j]);
-                for i in 0..nx {
-                    est.p[(i, j)] += (ws.y[(i, c)] - ws.mean[i]) * dj;
-                }
+            let yc = &mut ws.y.as_mut_slice()[c * nx..(c + 1) * nx];
+            let wyc = &mut ws.wy.as_mut_slice()[c * nx..(c + 1) * nx];
+            for i in 0..nx {
+                yc[i] -= ws.mean[i];
+                wyc[i] = wc * yc[i];
             }
         }
+        gemm_nt(&mut est.p, 1.0, &ws.y, &ws.wy, 0.0);
         if let ProcessNoise::Additive(q) = &self.noise {
             flexrobot::linalg::add_scaled(&mut est.p, 1.0, q);
         }

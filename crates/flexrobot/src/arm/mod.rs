@@ -20,6 +20,8 @@ mod two_axis;
 pub use chain::{ChainData, ChainJoint, ChainLink, SerialChain};
 pub use two_axis::{TwoAxisArm, TwoAxisParams};
 
+use two_axis::TwoAxisTrig;
+
 use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
 
 /// Partial derivatives of the specific force $f_t(q,\dot q,\ddot q)$ (3 × N each).
@@ -45,6 +47,8 @@ pub enum Arm {
 #[derive(Clone, Debug)]
 pub struct ArmData {
     chain: Option<ChainData>,
+    /// The two-axis arm's sines and cosines of the last configuration.
+    trig: TwoAxisTrig,
 }
 
 impl ArmData {
@@ -59,7 +63,7 @@ macro_rules! dispatch {
     ($self:ident, $d:ident, $a:ident => $two:expr, $c:ident => $chain:expr) => {
         match $self {
             Arm::TwoAxis($a) => {
-                let _ = &$d;
+                let $d = &mut $d.trig;
                 $two
             }
             Arm::Chain($c) => {
@@ -86,6 +90,7 @@ impl Arm {
                 Arm::TwoAxis(_) => None,
                 Arm::Chain(c) => Some(c.new_data()),
             },
+            trig: TwoAxisTrig::new(),
         }
     }
 
@@ -99,7 +104,7 @@ impl Arm {
 
     /// Mass matrix $M_a(q)$ (N × N, symmetric positive definite).
     pub fn mass_matrix(&self, d: &mut ArmData, q: &[f64], m: &mut DMatrix<f64>) {
-        dispatch!(self, d, a => a.mass_matrix(q, m), c => c.mass_matrix(d, q, m))
+        dispatch!(self, d, a => a.mass_matrix(d, q, m), c => c.mass_matrix(d, q, m))
     }
 
     /// Inverse dynamics $\tau = M_a(q)\ddot q + C(q,\dot q)\dot q + G(q)$ (length N).
@@ -111,19 +116,19 @@ impl Arm {
         qdd: &[f64],
         tau: &mut [f64],
     ) {
-        dispatch!(self, d, a => a.inverse_dynamics(q, qd, qdd, tau),
+        dispatch!(self, d, a => a.inverse_dynamics(d, q, qd, qdd, tau),
                   c => c.inverse_dynamics(d, q, qd, qdd, tau))
     }
 
     /// Gravity torque $G(q)$ (length N).
     pub fn gravity_torque(&self, d: &mut ArmData, q: &[f64], g: &mut [f64]) {
-        dispatch!(self, d, a => a.gravity_torque(q, g), c => c.gravity_torque(d, q, g))
+        dispatch!(self, d, a => a.gravity_torque(d, q, g), c => c.gravity_torque(d, q, g))
     }
 
     /// Coriolis matrix $C(q,\dot q)$ from the Christoffel symbols, so that
     /// $\dot M_a - 2C$ is skew-symmetric (N × N).
     pub fn coriolis_matrix(&self, d: &mut ArmData, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
-        dispatch!(self, d, a => a.coriolis_matrix(q, qd, c), ch => ch.coriolis_matrix(d, q, qd, c))
+        dispatch!(self, d, a => a.coriolis_matrix(d, q, qd, c), ch => ch.coriolis_matrix(d, q, qd, c))
     }
 
     /// Partial derivatives of inverse dynamics at $(q,\dot q,\ddot q)$:
@@ -138,18 +143,18 @@ impl Arm {
         dq: &mut DMatrix<f64>,
         dqd: &mut DMatrix<f64>,
     ) {
-        dispatch!(self, d, a => a.inverse_dynamics_derivatives(q, qd, qdd, dq, dqd),
+        dispatch!(self, d, a => a.inverse_dynamics_derivatives(d, q, qd, qdd, dq, dqd),
                   c => c.inverse_dynamics_derivatives(d, q, qd, qdd, dq, dqd))
     }
 
     /// Potential energy of gravity $V(q)$ (J), with $G = \partial V/\partial q$.
     pub fn potential_energy(&self, d: &mut ArmData, q: &[f64]) -> f64 {
-        dispatch!(self, d, a => a.potential_energy(q), c => c.potential_energy(d, q))
+        dispatch!(self, d, a => a.potential_energy(d, q), c => c.potential_energy(d, q))
     }
 
     /// World pose of the tool frame: rotation $R_{wt}$ and position $p(q)$.
     pub fn tool_pose(&self, d: &mut ArmData, q: &[f64]) -> (Matrix3<f64>, Vector3<f64>) {
-        dispatch!(self, d, a => a.tool_pose(q), c => c.tool_pose(d, q))
+        dispatch!(self, d, a => a.tool_pose(d, q), c => c.tool_pose(d, q))
     }
 
     /// Linear Jacobian $J_r = \partial p_r/\partial q$ (3 × N, world frame) of the point
@@ -161,7 +166,7 @@ impl Arm {
         r: &Vector3<f64>,
         j: &mut Matrix3xX<f64>,
     ) {
-        dispatch!(self, d, a => a.point_jacobian(q, r, j), c => c.point_jacobian(d, q, r, j))
+        dispatch!(self, d, a => a.point_jacobian(d, q, r, j), c => c.point_jacobian(d, q, r, j))
     }
 
     /// $\dot J_r(q,\dot q)\dot q$ of the point `r` (tool frame), in the world frame.
@@ -172,7 +177,7 @@ impl Arm {
         qd: &[f64],
         r: &Vector3<f64>,
     ) -> Vector3<f64> {
-        dispatch!(self, d, a => a.point_acceleration_bias(q, qd, r),
+        dispatch!(self, d, a => a.point_acceleration_bias(d, q, qd, r),
                   c => c.point_acceleration_bias(d, q, qd, r))
     }
 
@@ -190,7 +195,7 @@ impl Arm {
         f: &mut Vector3<f64>,
         derivs: Option<SpecificForceDerivatives<'_>>,
     ) {
-        dispatch!(self, d, a => a.specific_force(q, qd, qdd, r, f, derivs),
+        dispatch!(self, d, a => a.specific_force(d, q, qd, qdd, r, f, derivs),
                   c => c.specific_force(d, q, qd, qdd, r, f, derivs))
     }
 }

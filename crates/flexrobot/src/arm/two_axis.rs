@@ -108,10 +108,60 @@ pub struct TwoAxisArm {
     a: f64,
 }
 
-/// Planar rotation about +y acting on (x, z).
+/// The sines and cosines of one configuration, computed once and shared by every
+/// evaluation at it (mass matrix, inverse dynamics, their derivatives, the specific
+/// force): a filter evaluates $f$, $h$ and their Jacobians at the same $q$ several
+/// times per sample, and sigma points differing only in velocities share $q$.
+///
+/// Keyed on the bits of $q$, so a hit returns exactly what a fresh evaluation would.
+#[derive(Clone, Debug)]
+pub(crate) struct TwoAxisTrig {
+    key: [u64; 2],
+    s1: f64,
+    c1: f64,
+    s2: f64,
+    c2: f64,
+    /// $\sin\varphi$, $\cos\varphi$ with $\varphi = q_1 + q_2$.
+    sphi: f64,
+    cphi: f64,
+}
+
+impl TwoAxisTrig {
+    pub(crate) fn new() -> Self {
+        let mut t = Self {
+            key: [0; 2],
+            s1: 0.0,
+            c1: 0.0,
+            s2: 0.0,
+            c2: 0.0,
+            sphi: 0.0,
+            cphi: 0.0,
+        };
+        t.refresh(&[0.0, 0.0]);
+        t
+    }
+
+    fn refresh(&mut self, q: &[f64]) {
+        (self.s1, self.c1) = q[0].sin_cos();
+        (self.s2, self.c2) = q[1].sin_cos();
+        (self.sphi, self.cphi) = (q[0] + q[1]).sin_cos();
+        self.key = [q[0].to_bits(), q[1].to_bits()];
+    }
+
+    /// The values at `q` (length 2), recomputed only if `q` changed.
+    #[inline]
+    fn at(&mut self, q: &[f64]) -> &Self {
+        if self.key != [q[0].to_bits(), q[1].to_bits()] {
+            self.refresh(q);
+        }
+        self
+    }
+}
+
+/// Planar rotation about +y acting on (x, z), by the angle whose sine and cosine are
+/// `s`, `c`.
 #[inline]
-fn rot(theta: f64, v: Vector2<f64>) -> Vector2<f64> {
-    let (s, c) = theta.sin_cos();
+fn rot(s: f64, c: f64, v: Vector2<f64>) -> Vector2<f64> {
     Vector2::new(v.x * c + v.y * s, -v.x * s + v.y * c)
 }
 
@@ -151,34 +201,52 @@ impl TwoAxisArm {
         Vector2::new(self.p.l2 + r.x, r.z)
     }
 
-    pub(super) fn mass_matrix(&self, q: &[f64], m: &mut DMatrix<f64>) {
-        let s2 = q[1].sin();
-        m[(0, 0)] = self.a1 + self.b - 2.0 * self.a * s2;
-        m[(0, 1)] = self.b - self.a * s2;
-        m[(1, 0)] = m[(0, 1)];
-        m[(1, 1)] = self.b;
-    }
-
-    pub(super) fn gravity_torque(&self, q: &[f64], g: &mut [f64]) {
-        let p = &self.p;
-        let cphi = (q[0] + q[1]).cos();
-        g[0] = -p.g * (p.m1 * p.c1 * p.l1 + p.m2 * p.l1) * q[0].sin()
-            - p.g * p.m2 * p.c2 * p.l2 * cphi;
-        g[1] = -p.g * p.m2 * p.c2 * p.l2 * cphi;
-    }
-
-    pub(super) fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
-        let s2 = q[1].sin();
-        let h = -self.a * q[1].cos();
-        let m11 = self.a1 + self.b - 2.0 * self.a * s2;
+    pub(super) fn mass_matrix(&self, t: &mut TwoAxisTrig, q: &[f64], m: &mut DMatrix<f64>) {
+        let s2 = t.at(q).s2;
         let m12 = self.b - self.a * s2;
-        self.gravity_torque(q, tau);
+        let m = m.as_mut_slice();
+        m[0] = self.a1 + self.b - 2.0 * self.a * s2;
+        m[1] = m12;
+        m[2] = m12;
+        m[3] = self.b;
+    }
+
+    #[inline]
+    fn gravity_from(&self, t: &TwoAxisTrig, g: &mut [f64]) {
+        let p = &self.p;
+        g[0] = -p.g * (p.m1 * p.c1 * p.l1 + p.m2 * p.l1) * t.s1 - p.g * p.m2 * p.c2 * p.l2 * t.cphi;
+        g[1] = -p.g * p.m2 * p.c2 * p.l2 * t.cphi;
+    }
+
+    pub(super) fn gravity_torque(&self, t: &mut TwoAxisTrig, q: &[f64], g: &mut [f64]) {
+        self.gravity_from(t.at(q), g);
+    }
+
+    pub(super) fn inverse_dynamics(
+        &self,
+        t: &mut TwoAxisTrig,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) {
+        let t = t.at(q);
+        let h = -self.a * t.c2;
+        let m11 = self.a1 + self.b - 2.0 * self.a * t.s2;
+        let m12 = self.b - self.a * t.s2;
+        self.gravity_from(t, tau);
         tau[0] += m11 * qdd[0] + m12 * qdd[1] + h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]);
         tau[1] += m12 * qdd[0] + self.b * qdd[1] - h * qd[0] * qd[0];
     }
 
-    pub(super) fn coriolis_matrix(&self, q: &[f64], qd: &[f64], c: &mut DMatrix<f64>) {
-        let h = -self.a * q[1].cos();
+    pub(super) fn coriolis_matrix(
+        &self,
+        t: &mut TwoAxisTrig,
+        q: &[f64],
+        qd: &[f64],
+        c: &mut DMatrix<f64>,
+    ) {
+        let h = -self.a * t.at(q).c2;
         c[(0, 0)] = h * qd[1];
         c[(0, 1)] = h * (qd[0] + qd[1]);
         c[(1, 0)] = -h * qd[0];
@@ -187,6 +255,7 @@ impl TwoAxisArm {
 
     pub(super) fn inverse_dynamics_derivatives(
         &self,
+        t: &mut TwoAxisTrig,
         q: &[f64],
         qd: &[f64],
         qdd: &[f64],
@@ -194,66 +263,72 @@ impl TwoAxisArm {
         dqd: &mut DMatrix<f64>,
     ) {
         let p = &self.p;
-        let (s2, c2) = q[1].sin_cos();
-        let (s1, c1) = q[0].sin_cos();
-        let sphi = (q[0] + q[1]).sin();
-        let h = -self.a * c2;
-        let dh = self.a * s2; // ∂h/∂q2
+        let t = t.at(q);
+        let h = -self.a * t.c2;
+        let dh = self.a * t.s2; // ∂h/∂q2
         let g2 = p.g * p.m2 * p.c2 * p.l2;
+        let gs = g2 * t.sphi;
         // ∂G/∂q
-        let dg11 = -p.g * (p.m1 * p.c1 * p.l1 + p.m2 * p.l1) * c1 + g2 * sphi;
-        let _ = s1;
-        dq[(0, 0)] = dg11;
-        dq[(1, 0)] = g2 * sphi;
+        let dq = dq.as_mut_slice();
+        dq[0] = -p.g * (p.m1 * p.c1 * p.l1 + p.m2 * p.l1) * t.c1 + gs;
+        dq[1] = gs;
         // ∂(M q̈)/∂q2 = [2h q̈1 + h q̈2, h q̈1]  (∂M11/∂q2 = 2h, ∂M12/∂q2 = h)
-        dq[(0, 1)] =
-            2.0 * h * qdd[0] + h * qdd[1] + dh * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) + g2 * sphi;
-        dq[(1, 1)] = h * qdd[0] - dh * qd[0] * qd[0] + g2 * sphi;
-        dqd[(0, 0)] = 2.0 * h * qd[1];
-        dqd[(0, 1)] = 2.0 * h * (qd[0] + qd[1]);
-        dqd[(1, 0)] = -2.0 * h * qd[0];
-        dqd[(1, 1)] = 0.0;
+        dq[2] = 2.0 * h * qdd[0] + h * qdd[1] + dh * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]) + gs;
+        dq[3] = h * qdd[0] - dh * qd[0] * qd[0] + gs;
+        let dqd = dqd.as_mut_slice();
+        dqd[0] = 2.0 * h * qd[1];
+        dqd[1] = -2.0 * h * qd[0];
+        dqd[2] = 2.0 * h * (qd[0] + qd[1]);
+        dqd[3] = 0.0;
     }
 
-    pub(super) fn potential_energy(&self, q: &[f64]) -> f64 {
+    pub(super) fn potential_energy(&self, t: &mut TwoAxisTrig, q: &[f64]) -> f64 {
         let p = &self.p;
-        p.g * (p.m1 * p.c1 * p.l1 * q[0].cos()
-            + p.m2 * (p.l1 * q[0].cos() - p.c2 * p.l2 * (q[0] + q[1]).sin()))
+        let t = t.at(q);
+        p.g * (p.m1 * p.c1 * p.l1 * t.c1 + p.m2 * (p.l1 * t.c1 - p.c2 * p.l2 * t.sphi))
     }
 
-    pub(super) fn tool_pose(&self, q: &[f64]) -> (Matrix3<f64>, Vector3<f64>) {
-        let phi = q[0] + q[1];
-        let (s, c) = phi.sin_cos();
+    pub(super) fn tool_pose(&self, t: &mut TwoAxisTrig, q: &[f64]) -> (Matrix3<f64>, Vector3<f64>) {
+        let t = t.at(q);
+        let (s, c) = (t.sphi, t.cphi);
         let r = Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c);
-        let p = rot(q[0], self.elbow()) + rot(phi, Vector2::new(self.p.l2, 0.0));
+        let p = rot(t.s1, t.c1, self.elbow()) + rot(s, c, Vector2::new(self.p.l2, 0.0));
         (r, lift(p))
     }
 
-    pub(super) fn point_jacobian(&self, q: &[f64], r: &Vector3<f64>, j: &mut Matrix3xX<f64>) {
-        let phi = q[0] + q[1];
+    pub(super) fn point_jacobian(
+        &self,
+        t: &mut TwoAxisTrig,
+        q: &[f64],
+        r: &Vector3<f64>,
+        j: &mut Matrix3xX<f64>,
+    ) {
+        let t = t.at(q);
         let w = self.offset(r);
-        let c2 = rot(phi, skew(w));
-        let c1 = rot(q[0], skew(self.elbow())) + c2;
+        let c2 = rot(t.sphi, t.cphi, skew(w));
+        let c1 = rot(t.s1, t.c1, skew(self.elbow())) + c2;
         j.set_column(0, &lift(c1));
         j.set_column(1, &lift(c2));
     }
 
     pub(super) fn point_acceleration_bias(
         &self,
+        t: &mut TwoAxisTrig,
         q: &[f64],
         qd: &[f64],
         r: &Vector3<f64>,
     ) -> Vector3<f64> {
-        let phi = q[0] + q[1];
+        let t = t.at(q);
         let phid = qd[0] + qd[1];
         let w = self.offset(r);
-        lift(-qd[0] * qd[0] * rot(q[0], self.elbow()) - phid * phid * rot(phi, w))
+        lift(-qd[0] * qd[0] * rot(t.s1, t.c1, self.elbow()) - phid * phid * rot(t.sphi, t.cphi, w))
     }
 
     /// (3.7) in the tool frame:
     /// $f_t = R(-q_2)(\ddot q_1 S e - \dot q_1^2 e) + \ddot\varphi S w - \dot\varphi^2 w + R(-\varphi)(0, g)$.
     pub(super) fn specific_force(
         &self,
+        t: &mut TwoAxisTrig,
         q: &[f64],
         qd: &[f64],
         qdd: &[f64],
@@ -261,7 +336,10 @@ impl TwoAxisArm {
         f: &mut Vector3<f64>,
         derivs: Option<SpecificForceDerivatives<'_>>,
     ) {
-        let phi = q[0] + q[1];
+        let t = t.at(q);
+        // R(−q₂) and R(−φ): sin is odd, cos even
+        let (s2, c2) = (-t.s2, t.c2);
+        let (sp, cp) = (-t.sphi, t.cphi);
         let phid = qd[0] + qd[1];
         let phidd = qdd[0] + qdd[1];
         let e = self.elbow();
@@ -270,18 +348,18 @@ impl TwoAxisArm {
         let se = skew(e);
         let sw = skew(w);
         let v1 = qdd[0] * se - qd[0] * qd[0] * e;
-        let t1 = rot(-q[1], v1);
-        let t3 = rot(-phi, gv);
+        let t1 = rot(s2, c2, v1);
+        let t3 = rot(sp, cp, gv);
         *f = lift(t1 + phidd * sw - phid * phid * w + t3);
         if let Some(d) = derivs {
-            let dt3 = -rot(-phi, skew(gv));
+            let dt3 = -rot(sp, cp, skew(gv));
             d.dq.set_column(0, &lift(dt3));
-            d.dq.set_column(1, &lift(-rot(-q[1], skew(v1)) + dt3));
+            d.dq.set_column(1, &lift(-rot(s2, c2, skew(v1)) + dt3));
             let dphid = -2.0 * phid * w;
             d.dqd
-                .set_column(0, &lift(rot(-q[1], -2.0 * qd[0] * e) + dphid));
+                .set_column(0, &lift(rot(s2, c2, -2.0 * qd[0] * e) + dphid));
             d.dqd.set_column(1, &lift(dphid));
-            d.dqdd.set_column(0, &lift(rot(-q[1], se) + sw));
+            d.dqdd.set_column(0, &lift(rot(s2, c2, se) + sw));
             d.dqdd.set_column(1, &lift(sw));
         }
     }

@@ -4,6 +4,7 @@
 use super::DiscreteData;
 use crate::error::Result;
 use crate::robot::Robot;
+use nalgebra::DMatrix;
 
 /// Advance `d.s` by one Euler step of size `h`.
 pub(crate) fn step(
@@ -18,30 +19,35 @@ pub(crate) fn step(
     Ok(())
 }
 
-/// Advance `d.s` by one Euler step and leave its $\Phi$, $\Gamma$ in `d.phi_step`, `d.gam_step`.
+/// Advance `d.s` by one Euler step and write its $\Phi$ into `phi` (4N × 4N) and, if
+/// given, its $\Gamma$ into `gam` (4N × 2N).
 pub(crate) fn step_jacobians(
     robot: &Robot,
     d: &mut DiscreteData,
     h: f64,
     u: &[f64],
     w: Option<&[f64]>,
+    phi: &mut DMatrix<f64>,
+    gam: Option<&mut DMatrix<f64>>,
 ) -> Result<()> {
-    robot.dynamics_jacobians(
+    // ∂f/∂x and ∂f/∂w straight into Φ and Γ, then scaled there
+    let mut gam = gam;
+    robot.dynamics_jacobians_unchecked(
         &mut d.robot,
         d.s.as_slice(),
         u,
         w,
         d.k[0].as_mut_slice(),
-        &mut d.fx,
-        Some(&mut d.fw),
+        phi,
+        gam.as_deref_mut(),
     )?;
     d.s.axpy(h, &d.k[0], 1.0);
-    d.phi_step.copy_from(&d.fx);
-    d.phi_step.scale_mut(h);
-    for i in 0..d.phi_step.nrows() {
-        d.phi_step[(i, i)] += 1.0;
+    phi.scale_mut(h);
+    for i in 0..phi.nrows() {
+        phi[(i, i)] += 1.0;
     }
-    d.gam_step.copy_from(&d.fw);
-    d.gam_step.scale_mut(h);
+    if let Some(gam) = gam {
+        gam.scale_mut(h);
+    }
     Ok(())
 }

@@ -18,10 +18,20 @@
 pub mod euler;
 pub mod rk4;
 
-use crate::error::{check_finite, check_len, check_shape, Error, Result};
+use crate::error::{check_len, check_shape, Error, Result};
 use crate::linalg::gemm;
 use crate::robot::{Robot, RobotData};
 use nalgebra::{DMatrix, DVector};
+
+/// [`crate::error::check_finite`] behind a branch-free test of the common case.
+#[inline]
+fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
+    if crate::linalg::all_finite(v) {
+        Ok(())
+    } else {
+        crate::error::check_finite(what, v)
+    }
+}
 
 /// An integration scheme for one sub-step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -123,7 +133,7 @@ pub struct DiscreteData {
     pub(crate) d_next: DMatrix<f64>,
     pub(crate) e_prev: DMatrix<f64>,
     pub(crate) e_next: DMatrix<f64>,
-    /// One sub-step's $\Phi$ and $\Gamma$.
+    /// One sub-step's $\Phi$ and $\Gamma$ (from the second sub-step on).
     pub(crate) phi_step: DMatrix<f64>,
     pub(crate) gam_step: DMatrix<f64>,
     tmp_x: DMatrix<f64>,
@@ -241,27 +251,37 @@ impl DiscreteRobot {
         }
         let h = self.disc.h();
         d.s.as_mut_slice().copy_from_slice(x);
+        // the first sub-step writes Φ, Γ straight into fx, fw; later ones into
+        // phi_step, gam_step and the chain rule: Φ ← Φ_i Φ, Γ ← Φ_i Γ + Γ_i
+        let mut phi_step = std::mem::take(&mut d.phi_step);
+        let mut gam_step = std::mem::take(&mut d.gam_step);
+        let mut r = Ok(());
         for i in 0..self.disc.substeps {
-            match self.disc.scheme {
-                Scheme::Euler => euler::step_jacobians(&self.robot, d, h, u, w)?,
-                Scheme::Rk4 => rk4::step_jacobians(&self.robot, d, h, u, w)?,
-            }
-            if i == 0 {
-                fx.copy_from(&d.phi_step);
-                if let Some(fw) = fw.as_deref_mut() {
-                    fw.copy_from(&d.gam_step);
-                }
+            let (phi, gam) = if i == 0 {
+                (&mut *fx, fw.as_deref_mut())
             } else {
-                // chain rule over sub-steps: Φ ← Φ_i Φ, Γ ← Φ_i Γ + Γ_i
-                gemm(&mut d.tmp_x, 1.0, &d.phi_step, fx, 0.0);
+                (&mut phi_step, fw.is_some().then_some(&mut gam_step))
+            };
+            r = match self.disc.scheme {
+                Scheme::Euler => euler::step_jacobians(&self.robot, d, h, u, w, phi, gam),
+                Scheme::Rk4 => rk4::step_jacobians(&self.robot, d, h, u, w, phi, gam),
+            };
+            if r.is_err() {
+                break;
+            }
+            if i > 0 {
+                gemm(&mut d.tmp_x, 1.0, &phi_step, fx, 0.0);
                 fx.copy_from(&d.tmp_x);
                 if let Some(fw) = fw.as_deref_mut() {
-                    d.tmp_w.copy_from(&d.gam_step);
-                    gemm(&mut d.tmp_w, 1.0, &d.phi_step, fw, 1.0);
+                    d.tmp_w.copy_from(&gam_step);
+                    gemm(&mut d.tmp_w, 1.0, &phi_step, fw, 1.0);
                     fw.copy_from(&d.tmp_w);
                 }
             }
         }
+        d.phi_step = phi_step;
+        d.gam_step = gam_step;
+        r?;
         x_next.copy_from_slice(d.s.as_slice());
         check_finite("F(x, u)", x_next)?;
         check_finite("∂F/∂x", fx.as_slice())
