@@ -1,0 +1,97 @@
+//! The errors of the tuner.
+
+/// Everything that can go wrong while tuning; each variant names what to fix.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A required collection was empty.
+    #[error("{what} is empty")]
+    EmptyData {
+        /// What was empty.
+        what: &'static str,
+    },
+    /// Two lengths or shapes that must agree do not.
+    #[error("{what}: expected {expected}, got {got}")]
+    LengthMismatch {
+        /// What has the wrong size.
+        what: String,
+        /// The size it should have.
+        expected: String,
+        /// The size it has.
+        got: String,
+    },
+    /// A box with a lower bound above its upper bound (or a bound that is not finite).
+    #[error("bound {index}: lo = {lo} and hi = {hi} do not satisfy -inf < lo <= hi < inf")]
+    InvalidBounds {
+        /// The coordinate.
+        index: usize,
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound.
+        hi: f64,
+    },
+    /// A NaN or infinity where a finite number is needed.
+    #[error("{what}[{index}] = {value} is not finite")]
+    NonFinite {
+        /// The input.
+        what: String,
+        /// The index of the offending value.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// The ALS matrix does not have full column rank: the data cannot determine the
+    /// asked-for covariance parameters (use fewer parameters, more lags or a penalty).
+    #[error("not identifiable: the ALS matrix has rank {rank} < {parameters} parameters")]
+    NotIdentifiable {
+        /// Numerical rank found.
+        rank: usize,
+        /// Number of unknowns.
+        parameters: usize,
+    },
+    /// A setting outside its valid range.
+    #[error("invalid setting {name}: {reason}")]
+    InvalidSetting {
+        /// The setting.
+        name: &'static str,
+        /// Why.
+        reason: String,
+    },
+    /// The quadratic-programming solver (Clarabel) failed.
+    #[error("QP solver failed: {reason}")]
+    Qp {
+        /// Clarabel's status or error.
+        reason: String,
+    },
+    /// A filter error outside the optimisation (e.g. building a filter at the result).
+    #[error(transparent)]
+    Ekf(#[from] ekf::Error),
+    /// A robot-model error.
+    #[error(transparent)]
+    Model(#[from] flexrobot::Error),
+}
+
+/// `Result` with the tuner's [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;
+
+pub(crate) fn check_finite(what: &str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(Error::NonFinite {
+            what: what.into(),
+            index,
+            value: v[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+pub(crate) fn check_len(what: &str, v: &[f64], n: usize) -> Result<()> {
+    if v.len() != n {
+        return Err(Error::LengthMismatch {
+            what: what.into(),
+            expected: format!("length {n}"),
+            got: format!("length {}", v.len()),
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,50 @@
+//! # tuner
+//!
+//! Tuning of the noise covariances of the flexrobot EKF.
+//!
+//! - [`tuning::lambda`]: the paper's section 3.2. $(Q, R)$ are parameterised around an
+//!   initial guess $(\tilde Q, \tilde R)$ ([`tuning::NoiseModel`]: the five λ of
+//!   $\tilde Q_\lambda = \mathrm{blockdiag}(\lambda_1 I, \lambda_2 I, \lambda_3 I, \lambda_4 I)\tilde Q$,
+//!   $\tilde R_\lambda = \mathrm{blockdiag}(\lambda_5 I_N, I_{n_a})\tilde R$; a free diagonal;
+//!   torque noise $Q_v$; a log-Cholesky full $Q$), the EKF is run over data sets with a
+//!   known truth, and a norm of the tool error is minimised in $\log\lambda$.
+//! - [`optim`]: the minimiser, a bounded quasi-Newton SQP (damped BFGS, Clarabel QPs,
+//!   Armijo line search, parallel finite differences) with a seeded multi-start.
+//! - [`tuning::als`]: autocovariance least squares (Odelson, Rajamani & Rawlings 2006) for
+//!   diagonal $(Q_w, R)$ of an LTI system, with an identifiability test.
+//!
+//! ```
+//! use flexrobot::sim::{simulate, Scenario, Trajectory};
+//! use flexrobot::Scheme;
+//! use nalgebra::DMatrix;
+//! use tuner::tuning::lambda::{tune, RobotProblem, TuneSettings, TuningData};
+//! use tuner::tuning::{NoiseModel, Parameterisation};
+//!
+//! let sc = Scenario::sim1();
+//! let ds = simulate(&sc, &Trajectory::reference_path(sc.ts)?, 1)?;
+//! let data = TuningData::from_dataset(&ds, DMatrix::identity(8, 8) * 1e-10)?.head(400, 2, 4, 2);
+//! let noise = NoiseModel::robot_default(&sc.nominal, &sc.noise, sc.ts, Parameterisation::Lambda)?;
+//! let problem = RobotProblem::robot(&sc.nominal, Scheme::Euler, sc.ts, vec![data], noise)?;
+//! let mut settings = TuneSettings::default();
+//! settings.optimiser.max_evals = 60; // a tiny budget for the example
+//! let t = tune(&problem, None, &settings, None, None)?;
+//! assert!(t.objective <= t.initial_objective);
+//! println!("λ = {:?} ({:?}, {} evaluations)", t.params, t.result.stop, t.result.evaluations);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod error;
+pub mod optim;
+pub mod qp;
+pub mod tuning;
+
+pub use error::{Error, Result};
+pub use optim::multistart::{minimize, LocalMinimum, MultiStartSettings, OptimResult, Sampling};
+pub use optim::sqp::{minimize_local, FiniteDifference, LocalResult, SqpSettings};
+pub use optim::{Bounds, Phase, Progress, StopReason};
+pub use tuning::als::{als_diagonal, AlsResult, AlsSettings, AlsSystem};
+pub use tuning::lambda::{
+    tune, EkfProblem, ErrorStats, Metric, RobotProblem, StateOutput, TuneSettings, Tuning,
+    TuningData,
+};
+pub use tuning::{NoiseModel, Parameterisation};
