@@ -32,12 +32,14 @@ from .errors import (
     DivergenceError,
     FlexrobotError,
     NonFiniteError,
+    NotIdentifiableError,
     NumericalError,
     ParameterError,
     ShapeError,
 )
 from .estimation import Estimate, Filter, default_noise, initial_state
 from .simulation import scenario, simulate, tool_deflection
+from .tuning import AlsResult, TuneResult, als, tune
 
 __all__ = [
     "Robot",
@@ -48,6 +50,10 @@ __all__ = [
     "Filter",
     "Estimate",
     "simulate",
+    "tune",
+    "als",
+    "TuneResult",
+    "AlsResult",
     "scenario",
     "tool_deflection",
     "default_noise",
@@ -64,5 +70,6 @@ __all__ = [
     "NumericalError",
     "DivergenceError",
     "DataError",
+    "NotIdentifiableError",
     "__version__",
 ]

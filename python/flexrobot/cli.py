@@ -93,9 +93,70 @@ def _filter(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tune(args: argparse.Namespace) -> int:
+    import json
+
+    from .data import DataSet
+    from .tuning import tune
+
+    data = [DataSet.load(p) for p in args.data]
+    last = [0]
+
+    def progress(p):
+        if p["evaluations"] - last[0] >= 50:
+            last[0] = p["evaluations"]
+            print(f"  {p['evaluations']} evaluations, best objective {p['best']:.5f} mm", file=sys.stderr, flush=True)
+
+    r = tune(data, scheme=args.scheme, noise=args.noise, metric=args.metric, budget=args.budget, seed=args.seed, progress=progress)
+    print(f"tuned {', '.join(r.names)} on {len(data)} data set(s): {r.evaluations} evaluations, stopped: {r.reason}")
+    print("  " + ", ".join(f"{n} = {v:.4g}" for n, v in zip(r.names, r.params)))
+    print(f"  objective {r.initial_objective:.5f} → {r.objective:.5f} mm ({args.metric}); {len(r.minima)} local minima")
+    with open(args.out, "w") as f:
+        json.dump({"names": r.names, "params": r.params, "noise": r.noise, "Q": r.Q.tolist(), "R": r.R.tolist(),
+                   "objective": r.objective, "reason": r.reason, "minima": r.minima, "settings": r.settings}, f, indent=1)
+    print(f"  written to {args.out}")
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import SCENARIOS, Progress, run
+
+    scenarios = tuple(args.scenarios.split(",")) if args.scenarios else SCENARIOS
+    for s in scenarios:
+        if s not in SCENARIOS:
+            raise ValueError(f"unknown scenario {s!r}; known: {', '.join(SCENARIOS)}")
+    res = run(out=args.out, seed=args.seed, quick=args.quick, scenarios=scenarios, beyond=not args.paper_only,
+              progress=Progress(quiet=args.quiet), tune_budget=args.budget)
+    print("Table 3.1: max and mean tool error (mm), the paper's filter; bold/italic = best of the row\n")
+    print(res["table_3_1"])
+    if res["beyond"]:
+        print("\nBeyond the paper: max and mean tool error (mm)\n")
+        print(res["beyond"])
+    print(f"\nreport: {res['report']} ({res['elapsed']:.1f} s)")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="flexrobot", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
+    rep = sub.add_parser("reproduce", help="the paper's study and what goes beyond it (the main job)")
+    rep.add_argument("--out", default="flexrobot-report", help="directory of the report and figures")
+    rep.add_argument("--seed", type=int, default=0)
+    rep.add_argument("--quick", action="store_true", help="a shortened path and small budgets (a smoke test)")
+    rep.add_argument("--scenarios", help="comma-separated subset of sim1,sim2,sim3")
+    rep.add_argument("--paper-only", action="store_true", help="only Table 3.1 and its figures")
+    rep.add_argument("--budget", type=int, help="objective evaluations per tuning")
+    rep.add_argument("--quiet", action="store_true", help="no progress lines")
+    rep.set_defaults(run=_reproduce)
+    tun = sub.add_parser("tune", help="tune the EKF's covariances on data set files with a true tool position")
+    tun.add_argument("data", nargs="+", help="data set files (.npz or .csv) with p_true")
+    tun.add_argument("--scheme", default="euler", choices=["euler", "rk4"])
+    tun.add_argument("--noise", default="additive", choices=["additive", "torque"])
+    tun.add_argument("--metric", default="norm2", choices=["norm2", "mean", "max"])
+    tun.add_argument("--budget", type=int, default=600)
+    tun.add_argument("--seed", type=int, default=0)
+    tun.add_argument("--out", default="tuned.json")
+    tun.set_defaults(run=_tune)
     demo = sub.add_parser("demo", help="print the robot's modes and the discretisation study")
     demo.add_argument("--ts", default="0.25,0.5,1,2", help="sample times in ms, comma separated")
     demo.add_argument("--seed", type=int, default=0, help="seed of the test states")

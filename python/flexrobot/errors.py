@@ -15,6 +15,7 @@ __all__ = [
     "NumericalError",
     "DivergenceError",
     "DataError",
+    "NotIdentifiableError",
 ]
 
 
@@ -48,3 +49,7 @@ class DivergenceError(FlexrobotError, ArithmeticError):
 
 class DataError(FlexrobotError, ValueError):
     """A data set file is malformed: missing columns, lengths that disagree."""
+
+
+class NotIdentifiableError(FlexrobotError, ValueError):
+    """The data do not determine the quantity asked for (e.g. ALS's rank test failed)."""

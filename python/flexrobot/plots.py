@@ -81,7 +81,7 @@ def plot_tool_errors(t, errors: Mapping[str, np.ndarray], path=None, title="Tool
     ax.set_ylabel("‖p − p̂‖ [mm]")
     ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     return _finish(fig, path)
 
 
@@ -98,7 +98,8 @@ def plot_paths_magnified(true_path, estimates: Mapping[str, np.ndarray], window:
         ax.plot(e[:, 0], e[:, 1], styles[i % 4], lw=1.2, label=name)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
-    ax.set_title(title)
+    ax.set_title(title, fontsize=9)
+    ax.set_aspect("equal", adjustable="datalim")
     ax.ticklabel_format(useOffset=False)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)

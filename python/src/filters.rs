@@ -58,6 +58,7 @@ struct Online {
     ws: OnlineWorkspace,
 }
 
+#[allow(clippy::large_enum_variant)] // one per filter, made once in reset
 enum OnlineWorkspace {
     Ekf(ekf::EkfWorkspace<Sys, Meas>),
     EkfBias(ekf::EkfWorkspace<BSys, BMeas>),
@@ -91,14 +92,14 @@ fn ek(e: ekf::Error) -> PyErr {
 }
 
 fn arr2<'py>(py: Python<'py>, v: Vec<f64>, cols: usize) -> Bound<'py, numpy::PyArray2<f64>> {
-    let rows = if cols == 0 { 0 } else { v.len() / cols };
+    let rows = v.len().checked_div(cols).unwrap_or(0);
     Array2::from_shape_vec((rows, cols), v)
         .expect("sizes")
         .into_pyarray(py)
 }
 
 fn arr3<'py>(py: Python<'py>, v: Vec<f64>, a: usize, b: usize) -> Bound<'py, numpy::PyArray3<f64>> {
-    let rows = if a * b == 0 { 0 } else { v.len() / (a * b) };
+    let rows = v.len().checked_div(a * b).unwrap_or(0);
     Array3::from_shape_vec((rows, a, b), v)
         .expect("sizes")
         .into_pyarray(py)

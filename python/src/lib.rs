@@ -58,6 +58,7 @@ use errors::*;
 
 mod filters;
 mod sim;
+mod tuning;
 
 /// Map a Rust error to the fitting Python exception; `row` names the batch row.
 pub(crate) fn to_py(e: flexrobot::Error, row: Option<usize>) -> PyErr {
@@ -214,6 +215,13 @@ pub(crate) fn matrix_from(
     }
     Ok(DMatrix::from_fn(rows, cols, |i, j| v[[i, j]]))
 }
+
+type Pair<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>);
+type Triple<'py> = (
+    Bound<'py, PyArrayDyn<f64>>,
+    Bound<'py, PyArrayDyn<f64>>,
+    Bound<'py, PyArrayDyn<f64>>,
+);
 
 pub(crate) type Arr<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
 
@@ -590,18 +598,13 @@ impl PyRobot {
     /// f and its exact Jacobians: returns (x_dot, fx (…, 4N, 4N), fw (…, 4N, 2N)); ∂f/∂u is
     /// fw[..., N:].
     #[pyo3(signature = (x, u, w=None))]
-    #[allow(clippy::type_complexity)]
     fn dynamics_jacobians<'py>(
         &self,
         py: Python<'py>,
         x: Arr<'py>,
         u: Arr<'py>,
         w: Option<Arr<'py>>,
-    ) -> PyResult<(
-        Bound<'py, PyArrayDyn<f64>>,
-        Bound<'py, PyArrayDyn<f64>>,
-        Bound<'py, PyArrayDyn<f64>>,
-    )> {
+    ) -> PyResult<Triple<'py>> {
         let r = &self.robot;
         let (nx, nw) = (r.n_state(), r.n_disturbance());
         let mut inputs = vec![
@@ -686,7 +689,7 @@ impl PyRobot {
         py: Python<'py>,
         x: Arr<'py>,
         u: Arr<'py>,
-    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    ) -> PyResult<Pair<'py>> {
         let r = &self.robot;
         let (nx, nz) = (r.n_state(), r.n_measurement());
         let inputs = [
@@ -915,11 +918,7 @@ impl PyRobot {
     }
 
     /// Static equilibrium at arm angles qa: returns (x at rest, holding torque u).
-    fn static_equilibrium<'py>(
-        &self,
-        py: Python<'py>,
-        qa: Arr<'py>,
-    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    fn static_equilibrium<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<Pair<'py>> {
         let r = &self.robot;
         let inputs = [Input {
             name: "qa",
@@ -1072,18 +1071,13 @@ impl PyDiscreteModel {
     /// One sample with its exact Jacobians: (x_next, A = ∂F/∂x (…, 4N, 4N),
     /// B = ∂F/∂w (…, 4N, 2N)); ∂F/∂u is B[..., N:].
     #[pyo3(signature = (x, u, w=None))]
-    #[allow(clippy::type_complexity)]
     fn step_jacobians<'py>(
         &self,
         py: Python<'py>,
         x: Arr<'py>,
         u: Arr<'py>,
         w: Option<Arr<'py>>,
-    ) -> PyResult<(
-        Bound<'py, PyArrayDyn<f64>>,
-        Bound<'py, PyArrayDyn<f64>>,
-        Bound<'py, PyArrayDyn<f64>>,
-    )> {
+    ) -> PyResult<Triple<'py>> {
         let r = self.model.robot();
         let (nx, nw) = (r.n_state(), r.n_disturbance());
         let mut inputs = vec![
@@ -1230,6 +1224,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(discretisation_study, m)?)?;
     sim::register(m)?;
     filters::register(m)?;
+    tuning::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

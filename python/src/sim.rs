@@ -24,7 +24,7 @@ fn settings(v_max: f64, a_max: f64, j_max: f64, rest: f64, ts: f64) -> Trajector
 }
 
 fn rows<'py>(py: Python<'py>, data: &[f64], cols: usize) -> Bound<'py, PyArray2<f64>> {
-    let r = if cols == 0 { 0 } else { data.len() / cols };
+    let r = data.len().checked_div(cols).unwrap_or(0);
     Array2::from_shape_vec((r, cols), data.to_vec())
         .expect("sizes agree")
         .into_pyarray(py)

@@ -47,7 +47,7 @@ pub fn posterior_crb<E: Estimator, O: OutputModel>(
             reason: "needs a linearising estimator (the EKF)".into(),
         });
     }
-    if nu == 0 || u.len() % nu != 0 {
+    if nu == 0 || !u.len().is_multiple_of(nu) {
         return Err(Error::DimensionMismatch {
             what: "u",
             expected: format!("M × {nu} values"),

@@ -78,7 +78,7 @@ pub fn run<E: Estimator, O: OutputModel>(
 ) -> Result<RunOutput> {
     let (nx, nu, nz) = (est.nx(), est.nu(), est.nz());
     check_len("x0", prior.x.as_slice(), nx)?;
-    if nu == 0 || u.len() % nu != 0 {
+    if nu == 0 || !u.len().is_multiple_of(nu) {
         return Err(Error::DimensionMismatch {
             what: "u",
             expected: format!("M × {nu} values"),

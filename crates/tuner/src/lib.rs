@@ -42,7 +42,9 @@ pub use error::{Error, Result};
 pub use optim::multistart::{minimize, LocalMinimum, MultiStartSettings, OptimResult, Sampling};
 pub use optim::sqp::{minimize_local, FiniteDifference, LocalResult, SqpSettings};
 pub use optim::{Bounds, Phase, Progress, StopReason};
-pub use tuning::als::{als_diagonal, AlsResult, AlsSettings, AlsSystem};
+pub use tuning::als::{
+    als_diagonal, als_diagonal_from_innovations, AlsResult, AlsSettings, AlsSystem,
+};
 pub use tuning::lambda::{
     tune, EkfProblem, ErrorStats, Metric, RobotProblem, StateOutput, TuneSettings, Tuning,
     TuningData,

@@ -213,7 +213,27 @@ pub fn sample_autocovariances(e: &[f64], p: usize, lags: usize) -> Vec<f64> {
 
 /// The diagonal ALS from measurements `y` (M × p row-major) of `sys`.
 pub fn als_diagonal(sys: &AlsSystem, y: &[f64], settings: &AlsSettings) -> Result<AlsResult> {
+    let e = sys.innovations(y)?;
+    als_diagonal_from_innovations(sys, &e, settings)
+}
+
+/// The diagonal ALS from innovations `e` (M × p row-major) that a stationary filter with
+/// the gain `sys.l` produced — e.g. a nonlinear filter $\hat x^+ = \hat x + L\mathcal Y$,
+/// $\hat x_{k+1|k} = F(\hat x^+_k, u_k)$ on a robot, with `sys` its linearisation.
+pub fn als_diagonal_from_innovations(
+    sys: &AlsSystem,
+    e: &[f64],
+    settings: &AlsSettings,
+) -> Result<AlsResult> {
     let p = sys.c.nrows();
+    if e.is_empty() || !e.len().is_multiple_of(p) {
+        return Err(Error::LengthMismatch {
+            what: "innovations".into(),
+            expected: format!("M × {p} values, M > 0"),
+            got: format!("{} values", e.len()),
+        });
+    }
+    check_finite("innovations", e)?;
     let gq = sys.g.ncols();
     if settings.lags == 0 {
         return Err(Error::InvalidSetting {
@@ -227,7 +247,6 @@ pub fn als_diagonal(sys: &AlsSystem, y: &[f64], settings: &AlsSettings) -> Resul
             reason: format!("must be finite and >= 0, is {}", settings.trace_penalty),
         });
     }
-    let e = sys.innovations(y)?;
     let m = e.len() / p;
     if m <= settings.burn_in + settings.lags {
         return Err(Error::LengthMismatch {

@@ -1,0 +1,251 @@
+"""``flexrobot reproduce``: the paper's study (Table 3.1, Figures 3.1–3.2) and what goes
+beyond it, on the embedded default robot, in one command.
+
+1. Simulate sim1, sim2, sim3 on the reference path (MODEL.md).
+2. Tune Cov1–Cov3 with the paper's filter (EKF, Euler, additive Q, λ1…λ5) on each, and
+   evaluate all nine combinations: Table 3.1, the best of each row marked.
+3. Per scenario, what goes beyond the paper: Euler vs RK4 vs sub-steps, additive vs B(x)
+   noise, EKF vs UKF, bias states, the RTS smoother, the Cramér–Rao floor, ALS vs
+   supervised tuning, and held-out paths.
+4. Figures (PNG) and a Markdown report in ``--out``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import platform
+import sys
+import time
+from typing import Callable, Optional
+
+import numpy as np
+
+from . import _core
+from .data import DataSet
+from .estimation import Filter
+from .simulation import simulate, tool_deflection
+
+SCENARIOS = ("sim1", "sim2", "sim3")
+#: the paper's filter: EKF, forward Euler, additive Q
+PAPER_FILTER = dict(kind="ekf", scheme="euler", noise="additive")
+
+
+@dataclasses.dataclass
+class Progress:
+    """Prints one line per step with the elapsed time (to stderr, so tables stay clean)."""
+
+    quiet: bool = False
+    start: float = dataclasses.field(default_factory=time.perf_counter)
+
+    def __call__(self, message: str) -> None:
+        if not self.quiet:
+            print(f"[{time.perf_counter() - self.start:6.1f} s] {message}", file=sys.stderr, flush=True)
+
+
+def _mm(v: float) -> str:
+    return f"{1e3 * v:.3f}" if np.isfinite(v) else "diverged"
+
+
+def table_3_1(results: dict[str, dict[str, tuple[float, float]]]) -> str:
+    """Markdown of the nine combinations; the smallest max (bold) and mean (italic) of
+    each row marked as in the paper."""
+    covs = list(next(iter(results.values())).keys())
+    head = "| | " + " | ".join(f"{c} max | {c} mean" for c in covs) + " |"
+    lines = [head, "|---|" + "---|---|" * len(covs)]
+    for sim, row in results.items():
+        mx = [row[c][0] for c in covs]
+        mn = [row[c][1] for c in covs]
+        best_max, best_mean = int(np.nanargmin(mx)), int(np.nanargmin(mn))
+        cells = []
+        for i, c in enumerate(covs):
+            a, b = _mm(row[c][0]), _mm(row[c][1])
+            cells += [f"**{a}**" if i == best_max else a, f"*{b}*" if i == best_mean else b]
+        lines.append(f"| {sim.capitalize()} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _errors(f: Filter, d: DataSet) -> tuple[float, float, np.ndarray]:
+    try:
+        e = f.run(d).tool_error(d)
+        return float(e.max()), float(e.mean()), e
+    except Exception:
+        return float("nan"), float("nan"), np.full(len(d), np.nan)
+
+
+def run(
+    out: str = "flexrobot-report",
+    seed: int = 0,
+    quick: bool = False,
+    scenarios: tuple[str, ...] = SCENARIOS,
+    beyond: bool = True,
+    progress: Optional[Callable[[str], None]] = None,
+    tune_budget: Optional[int] = None,
+) -> dict:
+    """Run the study; returns the tables (Markdown) and writes the report and figures."""
+    from . import plots
+    from .tuning import als, tune
+
+    say = progress or Progress()
+    os.makedirs(out, exist_ok=True)
+    t_start = time.perf_counter()
+    ts = 5e-4
+    path = _core.Trajectory.reference_path(ts)
+    if quick:
+        # the first two corners only: the same robot, sensors and limits, a shorter log
+        path = _core.Trajectory.polyline([(1.20, 1.05), (1.45, 1.05), (1.45, 0.80)], ts=ts)
+    say(f"simulating {', '.join(scenarios)} on {path.description} ({len(path)} samples)")
+    data = {s: simulate(s, path, seed) for s in scenarios}
+    scen = {s: _core.Scenario.by_name(s) for s in scenarios}
+
+    # --- Table 3.1: tune Cov1–Cov3 with the paper's filter, evaluate the nine ------------
+    budget = tune_budget or (60 if quick else 600)
+    tuned = {}
+    for i, s in enumerate(scenarios, 1):
+        say(f"tuning Cov{i} (λ1…λ5, paper's filter) on {s}, budget {budget} evaluations")
+        tuned[f"Cov{i}"] = tune(
+            [data[s]], **PAPER_FILTER, budget=budget, seed=seed + i,
+            progress=lambda p, i=i: say(f"  Cov{i}: {p['evaluations']} evaluations, best objective {p['best']:.4f} mm (2-norm)") if p["evaluations"] % 50 == 0 else None,
+        )
+    say("evaluating the nine combinations")
+    t31 = {s: {c: _errors(r.filter(), data[s])[:2] for c, r in tuned.items()} for s in scenarios}
+    table31 = table_3_1(t31)
+
+    # --- beyond the paper -------------------------------------------------------------
+    beyond_rows: list[tuple[str, dict[str, tuple[float, float]]]] = []
+    cost_rows = []
+    errors_over_time = {}
+    if beyond:
+        say("beyond the paper: discretisation, noise models, UKF, bias states, smoother, bound")
+        variants = [
+            ("EKF-Euler, additive Q (paper, untuned)", dict(kind="ekf", scheme="euler", noise="additive"), 1),
+            ("EKF-Euler ×4 sub-steps, additive Q", dict(kind="ekf", scheme="euler", substeps=4, noise="additive"), 4),
+            ("EKF-RK4, additive Q", dict(kind="ekf", scheme="rk4", noise="additive"), 4),
+            ("EKF-RK4, B(x) noise (4.2)", dict(kind="ekf", scheme="rk4", noise="torque"), 4),
+            ("UKF-RK4, augmented torque noise", dict(kind="ukf", scheme="rk4", noise="torque"), 4 * 25),
+            ("EKF-RK4, B(x) noise + bias states", dict(kind="ekf", scheme="rk4", noise="torque", bias=True), 4),
+        ]
+        for label, kw, cost in variants:
+            row = {}
+            for s in scenarios:
+                mx, mn, e = _errors(Filter(ts=ts, **kw), data[s])
+                row[s] = (mx, mn)
+                if s == scenarios[0]:
+                    errors_over_time[label] = e
+            beyond_rows.append((label, row))
+            if not kw.get("bias") and kw["kind"] == "ekf":
+                cost_rows.append({"name": label.split(",")[0], "cost": cost, "mean_error": row[scenarios[0]][1]})
+        row = {}
+        for s in scenarios:
+            f = Filter(ts=ts, kind="ekf", scheme="rk4", noise="torque")
+            sm = f.smooth(data[s])
+            e = np.linalg.norm(data[s].p_true - sm["tool"], axis=1)
+            row[s] = (float(e.max()), float(e.mean()))
+        beyond_rows.append(("RTS smoother (EKF-RK4, B(x)), offline", row))
+        row, floors = {}, {}
+        for s in scenarios:
+            truth_filter = Filter(scen[s].truth, ts=ts, kind="ekf", scheme="rk4", noise="torque")
+            b = truth_filter.crb(data[s])["tool_rms"]
+            floors[s] = b
+            row[s] = (float(b.max()), float(b.mean()))
+        beyond_rows.append(("Cramér–Rao floor (RMS; true robot and noise)", row))
+        # tuning without ground truth
+        say("ALS: covariances from the innovations alone (no ground truth)")
+        row = {}
+        for s in scenarios:
+            try:
+                res = als(data[s], scheme="rk4")
+                row[s] = _errors(res.filter(), data[s])[:2]
+            except Exception as exc:  # not identifiable, reported as such
+                say(f"  ALS on {s}: {exc}")
+                row[s] = (float("nan"), float("nan"))
+        beyond_rows.append(("EKF-RK4 tuned by ALS (no ground truth)", row))
+        row = {s: tuned[f"Cov{i}"] and _errors(tuned[f"Cov{i}"].filter(), data[s])[:2] for i, s in enumerate(scenarios, 1)}
+        beyond_rows.append(("paper's filter tuned on the same data (Cov_i on Sim_i)", row))
+        # held-out paths
+        say("held-out paths: covariances tuned on the reference path, evaluated elsewhere")
+        held = {
+            "circle": _core.Trajectory.circle((1.32, 0.85), 0.12, ts=ts),
+            "figure-eight": _core.Trajectory.figure_eight((1.32, 0.85), 0.15, 0.08, ts=ts),
+            "random moves": _core.Trajectory.random_moves(_core.Robot.nominal(), (1.15, 0.65), (1.5, 1.1), 3 if quick else 6, seed=seed, ts=ts),
+        }
+        held_rows = []
+        for name, tr in held.items():
+            row = {}
+            for i, s in enumerate(scenarios, 1):
+                d = simulate(s, tr, seed + 100)
+                row[s] = _errors(tuned[f"Cov{i}"].filter(), d)[:2]
+            held_rows.append((f"Cov_i on Sim_i, held-out path: {name}", row))
+        beyond_rows += held_rows
+
+    # --- figures -------------------------------------------------------------------------
+    say(f"writing figures and the report to {out}/")
+    figs = {}
+    n = len(path)
+    window = (int(0.42 * n), int(0.52 * n))
+    figs["reference_path"] = "reference_path.png"
+    plots.plot_path(_core.Trajectory.reference_path(ts), os.path.join(out, figs["reference_path"]), magnified=None if quick else window)
+    for s in scenarios:
+        est, worst = {}, []
+        for c, r in tuned.items():
+            try:
+                tool = r.filter().run(data[s]).tool
+                est[c] = tool
+                worst.append(np.linalg.norm(data[s].p_true - tool, axis=1))
+            except Exception:
+                pass
+        # magnify, like Figure 3.2, the 40 ms around the largest error of the estimates
+        k = int(np.argmax(np.max(worst, axis=0))) if worst else n // 2
+        win = (max(0, k - 40), min(n, k + 40))
+        figs[f"paths_{s}"] = f"paths_{s}.png"
+        plots.plot_paths_magnified(
+            data[s].p_true, est, win, os.path.join(out, figs[f"paths_{s}"]),
+            title=f"{s.capitalize()}: true (grey) and estimated paths, t = {data[s].t[win[0]]:.3f}–{data[s].t[win[1] - 1]:.3f} s",
+        )
+    figs["deflection"] = "tool_deflection.png"
+    d0 = data[scenarios[0]]
+    plots.plot_deflection(d0.t, tool_deflection(_core.Robot.nominal(), d0), os.path.join(out, figs["deflection"]))
+    if errors_over_time:
+        figs["errors"] = "tool_error_over_time.png"
+        plots.plot_tool_errors(d0.t, errors_over_time, os.path.join(out, figs["errors"]), title=f"Tool error on {scenarios[0]}", floor=floors.get(scenarios[0]))
+    if cost_rows:
+        figs["cost"] = "error_vs_cost.png"
+        plots.plot_error_vs_cost(cost_rows, os.path.join(out, figs["cost"]))
+
+    # --- report --------------------------------------------------------------------------
+    cols = list(scenarios)
+    beyond_md = ""
+    if beyond_rows:
+        head = "| estimator | " + " | ".join(f"{c} max | {c} mean" for c in cols) + " |"
+        lines = [head, "|---|" + "---|---|" * len(cols)]
+        for label, row in beyond_rows:
+            lines.append(f"| {label} | " + " | ".join(f"{_mm(row[c][0])} | {_mm(row[c][1])}" for c in cols) + " |")
+        beyond_md = "\n".join(lines)
+    elapsed = time.perf_counter() - t_start
+    lam = "\n".join(f"- {c}: λ = ({', '.join(f'{v:.3g}' for v in r.lambdas)}), {r.evaluations} evaluations, stopped: {r.reason}" for c, r in tuned.items())
+    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, flexrobot {_core.__version__}"
+    report = f"""# flexrobot reproduce
+
+{time.strftime('%Y-%m-%d %H:%M')} on {machine}; seed {seed}; {'quick (a shortened path)' if quick else 'full reference path'}, {len(path)} samples at Ts = {ts * 1e3} ms; wall time {elapsed:.1f} s.
+
+## Table 3.1: max and mean tool error (mm) of the paper's filter (EKF, Euler, additive Q)
+
+Rows: simulated data; columns: covariances tuned (λ1…λ5) on Sim1–Sim3. Bold: the smallest max of the row; italic: the smallest mean.
+
+{table31}
+
+{lam}
+
+## Beyond the paper: max and mean tool error (mm)
+
+Untuned filters use MODEL.md's noise levels (torque σ 2 and 5 Nm, encoder 1e-6 rad, accelerometer 0.05 m/s²).
+
+{beyond_md}
+
+## Figures
+
+""" + "\n".join(f"![{k}]({v})" for k, v in figs.items()) + "\n"
+    with open(os.path.join(out, "report.md"), "w") as f:
+        f.write(report)
+    say(f"done in {elapsed:.1f} s")
+    return {"table_3_1": table31, "beyond": beyond_md, "t31": t31, "tuned": tuned, "elapsed": elapsed, "figures": figs, "report": os.path.join(out, "report.md")}

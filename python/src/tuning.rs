@@ -1,0 +1,280 @@
+//! Binding of the `tuner` crate: the paper's λ tuning (and richer forms) and ALS.
+
+use crate::errors::*;
+use crate::{matrix_from, parse_scheme, py_error, PyRobot};
+use ekf::{Gaussian, ProcessNoise};
+use nalgebra::DMatrix;
+use numpy::ndarray::Array2;
+use numpy::IntoPyArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::sync::atomic::{AtomicBool, Ordering};
+use tuner::{
+    als_diagonal_from_innovations, tune, AlsSettings, AlsSystem, Metric, NoiseModel,
+    Parameterisation, RobotProblem, StopReason, TuneSettings, TuningData,
+};
+
+fn tk(e: tuner::Error) -> PyErr {
+    use tuner::Error as E;
+    let msg = e.to_string();
+    match e {
+        E::EmptyData { .. } | E::LengthMismatch { .. } => py_error("DataError", msg),
+        E::NonFinite { .. } => NonFiniteError(msg),
+        E::InvalidBounds { .. } | E::InvalidSetting { .. } => ParameterError(msg),
+        E::NotIdentifiable { .. } => py_error("NotIdentifiableError", msg),
+        _ => FlexrobotError(msg),
+    }
+}
+
+fn mat<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, numpy::PyArray2<f64>> {
+    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
+}
+
+fn stop_name(s: &StopReason) -> String {
+    format!("{s:?}")
+}
+
+fn rows(name: &'static str, a: &Bound<'_, PyAny>, cols: usize, nan_ok: bool) -> PyResult<Vec<f64>> {
+    let arr: crate::Arr<'_> = a
+        .extract()
+        .map_err(|_| ShapeError(format!("{name} must be a 2-D float array")))?;
+    let v = arr.as_array();
+    if v.ndim() != 2 || v.shape()[1] != cols || v.shape()[0] == 0 {
+        return Err(ShapeError(format!(
+            "{name} has shape {:?}, expected (M, {cols}) with M > 0",
+            v.shape()
+        )));
+    }
+    let data: Vec<f64> = v.iter().copied().collect();
+    if let Some(k) = data.iter().position(|x| {
+        if nan_ok {
+            x.is_infinite()
+        } else {
+            !x.is_finite()
+        }
+    }) {
+        return Err(NonFiniteError(format!(
+            "{name} is not finite at row {}, column {}",
+            k / cols,
+            k % cols
+        )));
+    }
+    Ok(data)
+}
+
+/// Tune the covariances of the EKF on `robot` over `datasets` (a list of dicts with u, z,
+/// p_true, x0, p0): the paper's λ1…λ5 (`parameterisation="lambda"`), a free diagonal
+/// ("diagonal"), torque σ's ("torque") or a log-Cholesky Q ("log_cholesky"). Runs in
+/// Rust (GIL released but for progress calls); Ctrl-C stops it and returns the best so
+/// far. Returns a dict.
+#[pyfunction]
+#[pyo3(signature = (robot, datasets, scheme="euler", parameterisation="lambda", metric="norm2", ts=5e-4, budget=600, n_samples=24, n_starts=3, seed=0, progress=None))]
+#[allow(clippy::too_many_arguments)]
+fn tune_raw<'py>(
+    py: Python<'py>,
+    robot: &PyRobot,
+    datasets: &Bound<'py, PyList>,
+    scheme: &str,
+    parameterisation: &str,
+    metric: &str,
+    ts: f64,
+    budget: usize,
+    n_samples: usize,
+    n_starts: usize,
+    seed: u64,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let r = &robot.robot;
+    let (nu, nz, nt, nx) = (r.n_input(), r.n_measurement(), r.n_task(), r.n_state());
+    if datasets.is_empty() {
+        return Err(py_error("DataError", "no data sets to tune on"));
+    }
+    let mut data = Vec::new();
+    for (i, d) in datasets.iter().enumerate() {
+        let d = d
+            .downcast::<PyDict>()
+            .map_err(|_| ParameterError(format!("datasets[{i}] must be a dict")))?;
+        let get = |k: &str| -> PyResult<Bound<'py, PyAny>> {
+            d.get_item(k)?
+                .ok_or_else(|| py_error("DataError", format!("data set {i} has no {k:?}")))
+        };
+        let u = rows("u", &get("u")?, nu, false)?;
+        let z = rows("z", &get("z")?, nz, true)?;
+        let p = rows("p_true", &get("p_true")?, nt, false)?;
+        let m = u.len() / nu;
+        if z.len() / nz != m || p.len() / nt != m {
+            return Err(py_error(
+                "DataError",
+                format!("data set {i}: u, z and p_true have different numbers of rows"),
+            ));
+        }
+        let x0: Vec<f64> = get("x0")?.extract()?;
+        let p0 = matrix_from("P0", &get("p0")?.extract()?, nx, nx)?;
+        let prior = Gaussian::new(&x0, p0).map_err(|e| ParameterError(e.to_string()))?;
+        data.push(TuningData {
+            u,
+            z,
+            y_true: p,
+            prior,
+        });
+    }
+    let kind = match parameterisation {
+        "lambda" => Parameterisation::Lambda,
+        "diagonal" => Parameterisation::DiagonalQR,
+        "torque" => Parameterisation::TorqueNoise,
+        "log_cholesky" => Parameterisation::LogCholesky,
+        o => {
+            return Err(ParameterError(format!(
+                "parameterisation {o:?}: expected lambda, diagonal, torque or log_cholesky"
+            )))
+        }
+    };
+    let noise =
+        NoiseModel::robot_default(r, &flexrobot::sim::NoiseLevels::MODEL, ts, kind).map_err(tk)?;
+    let mut problem = RobotProblem::robot(r, parse_scheme(scheme)?, ts, data, noise).map_err(tk)?;
+    problem.metric = match metric {
+        "norm2" => Metric::Norm2,
+        "mean" => Metric::Mean,
+        "max" => Metric::Max,
+        o => {
+            return Err(ParameterError(format!(
+                "metric {o:?}: expected norm2, mean or max"
+            )))
+        }
+    };
+    let mut settings = TuneSettings::default();
+    settings.optimiser.max_evals = budget.max(1);
+    settings.optimiser.n_samples = n_samples;
+    settings.optimiser.n_starts = n_starts.max(1);
+    settings.optimiser.seed = seed;
+    let cancel = AtomicBool::new(false);
+    let interrupted = AtomicBool::new(false);
+    let cb = |p: &tuner::Progress| {
+        Python::attach(|py| {
+            if py.check_signals().is_err() {
+                interrupted.store(true, Ordering::SeqCst);
+                cancel.store(true, Ordering::SeqCst);
+                return;
+            }
+            if let Some(f) = &progress {
+                let d = PyDict::new(py);
+                let _ = d.set_item("evaluations", p.evaluations);
+                let _ = d.set_item("best", p.best);
+                let _ = d.set_item("phase", format!("{:?}", p.phase));
+                if let Err(e) = f.call1(py, (d,)) {
+                    e.print(py);
+                    cancel.store(true, Ordering::SeqCst);
+                }
+            }
+        })
+    };
+    let result = py
+        .detach(|| tune(&problem, None, &settings, Some(&cb), Some(&cancel)))
+        .map_err(tk)?;
+    let out = PyDict::new(py);
+    out.set_item("params", result.params.clone())?;
+    out.set_item("log_params", result.log_params.clone())?;
+    out.set_item("names", result.names.clone())?;
+    let (qkind, q) = match &result.q {
+        ProcessNoise::Additive(q) => ("additive", q),
+        ProcessNoise::Input(q) => ("torque", q),
+    };
+    out.set_item("noise", qkind)?;
+    out.set_item("q", mat(py, q))?;
+    out.set_item("r", mat(py, &result.r))?;
+    out.set_item("initial_objective", result.initial_objective)?;
+    out.set_item("objective", result.objective)?;
+    out.set_item("evaluations", result.result.evaluations)?;
+    out.set_item("reason", stop_name(&result.result.stop))?;
+    out.set_item("history", result.result.history.clone())?;
+    out.set_item("interrupted", interrupted.load(Ordering::SeqCst))?;
+    let minima = PyList::empty(py);
+    for m in &result.result.minima {
+        let d = PyDict::new(py);
+        d.set_item("params", m.x.iter().map(|t| t.exp()).collect::<Vec<_>>())?;
+        d.set_item("objective", m.f)?;
+        d.set_item("hits", m.hits)?;
+        d.set_item("reason", stop_name(&m.stop))?;
+        minima.append(d)?;
+    }
+    out.set_item("minima", minima)?;
+    Ok(out)
+}
+
+/// Diagonal ALS (Odelson–Rajamani–Rawlings) from the innovations `e` (M, p) of a
+/// stationary filter with gain `l` on the LTI model (a, c, g). Returns q_w, r (diagonal
+/// matrices), residual, singular values of the ALS matrix, samples.
+#[pyfunction]
+#[pyo3(signature = (a, c, g, l, e, lags=15, burn_in=100, trace_penalty=0.0))]
+#[allow(clippy::too_many_arguments)]
+fn als_raw<'py>(
+    py: Python<'py>,
+    a: crate::Arr<'py>,
+    c: crate::Arr<'py>,
+    g: crate::Arr<'py>,
+    l: crate::Arr<'py>,
+    e: crate::Arr<'py>,
+    lags: usize,
+    burn_in: usize,
+    trace_penalty: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let dims = |x: &crate::Arr<'_>| x.as_array().shape().to_vec();
+    let (da, dc, dg, dl) = (dims(&a), dims(&c), dims(&g), dims(&l));
+    if da.len() != 2 || dc.len() != 2 || dg.len() != 2 || dl.len() != 2 {
+        return Err(ShapeError("a, c, g, l must be matrices"));
+    }
+    let n = da[0];
+    let p = dc[0];
+    let sys = AlsSystem::new(
+        matrix_from("A", &a, n, n)?,
+        matrix_from("C", &c, p, n)?,
+        matrix_from("G", &g, n, dg[1])?,
+        matrix_from("L", &l, n, p)?,
+    )
+    .map_err(tk)?;
+    let ev = rows("innovations", e.as_any(), p, false)?;
+    let settings = AlsSettings {
+        lags,
+        burn_in,
+        trace_penalty,
+        ..Default::default()
+    };
+    let res = py
+        .detach(|| als_diagonal_from_innovations(&sys, &ev, &settings))
+        .map_err(tk)?;
+    let out = PyDict::new(py);
+    out.set_item("q", mat(py, &res.q))?;
+    out.set_item("r", mat(py, &res.r))?;
+    out.set_item("residual", res.residual)?;
+    out.set_item("singular_values", res.singular_values.clone())?;
+    out.set_item("samples", res.samples)?;
+    Ok(out)
+}
+
+/// The steady-state Kalman gain L = P Cᵀ (C P Cᵀ + R)⁻¹ of the prediction Riccati equation.
+#[pyfunction]
+fn steady_state_gain<'py>(
+    py: Python<'py>,
+    a: crate::Arr<'py>,
+    c: crate::Arr<'py>,
+    q: crate::Arr<'py>,
+    r: crate::Arr<'py>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let n = a.as_array().shape()[0];
+    let p = c.as_array().shape()[0];
+    let l = tuner::tuning::als::steady_state_gain(
+        &matrix_from("A", &a, n, n)?,
+        &matrix_from("C", &c, p, n)?,
+        &matrix_from("Q", &q, n, n)?,
+        &matrix_from("R", &r, p, p)?,
+    )
+    .map_err(tk)?;
+    Ok(mat(py, &l))
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(tune_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(als_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(steady_state_gain, m)?)?;
+    Ok(())
+}
