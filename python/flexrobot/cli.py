@@ -129,6 +129,9 @@ def _reproduce(args: argparse.Namespace) -> int:
               progress=Progress(quiet=args.quiet), tune_budget=args.budget)
     print("Table 3.1: max and mean tool error (mm), the paper's filter; bold/italic = best of the row\n")
     print(res["table_3_1"])
+    if res["table_3_1_rk4"]:
+        print("\nTable 3.1 with EKF-RK4 and B(x) torque noise (4.2), tuned\n")
+        print(res["table_3_1_rk4"])
     if res["beyond"]:
         print("\nBeyond the paper: max and mean tool error (mm)\n")
         print(res["beyond"])

@@ -111,6 +111,15 @@ def run(
     t31 = {s: {c: _errors(r.filter(), data[s])[:2] for c, r in tuned.items()} for s in scenarios}
     table31 = table_3_1(t31)
 
+    # --- the same study with the better filter: EKF-RK4 with B(x) torque noise ---------
+    table31_rk4, tuned_rk4 = "", {}
+    if beyond:
+        for i, s in enumerate(scenarios, 1):
+            say(f"tuning Cov{i} (torque σ's and λ5, EKF-RK4 with B(x) noise) on {s}")
+            tuned_rk4[f"Cov{i}"] = tune([data[s]], kind="ekf", scheme="rk4", noise="torque", budget=budget // 2, seed=seed + i)
+        t31_rk4 = {s: {c: _errors(r.filter(), data[s])[:2] for c, r in tuned_rk4.items()} for s in scenarios}
+        table31_rk4 = table_3_1(t31_rk4)
+
     # --- beyond the paper -------------------------------------------------------------
     beyond_rows: list[tuple[str, dict[str, tuple[float, float]]]] = []
     cost_rows = []
@@ -222,7 +231,24 @@ def run(
             lines.append(f"| {label} | " + " | ".join(f"{_mm(row[c][0])} | {_mm(row[c][1])}" for c in cols) + " |")
         beyond_md = "\n".join(lines)
     elapsed = time.perf_counter() - t_start
-    lam = "\n".join(f"- {c}: λ = ({', '.join(f'{v:.3g}' for v in r.lambdas)}), {r.evaluations} evaluations, stopped: {r.reason}" for c, r in tuned.items())
+    def describe(results):
+        return "\n".join(
+            f"- {c}: {', '.join(f'{n} = {v:.3g}' for n, v in zip(r.names, r.params))}; {r.evaluations} evaluations, "
+            f"stopped: {r.reason}; {len(r.minima)} local minima found (objective "
+            + ", ".join(f"{m['objective']:.4g}" for m in r.minima) + " mm)"
+            for c, r in results.items()
+        )
+
+    lam = describe(tuned)
+    rk4_section = ""
+    if table31_rk4:
+        rk4_section = f"""
+## Table 3.1 again with EKF-RK4 and B(x) torque noise (4.2), tuned (torque σ² multipliers and λ5)
+
+{table31_rk4}
+
+{describe(tuned_rk4)}
+"""
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, flexrobot {_core.__version__}"
     report = f"""# flexrobot reproduce
 
@@ -235,7 +261,7 @@ Rows: simulated data; columns: covariances tuned (λ1…λ5) on Sim1–Sim3. Bol
 {table31}
 
 {lam}
-
+{rk4_section}
 ## Beyond the paper: max and mean tool error (mm)
 
 Untuned filters use MODEL.md's noise levels (torque σ 2 and 5 Nm, encoder 1e-6 rad, accelerometer 0.05 m/s²).
@@ -248,4 +274,4 @@ Untuned filters use MODEL.md's noise levels (torque σ 2 and 5 Nm, encoder 1e-6 
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write(report)
     say(f"done in {elapsed:.1f} s")
-    return {"table_3_1": table31, "beyond": beyond_md, "t31": t31, "tuned": tuned, "elapsed": elapsed, "figures": figs, "report": os.path.join(out, "report.md")}
+    return {"table_3_1": table31, "table_3_1_rk4": table31_rk4, "beyond": beyond_md, "t31": t31, "tuned": tuned, "elapsed": elapsed, "figures": figs, "report": os.path.join(out, "report.md")}
