@@ -73,3 +73,17 @@ def test_als_recovers_the_measurement_noise_without_ground_truth():
     np.testing.assert_allclose(np.diag(a.R), [1e-12, 1e-12, 2.5e-3, 2.5e-3], rtol=0.15)
     e = a.filter().run(d).tool_error(d)
     assert e.mean() < 2 * flexrobot.Filter(kind="ekf", scheme="rk4", noise="torque").run(d).tool_error(d).mean()
+
+
+def test_tuned_covariances_hold_on_a_held_out_path():
+    # tuned on the reference path, evaluated on a circle it never saw: the mean error
+    # may grow, but by no more than a factor 2 (measured: 0.004 → 0.003 mm), and the
+    # tuned filter still beats the untuned one there
+    d = flexrobot.simulate("sim1", seed=8)
+    r = flexrobot.tune(d, budget=150, seed=1)
+    tuned_here = r.filter().run(d).tool_error(d).mean()
+    circle = flexrobot.simulate("sim1", flexrobot.Trajectory.circle((1.32, 0.85), 0.12), seed=9)
+    tuned_there = r.filter().run(circle).tool_error(circle).mean()
+    untuned_there = flexrobot.Filter().run(circle).tool_error(circle).mean()
+    assert tuned_there < 2 * tuned_here, (tuned_here, tuned_there)
+    assert tuned_there < untuned_there
