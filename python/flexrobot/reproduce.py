@@ -169,7 +169,7 @@ def run(
                 say(f"  ALS on {s}: {exc}")
                 row[s] = (float("nan"), float("nan"))
         beyond_rows.append(("EKF-RK4 tuned by ALS (no ground truth)", row))
-        row = {s: tuned[f"Cov{i}"] and _errors(tuned[f"Cov{i}"].filter(), data[s])[:2] for i, s in enumerate(scenarios, 1)}
+        row = {s: _errors(tuned[f"Cov{i}"].filter(), data[s])[:2] for i, s in enumerate(scenarios, 1)}
         beyond_rows.append(("paper's filter tuned on the same data (Cov_i on Sim_i)", row))
         # held-out paths
         say("held-out paths: covariances tuned on the reference path, evaluated elsewhere")
