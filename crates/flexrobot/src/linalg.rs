@@ -208,6 +208,8 @@ pub fn gemm_nt(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f
 /// Column-major $C$ (m × n) $\leftarrow \alpha A B + \beta C$ ($A$: m × k; $B$: k × n, or
 /// n × k when `TRANS_B`). Row counts up to 16 run a kernel with the column held in a
 /// fixed-size array, which the compiler unrolls and vectorises; larger ones the loop.
+/// Both skip the columns of $A$ that a zero entry of $B$ multiplies, so for finite $A$
+/// the result is that of the dense product.
 #[allow(clippy::too_many_arguments)]
 fn gemm_dispatch<const TRANS_B: bool>(
     c: &mut [f64],
@@ -258,16 +260,32 @@ fn gemm_fixed<const M: usize, const TRANS_B: bool>(
 ) {
     let (a_cols, _) = a.as_chunks::<M>();
     let (c_cols, _) = c.as_chunks_mut::<M>();
+    let a_cols = &a_cols[..k];
     for (j, cj) in c_cols.iter_mut().enumerate().take(n) {
-        let mut acc = [0.0; M];
-        for (p, ap) in a_cols.iter().enumerate().take(k) {
-            let s = if TRANS_B { b[p * n + j] } else { b[j * k + p] };
-            for i in 0..M {
-                acc[i] += s * ap[i];
+        // two accumulators, even and odd p: one chain of dependent additions was the
+        // bound (its latency, not the multiplier's throughput)
+        let (mut even, mut odd) = ([0.0; M], [0.0; M]);
+        let bj = |p: usize| if TRANS_B { b[p * n + j] } else { b[j * k + p] };
+        // as in the general loop: the Jacobians' structural zeros (half of an Euler
+        // Φ, most of the encoder rows of H) cost a predictable branch, not a column
+        let add = |acc: &mut [f64; M], s: f64, ap: &[f64; M]| {
+            if s != 0.0 {
+                for i in 0..M {
+                    acc[i] += s * ap[i];
+                }
             }
+        };
+        let (pairs, last) = a_cols.as_chunks::<2>();
+        for (q, pair) in pairs.iter().enumerate() {
+            add(&mut even, bj(2 * q), &pair[0]);
+            add(&mut odd, bj(2 * q + 1), &pair[1]);
+        }
+        if let [ap] = last {
+            add(&mut even, bj(k - 1), ap);
         }
         for i in 0..M {
-            cj[i] = alpha * acc[i] + if beta == 0.0 { 0.0 } else { beta * cj[i] };
+            let v = even[i] + odd[i];
+            cj[i] = alpha * v + if beta == 0.0 { 0.0 } else { beta * cj[i] };
         }
     }
 }
@@ -315,8 +333,22 @@ pub fn cholesky_solve_right(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
     let n = l.nrows();
     let m = b.nrows();
     assert_eq!(b.ncols(), n, "cholesky_solve_right: shapes do not agree");
-    let ls = l.as_slice();
-    let bs = b.as_mut_slice();
+    let (ls, bs) = (l.as_slice(), b.as_mut_slice());
+    // innovation covariances are small: n a constant, the loops unroll
+    macro_rules! fixed {
+        ($($nn:literal)*) => {
+            match n {
+                $($nn => return solve_right(&ls[..$nn * $nn], $nn, bs, m),)*
+                _ => {}
+            }
+        };
+    }
+    fixed!(1 2 3 4 5 6);
+    solve_right(ls, n, bs, m)
+}
+
+#[inline(always)]
+fn solve_right(ls: &[f64], n: usize, bs: &mut [f64], m: usize) {
     // Y Lᵀ = B: Y[:, i] = (B[:, i] − Σ_{k<i} Y[:, k] L[i, k]) / L[i, i]
     for i in 0..n {
         let (done, rest) = bs.split_at_mut(i * m);
@@ -353,11 +385,13 @@ pub fn cholesky_solve_right(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
 /// $A \leftarrow \tfrac12(A + A^\top)$.
 pub fn symmetrize(a: &mut DMatrix<f64>) {
     let n = a.nrows();
+    assert_eq!(n, a.ncols(), "symmetrize: the matrix must be square");
+    let a = &mut a.as_mut_slice()[..n * n];
     for c in 0..n {
         for r in (c + 1)..n {
-            let m = 0.5 * (a[(r, c)] + a[(c, r)]);
-            a[(r, c)] = m;
-            a[(c, r)] = m;
+            let m = 0.5 * (a[c * n + r] + a[r * n + c]);
+            a[c * n + r] = m;
+            a[r * n + c] = m;
         }
     }
 }

@@ -34,15 +34,20 @@ pub struct Robot {
     joints: Vec<JointParams>,
     sensors: Sensors,
     task_axes: Vec<usize>,
+    /// $1/(J_m r^2)$ per joint: the motor rows of $f$ multiply by it rather than divide
+    /// (a division's latency sat at the end of every evaluation).
+    inv_motor_inertia: Vec<f64>,
 }
 
 /// Preallocated scratch for one [`Robot`]: nothing allocates after it exists.
 #[derive(Clone, Debug)]
 pub struct RobotData {
     arm: ArmData,
-    /// Cholesky factor of $M_a$ at the last evaluated configuration.
+    /// Cholesky factor of $M_a$ at the last evaluated configuration (for N = 2, $M_a$
+    /// itself: it is inverted in closed form instead).
     chol: DMatrix<f64>,
-    /// $M_a^{-1}$, after a Jacobian evaluation.
+    /// $M_a^{-1}$, after a Jacobian evaluation (for N = 2, after any evaluation of
+    /// $\ddot q_a$).
     minv: DMatrix<f64>,
     zeros: DVector<f64>,
     tau: DVector<f64>,
@@ -103,11 +108,16 @@ impl Robot {
                 reason: format!("{task_axes:?}: need 1 to 3 of the axes 0, 1, 2"),
             });
         }
+        let inv_motor_inertia = joints
+            .iter()
+            .map(|j| 1.0 / j.arm_side_motor_inertia())
+            .collect();
         Ok(Self {
             arm,
             joints,
             sensors,
             task_axes,
+            inv_motor_inertia,
         })
     }
 
@@ -241,9 +251,9 @@ impl Robot {
 
     /// Gear torque $A(x)$ into `d.gear` and its stiffness $k_1 + 3k_3\delta^2$ into
     /// `d.stiffness`.
-    fn gear_torque(&self, d: &mut RobotData, x: &[f64]) {
-        let n = self.n_joints();
-        for (i, j) in self.joints.iter().enumerate() {
+    #[inline(always)]
+    fn gear_torque(&self, d: &mut RobotData, x: &[f64], n: usize) {
+        for (i, j) in self.joints[..n].iter().enumerate() {
             let delta = x[i] - x[n + i];
             let rate = x[2 * n + i] - x[3 * n + i];
             d.gear[i] = j.damping * rate + j.k1 * delta + j.k3 * delta * delta * delta;
@@ -253,18 +263,69 @@ impl Robot {
 
     /// Arm acceleration $\ddot q_a$ into `d.qdd_a`, factorising $M_a$ into `d.chol`.
     fn arm_acceleration(&self, d: &mut RobotData, x: &[f64], va: Option<&[f64]>) -> Result<()> {
-        let n = self.n_joints();
+        self.arm_acceleration_n(d, x, va, self.n_joints())
+    }
+
+    /// [`Self::arm_acceleration`] with `n` the number of joints (a constant where inlined).
+    #[inline(always)]
+    fn arm_acceleration_n(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        va: Option<&[f64]>,
+        n: usize,
+    ) -> Result<()> {
         let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
-        self.gear_torque(d, x);
-        self.arm.mass_matrix(&mut d.arm, q, &mut d.chol);
-        cholesky_in_place(&mut d.chol)
-            .map_err(|pivot| Error::MassMatrixNotPositiveDefinite { pivot })?;
-        self.arm
-            .inverse_dynamics(&mut d.arm, q, qd, d.zeros.as_slice(), d.tau.as_mut_slice());
+        self.gear_torque(d, x, n);
+        self.arm.mass_matrix_and_bias(
+            &mut d.arm,
+            q,
+            qd,
+            d.zeros.as_slice(),
+            &mut d.chol,
+            d.tau.as_mut_slice(),
+        );
+        if n == 2 {
+            Self::invert_2x2(d)?;
+        } else {
+            cholesky_in_place(&mut d.chol)
+                .map_err(|pivot| Error::MassMatrixNotPositiveDefinite { pivot })?;
+        }
         for i in 0..n {
             d.qdd_a[i] = -d.tau[i] - d.gear[i] + va.map_or(0.0, |v| v[i]);
         }
-        cholesky_solve_vec(&d.chol, d.qdd_a.as_mut_slice());
+        if n == 2 {
+            let (m, b) = (d.minv.as_slice(), d.qdd_a.as_mut_slice());
+            let (b0, b1) = (b[0], b[1]);
+            // one store of both: the caller's 16-byte copy of q̈_a then forwards from it
+            // (two 8-byte stores stalled it)
+            b[..2].copy_from_slice(&[m[0] * b0 + m[2] * b1, m[1] * b0 + m[3] * b1]);
+        } else {
+            cholesky_solve_vec(&d.chol, d.qdd_a.as_mut_slice());
+        }
+        Ok(())
+    }
+
+    /// $M_a^{-1}$ of the 2 × 2 mass matrix in `d.chol` into `d.minv`, by its adjugate:
+    /// one division where the Cholesky factor and its solve take two square roots and
+    /// two divisions in a chain (most of the time of $f$ at this size). $M_a$ is positive
+    /// definite exactly when $M_{11} > 0$ and $\det M_a > 0$; the failing one is
+    /// reported as the pivot the Cholesky factorisation would have failed at.
+    #[inline]
+    fn invert_2x2(d: &mut RobotData) -> Result<()> {
+        let m = d.chol.as_slice();
+        let (a, b, c) = (m[0], m[1], m[3]);
+        if !(a.is_finite() && a > 0.0) {
+            return Err(Error::MassMatrixNotPositiveDefinite { pivot: 0 });
+        }
+        let det = a * c - b * b;
+        if !(det.is_finite() && det > 0.0) {
+            return Err(Error::MassMatrixNotPositiveDefinite { pivot: 1 });
+        }
+        let inv = 1.0 / det;
+        d.minv
+            .as_mut_slice()
+            .copy_from_slice(&[c * inv, -b * inv, -b * inv, a * inv]);
         Ok(())
     }
 
@@ -278,7 +339,15 @@ impl Robot {
     /// $\partial\ddot q_a/\partial\dot q_m = M_a^{-1}D$, with $\tau$ the inverse dynamics
     /// at $\ddot q_a$, $K = \mathrm{diag}(k_1 + 3k_3\delta^2)$, $D = \mathrm{diag}(d)$.
     fn arm_acceleration_jacobian(&self, d: &mut RobotData, x: &[f64]) {
-        let n = self.n_joints();
+        // the two-axis size with n a constant, which the compiler unrolls
+        match self.n_joints() {
+            2 => self.arm_acceleration_jacobian_n(d, x, 2),
+            n => self.arm_acceleration_jacobian_n(d, x, n),
+        }
+    }
+
+    #[inline(always)]
+    fn arm_acceleration_jacobian_n(&self, d: &mut RobotData, x: &[f64], n: usize) {
         let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
         self.arm.inverse_dynamics_derivatives(
             &mut d.arm,
@@ -288,12 +357,15 @@ impl Robot {
             &mut d.dtau_dq,
             &mut d.dtau_dqd,
         );
-        // M⁻¹ once (N solves), then every block is M⁻¹ times a small matrix
-        let minv = d.minv.as_mut_slice();
-        minv.fill(0.0);
-        for (c, col) in minv.chunks_exact_mut(n).enumerate() {
-            col[c] = 1.0;
-            cholesky_solve_vec(&d.chol, col);
+        // M⁻¹ once (N solves; for N = 2 `arm_acceleration` left it), then every block
+        // is M⁻¹ times a small matrix
+        if n != 2 {
+            let minv = d.minv.as_mut_slice();
+            minv.fill(0.0);
+            for (c, col) in minv.chunks_exact_mut(n).enumerate() {
+                col[c] = 1.0;
+                cholesky_solve_vec(&d.chol, col);
+            }
         }
         let minv = d.minv.as_slice();
         let (tq, tqd) = (d.dtau_dq.as_slice(), d.dtau_dqd.as_slice());
@@ -340,7 +412,7 @@ impl Robot {
     }
 
     /// [`Self::dynamics`] for arguments of checked lengths.
-    fn dynamics_unchecked(
+    pub(crate) fn dynamics_unchecked(
         &self,
         d: &mut RobotData,
         x: &[f64],
@@ -348,17 +420,34 @@ impl Robot {
         w: Option<&[f64]>,
         xdot: &mut [f64],
     ) -> Result<()> {
-        let n = self.n_joints();
-        self.arm_acceleration(d, x, w.map(|w| &w[..n]))?;
+        // the two-axis size with n a constant: fixed-size copies and unrolled loops
+        match self.n_joints() {
+            2 => self.dynamics_n(d, x, u, w, xdot, 2),
+            n => self.dynamics_n(d, x, u, w, xdot, n),
+        }
+    }
+
+    #[inline(always)]
+    fn dynamics_n(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        xdot: &mut [f64],
+        n: usize,
+    ) -> Result<()> {
+        let (x, u, xdot) = (&x[..4 * n], &u[..n], &mut xdot[..4 * n]);
+        self.arm_acceleration_n(d, x, w.map(|w| &w[..n]), n)?;
         xdot[..2 * n].copy_from_slice(&x[2 * n..]);
-        xdot[2 * n..3 * n].copy_from_slice(d.qdd_a.as_slice());
-        for (i, j) in self.joints.iter().enumerate() {
+        xdot[2 * n..3 * n].copy_from_slice(&d.qdd_a.as_slice()[..n]);
+        for (i, j) in self.joints[..n].iter().enumerate() {
             let qmd = x[3 * n + i];
             let t = (j.coulomb_smoothing * qmd).tanh();
             d.friction_tanh[i] = t;
             let kappa = -(j.viscous_friction * qmd + j.coulomb_friction * t);
             let vm = w.map_or(0.0, |w| w[n + i]);
-            xdot[3 * n + i] = (d.gear[i] + kappa + u[i] + vm) / j.arm_side_motor_inertia();
+            xdot[3 * n + i] = (d.gear[i] + kappa + u[i] + vm) * self.inv_motor_inertia[i];
         }
         check_finite("f(x, u)", xdot)
     }
@@ -420,23 +509,23 @@ impl Robot {
             col[2 * n..3 * n].copy_from_slice(jc);
         }
         for (i, j) in self.joints.iter().enumerate() {
-            let mm = j.arm_side_motor_inertia();
+            let inv_mm = self.inv_motor_inertia[i];
             // sech² = 1 − tanh² from the tanh the dynamics just computed
             let t = d.friction_tanh[i];
             let sech2 = (1.0 - t) * (1.0 + t);
             let dkappa = -(j.viscous_friction + j.coulomb_friction * j.coulomb_smoothing * sech2);
             let r = 3 * n + i;
-            f[i * nx + r] = d.stiffness[i] / mm;
-            f[(n + i) * nx + r] = -d.stiffness[i] / mm;
-            f[(2 * n + i) * nx + r] = j.damping / mm;
-            f[(3 * n + i) * nx + r] = (-j.damping + dkappa) / mm;
+            f[i * nx + r] = d.stiffness[i] * inv_mm;
+            f[(n + i) * nx + r] = -d.stiffness[i] * inv_mm;
+            f[(2 * n + i) * nx + r] = j.damping * inv_mm;
+            f[(3 * n + i) * nx + r] = (-j.damping + dkappa) * inv_mm;
         }
         if let Some(fw) = fw {
             let g = fw.as_mut_slice();
             g.fill(0.0);
             for (c, mc) in d.minv.as_slice().chunks_exact(n).enumerate() {
                 g[c * nx + 2 * n..c * nx + 3 * n].copy_from_slice(mc);
-                g[(n + c) * nx + 3 * n + c] = 1.0 / self.joints[c].arm_side_motor_inertia();
+                g[(n + c) * nx + 3 * n + c] = self.inv_motor_inertia[c];
             }
         }
         Ok(())
@@ -460,33 +549,11 @@ impl Robot {
             fx.shape() == (nx, nx) && x.nrows() == nx && c.shape() == x.shape(),
             "add_state_jacobian_times: shapes do not agree"
         );
-        let f = fx.as_slice();
-        for (xj, cj) in x
-            .as_slice()
-            .chunks_exact(nx)
-            .zip(c.as_mut_slice().chunks_exact_mut(nx))
-        {
-            // (0 I) rows: q̇ of x
-            for r in 0..2 * n {
-                cj[r] += alpha * xj[2 * n + r];
-            }
-            // arm rows: dense
-            for r in 2 * n..3 * n {
-                let mut s = 0.0;
-                for p in 0..nx {
-                    s += f[p * nx + r] * xj[p];
-                }
-                cj[r] += alpha * s;
-            }
-            // motor rows: diagonal blocks
-            for i in 0..n {
-                let r = 3 * n + i;
-                let s = f[i * nx + r] * xj[i]
-                    + f[(n + i) * nx + r] * xj[n + i]
-                    + f[(2 * n + i) * nx + r] * xj[2 * n + i]
-                    + f[(3 * n + i) * nx + r] * xj[3 * n + i];
-                cj[r] += alpha * s;
-            }
+        // the two-axis size with n a constant, which the compiler unrolls
+        if n == 2 {
+            state_jacobian_times(2, fx.as_slice(), alpha, x.as_slice(), c.as_mut_slice());
+        } else {
+            state_jacobian_times(n, fx.as_slice(), alpha, x.as_slice(), c.as_mut_slice());
         }
     }
 
@@ -732,4 +799,33 @@ pub(crate) fn solve_stiffness(k1: f64, k3: f64, tau: f64) -> f64 {
         }
     }
     delta
+}
+
+/// [`Robot::add_state_jacobian_times`] on column-major slices, N joints.
+#[inline(always)]
+fn state_jacobian_times(n: usize, f: &[f64], alpha: f64, x: &[f64], c: &mut [f64]) {
+    let nx = 4 * n;
+    for (xj, cj) in x.chunks_exact(nx).zip(c.chunks_exact_mut(nx)) {
+        // (0 I) rows: q̇ of x
+        for r in 0..2 * n {
+            cj[r] += alpha * xj[2 * n + r];
+        }
+        // arm rows: dense
+        for r in 2 * n..3 * n {
+            let mut s = 0.0;
+            for p in 0..nx {
+                s += f[p * nx + r] * xj[p];
+            }
+            cj[r] += alpha * s;
+        }
+        // motor rows: diagonal blocks
+        for i in 0..n {
+            let r = 3 * n + i;
+            let s = f[i * nx + r] * xj[i]
+                + f[(n + i) * nx + r] * xj[n + i]
+                + f[(2 * n + i) * nx + r] * xj[2 * n + i]
+                + f[(3 * n + i) * nx + r] * xj[3 * n + i];
+            cj[r] += alpha * s;
+        }
+    }
 }

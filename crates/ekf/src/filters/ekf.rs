@@ -159,8 +159,10 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ekf<S, M> {
             if want_b { Some(&mut ws.b) } else { None },
         )?;
         est.x.as_mut_slice().copy_from_slice(&ws.x_next);
-        // P ← A P Aᵀ + Q
-        gemm(&mut ws.ap, 1.0, &ws.a, &est.p, 0.0);
+        // P ← A P Aᵀ + Q as (P Aᵀ)ᵀ Aᵀ (P is symmetric): A then enters both products
+        // as the right factor, whose zeros the kernel skips (half of an Euler step's A)
+        gemm_nt(&mut ws.ap, 1.0, &est.p, &ws.a, 0.0);
+        ws.ap.transpose_mut();
         gemm_nt(&mut est.p, 1.0, &ws.ap, &ws.a, 0.0);
         match &self.noise {
             ProcessNoise::Additive(q) => flexrobot::linalg::add_scaled(&mut est.p, 1.0, q),

@@ -197,7 +197,7 @@ impl UpdateScratch {
         // NIS and log det S from the factor
         self.w.copy_from_slice(&self.y);
         let mut nis = 0.0;
-        let mut logdet = 0.0;
+        let mut det_l = 1.0;
         for i in 0..nz {
             let mut s = self.w[i];
             for k in 0..i {
@@ -205,8 +205,15 @@ impl UpdateScratch {
             }
             self.w[i] = s / self.l[(i, i)];
             nis += self.w[i] * self.w[i];
-            logdet += 2.0 * self.l[(i, i)].ln();
+            det_l *= self.l[(i, i)];
         }
+        // log det S = 2 log Π L_ii: one logarithm, not nz, unless the product left the
+        // normal range
+        let logdet = if det_l.is_normal() {
+            2.0 * det_l.ln()
+        } else {
+            (0..nz).map(|i| 2.0 * self.l[(i, i)].ln()).sum()
+        };
         // K = Pxz S⁻¹
         self.k.copy_from(&self.pxz);
         cholesky_solve_right(&self.l, &mut self.k);

@@ -104,12 +104,24 @@ pub fn sigma_points(
         kind: "",
         value: p[(pivot, pivot)],
     })?;
-    for r in 0..n {
-        chi[(r, 0)] = x[r];
-        for c in 0..n {
-            let d = w.gamma * l[(r, c)];
-            chi[(r, 1 + c)] = x[r] + d;
-            chi[(r, 1 + n + c)] = x[r] - d;
+    assert!(
+        chi.nrows() == n && chi.ncols() == 2 * n + 1 && x.len() == n,
+        "sigma_points: chi must be n × (2n + 1) and x of length n"
+    );
+    let x = &x[..n];
+    let (c0, rest) = chi.as_mut_slice().split_at_mut(n);
+    let (plus, minus) = rest.split_at_mut(n * n);
+    c0.copy_from_slice(x);
+    for ((lc, pc), mc) in l
+        .as_slice()
+        .chunks_exact(n)
+        .zip(plus.chunks_exact_mut(n))
+        .zip(minus.chunks_exact_mut(n))
+    {
+        for r in 0..n {
+            let d = w.gamma * lc[r];
+            pc[r] = x[r] + d;
+            mc[r] = x[r] - d;
         }
     }
     Ok(())
@@ -138,9 +150,6 @@ pub struct UkfWorkspace<S: SystemModel, M: MeasurementModel> {
     p_aug: DMatrix<f64>,
     l_aug: DMatrix<f64>,
     chi_aug: DMatrix<f64>,
-    col: Vec<f64>,
-    out: Vec<f64>,
-    zout: Vec<f64>,
     mean: Vec<f64>,
     /// The weighted deviations $W^c_i(\mathcal Y_i - \bar y)$ and $W^c_i(\mathcal Z_i - \hat z)$,
     /// so that each covariance is one product.
@@ -191,9 +200,10 @@ impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
     /// Weighted mean of the columns of `pts` (rows `0..n`) into `mean`.
     fn weighted_mean(pts: &DMatrix<f64>, wm: &[f64], mean: &mut [f64]) {
         mean.fill(0.0);
-        for (c, &w) in wm.iter().enumerate() {
-            for (r, m) in mean.iter_mut().enumerate() {
-                *m += w * pts[(r, c)];
+        let n = pts.nrows();
+        for (col, &w) in pts.as_slice().chunks_exact(n).zip(wm) {
+            for (m, v) in mean.iter_mut().zip(col) {
+                *m += w * v;
             }
         }
     }
@@ -226,9 +236,6 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
             p_aug: DMatrix::zeros(na, na),
             l_aug: DMatrix::zeros(na, na),
             chi_aug: DMatrix::zeros(na, 2 * na + 1),
-            col: vec![0.0; nx],
-            out: vec![0.0; nx],
-            zout: vec![0.0; nz],
             mean: vec![0.0; nx],
             wy: DMatrix::zeros(nx, npts),
             wz: DMatrix::zeros(nz, 2 * nx + 1),
@@ -248,14 +255,14 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         ws.up.mark(z, u, nz, self.sys.nu())?;
         sigma_points(est.x.as_slice(), &est.p, &self.w, &mut ws.l, &mut ws.chi)?;
         let npts = 2 * nx + 1;
-        for c in 0..npts {
-            for r in 0..nx {
-                ws.col[r] = ws.chi[(r, c)];
-            }
-            self.meas.measure(&mut ws.meas, &ws.col, u, &mut ws.zout)?;
-            for r in 0..nz {
-                ws.zs[(r, c)] = ws.zout[r];
-            }
+        // each point is a column of χ and its image a column of Z: no copies
+        for (xc, zc) in ws
+            .chi
+            .as_slice()
+            .chunks_exact(nx)
+            .zip(ws.zs.as_mut_slice().chunks_exact_mut(nz))
+        {
+            self.meas.measure(&mut ws.meas, xc, u, zc)?;
         }
         Self::weighted_mean(&ws.zs, &self.w.wm, &mut ws.up.z_pred);
         // S₀ = Σ Wᶜ_i dz_i dz_iᵀ and P_xz = Σ Wᶜ_i dx_i dz_iᵀ as products with the
@@ -310,34 +317,29 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
                     let na_rows = ws.chi_aug.nrows();
                     let col = &ws.chi_aug.as_slice()[c * na_rows..(c + 1) * na_rows];
                     let (xs, wsl) = col.split_at(nx);
-                    self.sys
-                        .transition(&mut ws.sys, xs, u, Some(wsl), &mut ws.out)?;
-                    for r in 0..nx {
-                        ws.y[(r, c)] = ws.out[r];
-                    }
+                    let yc = &mut ws.y.as_mut_slice()[c * nx..(c + 1) * nx];
+                    self.sys.transition(&mut ws.sys, xs, u, Some(wsl), yc)?;
                 }
                 (wa, npts)
             }
             _ => {
                 sigma_points(est.x.as_slice(), &est.p, &self.w, &mut ws.l, &mut ws.chi)?;
                 let npts = 2 * nx + 1;
-                for c in 0..npts {
-                    for r in 0..nx {
-                        ws.col[r] = ws.chi[(r, c)];
-                    }
-                    self.sys
-                        .transition(&mut ws.sys, &ws.col, u, None, &mut ws.out)?;
-                    for r in 0..nx {
-                        ws.y[(r, c)] = ws.out[r];
-                    }
+                for (xc, yc) in ws
+                    .chi
+                    .as_slice()
+                    .chunks_exact(nx)
+                    .zip(ws.y.as_mut_slice().chunks_exact_mut(nx))
+                {
+                    self.sys.transition(&mut ws.sys, xc, u, None, yc)?;
                 }
                 (&self.w, npts)
             }
         };
         ws.mean.fill(0.0);
-        for c in 0..npts {
-            for r in 0..nx {
-                ws.mean[r] += w.wm[c] * ws.y[(r, c)];
+        for (yc, &wm) in ws.y.as_slice().chunks_exact(nx).zip(&w.wm[..npts]) {
+            for (m, v) in ws.mean.iter_mut().zip(yc) {
+                *m += wm * v;
             }
         }
         // P = Σ Wᶜ_i (Y_i − ȳ)(Y_i − ȳ)ᵀ, one product with the weighted deviations

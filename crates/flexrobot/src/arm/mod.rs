@@ -107,6 +107,29 @@ impl Arm {
         dispatch!(self, d, a => a.mass_matrix(d, q, m), c => c.mass_matrix(d, q, m))
     }
 
+    /// $M_a(q)$ into `m` and the bias torque $C(q,\dot q)\dot q + G(q)$ (the inverse
+    /// dynamics at $\ddot q = 0$) into `tau`: what the forward dynamics needs, in one
+    /// call (the two-axis arm shares its trigonometry and skips $M_a\cdot 0$).
+    #[inline]
+    pub(crate) fn mass_matrix_and_bias(
+        &self,
+        d: &mut ArmData,
+        q: &[f64],
+        qd: &[f64],
+        zeros: &[f64],
+        m: &mut DMatrix<f64>,
+        tau: &mut [f64],
+    ) {
+        match self {
+            Arm::TwoAxis(a) => a.mass_matrix_and_bias(&mut d.trig, q, qd, m, tau),
+            Arm::Chain(c) => {
+                let d = d.chain();
+                c.mass_matrix(d, q, m);
+                c.inverse_dynamics(d, q, qd, zeros, tau);
+            }
+        }
+    }
+
     /// Inverse dynamics $\tau = M_a(q)\ddot q + C(q,\dot q)\dot q + G(q)$ (length N).
     pub fn inverse_dynamics(
         &self,

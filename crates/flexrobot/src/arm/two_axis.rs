@@ -144,7 +144,10 @@ impl TwoAxisTrig {
     fn refresh(&mut self, q: &[f64]) {
         (self.s1, self.c1) = q[0].sin_cos();
         (self.s2, self.c2) = q[1].sin_cos();
-        (self.sphi, self.cphi) = (q[0] + q[1]).sin_cos();
+        // angle addition rather than a third sin_cos (a third of the time of a refresh);
+        // it differs from sin_cos(q1 + q2) by a few ulp
+        self.sphi = self.s1 * self.c2 + self.c1 * self.s2;
+        self.cphi = self.c1 * self.c2 - self.s1 * self.s2;
         self.key = [q[0].to_bits(), q[1].to_bits()];
     }
 
@@ -237,6 +240,29 @@ impl TwoAxisArm {
         self.gravity_from(t, tau);
         tau[0] += m11 * qdd[0] + m12 * qdd[1] + h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]);
         tau[1] += m12 * qdd[0] + self.b * qdd[1] - h * qd[0] * qd[0];
+    }
+
+    /// [`super::Arm::mass_matrix_and_bias`].
+    #[inline]
+    pub(super) fn mass_matrix_and_bias(
+        &self,
+        t: &mut TwoAxisTrig,
+        q: &[f64],
+        qd: &[f64],
+        m: &mut DMatrix<f64>,
+        tau: &mut [f64],
+    ) {
+        let t = t.at(q);
+        let h = -self.a * t.c2;
+        let m12 = self.b - self.a * t.s2;
+        let m = m.as_mut_slice();
+        m[0] = self.a1 + self.b - 2.0 * self.a * t.s2;
+        m[1] = m12;
+        m[2] = m12;
+        m[3] = self.b;
+        self.gravity_from(t, tau);
+        tau[0] += h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]);
+        tau[1] -= h * qd[0] * qd[0];
     }
 
     pub(super) fn coriolis_matrix(

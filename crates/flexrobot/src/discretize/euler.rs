@@ -6,7 +6,7 @@ use crate::error::Result;
 use crate::robot::Robot;
 use nalgebra::DMatrix;
 
-/// Advance `d.s` by one Euler step of size `h`.
+/// Advance `d.s` by one Euler step of size `h` (lengths checked by the caller).
 pub(crate) fn step(
     robot: &Robot,
     d: &mut DiscreteData,
@@ -14,7 +14,7 @@ pub(crate) fn step(
     u: &[f64],
     w: Option<&[f64]>,
 ) -> Result<()> {
-    robot.dynamics(&mut d.robot, d.s.as_slice(), u, w, d.k[0].as_mut_slice())?;
+    robot.dynamics_unchecked(&mut d.robot, d.s.as_slice(), u, w, d.k[0].as_mut_slice())?;
     d.s.axpy(h, &d.k[0], 1.0);
     Ok(())
 }

@@ -19,7 +19,7 @@ use nalgebra::DMatrix;
 const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
 const B: [f64; 4] = [1.0, 2.0, 2.0, 1.0];
 
-/// Advance `d.s` by one RK4 step of size `h`.
+/// Advance `d.s` by one RK4 step of size `h` (lengths checked by the caller).
 pub(crate) fn step(
     robot: &Robot,
     d: &mut DiscreteData,
@@ -27,22 +27,31 @@ pub(crate) fn step(
     u: &[f64],
     w: Option<&[f64]>,
 ) -> Result<()> {
-    for i in 0..4 {
-        d.stage.copy_from(&d.s);
-        if i > 0 {
-            let (prev, _) = d.k.split_at(i);
-            d.stage.axpy(C[i] * h, &prev[i - 1], 1.0);
+    // on slices: the stage sums are a few entries, too short for nalgebra's generic
+    // axpy and copy to pay off
+    let s = d.s.as_mut_slice();
+    robot.dynamics_unchecked(&mut d.robot, s, u, w, d.k[0].as_mut_slice())?;
+    for i in 1..4 {
+        let (prev, next) = d.k.split_at_mut(i);
+        let (stage, kp) = (d.stage.as_mut_slice(), prev[i - 1].as_slice());
+        for ((st, x), k) in stage.iter_mut().zip(s.iter()).zip(kp) {
+            *st = x + C[i] * h * k;
         }
-        robot.dynamics(
-            &mut d.robot,
-            d.stage.as_slice(),
-            u,
-            w,
-            d.k[i].as_mut_slice(),
-        )?;
+        robot.dynamics_unchecked(&mut d.robot, stage, u, w, next[0].as_mut_slice())?;
     }
-    for i in 0..4 {
-        d.s.axpy(B[i] * h / 6.0, &d.k[i], 1.0);
+    let [k1, k2, k3, k4] = &d.k;
+    for ((((x, a), b), c), e) in s
+        .iter_mut()
+        .zip(k1.iter())
+        .zip(k2.iter())
+        .zip(k3.iter())
+        .zip(k4.iter())
+    {
+        // the same sum, in the same order, as four axpys
+        *x += B[0] * h / 6.0 * a;
+        *x += B[1] * h / 6.0 * b;
+        *x += B[2] * h / 6.0 * c;
+        *x += B[3] * h / 6.0 * e;
     }
     Ok(())
 }
