@@ -126,7 +126,8 @@ def _reproduce(args: argparse.Namespace) -> int:
         if s not in SCENARIOS:
             raise ValueError(f"unknown scenario {s!r}; known: {', '.join(SCENARIOS)}")
     res = run(out=args.out, seed=args.seed, quick=args.quick, scenarios=scenarios, beyond=not args.paper_only,
-              progress=Progress(quiet=args.quiet), tune_budget=args.budget)
+              progress=Progress(quiet=args.quiet), tune_budget=args.budget,
+              filters=tuple(args.filters.split(",")) if args.filters else None)
     print("Table 3.1: max and mean tool error (mm), the paper's filter; bold/italic = best of the row\n")
     print(res["table_3_1"])
     if res["table_3_1_rk4"]:
@@ -148,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("--quick", action="store_true", help="a shortened path and small budgets (a smoke test)")
     rep.add_argument("--scenarios", help="comma-separated subset of sim1,sim2,sim3")
     rep.add_argument("--paper-only", action="store_true", help="only Table 3.1 and its figures")
+    rep.add_argument("--filters", help="comma-separated rows of the table beyond the paper: "
+                     "euler,euler4,rk4,bx,ukf,bias,smoother,bound,als,heldout,tuned-rk4 (default all)")
     rep.add_argument("--budget", type=int, help="objective evaluations per tuning")
     rep.add_argument("--quiet", action="store_true", help="no progress lines")
     rep.set_defaults(run=_reproduce)

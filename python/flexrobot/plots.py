@@ -115,6 +115,13 @@ def plot_error_vs_cost(rows: Sequence[Mapping], path=None, title="Tool error aga
         ax.annotate(r["name"], (r["cost"], 1e3 * r["mean_error"]), fontsize=8, xytext=(4, 4), textcoords="offset points")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    from matplotlib.ticker import FixedLocator, ScalarFormatter
+
+    costs = sorted({r["cost"] for r in rows})
+    ax.xaxis.set_major_locator(FixedLocator(costs))
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_locator(FixedLocator([]))
+    ax.set_xlim(min(costs) / 1.5, max(costs) * 8)
     ax.set_xlabel("evaluations of f per sample")
     ax.set_ylabel("mean tool error [mm]")
     ax.set_title(title)

@@ -27,6 +27,17 @@ from .estimation import Filter
 from .simulation import simulate, tool_deflection
 
 SCENARIOS = ("sim1", "sim2", "sim3")
+#: the filters of the table beyond the paper, by the key ``--filters`` takes
+BEYOND_FILTERS = {
+    "euler": ("EKF-Euler, additive Q (paper, untuned)", dict(kind="ekf", scheme="euler", noise="additive"), 1),
+    "euler4": ("EKF-Euler ×4 sub-steps, additive Q", dict(kind="ekf", scheme="euler", substeps=4, noise="additive"), 4),
+    "rk4": ("EKF-RK4, additive Q", dict(kind="ekf", scheme="rk4", noise="additive"), 4),
+    "bx": ("EKF-RK4, B(x) noise (4.2)", dict(kind="ekf", scheme="rk4", noise="torque"), 4),
+    "ukf": ("UKF-RK4, augmented torque noise", dict(kind="ukf", scheme="rk4", noise="torque"), 4 * 25),
+    "bias": ("EKF-RK4, B(x) noise + bias states", dict(kind="ekf", scheme="rk4", noise="torque", bias=True), 4),
+}
+#: the further rows, by key
+BEYOND_EXTRAS = ("smoother", "bound", "als", "heldout", "tuned-rk4")
 #: the paper's filter: EKF, forward Euler, additive Q
 PAPER_FILTER = dict(kind="ekf", scheme="euler", noise="additive")
 
@@ -81,12 +92,17 @@ def run(
     beyond: bool = True,
     progress: Optional[Callable[[str], None]] = None,
     tune_budget: Optional[int] = None,
+    filters: Optional[tuple[str, ...]] = None,
 ) -> dict:
     """Run the study; returns the tables (Markdown) and writes the report and figures."""
     from . import plots
     from .tuning import als, tune
 
     say = progress or Progress()
+    chosen = set(filters) if filters else set(BEYOND_FILTERS) | set(BEYOND_EXTRAS)
+    unknown = chosen - set(BEYOND_FILTERS) - set(BEYOND_EXTRAS)
+    if unknown:
+        raise ValueError(f"unknown filter key(s) {', '.join(sorted(unknown))}; known: {', '.join(list(BEYOND_FILTERS) + list(BEYOND_EXTRAS))}")
     os.makedirs(out, exist_ok=True)
     t_start = time.perf_counter()
     ts = 5e-4
@@ -113,7 +129,7 @@ def run(
 
     # --- the same study with the better filter: EKF-RK4 with B(x) torque noise ---------
     table31_rk4, tuned_rk4 = "", {}
-    if beyond:
+    if beyond and "tuned-rk4" in chosen:
         for i, s in enumerate(scenarios, 1):
             say(f"tuning Cov{i} (torque σ's and λ5, EKF-RK4 with B(x) noise) on {s}")
             tuned_rk4[f"Cov{i}"] = tune([data[s]], kind="ekf", scheme="rk4", noise="torque", budget=budget // 2, seed=seed + i)
@@ -126,14 +142,7 @@ def run(
     errors_over_time = {}
     if beyond:
         say("beyond the paper: discretisation, noise models, UKF, bias states, smoother, bound")
-        variants = [
-            ("EKF-Euler, additive Q (paper, untuned)", dict(kind="ekf", scheme="euler", noise="additive"), 1),
-            ("EKF-Euler ×4 sub-steps, additive Q", dict(kind="ekf", scheme="euler", substeps=4, noise="additive"), 4),
-            ("EKF-RK4, additive Q", dict(kind="ekf", scheme="rk4", noise="additive"), 4),
-            ("EKF-RK4, B(x) noise (4.2)", dict(kind="ekf", scheme="rk4", noise="torque"), 4),
-            ("UKF-RK4, augmented torque noise", dict(kind="ukf", scheme="rk4", noise="torque"), 4 * 25),
-            ("EKF-RK4, B(x) noise + bias states", dict(kind="ekf", scheme="rk4", noise="torque", bias=True), 4),
-        ]
+        variants = [v for k, v in BEYOND_FILTERS.items() if k in chosen]
         for label, kw, cost in variants:
             row = {}
             for s in scenarios:
@@ -142,43 +151,47 @@ def run(
                 if s == scenarios[0]:
                     errors_over_time[label] = e
             beyond_rows.append((label, row))
-            if not kw.get("bias") and kw["kind"] == "ekf":
-                cost_rows.append({"name": label.split(",")[0], "cost": cost, "mean_error": row[scenarios[0]][1]})
+            if not kw.get("bias"):
+                cost_rows.append({"name": label.split(" (")[0], "cost": cost, "mean_error": row[scenarios[0]][1]})
         row = {}
-        for s in scenarios:
+        for s in scenarios if "smoother" in chosen else ():
             f = Filter(ts=ts, kind="ekf", scheme="rk4", noise="torque")
             sm = f.smooth(data[s])
             e = np.linalg.norm(data[s].p_true - sm["tool"], axis=1)
             row[s] = (float(e.max()), float(e.mean()))
-        beyond_rows.append(("RTS smoother (EKF-RK4, B(x)), offline", row))
+        if row:
+            beyond_rows.append(("RTS smoother (EKF-RK4, B(x)), offline", row))
         row, floors = {}, {}
-        for s in scenarios:
+        for s in scenarios if "bound" in chosen else ():
             truth_filter = Filter(scen[s].truth, ts=ts, kind="ekf", scheme="rk4", noise="torque")
             b = truth_filter.crb(data[s])["tool_rms"]
             floors[s] = b
             row[s] = (float(b.max()), float(b.mean()))
-        beyond_rows.append(("Cramér–Rao floor (RMS; true robot and noise)", row))
+        if row:
+            beyond_rows.append(("Cramér–Rao floor (RMS; true robot and noise)", row))
         # tuning without ground truth
-        say("ALS: covariances from the innovations alone (no ground truth)")
         row = {}
-        for s in scenarios:
+        for s in scenarios if "als" in chosen else ():
+            say(f"ALS on {s}: covariances from the innovations alone (no ground truth)")
             try:
                 res = als(data[s], scheme="rk4")
                 row[s] = _errors(res.filter(), data[s])[:2]
             except Exception as exc:  # not identifiable, reported as such
                 say(f"  ALS on {s}: {exc}")
                 row[s] = (float("nan"), float("nan"))
-        beyond_rows.append(("EKF-RK4 tuned by ALS (no ground truth)", row))
+        if row:
+            beyond_rows.append(("EKF-RK4 tuned by ALS (no ground truth)", row))
         row = {s: _errors(tuned[f"Cov{i}"].filter(), data[s])[:2] for i, s in enumerate(scenarios, 1)}
         beyond_rows.append(("paper's filter tuned on the same data (Cov_i on Sim_i)", row))
         # held-out paths
-        say("held-out paths: covariances tuned on the reference path, evaluated elsewhere")
-        held = {
+        held = {} if "heldout" not in chosen else {
             "circle": _core.Trajectory.circle((1.32, 0.85), 0.12, ts=ts),
             "figure-eight": _core.Trajectory.figure_eight((1.32, 0.85), 0.15, 0.08, ts=ts),
             "random moves": _core.Trajectory.random_moves(_core.Robot.nominal(), (1.15, 0.65), (1.5, 1.1), 3 if quick else 6, seed=seed, ts=ts),
         }
         held_rows = []
+        if held:
+            say("held-out paths: covariances tuned on the reference path, evaluated elsewhere")
         for name, tr in held.items():
             row = {}
             for i, s in enumerate(scenarios, 1):
@@ -191,9 +204,7 @@ def run(
     say(f"writing figures and the report to {out}/")
     figs = {}
     n = len(path)
-    window = (int(0.42 * n), int(0.52 * n))
-    figs["reference_path"] = "reference_path.png"
-    plots.plot_path(_core.Trajectory.reference_path(ts), os.path.join(out, figs["reference_path"]), magnified=None if quick else window)
+    windows = {}
     for s in scenarios:
         est, worst = {}, []
         for c, r in tuned.items():
@@ -206,11 +217,15 @@ def run(
         # magnify, like Figure 3.2, the 40 ms around the largest error of the estimates
         k = int(np.argmax(np.max(worst, axis=0))) if worst else n // 2
         win = (max(0, k - 40), min(n, k + 40))
+        windows[s] = win
         figs[f"paths_{s}"] = f"paths_{s}.png"
         plots.plot_paths_magnified(
             data[s].p_true, est, win, os.path.join(out, figs[f"paths_{s}"]),
             title=f"{s.capitalize()}: true (grey) and estimated paths, t = {data[s].t[win[0]]:.3f}–{data[s].t[win[1] - 1]:.3f} s",
         )
+    # Figure 3.1 with the stretch magnified for the first scenario drawn thick
+    figs = {"reference_path": "reference_path.png", **figs}
+    plots.plot_path(path, os.path.join(out, figs["reference_path"]), magnified=windows.get(scenarios[0]))
     figs["deflection"] = "tool_deflection.png"
     d0 = data[scenarios[0]]
     plots.plot_deflection(d0.t, tool_deflection(_core.Robot.nominal(), d0), os.path.join(out, figs["deflection"]))
