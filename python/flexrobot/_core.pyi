@@ -248,5 +248,8 @@ def tune_raw(robot: Robot, datasets: list[dict[str, Any]], scheme: str = "euler"
              metric: str = "norm2", ts: float = 5e-4, budget: int = 600, n_samples: int = 24, n_starts: int = 3,
              seed: int = 0, progress: Any = None) -> dict[str, Any]: ...
 def als_raw(a: ArrayLike, c: ArrayLike, g: ArrayLike, l: ArrayLike, e: ArrayLike, lags: int = 15,
-            burn_in: int = 100, trace_penalty: float = 0.0) -> dict[str, Any]: ...
+            burn_in: int = 100, trace_penalty: float = 0.0, psd: bool = False) -> dict[str, Any]:
+    """ALS from innovations: diagonal (QP) or, psd=True, full Q_w ⪰ 0, R ⪰ 0."""
+def box_qp(p: ArrayLike, q: Sequence[float], lo: Sequence[float], hi: Sequence[float]) -> list[float]:
+    """min ½ xᵀPx + qᵀx on lo ≤ x ≤ hi (Clarabel)."""
 def steady_state_gain(a: ArrayLike, c: ArrayLike, q: ArrayLike, r: ArrayLike) -> F64: ...

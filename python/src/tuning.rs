@@ -201,11 +201,12 @@ fn tune_raw<'py>(
     Ok(out)
 }
 
-/// Diagonal ALS (Odelson–Rajamani–Rawlings) from the innovations `e` (M, p) of a
-/// stationary filter with gain `l` on the LTI model (a, c, g). Returns q_w, r (diagonal
-/// matrices), residual, singular values of the ALS matrix, samples.
+/// ALS (Odelson–Rajamani–Rawlings) from the innovations `e` (M, p) of a stationary filter
+/// with gain `l` on the LTI model (a, c, g): diagonal Q_w, R (a nonnegative QP), or with
+/// `psd=True` full symmetric Q_w ⪰ 0, R ⪰ 0 (accelerated projected gradient). Returns q_w,
+/// r, residual, singular values of the ALS matrix, samples (and iterations, converged).
 #[pyfunction]
-#[pyo3(signature = (a, c, g, l, e, lags=15, burn_in=100, trace_penalty=0.0))]
+#[pyo3(signature = (a, c, g, l, e, lags=15, burn_in=100, trace_penalty=0.0, psd=false))]
 #[allow(clippy::too_many_arguments)]
 fn als_raw<'py>(
     py: Python<'py>,
@@ -217,6 +218,7 @@ fn als_raw<'py>(
     lags: usize,
     burn_in: usize,
     trace_penalty: f64,
+    psd: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let dims = |x: &crate::Arr<'_>| x.as_array().shape().to_vec();
     let (da, dc, dg, dl) = (dims(&a), dims(&c), dims(&g), dims(&l));
@@ -239,10 +241,24 @@ fn als_raw<'py>(
         trace_penalty,
         ..Default::default()
     };
+    let out = PyDict::new(py);
+    if psd {
+        let res = py
+            .detach(|| tuner::als_psd_from_innovations(&sys, &ev, &settings))
+            .map_err(tk)?;
+        out.set_item("q", mat(py, &res.q))?;
+        out.set_item("r", mat(py, &res.r))?;
+        out.set_item("residual", res.residual)?;
+        out.set_item("singular_values", res.singular_values.clone())?;
+        out.set_item("samples", res.samples)?;
+        out.set_item("iterations", res.iterations)?;
+        out.set_item("converged", res.converged)?;
+        return Ok(out);
+    }
     let res = py
         .detach(|| als_diagonal_from_innovations(&sys, &ev, &settings))
         .map_err(tk)?;
-    let out = PyDict::new(py);
+
     out.set_item("q", mat(py, &res.q))?;
     out.set_item("r", mat(py, &res.r))?;
     out.set_item("residual", res.residual)?;
@@ -276,5 +292,14 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tune_raw, m)?)?;
     m.add_function(wrap_pyfunction!(als_raw, m)?)?;
     m.add_function(wrap_pyfunction!(steady_state_gain, m)?)?;
+    m.add_function(wrap_pyfunction!(box_qp, m)?)?;
     Ok(())
+}
+
+/// min ½ xᵀ P x + qᵀ x subject to lo ≤ x ≤ hi (Clarabel): the convex core of the ALS fits.
+#[pyfunction]
+fn box_qp(p: crate::Arr<'_>, q: Vec<f64>, lo: Vec<f64>, hi: Vec<f64>) -> PyResult<Vec<f64>> {
+    let n = q.len();
+    let p = matrix_from("P", &p, n, n)?;
+    tuner::qp::solve_box_qp(&p, &q, &lo, &hi).map_err(tk)
 }

@@ -66,13 +66,44 @@ def test_tuning_reports_progress_and_bad_inputs_raise():
         flexrobot.tune(d, noise="torque", parameterisation="lambda")
 
 
-def test_als_recovers_the_measurement_noise_without_ground_truth():
+@pytest.mark.parametrize("form", ["time-varying", "stationary"])
+def test_als_recovers_the_noise_without_ground_truth(form):
     d = flexrobot.simulate("sim1", seed=6)
-    a = flexrobot.als(d)
+    a = flexrobot.als(d, form=form)
     # R is what the innovations determine best: σ_enc² = 1e-12, σ_acc² = 2.5e-3
     np.testing.assert_allclose(np.diag(a.R), [1e-12, 1e-12, 2.5e-3, 2.5e-3], rtol=0.15)
+    # the motor-side torque σ² (25 Nm²) is seen well; the arm side of joint 1 hardly at all
+    np.testing.assert_allclose(np.diag(a.Qv)[2:], [25.0, 25.0], rtol=0.6)
     e = a.filter().run(d).tool_error(d)
     assert e.mean() < 2 * flexrobot.Filter(kind="ekf", scheme="rk4", noise="torque").run(d).tool_error(d).mean()
+
+
+def test_psd_als_recovers_a_correlated_process_noise():
+    # a linear two-state system with correlated noise: the full ALS through the binding
+    rng = np.random.default_rng(3)
+    a = np.array([[0.9, 0.2], [-0.1, 0.7]])
+    c = np.eye(2)
+    g = np.eye(2)
+    qw = np.array([[0.5, 0.25], [0.25, 0.5]])
+    r = np.diag([0.2, 0.3])
+    m = 100_000
+    w = rng.multivariate_normal([0, 0], qw, size=m)
+    v = rng.multivariate_normal([0, 0], r, size=m)
+    x = np.zeros(2)
+    y = np.empty((m, 2))
+    for k in range(m):
+        y[k] = c @ x + v[k]
+        x = a @ x + g @ w[k]
+    l = flexrobot._core.steady_state_gain(a, c, np.eye(2), np.eye(2))
+    xh, e = np.zeros(2), np.empty((m, 2))
+    for k in range(m):
+        e[k] = y[k] - c @ xh
+        xh = a @ (xh + l @ e[k])
+    out = flexrobot._core.als_raw(a, c, g, l, e, 10, 100, 0.0, True)
+    # 1e5 samples: autocovariance errors ~ C0/√M ≈ 3e-3, amplified by the inverse: 0.08
+    np.testing.assert_allclose(out["q"], qw, atol=0.08)
+    np.testing.assert_allclose(out["r"], r, atol=0.08)
+    assert np.linalg.eigvalsh(out["q"]).min() >= -1e-12 and out["converged"]
 
 
 def test_tuned_covariances_hold_on_a_held_out_path():

@@ -11,7 +11,9 @@
 //! - [`optim`]: the minimiser, a bounded quasi-Newton SQP (damped BFGS, Clarabel QPs,
 //!   Armijo line search, parallel finite differences) with a seeded multi-start.
 //! - [`tuning::als`]: autocovariance least squares (Odelson, Rajamani & Rawlings 2006) for
-//!   diagonal $(Q_w, R)$ of an LTI system, with an identifiability test.
+//!   diagonal $(Q_w, R)$ of an LTI system (a nonnegative QP), and for full positive
+//!   semi-definite $(Q_w, R)$ (accelerated projected gradient onto the PSD cone), each
+//!   with an identifiability test.
 //!
 //! ```
 //! use flexrobot::sim::{simulate, Scenario, Trajectory};
@@ -43,7 +45,8 @@ pub use optim::multistart::{minimize, LocalMinimum, MultiStartSettings, OptimRes
 pub use optim::sqp::{minimize_local, FiniteDifference, LocalResult, SqpSettings};
 pub use optim::{Bounds, Phase, Progress, StopReason};
 pub use tuning::als::{
-    als_diagonal, als_diagonal_from_innovations, AlsResult, AlsSettings, AlsSystem,
+    als_diagonal, als_diagonal_from_innovations, als_psd, als_psd_from_innovations, AlsPsdResult,
+    AlsResult, AlsSettings, AlsSystem,
 };
 pub use tuning::lambda::{
     tune, EkfProblem, ErrorStats, Metric, RobotProblem, StateOutput, TuneSettings, Tuning,
