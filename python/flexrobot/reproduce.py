@@ -180,7 +180,7 @@ def run(
                 say(f"  ALS on {s}: {exc}")
                 row[s] = (float("nan"), float("nan"))
         if row:
-            beyond_rows.append(("EKF-RK4 tuned by ALS (no ground truth)", row))
+            beyond_rows.append(("EKF-RK4 tuned by time-varying ALS (no ground truth)", row))
         row = {s: _errors(tuned[f"Cov{i}"].filter(), data[s])[:2] for i, s in enumerate(scenarios, 1)}
         beyond_rows.append(("paper's filter tuned on the same data (Cov_i on Sim_i)", row))
         # held-out paths
