@@ -119,7 +119,7 @@ fn per_sample_row_major(v: &[f64], n: usize) -> Vec<f64> {
 }
 
 /// Rows of a 2-D array with `cols` columns, checked; NaN allowed where `nan_ok`.
-fn rows_of(
+pub(crate) fn rows_of(
     name: &'static str,
     a: &crate::Arr<'_>,
     cols: usize,

@@ -34,30 +34,14 @@ fn stop_name(s: &StopReason) -> String {
     format!("{s:?}")
 }
 
+/// The rows of an (M, cols) array with M > 0 (see `filters::rows_of`).
 fn rows(name: &'static str, a: &Bound<'_, PyAny>, cols: usize, nan_ok: bool) -> PyResult<Vec<f64>> {
     let arr: crate::Arr<'_> = a
         .extract()
         .map_err(|_| ShapeError(format!("{name} must be a 2-D float array")))?;
-    let v = arr.as_array();
-    if v.ndim() != 2 || v.shape()[1] != cols || v.shape()[0] == 0 {
-        return Err(ShapeError(format!(
-            "{name} has shape {:?}, expected (M, {cols}) with M > 0",
-            v.shape()
-        )));
-    }
-    let data: Vec<f64> = v.iter().copied().collect();
-    if let Some(k) = data.iter().position(|x| {
-        if nan_ok {
-            x.is_infinite()
-        } else {
-            !x.is_finite()
-        }
-    }) {
-        return Err(NonFiniteError(format!(
-            "{name} is not finite at row {}, column {}",
-            k / cols,
-            k % cols
-        )));
+    let (m, data) = crate::filters::rows_of(name, &arr, cols, nan_ok)?;
+    if m == 0 {
+        return Err(ShapeError(format!("{name} has no rows")));
     }
     Ok(data)
 }

@@ -47,14 +47,7 @@ pub fn posterior_crb<E: Estimator, O: OutputModel>(
             reason: "needs a linearising estimator (the EKF)".into(),
         });
     }
-    if nu == 0 || !u.len().is_multiple_of(nu) {
-        return Err(Error::DimensionMismatch {
-            what: "u",
-            expected: format!("M × {nu} values"),
-            got: format!("{} values", u.len()),
-        });
-    }
-    let m = u.len() / nu;
+    let m = crate::run::samples(u, nu)?;
     check_len("truth (M × nx)", truth, m * nx)?;
     crate::error::check_covariance("P0", p0, nx, false)?;
     let ny = output.map_or(0, |o| o.ny());

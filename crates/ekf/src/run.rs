@@ -78,14 +78,7 @@ pub fn run<E: Estimator, O: OutputModel>(
 ) -> Result<RunOutput> {
     let (nx, nu, nz) = (est.nx(), est.nu(), est.nz());
     check_len("x0", prior.x.as_slice(), nx)?;
-    if nu == 0 || !u.len().is_multiple_of(nu) {
-        return Err(Error::DimensionMismatch {
-            what: "u",
-            expected: format!("M × {nu} values"),
-            got: format!("{} values", u.len()),
-        });
-    }
-    let m = u.len() / nu;
+    let m = samples(u, nu)?;
     check_len("z (M × nz)", z, m * nz)?;
     if let Some(t) = truth {
         check_len("truth (M × nx)", t, m * nx)?;
@@ -186,6 +179,18 @@ pub fn run<E: Estimator, O: OutputModel>(
         }
     }
     Ok(out)
+}
+
+/// The number of samples M of a row-major M × `nu` input array.
+pub(crate) fn samples(u: &[f64], nu: usize) -> Result<usize> {
+    if nu == 0 || !u.len().is_multiple_of(nu) {
+        return Err(Error::DimensionMismatch {
+            what: "u",
+            expected: format!("M × {nu} values"),
+            got: format!("{} values", u.len()),
+        });
+    }
+    Ok(u.len() / nu)
 }
 
 fn diverged(step: usize, e: Error) -> Error {

@@ -7,7 +7,7 @@
 //! $P_{k+1|k} = A_kP_{k|k}A_k^\top + Q_k$, with $Q_k$ additive or $B(\hat x)Q_vB(\hat x)^\top$ (4.2).
 
 use super::{check_estimate, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch};
-use crate::error::{check_len, Error, Result};
+use crate::error::{check_len, Result};
 use crate::model::{MeasurementModel, SystemModel};
 use flexrobot::linalg::{gemm, gemm_nt, symmetrize};
 use nalgebra::DMatrix;
@@ -59,15 +59,7 @@ impl<S: SystemModel, M: MeasurementModel> Ekf<S, M> {
         r: DMatrix<f64>,
         settings: EkfSettings,
     ) -> Result<Self> {
-        if meas.nx() != sys.nx() {
-            return Err(Error::DimensionMismatch {
-                what: "measurement model state",
-                expected: format!("length {} (the system's)", sys.nx()),
-                got: format!("length {}", meas.nx()),
-            });
-        }
-        noise.validate(sys.nx(), sys.nw())?;
-        crate::error::check_covariance("R", &r, meas.nz(), true)?;
+        super::check_models(&sys, &meas, &noise, &r)?;
         Ok(Self {
             sys,
             meas,

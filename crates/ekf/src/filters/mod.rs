@@ -57,6 +57,25 @@ impl ProcessNoise {
     }
 }
 
+/// The checks every filter makes at construction: the models agree on the state, the
+/// process noise fits the system, $R$ is a positive definite $n_z × n_z$ covariance.
+pub(crate) fn check_models<S: crate::model::SystemModel, M: crate::model::MeasurementModel>(
+    sys: &S,
+    meas: &M,
+    noise: &ProcessNoise,
+    r: &DMatrix<f64>,
+) -> Result<()> {
+    if meas.nx() != sys.nx() {
+        return Err(Error::DimensionMismatch {
+            what: "measurement model state",
+            expected: format!("length {} (the system's)", sys.nx()),
+            got: format!("length {}", meas.nx()),
+        });
+    }
+    noise.validate(sys.nx(), sys.nw())?;
+    crate::error::check_covariance("R", r, meas.nz(), true)
+}
+
 /// What one measurement update did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct UpdateInfo {
@@ -256,7 +275,8 @@ pub(crate) fn check_estimate(est: &Gaussian) -> Result<()> {
         check_finite("P", est.p.as_slice())?;
     }
     for i in 0..est.x.len() {
-        if !(est.p[(i, i)] >= 0.0) {
+        // NaN was caught above, so a failed `>= 0` is a negative variance
+        if est.p[(i, i)] < 0.0 {
             return Err(Error::NotPositiveDefinite {
                 what: "P",
                 kind: "semi-",

@@ -168,15 +168,7 @@ impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
         r: DMatrix<f64>,
         settings: UkfSettings,
     ) -> Result<Self> {
-        if meas.nx() != sys.nx() {
-            return Err(Error::DimensionMismatch {
-                what: "measurement model state",
-                expected: format!("length {} (the system's)", sys.nx()),
-                got: format!("length {}", meas.nx()),
-            });
-        }
-        noise.validate(sys.nx(), sys.nw())?;
-        crate::error::check_covariance("R", &r, meas.nz(), true)?;
+        super::check_models(&sys, &meas, &noise, &r)?;
         let w = SigmaWeights::new(sys.nx(), &settings)?;
         let w_aug = match noise {
             ProcessNoise::Input(_) => Some(SigmaWeights::new(sys.nx() + sys.nw(), &settings)?),
