@@ -20,7 +20,8 @@ fn cycle<E: Estimator>(c: &mut Criterion, name: &str, est: &E, x0: &[f64], u: &[
     let mut ws = est.new_workspace();
     c.bench_function(name, |b| {
         b.iter(|| {
-            est.update(&mut g, &mut ws, black_box(z), black_box(u)).unwrap();
+            est.update(&mut g, &mut ws, black_box(z), black_box(u))
+                .unwrap();
             est.predict(&mut g, &mut ws, black_box(u)).unwrap();
             // stay near the operating point so every iteration does the same work
             g.x.as_mut_slice().copy_from_slice(x0);
@@ -32,7 +33,9 @@ fn filters(c: &mut Criterion) {
     let robot = Robot::two_axis_nominal();
     let mut d = robot.new_data();
     let (mut x0, mut u) = (vec![0.0; 8], vec![0.0; 2]);
-    robot.static_equilibrium(&mut d, &[0.3, -0.2], &mut x0, &mut u).unwrap();
+    robot
+        .static_equilibrium(&mut d, &[0.3, -0.2], &mut x0, &mut u)
+        .unwrap();
     x0[4] = 0.5;
     x0[6] = 0.5;
     let mut z = vec![0.0; 4];
@@ -41,19 +44,53 @@ fn filters(c: &mut Criterion) {
     let qv = diag(&[4.0, 4.0, 25.0, 25.0]);
     let q = diag(&[1e-14, 1e-14, 1e-14, 1e-14, 1e-8, 1e-8, 1e-8, 1e-8]);
     for scheme in [Scheme::Euler, Scheme::Rk4] {
-        let sys = RobotSystem(DiscreteRobot::new(robot.clone(), Discretization::new(scheme, 0.5e-3, 1).unwrap()).unwrap());
+        let sys = RobotSystem(
+            DiscreteRobot::new(
+                robot.clone(),
+                Discretization::new(scheme, 0.5e-3, 1).unwrap(),
+            )
+            .unwrap(),
+        );
         let meas = RobotMeasurement(robot.clone());
         let name = format!("{scheme:?}").to_lowercase();
         for joseph in [false, true] {
-            let e = Ekf::new(sys.clone(), meas.clone(), ProcessNoise::Additive(q.clone()), r.clone(), EkfSettings { joseph }).unwrap();
+            let e = Ekf::new(
+                sys.clone(),
+                meas.clone(),
+                ProcessNoise::Additive(q.clone()),
+                r.clone(),
+                EkfSettings { joseph },
+            )
+            .unwrap();
             let form = if joseph { "joseph" } else { "standard" };
             cycle(c, &format!("ekf-{name}/additive/{form}"), &e, &x0, &u, &z);
         }
-        let e = Ekf::new(sys.clone(), meas.clone(), ProcessNoise::Input(qv.clone()), r.clone(), EkfSettings::default()).unwrap();
+        let e = Ekf::new(
+            sys.clone(),
+            meas.clone(),
+            ProcessNoise::Input(qv.clone()),
+            r.clone(),
+            EkfSettings::default(),
+        )
+        .unwrap();
         cycle(c, &format!("ekf-{name}/bx/joseph"), &e, &x0, &u, &z);
-        let k = Ukf::new(sys.clone(), meas.clone(), ProcessNoise::Additive(q.clone()), r.clone(), UkfSettings::default()).unwrap();
+        let k = Ukf::new(
+            sys.clone(),
+            meas.clone(),
+            ProcessNoise::Additive(q.clone()),
+            r.clone(),
+            UkfSettings::default(),
+        )
+        .unwrap();
         cycle(c, &format!("ukf-{name}/additive"), &k, &x0, &u, &z);
-        let k = Ukf::new(sys.clone(), meas.clone(), ProcessNoise::Input(qv.clone()), r.clone(), UkfSettings::default()).unwrap();
+        let k = Ukf::new(
+            sys.clone(),
+            meas.clone(),
+            ProcessNoise::Input(qv.clone()),
+            r.clone(),
+            UkfSettings::default(),
+        )
+        .unwrap();
         cycle(c, &format!("ukf-{name}/augmented"), &k, &x0, &u, &z);
     }
 }
