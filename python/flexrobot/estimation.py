@@ -147,8 +147,16 @@ class Filter:
             P0 = np.diag(d)
         return np.asarray(x0, dtype=float), np.asarray(P0, dtype=float)
 
+    def _check_ts(self, data: DataSet) -> None:
+        ts = self.settings["ts"]
+        if abs(data.ts - ts) > 1e-9 * ts:
+            from .errors import ParameterError
+
+            raise ParameterError(f"the data set is sampled at {data.ts} s but the filter's model at ts = {ts} s")
+
     def run(self, data: DataSet, x0=None, P0=None, store_covariance: bool = False) -> Estimate:
         """Filter a whole data set in one call into Rust (GIL released)."""
+        self._check_ts(data)
         x0, P0 = self.prior(data, x0, P0)
         truth = None
         if data.x_true is not None:
@@ -160,6 +168,7 @@ class Filter:
 
     def smooth(self, data: DataSet, x0=None, P0=None) -> dict:
         """The extended RTS smoother (EKF): x, p_diag, tool per sample."""
+        self._check_ts(data)
         x0, P0 = self.prior(data, x0, P0)
         return self._f.smooth(data.u, data.z, x0, P0)
 
@@ -168,6 +177,7 @@ class Filter:
         bias states): p_diag, tool_cov, tool_rms (m) per sample."""
         if data.x_true is None:
             raise ValueError("the bound needs the true state (a simulated data set)")
+        self._check_ts(data)
         _, P0 = self.prior(data, data.x_true[0], P0)
         return self._f.crb(data.x_true, data.u, P0)
 

@@ -137,6 +137,8 @@ def test_bad_filter_inputs_raise_named_errors(sim1):
         flexrobot.Filter(Q=np.eye(7))
     with pytest.raises(flexrobot.ParameterError, match="kind"):
         flexrobot.Filter(kind="pf")
+    with pytest.raises(flexrobot.ParameterError, match="sampled at"):
+        flexrobot.Filter(ts=1e-3).run(sim1)
     with pytest.raises(flexrobot.FlexrobotError, match="reset"):
         flexrobot.Filter().step(sim1.z[0], sim1.u[0])
 
@@ -147,4 +149,4 @@ def test_divergence_is_reported_with_its_sample(sim1):
     z = sim1.z.copy()
     z[100:, 2:] = 1e6
     with pytest.raises(flexrobot.DivergenceError, match="sample"):
-        f.run(flexrobot.DataSet(t=sim1.t, u=sim1.u, z=z, ts=sim1.ts))
+        f.run(flexrobot.DataSet(t=4 * sim1.t, u=sim1.u, z=z, ts=2e-3))
