@@ -31,6 +31,34 @@ pub trait SystemModel {
         w: Option<&[f64]>,
         x_next: &mut [f64],
     ) -> Result<()>;
+    /// $F(x_j, u, 0)$ for each column $x_j$ of `x` ($n_x × m$) into the same column of
+    /// `x_next` ($n_x × m$): a filter's sigma points in one call, so that a model can
+    /// check the batch once. The default calls [`SystemModel::transition`] per column.
+    fn transition_columns(
+        &self,
+        d: &mut Self::Data,
+        x: &DMatrix<f64>,
+        u: &[f64],
+        x_next: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let nx = x.nrows();
+        assert_eq!(
+            x.shape(),
+            x_next.shape(),
+            "transition_columns: shapes differ"
+        );
+        if nx == 0 {
+            return Ok(());
+        }
+        for (xc, yc) in x
+            .as_slice()
+            .chunks_exact(nx)
+            .zip(x_next.as_mut_slice().chunks_exact_mut(nx))
+        {
+            self.transition(d, xc, u, None, yc)?;
+        }
+        Ok(())
+    }
     /// $F(x,u,0)$, $A = \partial F/\partial x$ ($n_x × n_x$) and, if asked,
     /// $B = \partial F/\partial w$ ($n_x × n_w$).
     fn transition_jacobians(
@@ -56,6 +84,33 @@ pub trait MeasurementModel {
     fn nz(&self) -> usize;
     /// $z = h(x, u)$.
     fn measure(&self, d: &mut Self::Data, x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()>;
+    /// $h(x_j, u)$ for each column $x_j$ of `x` ($n_x × m$) into the same column of `z`
+    /// ($n_z × m$). The default calls [`MeasurementModel::measure`] per column.
+    fn measure_columns(
+        &self,
+        d: &mut Self::Data,
+        x: &DMatrix<f64>,
+        u: &[f64],
+        z: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let (nx, nz) = (x.nrows(), z.nrows());
+        assert_eq!(
+            x.ncols(),
+            z.ncols(),
+            "measure_columns: column counts differ"
+        );
+        if nx == 0 || nz == 0 {
+            return Ok(());
+        }
+        for (xc, zc) in x
+            .as_slice()
+            .chunks_exact(nx)
+            .zip(z.as_mut_slice().chunks_exact_mut(nz))
+        {
+            self.measure(d, xc, u, zc)?;
+        }
+        Ok(())
+    }
     /// $h(x,u)$ and $H = \partial h/\partial x$ ($n_z × n_x$).
     fn measure_jacobian(
         &self,

@@ -45,6 +45,15 @@ impl SystemModel for RobotSystem {
     ) -> Result<()> {
         Ok(self.0.step(d, x, u, w, x_next)?)
     }
+    fn transition_columns(
+        &self,
+        d: &mut DiscreteData,
+        x: &DMatrix<f64>,
+        u: &[f64],
+        x_next: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        Ok(self.0.step_columns(d, x, u, x_next)?)
+    }
     fn transition_jacobians(
         &self,
         d: &mut DiscreteData,
@@ -71,6 +80,15 @@ impl MeasurementModel for RobotMeasurement {
     }
     fn measure(&self, d: &mut RobotData, x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()> {
         Ok(self.0.measurement(d, x, u, z)?)
+    }
+    fn measure_columns(
+        &self,
+        d: &mut RobotData,
+        x: &DMatrix<f64>,
+        u: &[f64],
+        z: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        Ok(self.0.measurement_columns(d, x, u, z)?)
     }
     fn measure_jacobian(
         &self,

@@ -441,15 +441,41 @@ impl Robot {
         self.arm_acceleration_n(d, x, w.map(|w| &w[..n]), n)?;
         xdot[..2 * n].copy_from_slice(&x[2 * n..]);
         xdot[2 * n..3 * n].copy_from_slice(&d.qdd_a.as_slice()[..n]);
-        for (i, j) in self.joints[..n].iter().enumerate() {
-            let qmd = x[3 * n + i];
-            let t = (j.coulomb_smoothing * qmd).tanh();
-            d.friction_tanh[i] = t;
-            let kappa = -(j.viscous_friction * qmd + j.coulomb_friction * t);
-            let vm = w.map_or(0.0, |w| w[n + i]);
-            xdot[3 * n + i] = (d.gear[i] + kappa + u[i] + vm) * self.inv_motor_inertia[i];
+        if n == 2 {
+            // one store of both, as for q̈_a: the next RK4 stage reads them as one
+            // 16-byte load, which two 8-byte stores could not forward to
+            let m = [
+                self.motor_acceleration(d, x, u, w, n, 0),
+                self.motor_acceleration(d, x, u, w, n, 1),
+            ];
+            xdot[3 * n..].copy_from_slice(&m);
+        } else {
+            for i in 0..n {
+                xdot[3 * n + i] = self.motor_acceleration(d, x, u, w, n, i);
+            }
         }
         check_finite("f(x, u)", xdot)
+    }
+
+    /// $\ddot q_{m,i} = (A_i(x) + \kappa_i(\dot q_m) + u_i + v_{m,i}) / (J_m r^2)$, after
+    /// [`Self::gear_torque`], keeping $\tanh(c\,\dot q_{m,i})$ in `d.friction_tanh`.
+    #[inline(always)]
+    fn motor_acceleration(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        n: usize,
+        i: usize,
+    ) -> f64 {
+        let j = &self.joints[i];
+        let qmd = x[3 * n + i];
+        let t = (j.coulomb_smoothing * qmd).tanh();
+        d.friction_tanh[i] = t;
+        let kappa = -(j.viscous_friction * qmd + j.coulomb_friction * t);
+        let vm = w.map_or(0.0, |w| w[n + i]);
+        (d.gear[i] + kappa + u[i] + vm) * self.inv_motor_inertia[i]
     }
 
     /// $f(x,u,w)$ and its exact Jacobians: `fx` = $\partial f/\partial x$ (4N × 4N) and, if
@@ -601,6 +627,32 @@ impl Robot {
         z[..n].copy_from_slice(&x[n..2 * n]);
         self.accelerometer(d, x, &mut z[n..], false);
         check_finite("h(x, u)", z)
+    }
+
+    /// [`Self::measurement`] for each column of `x` (4N × m) into the same column of `z`
+    /// ($(N + n_a)$ × m), e.g. a filter's sigma points: sizes checked once for the batch.
+    pub fn measurement_columns(
+        &self,
+        d: &mut RobotData,
+        x: &DMatrix<f64>,
+        u: &[f64],
+        z: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let (nx, nz) = (self.n_state(), self.n_measurement());
+        check_shape("x", x, nx, x.ncols())?;
+        check_shape("z", z, nz, x.ncols())?;
+        check_len("u", u, self.n_input())?;
+        let n = self.n_joints();
+        for (xc, zc) in x
+            .as_slice()
+            .chunks_exact(nx)
+            .zip(z.as_mut_slice().chunks_exact_mut(nz))
+        {
+            self.arm_acceleration(d, xc, None)?;
+            zc[..n].copy_from_slice(&xc[n..2 * n]);
+            self.accelerometer(d, xc, &mut zc[n..], false);
+        }
+        check_finite("h(x, u)", z.as_slice())
     }
 
     /// $h(x,u)$ and $H = \partial h/\partial x$ ($(N + n_a)$ × 4N).

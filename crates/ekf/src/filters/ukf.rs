@@ -248,14 +248,8 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         sigma_points(est.x.as_slice(), &est.p, &self.w, &mut ws.l, &mut ws.chi)?;
         let npts = 2 * nx + 1;
         // each point is a column of χ and its image a column of Z: no copies
-        for (xc, zc) in ws
-            .chi
-            .as_slice()
-            .chunks_exact(nx)
-            .zip(ws.zs.as_mut_slice().chunks_exact_mut(nz))
-        {
-            self.meas.measure(&mut ws.meas, xc, u, zc)?;
-        }
+        self.meas
+            .measure_columns(&mut ws.meas, &ws.chi, u, &mut ws.zs)?;
         Self::weighted_mean(&ws.zs, &self.w.wm, &mut ws.up.z_pred);
         // S₀ = Σ Wᶜ_i dz_i dz_iᵀ and P_xz = Σ Wᶜ_i dx_i dz_iᵀ as products with the
         // weighted deviations: the sigma points become their deviations in place
@@ -317,14 +311,9 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
             _ => {
                 sigma_points(est.x.as_slice(), &est.p, &self.w, &mut ws.l, &mut ws.chi)?;
                 let npts = 2 * nx + 1;
-                for (xc, yc) in ws
-                    .chi
-                    .as_slice()
-                    .chunks_exact(nx)
-                    .zip(ws.y.as_mut_slice().chunks_exact_mut(nx))
-                {
-                    self.sys.transition(&mut ws.sys, xc, u, None, yc)?;
-                }
+                // without augmentation Y has the 2n + 1 columns of χ
+                self.sys
+                    .transition_columns(&mut ws.sys, &ws.chi, u, &mut ws.y)?;
                 (&self.w, npts)
             }
         };

@@ -219,7 +219,52 @@ impl DiscreteRobot {
         x_next: &mut [f64],
     ) -> Result<()> {
         self.check(x, u, w, x_next)?;
+        self.step_unchecked(d, self.disc.h(), x, u, w, x_next)?;
+        check_finite("F(x, u)", x_next)
+    }
+
+    /// [`Self::step`] for each column of `x` (4N × m) into the same column of `x_next`
+    /// (4N × m), e.g. a filter's sigma points: the sizes and `u` are checked once for the
+    /// batch rather than once per column.
+    pub fn step_columns(
+        &self,
+        d: &mut DiscreteData,
+        x: &DMatrix<f64>,
+        u: &[f64],
+        x_next: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let nx = self.robot.n_state();
+        check_shape("x", x, nx, x.ncols())?;
+        check_shape("x_next", x_next, nx, x.ncols())?;
+        check_finite("x", x.as_slice())?;
+        check_len("u", u, self.robot.n_input())?;
+        check_finite("u", u)?;
         let h = self.disc.h();
+        for (xc, yc) in x
+            .as_slice()
+            .chunks_exact(nx)
+            .zip(x_next.as_mut_slice().chunks_exact_mut(nx))
+        {
+            self.step_unchecked(d, h, xc, u, None, yc)?;
+        }
+        check_finite("F(x, u)", x_next.as_slice())
+    }
+
+    /// The sub-steps of [`Self::step`] for checked arguments, without the final check.
+    #[inline]
+    fn step_unchecked(
+        &self,
+        d: &mut DiscreteData,
+        h: f64,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        x_next: &mut [f64],
+    ) -> Result<()> {
+        if self.disc.substeps == 1 && self.disc.scheme == Scheme::Rk4 {
+            // one RK4 sub-step straight from x into x_next, its stages in registers
+            return rk4::step_into(&self.robot, d, h, x, u, w, x_next);
+        }
         d.s.as_mut_slice().copy_from_slice(x);
         for _ in 0..self.disc.substeps {
             match self.disc.scheme {
@@ -228,7 +273,7 @@ impl DiscreteRobot {
             }
         }
         x_next.copy_from_slice(d.s.as_slice());
-        check_finite("F(x, u)", x_next)
+        Ok(())
     }
 
     /// One sample with its exact Jacobians: `fx` = $\partial F/\partial x$ (4N × 4N) and,

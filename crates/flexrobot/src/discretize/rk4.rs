@@ -56,6 +56,60 @@ pub(crate) fn step(
     Ok(())
 }
 
+/// One RK4 step of size `h` from `x` into `x_next` (lengths checked by the caller): the
+/// same sums in the same order as [`step`]. For 4N = 8 the stages live in fixed-size
+/// arrays, so their sums unroll and nothing goes through `d.s`.
+pub(crate) fn step_into(
+    robot: &Robot,
+    d: &mut DiscreteData,
+    h: f64,
+    x: &[f64],
+    u: &[f64],
+    w: Option<&[f64]>,
+    x_next: &mut [f64],
+) -> Result<()> {
+    if let (Ok(x), Ok(x_next)) = (
+        <&[f64; 8]>::try_from(&x[..]),
+        <&mut [f64; 8]>::try_from(&mut x_next[..]),
+    ) {
+        return step_fixed(robot, d, h, x, u, w, x_next);
+    }
+    d.s.as_mut_slice().copy_from_slice(x);
+    step(robot, d, h, u, w)?;
+    x_next.copy_from_slice(d.s.as_slice());
+    Ok(())
+}
+
+#[inline(always)]
+fn step_fixed<const NX: usize>(
+    robot: &Robot,
+    d: &mut DiscreteData,
+    h: f64,
+    x: &[f64; NX],
+    u: &[f64],
+    w: Option<&[f64]>,
+    x_next: &mut [f64; NX],
+) -> Result<()> {
+    let mut k = [0.0; NX];
+    let mut stage = [0.0; NX];
+    robot.dynamics_unchecked(&mut d.robot, x, u, w, &mut k)?;
+    // x_next accumulates x + h/6 (k1 + 2k2 + 2k3 + k4), term by term as in `step`
+    let mut acc = *x;
+    for i in 0..4 {
+        if i > 0 {
+            for r in 0..NX {
+                stage[r] = x[r] + C[i] * h * k[r];
+            }
+            robot.dynamics_unchecked(&mut d.robot, &stage, u, w, &mut k)?;
+        }
+        for r in 0..NX {
+            acc[r] += B[i] * h / 6.0 * k[r];
+        }
+    }
+    *x_next = acc;
+    Ok(())
+}
+
 /// Advance `d.s` by one RK4 step and write its $\Phi$ into `phi` (4N × 4N) and, if
 /// given, its $\Gamma$ into `gam` (4N × 2N).
 pub(crate) fn step_jacobians(
