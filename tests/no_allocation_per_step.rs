@@ -109,6 +109,20 @@ fn model_and_discrete_steps_allocate_nothing() {
                 }
             });
             assert_eq!(n, 0, "{scheme:?}×{sub} allocated {n} times in 100 steps");
+            // the batch paths the UKF's sigma points take
+            let cols = DMatrix::from_fn(nx, 2 * nx + 1, |i, _| x[i]);
+            let mut next = DMatrix::zeros(nx, 2 * nx + 1);
+            let mut zs = DMatrix::zeros(nz, 2 * nx + 1);
+            let mut rd = robot.new_data();
+            let (n, _) = count(|| {
+                for _ in 0..20 {
+                    model.step_columns(&mut dd, &cols, &u, &mut next).unwrap();
+                    robot
+                        .measurement_columns(&mut rd, &cols, &u, &mut zs)
+                        .unwrap();
+                }
+            });
+            assert_eq!(n, 0, "{scheme:?}×{sub} batch paths allocated {n} times");
         }
     }
 }

@@ -85,7 +85,8 @@ class Estimate:
 
 
 class Filter:
-    """An EKF or UKF on a robot (the nominal two-axis robot by default).
+    """An EKF or UKF on a robot (the nominal two-axis robot by default). The defaults are
+    the paper's filter: EKF, forward Euler, additive Q.
 
     kind: "ekf" or "ukf"; scheme: "euler" or "rk4" with `substeps` per sample `ts`;
     noise: "additive" (the paper's constant Q of (3.3a)) or "torque" (the paper's (4.2):
@@ -116,6 +117,12 @@ class Filter:
         kappa: float = 0.0,
     ) -> None:
         self.robot = robot if robot is not None else _core.Robot.nominal()
+        from .errors import ParameterError
+
+        if noise == "additive" and Qv is not None:
+            raise ParameterError("Qv (torque covariance) is for noise='torque'; with noise='additive' give Q")
+        if noise == "torque" and Q is not None:
+            raise ParameterError("Q (additive covariance) is for noise='additive'; with noise='torque' give Qv")
         qv0, q0, r0 = default_noise(self.robot, scheme, ts, substeps)
         self.Qv = np.asarray(Qv if Qv is not None else qv0, dtype=float)
         self.Q = np.asarray(Q if Q is not None else q0, dtype=float)
@@ -138,8 +145,18 @@ class Filter:
     def prior(self, data: DataSet, x0=None, P0=None):
         """The default prior: at rest at the first measurement, small P0."""
         n = self.robot.n_joints
+        if len(data) == 0:
+            from .errors import DataError
+
+            raise DataError("the data set is empty")
         if x0 is None:
-            x0 = initial_state(self.robot, data.z[0])
+            # the first sample with all encoders measured (NaN marks a missing one)
+            rows = np.flatnonzero(np.all(np.isfinite(data.z[:, :n]), axis=1))
+            if rows.size == 0:
+                from .errors import DataError
+
+                raise DataError("no sample has all motor encoders measured: give x0")
+            x0 = initial_state(self.robot, data.z[rows[0]])
             if self._f.bias:
                 x0 = np.concatenate([x0, np.zeros(self.n_state - 4 * n)])
         if P0 is None:

@@ -129,7 +129,8 @@ pub(crate) fn rows_of(
     let shape = v.shape().to_vec();
     if shape.len() != 2 || shape[1] != cols {
         return Err(ShapeError(format!(
-            "{name} has shape {shape:?}, expected (M, {cols})"
+            "{name} has shape {}, expected (M, {cols})",
+            crate::fmt_shape(&shape)
         )));
     }
     let data: Vec<f64> = v.iter().copied().collect();
@@ -159,8 +160,8 @@ fn vector_of(name: &'static str, a: &crate::Arr<'_>, n: usize) -> PyResult<Vec<f
     let v = a.as_array();
     if v.shape() != [n] {
         return Err(ShapeError(format!(
-            "{name} has shape {:?}, expected ({n},)",
-            v.shape()
+            "{name} has shape {}, expected ({n},)",
+            crate::fmt_shape(v.shape())
         )));
     }
     let data: Vec<f64> = v.iter().copied().collect();
@@ -391,6 +392,11 @@ impl PyFilter {
         x0: crate::Arr<'py>,
         p0: crate::Arr<'py>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        if self.kind != "ekf" {
+            return Err(ParameterError(
+                "the RTS smoother needs kind='ekf' (it uses the EKF's linearisation)",
+            ));
+        }
         let nx = self.n_state();
         let (m, u) = rows_of("u", &u, self.robot.n_input(), false)?;
         let (mz, z) = rows_of("z", &z, self.robot.n_measurement(), true)?;
@@ -443,6 +449,11 @@ impl PyFilter {
         u: crate::Arr<'py>,
         p0: crate::Arr<'py>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        if self.kind != "ekf" {
+            return Err(ParameterError(
+                "the Cramér–Rao bound needs kind='ekf' (it uses the EKF's linearisation)",
+            ));
+        }
         let nx = self.n_state();
         let (m, u) = rows_of("u", &u, self.robot.n_input(), false)?;
         let (mt, t) = rows_of("x_true", &x_true, nx, false)?;
@@ -486,7 +497,20 @@ impl PyFilter {
         z: crate::Arr<'py>,
         u: crate::Arr<'py>,
     ) -> PyResult<(Bound<'py, numpy::PyArray1<f64>>, f64)> {
+        let nz = self.robot.n_measurement();
+        if z.as_array().shape() != [nz] {
+            return Err(ShapeError(format!(
+                "z has shape {}, expected ({nz},)",
+                crate::fmt_shape(z.as_array().shape())
+            )));
+        }
         let zv: Vec<f64> = z.as_array().iter().copied().collect();
+        if let Some(k) = zv.iter().position(|v| v.is_infinite()) {
+            return Err(NonFiniteError(format!(
+                "z is not finite at entry {k} ({}); NaN marks a missing measurement",
+                zv[k]
+            )));
+        }
         let uv = vector_of("u", &u, self.robot.n_input())?;
         let mut guard = self.online.lock().expect("not poisoned");
         let online = guard
@@ -495,20 +519,32 @@ impl PyFilter {
         let Online { est, ws } = online;
         macro_rules! go {
             ($f:expr, $w:expr) => {{
-                let info = $f.update(est, $w, &zv, &uv).map_err(ek)?;
-                let x = est.x.as_slice().to_vec();
-                $f.predict(est, $w, &uv).map_err(ek)?;
-                (x, info.nis)
+                (|| -> ekf::Result<_> {
+                    let info = $f.update(est, $w, &zv, &uv)?;
+                    let x = est.x.as_slice().to_vec();
+                    $f.predict(est, $w, &uv)?;
+                    Ok((x, info.nis))
+                })()
             }};
         }
-        let (x, nis) = match (&self.filter, ws) {
+        let result = match (&self.filter, ws) {
             (AnyFilter::Ekf(f), OnlineWorkspace::Ekf(w)) => go!(f, w),
             (AnyFilter::EkfBias(f), OnlineWorkspace::EkfBias(w)) => go!(f, w),
             (AnyFilter::Ukf(f), OnlineWorkspace::Ukf(w)) => go!(f, w),
             (AnyFilter::UkfBias(f), OnlineWorkspace::UkfBias(w)) => go!(f, w),
             _ => unreachable!("the workspace is made for this filter in reset"),
         };
-        Ok((numpy::PyArray1::from_vec(py, x), nis))
+        match result {
+            Ok((x, nis)) => Ok((numpy::PyArray1::from_vec(py, x), nis)),
+            Err(e) => {
+                // a half-advanced estimate is not kept: the next step needs a reset
+                *guard = None;
+                Err(ek(ekf::Error::Diverged {
+                    step: 0,
+                    source: Box::new(e),
+                }))
+            }
+        }
     }
 
     fn __repr__(&self) -> String {

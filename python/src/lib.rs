@@ -85,7 +85,7 @@ struct Input<'a> {
 }
 
 /// A shape as NumPy prints it: `(7,)`, `(3, 8)`.
-fn fmt_shape(shape: &[usize]) -> String {
+pub(crate) fn fmt_shape(shape: &[usize]) -> String {
     match shape {
         [n] => format!("({n},)"),
         s => format!(

@@ -454,7 +454,8 @@ fn inverse_kinematics_xz<'py>(
         [m, 2] => (true, *m),
         s => {
             return Err(ShapeError(format!(
-                "p has shape {s:?}, expected (2,) or (M, 2)"
+                "p has shape {}, expected (2,) or (M, 2)",
+                crate::fmt_shape(s)
             )))
         }
     };

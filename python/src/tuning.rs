@@ -260,8 +260,15 @@ fn steady_state_gain<'py>(
     q: crate::Arr<'py>,
     r: crate::Arr<'py>,
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-    let n = a.as_array().shape()[0];
-    let p = c.as_array().shape()[0];
+    let (da, dc) = (a.as_array().shape().to_vec(), c.as_array().shape().to_vec());
+    if da.len() != 2 || dc.len() != 2 {
+        return Err(ShapeError(format!(
+            "A has shape {} and C {}: both must be matrices",
+            crate::fmt_shape(&da),
+            crate::fmt_shape(&dc)
+        )));
+    }
+    let (n, p) = (da[0], dc[0]);
     let l = tuner::tuning::als::steady_state_gain(
         &matrix_from("A", &a, n, n)?,
         &matrix_from("C", &c, p, n)?,

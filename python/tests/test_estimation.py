@@ -150,3 +150,39 @@ def test_divergence_is_reported_with_its_sample(sim1):
     z[100:, 2:] = 1e6
     with pytest.raises(flexrobot.DivergenceError, match="sample"):
         f.run(flexrobot.DataSet(t=4 * sim1.t, u=sim1.u, z=z, ts=2e-3))
+
+
+def test_mismatched_or_empty_inputs_raise_named_errors(sim1):
+    with pytest.raises(flexrobot.ParameterError, match="Qv .* is for noise='torque'"):
+        flexrobot.Filter(noise="additive", Qv=np.eye(4))
+    with pytest.raises(flexrobot.ParameterError, match="Q .* is for noise='additive'"):
+        flexrobot.Filter(noise="torque", Q=np.eye(8))
+    with pytest.raises(flexrobot.DataError, match="empty"):
+        flexrobot.Filter().run(sim1.slice(0, 0))
+    with pytest.raises(flexrobot.ParameterError, match="needs kind='ekf'"):
+        flexrobot.Filter(kind="ukf").smooth(sim1)
+    with pytest.raises(flexrobot.ParameterError, match="needs kind='ekf'"):
+        flexrobot.Filter(kind="ukf").crb(sim1)
+    with pytest.raises(flexrobot.ParameterError, match="augmented UKF"):
+        flexrobot.Filter(kind="ukf", noise="torque", bias=True, bias_walk=0.0)
+    f = flexrobot.Filter()
+    f.reset(*f.prior(sim1))
+    with pytest.raises(flexrobot.ShapeError, match=r"z has shape \(2, 2\)"):
+        f.step(sim1.z[0].reshape(2, 2), sim1.u[0])
+    # a missing encoder in the first sample: the prior comes from the next full one
+    z = sim1.z.copy()
+    z[0, 0] = np.nan
+    d = flexrobot.DataSet(t=sim1.t, u=sim1.u, z=z, ts=sim1.ts)
+    assert np.all(np.isfinite(flexrobot.Filter().run(d).x))
+
+
+def test_low_level_helpers_check_their_inputs():
+    with pytest.raises(flexrobot.ShapeError):
+        flexrobot._core.steady_state_gain(1.0, np.eye(2), np.eye(2), np.eye(2))
+    with pytest.raises(flexrobot.DataError, match="lo"):
+        flexrobot._core.box_qp(np.eye(2), [1.0, 2.0], [0.0], [1.0, 1.0])
+    with pytest.raises(flexrobot.ParameterError, match="bound 0"):
+        flexrobot._core.box_qp(np.eye(2), [1.0, 2.0], [2.0, 0.0], [1.0, 1.0])
+    with pytest.raises(flexrobot.NonFiniteError):
+        flexrobot._core.box_qp(np.eye(2), [np.nan, 2.0], [0.0, 0.0], [1.0, 1.0])
+    assert flexrobot._core.box_qp(np.eye(2), [-1.0, 1.0], [0.0, 0.0], [0.5, 0.5]) == pytest.approx([0.5, 0.0], abs=1e-6)

@@ -49,7 +49,7 @@ def test_tuning_lowers_the_error_and_is_deterministic():
     untuned = flexrobot.Filter(ts=d.ts).run(d).tool_error(d).mean()
     tuned = a.filter().run(d).tool_error(d).mean()
     assert tuned < untuned
-    assert a.names[:5] == ["λ1", "λ2", "λ3", "λ4", "λ5"] or len(a.names) == 5
+    assert a.names == ["λ1", "λ2", "λ3", "λ4", "λ5"]
 
 
 def test_tuning_reports_progress_and_bad_inputs_raise():

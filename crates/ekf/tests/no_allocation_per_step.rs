@@ -141,6 +141,30 @@ fn filters_allocate_nothing_per_step_and_keep_p_positive_definite() {
         .unwrap();
         let mut xb = x0.clone();
         xb.extend_from_slice(&[0.0, 0.0]);
+        // the UKF over bias states goes through the traits' default batch methods
+        let bsys = BiasSystem::new(sys.clone(), 2);
+        let bmeas = BiasMeasurement::new(meas.clone(), vec![2, 3]).unwrap();
+        let qb = diag(&[
+            1e-14, 1e-14, 1e-14, 1e-14, 1e-8, 1e-8, 1e-8, 1e-8, 1e-10, 1e-10,
+        ]);
+        let k = Ukf::new(
+            bsys,
+            bmeas,
+            ProcessNoise::Additive(qb),
+            r.clone(),
+            UkfSettings::default(),
+        )
+        .unwrap();
+        let mut xb2 = x0.clone();
+        xb2.extend_from_slice(&[0.0, 0.0]);
+        exercise(
+            &format!("UKF-{scheme:?} with bias states"),
+            &k,
+            &xb2,
+            &u,
+            &z,
+            200,
+        );
         exercise(
             &format!("EKF-{scheme:?} with bias states"),
             &e,

@@ -13,6 +13,30 @@ use nalgebra::DMatrix;
 /// (only its upper triangle is read). Returns the minimiser.
 pub fn solve_box_qp(p: &DMatrix<f64>, q: &[f64], lo: &[f64], hi: &[f64]) -> Result<Vec<f64>> {
     let n = q.len();
+    for (what, len) in [
+        ("P rows", p.nrows()),
+        ("P columns", p.ncols()),
+        ("lo", lo.len()),
+        ("hi", hi.len()),
+    ] {
+        if len != n {
+            return Err(Error::LengthMismatch {
+                what: what.into(),
+                expected: format!("{n} (the length of q)"),
+                got: format!("{len}"),
+            });
+        }
+    }
+    crate::error::check_finite("q", q)?;
+    crate::error::check_finite("P", p.as_slice())?;
+    // infinite bounds are left out of the QP; NaN or lo > hi is an error
+    if let Some(i) = (0..n).find(|&i| lo[i].is_nan() || hi[i].is_nan() || lo[i] > hi[i]) {
+        return Err(Error::InvalidBounds {
+            index: i,
+            lo: lo[i],
+            hi: hi[i],
+        });
+    }
     // upper triangle in CSC
     let (mut colptr, mut rowval, mut nzval) = (vec![0usize], Vec::new(), Vec::new());
     for j in 0..n {

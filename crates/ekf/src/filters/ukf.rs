@@ -169,6 +169,10 @@ impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
         settings: UkfSettings,
     ) -> Result<Self> {
         super::check_models(&sys, &meas, &noise, &r)?;
+        if let ProcessNoise::Input(qv) = &noise {
+            // the augmented sigma points factorise blockdiag(P, Qv): Qv must be definite
+            crate::error::check_covariance("Qv (augmented UKF)", qv, sys.nw(), true)?;
+        }
         let w = SigmaWeights::new(sys.nx(), &settings)?;
         let w_aug = match noise {
             ProcessNoise::Input(_) => Some(SigmaWeights::new(sys.nx() + sys.nw(), &settings)?),

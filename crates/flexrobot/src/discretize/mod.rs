@@ -354,7 +354,10 @@ impl DiscreteRobot {
         let r = self.step_jacobians(d, x, u, None, x_next.as_mut_slice(), &mut fx, Some(&mut b));
         d.x_next = x_next;
         d.a = fx;
-        r?;
+        if let Err(e) = r {
+            d.b = b; // the workspace stays whole for the next call
+            return Err(e);
+        }
         gemm(&mut d.bq, 1.0, &b, qv, 0.0);
         // Q = (B Qv) Bᵀ, the upper triangle mirrored so that Q is exactly symmetric
         for c in 0..nx {

@@ -69,7 +69,7 @@ pub(crate) fn step_into(
     x_next: &mut [f64],
 ) -> Result<()> {
     if let (Ok(x), Ok(x_next)) = (
-        <&[f64; 8]>::try_from(&x[..]),
+        <&[f64; 8]>::try_from(x),
         <&mut [f64; 8]>::try_from(&mut x_next[..]),
     ) {
         return step_fixed(robot, d, h, x, u, w, x_next);
