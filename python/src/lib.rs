@@ -84,6 +84,33 @@ struct Input<'a> {
     width: usize,
 }
 
+impl<'a> Input<'a> {
+    fn new(name: &'static str, arr: &'a Arr<'_>, width: usize) -> Self {
+        Self {
+            name,
+            view: arr.as_array(),
+            width,
+        }
+    }
+}
+
+/// The inputs `x` (4N), `u` (N) and, if given, `w` (2N) of the model's functions.
+fn state_inputs<'a>(
+    r: &Robot,
+    x: &'a Arr<'_>,
+    u: &'a Arr<'_>,
+    w: Option<&'a Arr<'_>>,
+) -> Vec<Input<'a>> {
+    let mut inputs = vec![
+        Input::new("x", x, r.n_state()),
+        Input::new("u", u, r.n_input()),
+    ];
+    if let Some(w) = w {
+        inputs.push(Input::new("w", w, r.n_disturbance()));
+    }
+    inputs
+}
+
 /// A shape as NumPy prints it: `(7,)`, `(3, 8)`.
 pub(crate) fn fmt_shape(shape: &[usize]) -> String {
     match shape {
@@ -570,25 +597,7 @@ impl PyRobot {
         w: Option<Arr<'py>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &self.robot;
-        let mut inputs = vec![
-            Input {
-                name: "x",
-                view: x.as_array(),
-                width: r.n_state(),
-            },
-            Input {
-                name: "u",
-                view: u.as_array(),
-                width: r.n_input(),
-            },
-        ];
-        if let Some(w) = &w {
-            inputs.push(Input {
-                name: "w",
-                view: w.as_array(),
-                width: r.n_disturbance(),
-            });
-        }
+        let inputs = state_inputs(r, &x, &u, w.as_ref());
         let out = run_batch(py, &inputs, &[&[r.n_state()]], self.data(), |d, i, o| {
             r.dynamics(d, &i[0], &i[1], i.get(2).map(|w| w.as_slice()), &mut o[0])
         })?;
@@ -607,25 +616,7 @@ impl PyRobot {
     ) -> PyResult<Triple<'py>> {
         let r = &self.robot;
         let (nx, nw) = (r.n_state(), r.n_disturbance());
-        let mut inputs = vec![
-            Input {
-                name: "x",
-                view: x.as_array(),
-                width: nx,
-            },
-            Input {
-                name: "u",
-                view: u.as_array(),
-                width: r.n_input(),
-            },
-        ];
-        if let Some(w) = &w {
-            inputs.push(Input {
-                name: "w",
-                view: w.as_array(),
-                width: nw,
-            });
-        }
+        let inputs = state_inputs(r, &x, &u, w.as_ref());
         let ws = (self.data(), DMatrix::zeros(nx, nx), DMatrix::zeros(nx, nw));
         let mut out = run_batch(
             py,
@@ -662,16 +653,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &self.robot;
         let inputs = [
-            Input {
-                name: "x",
-                view: x.as_array(),
-                width: r.n_state(),
-            },
-            Input {
-                name: "u",
-                view: u.as_array(),
-                width: r.n_input(),
-            },
+            Input::new("x", &x, r.n_state()),
+            Input::new("u", &u, r.n_input()),
         ];
         let out = run_batch(
             py,
@@ -692,18 +675,7 @@ impl PyRobot {
     ) -> PyResult<Pair<'py>> {
         let r = &self.robot;
         let (nx, nz) = (r.n_state(), r.n_measurement());
-        let inputs = [
-            Input {
-                name: "x",
-                view: x.as_array(),
-                width: nx,
-            },
-            Input {
-                name: "u",
-                view: u.as_array(),
-                width: r.n_input(),
-            },
-        ];
+        let inputs = [Input::new("x", &x, nx), Input::new("u", &u, r.n_input())];
         let ws = (self.data(), DMatrix::zeros(nz, nx));
         let mut out = run_batch(py, &inputs, &[&[nz], &[nz, nx]], ws, |(d, hx), i, o| {
             let (a, b) = o.split_at_mut(1);
@@ -722,11 +694,7 @@ impl PyRobot {
         qa: Arr<'py>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &self.robot;
-        let inputs = [Input {
-            name: "qa",
-            view: qa.as_array(),
-            width: r.n_joints(),
-        }];
+        let inputs = [Input::new("qa", &qa, r.n_joints())];
         let out = run_batch(py, &inputs, &[&[r.n_task()]], self.data(), |d, i, o| {
             r.tool_position(d, &i[0], &mut o[0])
         })?;
@@ -741,11 +709,7 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &self.robot;
         let (nt, n) = (r.n_task(), r.n_joints());
-        let inputs = [Input {
-            name: "qa",
-            view: qa.as_array(),
-            width: n,
-        }];
+        let inputs = [Input::new("qa", &qa, n)];
         let out = run_batch(
             py,
             &inputs,
@@ -769,16 +733,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &self.robot;
         let inputs = [
-            Input {
-                name: "qa",
-                view: qa.as_array(),
-                width: r.n_joints(),
-            },
-            Input {
-                name: "qa_dot",
-                view: qa_dot.as_array(),
-                width: r.n_joints(),
-            },
+            Input::new("qa", &qa, r.n_joints()),
+            Input::new("qa_dot", &qa_dot, r.n_joints()),
         ];
         let out = run_batch(py, &inputs, &[&[r.n_task()]], self.data(), |d, i, o| {
             r.tool_acceleration_bias(d, &i[0], &i[1], &mut o[0])
@@ -794,11 +750,7 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &self.robot;
         let n = r.n_joints();
-        let inputs = [Input {
-            name: "qa",
-            view: qa.as_array(),
-            width: n,
-        }];
+        let inputs = [Input::new("qa", &qa, n)];
         let out = run_batch(
             py,
             &inputs,
@@ -822,18 +774,7 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &self.robot;
         let n = r.n_joints();
-        let inputs = [
-            Input {
-                name: "qa",
-                view: qa.as_array(),
-                width: n,
-            },
-            Input {
-                name: "qa_dot",
-                view: qa_dot.as_array(),
-                width: n,
-            },
-        ];
+        let inputs = [Input::new("qa", &qa, n), Input::new("qa_dot", &qa_dot, n)];
         let out = run_batch(
             py,
             &inputs,
@@ -856,11 +797,7 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &self.robot;
         let n = r.n_joints();
-        let inputs = [Input {
-            name: "qa",
-            view: qa.as_array(),
-            width: n,
-        }];
+        let inputs = [Input::new("qa", &qa, n)];
         let out = run_batch(py, &inputs, &[&[n]], r.arm().new_data(), |d, i, o| {
             r.arm().gravity_torque(d, &i[0], &mut o[0]);
             Ok(())
@@ -879,21 +816,9 @@ impl PyRobot {
         let r = &self.robot;
         let n = r.n_joints();
         let inputs = [
-            Input {
-                name: "qa",
-                view: qa.as_array(),
-                width: n,
-            },
-            Input {
-                name: "qa_dot",
-                view: qa_dot.as_array(),
-                width: n,
-            },
-            Input {
-                name: "qa_ddot",
-                view: qa_ddot.as_array(),
-                width: n,
-            },
+            Input::new("qa", &qa, n),
+            Input::new("qa_dot", &qa_dot, n),
+            Input::new("qa_ddot", &qa_ddot, n),
         ];
         let out = run_batch(py, &inputs, &[&[n]], r.arm().new_data(), |d, i, o| {
             r.arm().inverse_dynamics(d, &i[0], &i[1], &i[2], &mut o[0]);
@@ -905,11 +830,7 @@ impl PyRobot {
     /// Total mechanical energy (kinetic, gravity, gear springs): (…,) for x (…, 4N).
     fn energy<'py>(&self, py: Python<'py>, x: Arr<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = &self.robot;
-        let inputs = [Input {
-            name: "x",
-            view: x.as_array(),
-            width: r.n_state(),
-        }];
+        let inputs = [Input::new("x", &x, r.n_state())];
         let out = run_batch(py, &inputs, &[&[]], self.data(), |d, i, o| {
             o[0][0] = r.energy(d, &i[0])?;
             Ok(())
@@ -920,11 +841,7 @@ impl PyRobot {
     /// Static equilibrium at arm angles qa: returns (x at rest, holding torque u).
     fn static_equilibrium<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<Pair<'py>> {
         let r = &self.robot;
-        let inputs = [Input {
-            name: "qa",
-            view: qa.as_array(),
-            width: r.n_joints(),
-        }];
+        let inputs = [Input::new("qa", &qa, r.n_joints())];
         let mut out = run_batch(
             py,
             &inputs,
@@ -1042,25 +959,7 @@ impl PyDiscreteModel {
         w: Option<Arr<'py>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let r = self.model.robot();
-        let mut inputs = vec![
-            Input {
-                name: "x",
-                view: x.as_array(),
-                width: r.n_state(),
-            },
-            Input {
-                name: "u",
-                view: u.as_array(),
-                width: r.n_input(),
-            },
-        ];
-        if let Some(w) = &w {
-            inputs.push(Input {
-                name: "w",
-                view: w.as_array(),
-                width: r.n_disturbance(),
-            });
-        }
+        let inputs = state_inputs(r, &x, &u, w.as_ref());
         let m = &self.model;
         let out = run_batch(py, &inputs, &[&[r.n_state()]], self.data(), |d, i, o| {
             m.step(d, &i[0], &i[1], i.get(2).map(|w| w.as_slice()), &mut o[0])
@@ -1080,25 +979,7 @@ impl PyDiscreteModel {
     ) -> PyResult<Triple<'py>> {
         let r = self.model.robot();
         let (nx, nw) = (r.n_state(), r.n_disturbance());
-        let mut inputs = vec![
-            Input {
-                name: "x",
-                view: x.as_array(),
-                width: nx,
-            },
-            Input {
-                name: "u",
-                view: u.as_array(),
-                width: r.n_input(),
-            },
-        ];
-        if let Some(w) = &w {
-            inputs.push(Input {
-                name: "w",
-                view: w.as_array(),
-                width: nw,
-            });
-        }
+        let inputs = state_inputs(r, &x, &u, w.as_ref());
         let m = &self.model;
         let ws = (self.data(), DMatrix::zeros(nx, nx), DMatrix::zeros(nx, nw));
         let mut out = run_batch(
@@ -1139,18 +1020,7 @@ impl PyDiscreteModel {
         let r = self.model.robot();
         let (nx, nw) = (r.n_state(), r.n_disturbance());
         let qv = matrix_from("Qv", &qv, nw, nw)?;
-        let inputs = [
-            Input {
-                name: "x",
-                view: x.as_array(),
-                width: nx,
-            },
-            Input {
-                name: "u",
-                view: u.as_array(),
-                width: r.n_input(),
-            },
-        ];
+        let inputs = [Input::new("x", &x, nx), Input::new("u", &u, r.n_input())];
         let m = &self.model;
         let out = run_batch(
             py,
