@@ -17,15 +17,6 @@ from .errors import FlexrobotError
 
 
 
-def _reference_pose() -> list[float]:
-    import math
-
-    l1, l2, x, z = 1.10, 1.40, 1.20, 1.05
-    q2 = -math.asin((x * x + z * z - l1 * l1 - l2 * l2) / (2 * l1 * l2))
-    vx, vz = l2 * math.cos(q2), l1 - l2 * math.sin(q2)
-    return [math.atan2(vz, vx) - math.atan2(z, x), q2]
-
-
 def _demo(args: argparse.Namespace) -> int:
     if args.urdf:
         if not args.flex:
@@ -33,7 +24,8 @@ def _demo(args: argparse.Namespace) -> int:
         robot = _core.Robot.from_urdf(args.urdf, args.flex)
     else:
         robot = _core.Robot.nominal()
-    qa = _reference_pose()
+    # the arm angles at the reference path's first corner, for this robot's own geometry
+    qa = [float(v) for v in _core.inverse_kinematics_xz(robot, [1.20, 1.05])]
     print(f"robot: {robot!r}")
     print(f"flexible modes linearised at qa = ({qa[0]:.4f}, {qa[1]:.4f}) rad (path corner (1.20, 1.05) m):")
     for m in robot.modes(qa):
