@@ -3,7 +3,6 @@
 //! and augmented UKF. Workspaces are made outside the timed loop.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use ekf::robot::{RobotMeasurement, RobotSystem};
 use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise, Ukf, UkfSettings};
 use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
 use nalgebra::{DMatrix, DVector};
@@ -44,14 +43,12 @@ fn filters(c: &mut Criterion) {
     let qv = diag(&[4.0, 4.0, 25.0, 25.0]);
     let q = diag(&[1e-14, 1e-14, 1e-14, 1e-14, 1e-8, 1e-8, 1e-8, 1e-8]);
     for scheme in [Scheme::Euler, Scheme::Rk4] {
-        let sys = RobotSystem(
-            DiscreteRobot::new(
-                robot.clone(),
-                Discretization::new(scheme, 0.5e-3, 1).unwrap(),
-            )
-            .unwrap(),
-        );
-        let meas = RobotMeasurement(robot.clone());
+        let sys = DiscreteRobot::new(
+            robot.clone(),
+            Discretization::new(scheme, 0.5e-3, 1).unwrap(),
+        )
+        .unwrap();
+        let meas = robot.clone();
         let name = format!("{scheme:?}").to_lowercase();
         for joseph in [false, true] {
             let e = Ekf::new(

@@ -3,10 +3,9 @@
 use crate::errors::*;
 use crate::{matrix_from, parse_scheme, PyRobot};
 use ekf::bias::{BiasMeasurement, BiasOutput, BiasSystem};
-use ekf::robot::{RobotMeasurement, RobotSystem, ToolPosition};
 use ekf::run::{run, RunOptions, RunOutput};
 use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise, Ukf, UkfSettings};
-use flexrobot::{DiscreteRobot, Discretization, Robot};
+use flexrobot::{DiscreteRobot, Discretization, Robot, ToolPosition};
 use nalgebra::DMatrix;
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::IntoPyArray;
@@ -14,10 +13,10 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::Mutex;
 
-type Sys = RobotSystem;
-type Meas = RobotMeasurement;
-type BSys = BiasSystem<RobotSystem>;
-type BMeas = BiasMeasurement<RobotMeasurement>;
+type Sys = DiscreteRobot;
+type Meas = Robot;
+type BSys = BiasSystem<DiscreteRobot>;
+type BMeas = BiasMeasurement<Robot>;
 
 enum AnyFilter {
     Ekf(Ekf<Sys, Meas>),
@@ -86,7 +85,10 @@ fn ek(e: ekf::Error) -> PyErr {
         E::NotPositiveDefinite { .. } | E::NotSymmetric { .. } => ParameterError(msg),
         E::InvalidSetting { .. } => ParameterError(msg),
         E::Diverged { .. } => crate::py_error("DivergenceError", msg),
-        E::Model(inner) => crate::to_py(inner, None),
+        E::Model(inner) => match inner.downcast::<flexrobot::Error>() {
+            Ok(robot_error) => crate::to_py(*robot_error, None),
+            Err(other) => FlexrobotError(other.to_string()),
+        },
         _ => FlexrobotError(msg),
     }
 }
@@ -224,9 +226,8 @@ impl PyFilter {
         let rb = robot.robot.clone();
         let disc = Discretization::new(parse_scheme(scheme)?, ts, substeps)
             .map_err(|e| crate::to_py(e, None))?;
-        let sys =
-            RobotSystem(DiscreteRobot::new(rb.clone(), disc).map_err(|e| crate::to_py(e, None))?);
-        let meas = RobotMeasurement(rb.clone());
+        let sys = DiscreteRobot::new(rb.clone(), disc).map_err(|e| crate::to_py(e, None))?;
+        let meas = rb.clone();
         let (nx, nw, nz, n) = (
             rb.n_state(),
             rb.n_disturbance(),

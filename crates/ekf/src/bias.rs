@@ -7,7 +7,9 @@
 //! random-walk variance per bias enters through the same $Q_v$ mechanism.
 
 use crate::error::{Error, Result};
-use crate::model::{MeasurementModel, OutputModel, SystemModel};
+use crate::model::{
+    LinearizedMeasurementModel, LinearizedSystemModel, MeasurementModel, OutputModel, SystemModel,
+};
 use nalgebra::DMatrix;
 
 /// A system augmented with `nb` random-walk bias states.
@@ -118,9 +120,12 @@ impl<S: SystemModel> SystemModel for BiasSystem<S> {
         }
         Ok(())
     }
+}
+
+impl<S: LinearizedSystemModel> LinearizedSystemModel for BiasSystem<S> {
     fn transition_jacobians(
         &self,
-        d: &mut Self::Data,
+        d: &mut <Self as SystemModel>::Data,
         x: &[f64],
         u: &[f64],
         x_next: &mut [f64],
@@ -179,9 +184,12 @@ impl<M: MeasurementModel> MeasurementModel for BiasMeasurement<M> {
         }
         Ok(())
     }
+}
+
+impl<M: LinearizedMeasurementModel> LinearizedMeasurementModel for BiasMeasurement<M> {
     fn measure_jacobian(
         &self,
-        d: &mut Self::Data,
+        d: &mut <Self as MeasurementModel>::Data,
         x: &[f64],
         u: &[f64],
         z: &mut [f64],

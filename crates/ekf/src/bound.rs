@@ -79,7 +79,7 @@ pub fn posterior_crb<E: Estimator, O: OutputModel>(
         b.p_diag.extend((0..nx).map(|i| g.p[(i, i)]));
         if let (Some(o), Some(d)) = (output, od.as_mut()) {
             o.output(d, xk, &mut yv, Some(&mut jy))?;
-            flexrobot::linalg::gemm(&mut jp, 1.0, &jy, &g.p, 0.0);
+            crate::linalg::gemm(&mut jp, 1.0, &jy, &g.p, 0.0);
             let mut tr = 0.0;
             for c in 0..ny {
                 for r in 0..ny {

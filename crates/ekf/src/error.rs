@@ -58,9 +58,10 @@ pub enum Error {
         /// What failed there.
         source: Box<Error>,
     },
-    /// The model failed to evaluate.
+    /// The model failed to evaluate: the model's own error (a robot model's
+    /// `flexrobot::Error`, say), kept whole so that a caller can downcast it.
     #[error("model: {0}")]
-    Model(#[from] flexrobot::Error),
+    Model(Box<dyn std::error::Error + Send + Sync + 'static>),
 }
 
 /// `Result` with the crate's [`Error`].

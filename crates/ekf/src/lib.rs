@@ -10,27 +10,28 @@
 //! made once, so `update` and `predict` allocate nothing (the 2 kHz loop's API).
 //! [`run::run`] filters a whole log in one call (the experimenter's API).
 //!
-//! ```
-//! use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise};
-//! use ekf::robot::{RobotMeasurement, RobotSystem};
-//! use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
-//! use nalgebra::DMatrix;
+//! The robots of the `flexrobot` crate implement these traits (as any user's model
+//! would); this crate knows nothing of robots. A linear model ([`linear`]) is included
+//! for tests and examples:
 //!
-//! let robot = Robot::two_axis_nominal();
-//! let sys = RobotSystem(DiscreteRobot::new(robot.clone(), Discretization::new(Scheme::Rk4, 0.5e-3, 1)?)?);
-//! let r = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![1e-12, 1e-12, 2.5e-3, 2.5e-3]));
-//! let qv = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![4.0, 4.0, 25.0, 25.0]));
-//! let ekf = Ekf::new(sys, RobotMeasurement(robot.clone()), ProcessNoise::Input(qv), r, EkfSettings::default())?;
-//! let mut ws = ekf.new_workspace();                       // allocates, once
-//! let (mut x0, mut u) = (vec![0.0; 8], vec![0.0; 2]);
-//! robot.static_equilibrium(&mut robot.new_data(), &[0.3, -0.2], &mut x0, &mut u)?;
-//! let mut est = Gaussian::new(&x0, DMatrix::identity(8, 8) * 1e-8)?;
-//! let mut z = vec![0.0; 4];
-//! robot.measurement(&mut robot.new_data(), &x0, &u, &mut z)?;
-//! let info = ekf.update(&mut est, &mut ws, &z, &u)?;   // (3.4), no allocation
-//! ekf.predict(&mut est, &mut ws, &u)?;                  // (3.5), no allocation
-//! assert!(info.nis < 1e-6);
-//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//! use ekf::linear::{LinearMeasurement, LinearSystem};
+//! use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise};
+//! use nalgebra::{dmatrix, DMatrix};
+//!
+//! // a constant-velocity target, position measured
+//! let ts = 0.01;
+//! let sys = LinearSystem::new(dmatrix![1.0, ts; 0.0, 1.0], DMatrix::zeros(2, 0), DMatrix::identity(2, 2))?;
+//! let meas = LinearMeasurement::new(dmatrix![1.0, 0.0], DMatrix::zeros(1, 0))?;
+//! let q = DMatrix::identity(2, 2) * 1e-6;
+//! let r = dmatrix![1e-4];
+//! let ekf = Ekf::new(sys, meas, ProcessNoise::Additive(q), r, EkfSettings::default())?;
+//! let mut ws = ekf.new_workspace();                 // allocates, once
+//! let mut est = Gaussian::new(&[0.0, 1.0], DMatrix::identity(2, 2))?;
+//! let info = ekf.update(&mut est, &mut ws, &[0.02], &[])?; // (3.4), no allocation
+//! ekf.predict(&mut est, &mut ws, &[])?;                   // (3.5), no allocation
+//! assert!(info.nis.is_finite() && est.p[(0, 0)] < 1e-3);
+//! # Ok::<(), ekf::Error>(())
 //! ```
 
 pub mod bias;
@@ -38,9 +39,9 @@ pub mod bound;
 pub mod consistency;
 pub mod error;
 pub mod filters;
+pub mod linalg;
 pub mod linear;
 pub mod model;
-pub mod robot;
 pub mod run;
 pub mod smoother;
 
@@ -48,4 +49,9 @@ pub use error::{Error, Result};
 pub use filters::ekf::{Ekf, EkfSettings, EkfWorkspace};
 pub use filters::ukf::{sigma_points, SigmaWeights, Ukf, UkfSettings, UkfWorkspace};
 pub use filters::{Estimator, Gaussian, ProcessNoise, UpdateInfo};
-pub use model::{MeasurementModel, OutputModel, SystemModel};
+pub use model::{
+    LinearizedMeasurementModel, LinearizedSystemModel, MeasurementModel, OutputModel, SystemModel,
+};
+/// The linear algebra of every matrix in this crate's API, re-exported so that a user
+/// depends on the same version.
+pub use nalgebra;

@@ -3,7 +3,9 @@
 //! with linear plants.
 
 use crate::error::{check_shape, Result};
-use crate::model::{MeasurementModel, SystemModel};
+use crate::model::{
+    LinearizedMeasurementModel, LinearizedSystemModel, MeasurementModel, OutputModel, SystemModel,
+};
 use nalgebra::DMatrix;
 
 /// $x_{k+1} = A x_k + B_u u_k + G w_k$.
@@ -19,6 +21,42 @@ pub struct LinearSystem {
 pub struct LinearMeasurement {
     c: DMatrix<f64>,
     d: DMatrix<f64>,
+}
+
+/// An output $y = C_y x$ (a quantity of interest reported with its covariance
+/// $C_y P C_y^\top$ by [`crate::run::run`]).
+#[derive(Clone, Debug)]
+pub struct LinearOutput {
+    c: DMatrix<f64>,
+}
+
+impl LinearOutput {
+    /// `c` is $n_y × n_x$.
+    pub fn new(c: DMatrix<f64>) -> Self {
+        Self { c }
+    }
+}
+
+impl OutputModel for LinearOutput {
+    type Data = ();
+    fn new_data(&self) {}
+    fn ny(&self) -> usize {
+        self.c.nrows()
+    }
+    fn output(
+        &self,
+        _: &mut (),
+        x: &[f64],
+        y: &mut [f64],
+        jac: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        y.fill(0.0);
+        affine(&self.c, x, y);
+        if let Some(j) = jac {
+            j.copy_from(&self.c);
+        }
+        Ok(())
+    }
 }
 
 fn affine(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
@@ -68,6 +106,9 @@ impl SystemModel for LinearSystem {
         }
         Ok(())
     }
+}
+
+impl LinearizedSystemModel for LinearSystem {
     fn transition_jacobians(
         &self,
         d: &mut (),
@@ -109,6 +150,9 @@ impl MeasurementModel for LinearMeasurement {
         affine(&self.d, u, z);
         Ok(())
     }
+}
+
+impl LinearizedMeasurementModel for LinearMeasurement {
     fn measure_jacobian(
         &self,
         d: &mut (),

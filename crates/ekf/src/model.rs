@@ -59,6 +59,11 @@ pub trait SystemModel {
         }
         Ok(())
     }
+}
+
+/// A [`SystemModel`] that also gives its Jacobians: what the EKF, the smoother and the
+/// Cramér–Rao bound need (the UKF needs only [`SystemModel`]).
+pub trait LinearizedSystemModel: SystemModel {
     /// $F(x,u,0)$, $A = \partial F/\partial x$ ($n_x × n_x$) and, if asked,
     /// $B = \partial F/\partial w$ ($n_x × n_w$).
     fn transition_jacobians(
@@ -111,6 +116,11 @@ pub trait MeasurementModel {
         }
         Ok(())
     }
+}
+
+/// A [`MeasurementModel`] that also gives its Jacobian $H$ (the EKF's; the UKF needs
+/// only [`MeasurementModel`]).
+pub trait LinearizedMeasurementModel: MeasurementModel {
     /// $h(x,u)$ and $H = \partial h/\partial x$ ($n_z × n_x$).
     fn measure_jacobian(
         &self,

@@ -146,7 +146,7 @@ pub fn run<E: Estimator, O: OutputModel>(
             o.output(d, g.x.as_slice(), &mut yv, Some(&mut jy))
                 .map_err(|e| diverged(k, e))?;
             out.y.extend_from_slice(&yv);
-            flexrobot::linalg::gemm(&mut jp, 1.0, &jy, &g.p, 0.0);
+            crate::linalg::gemm(&mut jp, 1.0, &jy, &g.p, 0.0);
             for c in 0..ny {
                 for r in 0..ny {
                     let mut s = 0.0;
@@ -206,7 +206,7 @@ fn diverged(step: usize, e: Error) -> Error {
 /// $e^\top P^{-1} e$ via the Cholesky factor of $P$ (in `l`); `e` is overwritten.
 pub(crate) fn mahalanobis(p: &DMatrix<f64>, l: &mut DMatrix<f64>, e: &mut [f64]) -> Result<f64> {
     l.copy_from(p);
-    flexrobot::linalg::cholesky_in_place(l).map_err(|pivot| Error::NotPositiveDefinite {
+    crate::linalg::cholesky_in_place(l).map_err(|pivot| Error::NotPositiveDefinite {
         what: "P (for the NEES)",
         kind: "",
         value: p[(pivot, pivot)],

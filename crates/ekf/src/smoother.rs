@@ -58,7 +58,7 @@ pub fn rts_smooth(run: &RunOutput) -> Result<Smoothed> {
         }
         let p_next = mat(&ps, k + 1);
         let mut p_s = &p_f + &g * (p_next - p_pred) * g.transpose();
-        flexrobot::linalg::symmetrize(&mut p_s);
+        crate::linalg::symmetrize(&mut p_s);
         ps[k * n * n..(k + 1) * n * n].copy_from_slice(p_s.as_slice());
     }
     Ok(Smoothed { x: xs, p: ps })

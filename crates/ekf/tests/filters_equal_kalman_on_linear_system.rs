@@ -129,7 +129,7 @@ fn exact_kalman(
 
 fn check<E: Estimator>(name: &str, est: &E, p: &Problem, z: &[f64], tol: f64) {
     let prior = Gaussian::new(p.x0.as_slice(), p.p0.clone()).unwrap();
-    let out = run::<E, ekf::robot::ToolPosition>(
+    let out = run::<E, ekf::linear::LinearOutput>(
         est,
         None,
         &prior,
@@ -273,7 +273,7 @@ fn smoother_equals_the_exact_rts_smoother() {
     )
     .unwrap();
     let prior = Gaussian::new(p.x0.as_slice(), p.p0.clone()).unwrap();
-    let out = run::<_, ekf::robot::ToolPosition>(
+    let out = run::<_, ekf::linear::LinearOutput>(
         &ekf,
         None,
         &prior,

@@ -64,6 +64,12 @@ pub enum Error {
     /// The flexibility parameter file is not valid TOML of the expected shape.
     #[error("flexibility file could not be parsed: {0}")]
     Toml(#[from] toml::de::Error),
+    /// A log lacks what a computation needs (no samples, no sample with the encoders).
+    #[error("missing data: {what}")]
+    MissingData {
+        /// What is missing, and what to give instead.
+        what: String,
+    },
     /// A file could not be read.
     #[error("could not read {path}: {source}")]
     Io {

@@ -23,7 +23,7 @@
 pub mod arm;
 pub mod discretize;
 pub mod error;
-pub mod linalg;
+pub mod estimation;
 pub mod params;
 pub mod robot;
 pub mod sim;
@@ -32,7 +32,13 @@ pub mod urdf;
 
 pub use arm::{Arm, ArmData, SerialChain, TwoAxisArm, TwoAxisParams};
 pub use discretize::{DiscreteData, DiscreteRobot, Discretization, Scheme};
+/// The filters these robots plug into, re-exported so that a user depends on one version.
+pub use ekf;
+/// The linear algebra of every matrix in this crate's API, re-exported so that a user
+/// depends on the same version (`flexrobot::nalgebra::DMatrix`).
+pub use ekf::nalgebra;
 pub use error::{Error, Result};
+pub use estimation::ToolPosition;
 pub use params::{Accelerometer, JointParams, Sensors};
 pub use robot::{Mode, Robot, RobotData};
 

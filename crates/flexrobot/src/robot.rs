@@ -12,14 +12,14 @@
 
 use crate::arm::{Arm, ArmData, SpecificForceDerivatives, TwoAxisArm, TwoAxisParams};
 use crate::error::{check_len, check_shape, Error, Result};
-use crate::linalg::{cholesky_in_place, cholesky_solve_vec};
 use crate::params::{JointParams, Sensors};
+use ekf::linalg::{cholesky_in_place, cholesky_solve_vec};
 use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
 
 /// [`crate::error::check_finite`] behind a branch-free test of the common case.
 #[inline]
 fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
-    if crate::linalg::all_finite(v) {
+    if ekf::linalg::all_finite(v) {
         Ok(())
     } else {
         crate::error::check_finite(what, v)

@@ -8,8 +8,8 @@
 
 use super::{check_estimate, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch};
 use crate::error::{check_len, Result};
-use crate::model::{MeasurementModel, SystemModel};
-use flexrobot::linalg::{gemm, gemm_nt, symmetrize};
+use crate::linalg::{gemm, gemm_nt, symmetrize};
+use crate::model::{LinearizedMeasurementModel, LinearizedSystemModel};
 use nalgebra::DMatrix;
 
 /// Settings of the [`Ekf`].
@@ -38,7 +38,7 @@ pub struct Ekf<S, M> {
 }
 
 /// Scratch of an [`Ekf`].
-pub struct EkfWorkspace<S: SystemModel, M: MeasurementModel> {
+pub struct EkfWorkspace<S: LinearizedSystemModel, M: LinearizedMeasurementModel> {
     sys: S::Data,
     meas: M::Data,
     x_next: Vec<f64>,
@@ -50,7 +50,7 @@ pub struct EkfWorkspace<S: SystemModel, M: MeasurementModel> {
     up: UpdateScratch,
 }
 
-impl<S: SystemModel, M: MeasurementModel> Ekf<S, M> {
+impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Ekf<S, M> {
     /// Validate sizes and covariances ($Q$ or $Q_v$ PSD, $R$ positive definite).
     pub fn new(
         sys: S,
@@ -87,7 +87,7 @@ impl<S: SystemModel, M: MeasurementModel> Ekf<S, M> {
     }
 }
 
-impl<S: SystemModel, M: MeasurementModel> Estimator for Ekf<S, M> {
+impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<S, M> {
     type Workspace = EkfWorkspace<S, M>;
 
     fn nx(&self) -> usize {
@@ -157,7 +157,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ekf<S, M> {
         ws.ap.transpose_mut();
         gemm_nt(&mut est.p, 1.0, &ws.ap, &ws.a, 0.0);
         match &self.noise {
-            ProcessNoise::Additive(q) => flexrobot::linalg::add_scaled(&mut est.p, 1.0, q),
+            ProcessNoise::Additive(q) => crate::linalg::add_scaled(&mut est.p, 1.0, q),
             ProcessNoise::Input(qv) => {
                 gemm(&mut ws.bq, 1.0, &ws.b, qv, 0.0);
                 gemm_nt(&mut est.p, 1.0, &ws.bq, &ws.b, 1.0);

@@ -5,7 +5,7 @@ pub mod ekf;
 pub mod ukf;
 
 use crate::error::{check_finite, check_len, Error, Result};
-use flexrobot::linalg::{all_finite, cholesky_in_place, cholesky_solve_right, gemm_nt, symmetrize};
+use crate::linalg::{all_finite, cholesky_in_place, cholesky_solve_right, gemm_nt, symmetrize};
 use nalgebra::{DMatrix, DVector};
 
 /// A Gaussian estimate $\mathcal N(\hat x, P)$.
@@ -247,13 +247,13 @@ impl UpdateScratch {
             None => gemm_nt(&mut est.p, -1.0, &self.k, &self.pxz, 1.0),
             Some(h) => {
                 // I − K H
-                flexrobot::linalg::gemm(&mut self.ikh, -1.0, &self.k, h, 0.0);
+                crate::linalg::gemm(&mut self.ikh, -1.0, &self.k, h, 0.0);
                 for i in 0..nx {
                     self.ikh[(i, i)] += 1.0;
                 }
-                flexrobot::linalg::gemm(&mut self.tmp, 1.0, &self.ikh, &est.p, 0.0);
+                crate::linalg::gemm(&mut self.tmp, 1.0, &self.ikh, &est.p, 0.0);
                 gemm_nt(&mut est.p, 1.0, &self.tmp, &self.ikh, 0.0);
-                flexrobot::linalg::gemm(&mut self.kr, 1.0, &self.k, r, 0.0);
+                crate::linalg::gemm(&mut self.kr, 1.0, &self.k, r, 0.0);
                 gemm_nt(&mut est.p, 1.0, &self.kr, &self.k, 1.0);
             }
         }

@@ -16,8 +16,8 @@
 
 use super::{check_estimate, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch};
 use crate::error::{check_len, Error, Result};
+use crate::linalg::{cholesky_in_place, gemm_nt, symmetrize};
 use crate::model::{MeasurementModel, SystemModel};
-use flexrobot::linalg::{cholesky_in_place, gemm_nt, symmetrize};
 use nalgebra::DMatrix;
 
 /// Scaling of the sigma points.
@@ -340,7 +340,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         }
         gemm_nt(&mut est.p, 1.0, &ws.y, &ws.wy, 0.0);
         if let ProcessNoise::Additive(q) = &self.noise {
-            flexrobot::linalg::add_scaled(&mut est.p, 1.0, q);
+            crate::linalg::add_scaled(&mut est.p, 1.0, q);
         }
         est.x.as_mut_slice().copy_from_slice(&ws.mean);
         symmetrize(&mut est.p);

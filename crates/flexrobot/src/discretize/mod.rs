@@ -19,14 +19,14 @@ pub mod euler;
 pub mod rk4;
 
 use crate::error::{check_len, check_shape, Error, Result};
-use crate::linalg::gemm;
 use crate::robot::{Robot, RobotData};
+use ekf::linalg::gemm;
 use nalgebra::{DMatrix, DVector};
 
 /// [`crate::error::check_finite`] behind a branch-free test of the common case.
 #[inline]
 fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
-    if crate::linalg::all_finite(v) {
+    if ekf::linalg::all_finite(v) {
         Ok(())
     } else {
         crate::error::check_finite(what, v)

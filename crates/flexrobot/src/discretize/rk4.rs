@@ -12,8 +12,8 @@
 
 use super::DiscreteData;
 use crate::error::Result;
-use crate::linalg::add_scaled;
 use crate::robot::Robot;
+use ekf::linalg::add_scaled;
 use nalgebra::DMatrix;
 
 const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];

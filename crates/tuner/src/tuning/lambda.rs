@@ -8,12 +8,12 @@ use crate::optim::multistart::{minimize, MultiStartSettings, OptimResult};
 use crate::optim::sqp::FiniteDifference;
 use crate::optim::{Bounds, ProgressFn};
 use ekf::filters::ekf::EkfWorkspace;
-use ekf::robot::{RobotMeasurement, RobotSystem, ToolPosition};
 use ekf::{
-    Ekf, EkfSettings, Estimator, Gaussian, MeasurementModel, OutputModel, ProcessNoise, SystemModel,
+    Ekf, EkfSettings, Estimator, Gaussian, LinearizedMeasurementModel, LinearizedSystemModel,
+    OutputModel, ProcessNoise,
 };
 use flexrobot::sim::{DataSet, NoiseLevels};
-use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
+use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme, ToolPosition};
 use nalgebra::{DMatrix, DVector};
 use std::sync::atomic::AtomicBool;
 use std::sync::Mutex;
@@ -93,7 +93,7 @@ impl ErrorStats {
     }
 }
 
-struct Scratch<S: SystemModel, M: MeasurementModel, O: OutputModel> {
+struct Scratch<S: LinearizedSystemModel, M: LinearizedMeasurementModel, O: OutputModel> {
     ws: EkfWorkspace<S, M>,
     od: O::Data,
     g: Gaussian,
@@ -103,7 +103,7 @@ struct Scratch<S: SystemModel, M: MeasurementModel, O: OutputModel> {
 /// The tuning problem: an EKF on `(S, M)`, an output `O`, data sets, a [`NoiseModel`]
 /// and a [`Metric`]. Immutable apart from a pool of workspaces (one per thread in use),
 /// so evaluations allocate only the filter's $Q$ and $R$.
-pub struct EkfProblem<S: SystemModel, M: MeasurementModel, O: OutputModel> {
+pub struct EkfProblem<S: LinearizedSystemModel, M: LinearizedMeasurementModel, O: OutputModel> {
     sys: S,
     meas: M,
     output: O,
@@ -122,8 +122,8 @@ pub struct EkfProblem<S: SystemModel, M: MeasurementModel, O: OutputModel> {
 
 impl<S, M, O> EkfProblem<S, M, O>
 where
-    S: SystemModel + Clone + Sync,
-    M: MeasurementModel + Clone + Sync,
+    S: LinearizedSystemModel + Clone + Sync,
+    M: LinearizedMeasurementModel + Clone + Sync,
     O: OutputModel + Sync,
     S::Data: Send,
     M::Data: Send,
@@ -302,7 +302,7 @@ where
 }
 
 /// The EKF of the paper on the robot: the system, the sensors and the tool position.
-pub type RobotProblem = EkfProblem<RobotSystem, RobotMeasurement, ToolPosition>;
+pub type RobotProblem = EkfProblem<DiscreteRobot, Robot, ToolPosition>;
 
 impl RobotProblem {
     /// The nominal `robot` discretised with `scheme` at `ts` (one step per sample), the
@@ -314,17 +314,8 @@ impl RobotProblem {
         data: Vec<TuningData>,
         noise: NoiseModel,
     ) -> Result<Self> {
-        let sys = RobotSystem(DiscreteRobot::new(
-            robot.clone(),
-            Discretization::new(scheme, ts, 1)?,
-        )?);
-        let mut p = Self::new(
-            sys,
-            RobotMeasurement(robot.clone()),
-            ToolPosition(robot.clone()),
-            data,
-            noise,
-        )?;
+        let sys = DiscreteRobot::new(robot.clone(), Discretization::new(scheme, ts, 1)?)?;
+        let mut p = Self::new(sys, robot.clone(), ToolPosition(robot.clone()), data, noise)?;
         p.error_scale = 1e3;
         p.divergence_threshold = 1.0;
         Ok(p)
@@ -455,8 +446,8 @@ pub fn tune<S, M, O>(
     cancel: Option<&AtomicBool>,
 ) -> Result<Tuning>
 where
-    S: SystemModel + Clone + Sync,
-    M: MeasurementModel + Clone + Sync,
+    S: LinearizedSystemModel + Clone + Sync,
+    M: LinearizedMeasurementModel + Clone + Sync,
     O: OutputModel + Sync,
     S::Data: Send,
     M::Data: Send,

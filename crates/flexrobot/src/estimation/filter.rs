@@ -1,0 +1,331 @@
+//! An EKF or UKF on a robot, built from settings: the system is the discretised robot,
+//! the measurement its encoders and accelerometer, optionally augmented with random-walk
+//! bias states on the accelerometer rows ([`ekf::bias`]); the output is the tool
+//! position. One type for the four combinations, so that a caller (the Python binding, a
+//! study) picks them at run time and still gets the allocation-free
+//! [`Estimator`] steps.
+
+use super::models::ToolPosition;
+use crate::discretize::{DiscreteRobot, Discretization};
+use crate::robot::Robot;
+use ekf::bias::{BiasMeasurement, BiasOutput, BiasSystem};
+use ekf::model::OutputModel;
+use ekf::{
+    Ekf, EkfSettings, EkfWorkspace, Error, Estimator, Gaussian, ProcessNoise, Result, Ukf,
+    UkfSettings, UkfWorkspace, UpdateInfo,
+};
+use nalgebra::DMatrix;
+
+/// Which estimator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FilterKind {
+    /// The EKF of (3.3)–(3.5), with the Joseph-form update if `joseph`.
+    Ekf {
+        /// Joseph-form covariance update.
+        joseph: bool,
+    },
+    /// The UKF (augmented with the torque noise for [`NoiseForm::Torque`]).
+    Ukf(UkfSettings),
+}
+
+/// The process noise of the robot's own states ($4N$ of them).
+#[derive(Clone, Debug, PartialEq)]
+pub enum NoiseForm {
+    /// The paper's constant additive $Q$ of (3.3a), $4N × 4N$.
+    Additive(DMatrix<f64>),
+    /// The torque noise $Q_v$ of (4.1), $2N × 2N$: $Q_k = B(\hat x)Q_vB(\hat x)^\top$ (4.2)
+    /// for the EKF, the augmented UKF for the UKF.
+    Torque(DMatrix<f64>),
+}
+
+/// Everything a [`RobotFilter`] is built from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotFilterSettings {
+    /// EKF or UKF.
+    pub kind: FilterKind,
+    /// The filter's discretisation of the robot.
+    pub discretization: Discretization,
+    /// $Q$ or $Q_v$.
+    pub noise: NoiseForm,
+    /// $R$, $n_z × n_z$ (encoders first).
+    pub r: DMatrix<f64>,
+    /// `Some(q_b)`: a random-walk bias state on every accelerometer row, with variance
+    /// $q_b$ per sample (m/s²)²; `None`: no bias states.
+    pub bias_walk: Option<f64>,
+}
+
+type BSys = BiasSystem<DiscreteRobot>;
+type BMeas = BiasMeasurement<Robot>;
+
+/// An EKF or UKF on a robot, with or without bias states.
+#[derive(Clone, Debug)]
+pub struct RobotFilter {
+    inner: Inner,
+    robot: Robot,
+    n_bias: usize,
+}
+
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one per filter, made once
+enum Inner {
+    Ekf(Ekf<DiscreteRobot, Robot>),
+    EkfBias(Ekf<BSys, BMeas>),
+    Ukf(Ukf<DiscreteRobot, Robot>),
+    UkfBias(Ukf<BSys, BMeas>),
+}
+
+/// The workspace of a [`RobotFilter`] (from [`Estimator::new_workspace`]).
+pub struct RobotFilterWorkspace(InnerWorkspace);
+
+#[allow(clippy::large_enum_variant)]
+enum InnerWorkspace {
+    Ekf(EkfWorkspace<DiscreteRobot, Robot>),
+    EkfBias(EkfWorkspace<BSys, BMeas>),
+    Ukf(UkfWorkspace<DiscreteRobot, Robot>),
+    UkfBias(UkfWorkspace<BSys, BMeas>),
+}
+
+/// The tool position of a [`RobotFilter`]'s state (the bias states ignored).
+#[derive(Clone, Debug)]
+pub enum RobotOutput {
+    /// On the robot's $4N$ states.
+    Tool(ToolPosition),
+    /// On $4N$ states followed by bias states.
+    BiasTool(BiasOutput<ToolPosition>),
+}
+
+impl RobotFilter {
+    /// Build the filter for `robot`. $Q$ (or $Q_v$) is extended by $q_b I$ over the bias
+    /// states; every covariance is checked by the filter's constructor.
+    ///
+    /// ```
+    /// use flexrobot::estimation::{DefaultNoise, FilterKind, NoiseForm, RobotFilter, RobotFilterSettings};
+    /// use flexrobot::{Discretization, Robot, Scheme};
+    /// use ekf::Estimator;
+    /// let robot = Robot::two_axis_nominal();
+    /// let disc = Discretization::new(Scheme::Rk4, 5e-4, 1)?;
+    /// let noise = DefaultNoise::for_robot(&robot, disc)?;
+    /// let f = RobotFilter::new(&robot, RobotFilterSettings {
+    ///     kind: FilterKind::Ekf { joseph: true },
+    ///     discretization: disc,
+    ///     noise: NoiseForm::Torque(noise.qv),
+    ///     r: noise.r,
+    ///     bias_walk: Some(1e-10),
+    /// })?;
+    /// assert_eq!(f.nx(), 8 + 2); // two accelerometer axes get bias states
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn new(robot: &Robot, settings: RobotFilterSettings) -> Result<Self> {
+        let RobotFilterSettings {
+            kind,
+            discretization,
+            noise,
+            r,
+            bias_walk,
+        } = settings;
+        let (n, nz) = (robot.n_joints(), robot.n_measurement());
+        if let Some(w) = bias_walk {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(Error::InvalidSetting {
+                    name: "bias_walk",
+                    reason: format!(
+                        "the bias random walk's variance must be finite and >= 0, got {w}"
+                    ),
+                });
+            }
+        }
+        let sys = DiscreteRobot::new(robot.clone(), discretization)?;
+        let nb = if bias_walk.is_some() { nz - n } else { 0 };
+        let with_walk = |m: DMatrix<f64>| match bias_walk {
+            None => m,
+            Some(walk) => {
+                let k = m.nrows();
+                let mut a = DMatrix::zeros(k + nb, k + nb);
+                a.view_mut((0, 0), (k, m.ncols().min(k)))
+                    .copy_from(&m.columns(0, m.ncols().min(k)));
+                for i in 0..nb {
+                    a[(k + i, k + i)] = walk;
+                }
+                a
+            }
+        };
+        let pn = match noise {
+            NoiseForm::Additive(q) => ProcessNoise::Additive(with_walk(q)),
+            NoiseForm::Torque(qv) => ProcessNoise::Input(with_walk(qv)),
+        };
+        let bias = || -> Result<(BSys, BMeas)> {
+            Ok((
+                BiasSystem::new(sys.clone(), nb),
+                BiasMeasurement::new(robot.clone(), (n..nz).collect())?,
+            ))
+        };
+        let inner = match (kind, bias_walk.is_some()) {
+            (FilterKind::Ekf { joseph }, false) => Inner::Ekf(Ekf::new(
+                sys.clone(),
+                robot.clone(),
+                pn,
+                r,
+                EkfSettings { joseph },
+            )?),
+            (FilterKind::Ekf { joseph }, true) => {
+                let (s, m) = bias()?;
+                Inner::EkfBias(Ekf::new(s, m, pn, r, EkfSettings { joseph })?)
+            }
+            (FilterKind::Ukf(u), false) => {
+                Inner::Ukf(Ukf::new(sys.clone(), robot.clone(), pn, r, u)?)
+            }
+            (FilterKind::Ukf(u), true) => {
+                let (s, m) = bias()?;
+                Inner::UkfBias(Ukf::new(s, m, pn, r, u)?)
+            }
+        };
+        Ok(Self {
+            inner,
+            robot: robot.clone(),
+            n_bias: nb,
+        })
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The number of bias states (after the robot's $4N$).
+    pub fn n_bias(&self) -> usize {
+        self.n_bias
+    }
+
+    /// Whether this is an EKF (which linearises: the smoother and the bound need one).
+    pub fn is_ekf(&self) -> bool {
+        matches!(self.inner, Inner::Ekf(_) | Inner::EkfBias(_))
+    }
+
+    /// The tool position as an output of this filter's state.
+    pub fn output(&self) -> RobotOutput {
+        let tool = ToolPosition(self.robot.clone());
+        if self.n_bias == 0 {
+            RobotOutput::Tool(tool)
+        } else {
+            RobotOutput::BiasTool(BiasOutput::new(tool, self.robot.n_state()))
+        }
+    }
+}
+
+macro_rules! dispatch {
+    ($self:expr, $f:ident => $body:expr) => {
+        match &$self.inner {
+            Inner::Ekf($f) => $body,
+            Inner::EkfBias($f) => $body,
+            Inner::Ukf($f) => $body,
+            Inner::UkfBias($f) => $body,
+        }
+    };
+}
+
+/// `$body` with the filter and its own workspace; `$other` when the workspace was made
+/// by another filter.
+macro_rules! dispatch_ws {
+    ($self:expr, $ws:expr, $f:ident, $w:ident => $body:expr, $other:expr) => {
+        match (&$self.inner, $ws) {
+            (Inner::Ekf($f), InnerWorkspace::Ekf($w)) => $body,
+            (Inner::EkfBias($f), InnerWorkspace::EkfBias($w)) => $body,
+            (Inner::Ukf($f), InnerWorkspace::Ukf($w)) => $body,
+            (Inner::UkfBias($f), InnerWorkspace::UkfBias($w)) => $body,
+            _ => $other,
+        }
+    };
+}
+
+fn wrong_workspace() -> Error {
+    Error::InvalidSetting {
+        name: "workspace",
+        reason: "the workspace was made by another filter (use this filter's new_workspace)".into(),
+    }
+}
+
+/// What a mismatched workspace reports as its innovation covariance: nothing.
+fn empty() -> &'static DMatrix<f64> {
+    static EMPTY: std::sync::OnceLock<DMatrix<f64>> = std::sync::OnceLock::new();
+    EMPTY.get_or_init(|| DMatrix::zeros(0, 0))
+}
+
+impl Estimator for RobotFilter {
+    type Workspace = RobotFilterWorkspace;
+    fn nx(&self) -> usize {
+        dispatch!(self, f => f.nx())
+    }
+    fn nu(&self) -> usize {
+        dispatch!(self, f => f.nu())
+    }
+    fn nz(&self) -> usize {
+        dispatch!(self, f => f.nz())
+    }
+    fn new_workspace(&self) -> RobotFilterWorkspace {
+        RobotFilterWorkspace(match &self.inner {
+            Inner::Ekf(f) => InnerWorkspace::Ekf(f.new_workspace()),
+            Inner::EkfBias(f) => InnerWorkspace::EkfBias(f.new_workspace()),
+            Inner::Ukf(f) => InnerWorkspace::Ukf(f.new_workspace()),
+            Inner::UkfBias(f) => InnerWorkspace::UkfBias(f.new_workspace()),
+        })
+    }
+    fn update(
+        &self,
+        est: &mut Gaussian,
+        ws: &mut RobotFilterWorkspace,
+        z: &[f64],
+        u: &[f64],
+    ) -> Result<UpdateInfo> {
+        dispatch_ws!(self, &mut ws.0, f, w => f.update(est, w, z, u), Err(wrong_workspace()))
+    }
+    fn predict(&self, est: &mut Gaussian, ws: &mut RobotFilterWorkspace, u: &[f64]) -> Result<()> {
+        dispatch_ws!(self, &mut ws.0, f, w => f.predict(est, w, u), Err(wrong_workspace()))
+    }
+    fn innovation<'a>(&self, ws: &'a RobotFilterWorkspace) -> &'a [f64] {
+        dispatch_ws!(self, &ws.0, f, w => f.innovation(w), &[])
+    }
+    fn innovation_covariance<'a>(&self, ws: &'a RobotFilterWorkspace) -> &'a DMatrix<f64> {
+        dispatch_ws!(self, &ws.0, f, w => f.innovation_covariance(w), empty())
+    }
+    fn transition_jacobian<'a>(&self, ws: &'a RobotFilterWorkspace) -> Option<&'a DMatrix<f64>> {
+        dispatch_ws!(self, &ws.0, f, w => f.transition_jacobian(w), None)
+    }
+}
+
+/// The workspace of a [`RobotOutput`].
+#[derive(Clone, Debug)]
+pub enum RobotOutputData {
+    /// Of [`RobotOutput::Tool`].
+    Tool(<ToolPosition as OutputModel>::Data),
+    /// Of [`RobotOutput::BiasTool`].
+    BiasTool(<BiasOutput<ToolPosition> as OutputModel>::Data),
+}
+
+impl OutputModel for RobotOutput {
+    type Data = RobotOutputData;
+    fn new_data(&self) -> RobotOutputData {
+        match self {
+            Self::Tool(t) => RobotOutputData::Tool(t.new_data()),
+            Self::BiasTool(b) => RobotOutputData::BiasTool(b.new_data()),
+        }
+    }
+    fn ny(&self) -> usize {
+        match self {
+            Self::Tool(t) => t.ny(),
+            Self::BiasTool(b) => b.ny(),
+        }
+    }
+    fn output(
+        &self,
+        d: &mut RobotOutputData,
+        x: &[f64],
+        y: &mut [f64],
+        jac: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        match (self, d) {
+            (Self::Tool(t), RobotOutputData::Tool(d)) => t.output(d, x, y, jac),
+            (Self::BiasTool(b), RobotOutputData::BiasTool(d)) => b.output(d, x, y, jac),
+            _ => Err(wrong_workspace()),
+        }
+    }
+}
