@@ -2,77 +2,32 @@
 
 use crate::errors::*;
 use crate::{matrix_from, parse_scheme, PyRobot};
-use ekf::bias::{BiasMeasurement, BiasOutput, BiasSystem};
 use ekf::run::{run, RunOptions, RunOutput};
-use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise, Ukf, UkfSettings};
-use flexrobot::{DiscreteRobot, Discretization, Robot, ToolPosition};
-use nalgebra::DMatrix;
+use ekf::{Estimator, Gaussian, UkfSettings};
+use flexrobot::estimation::{
+    DefaultNoise, FilterKind, NoiseForm, PriorSettings, RobotFilter, RobotFilterSettings,
+    RobotFilterWorkspace,
+};
+use flexrobot::{Discretization, Robot};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::Mutex;
 
-type Sys = DiscreteRobot;
-type Meas = Robot;
-type BSys = BiasSystem<DiscreteRobot>;
-type BMeas = BiasMeasurement<Robot>;
-
-enum AnyFilter {
-    Ekf(Ekf<Sys, Meas>),
-    EkfBias(Ekf<BSys, BMeas>),
-    Ukf(Ukf<Sys, Meas>),
-    UkfBias(Ukf<BSys, BMeas>),
-}
-
-/// Run `$body` with `$f` bound to the concrete estimator and `$out` to its output model.
-macro_rules! with_filter {
-    ($self:expr, $f:ident, $out:ident => $body:expr) => {
-        match &$self.filter {
-            AnyFilter::Ekf($f) => {
-                let $out = ToolPosition($self.robot.clone());
-                $body
-            }
-            AnyFilter::Ukf($f) => {
-                let $out = ToolPosition($self.robot.clone());
-                $body
-            }
-            AnyFilter::EkfBias($f) => {
-                let $out =
-                    BiasOutput::new(ToolPosition($self.robot.clone()), $self.robot.n_state());
-                $body
-            }
-            AnyFilter::UkfBias($f) => {
-                let $out =
-                    BiasOutput::new(ToolPosition($self.robot.clone()), $self.robot.n_state());
-                $body
-            }
-        }
-    };
-}
-
 /// The online state of a filter for `step`.
 struct Online {
     est: Gaussian,
-    ws: OnlineWorkspace,
-}
-
-#[allow(clippy::large_enum_variant)] // one per filter, made once in reset
-enum OnlineWorkspace {
-    Ekf(ekf::EkfWorkspace<Sys, Meas>),
-    EkfBias(ekf::EkfWorkspace<BSys, BMeas>),
-    Ukf(ekf::UkfWorkspace<Sys, Meas>),
-    UkfBias(ekf::UkfWorkspace<BSys, BMeas>),
+    ws: RobotFilterWorkspace,
 }
 
 /// An estimator on a robot model (EKF or UKF, with or without bias states).
 #[pyclass(module = "flexrobot._core", name = "Filter", frozen)]
 pub struct PyFilter {
-    filter: AnyFilter,
+    filter: RobotFilter,
     robot: Robot,
     kind: &'static str,
     noise_kind: &'static str,
-    bias: bool,
     online: Mutex<Option<Online>>,
 }
 
@@ -224,96 +179,42 @@ impl PyFilter {
         kappa: f64,
     ) -> PyResult<Self> {
         let rb = robot.robot.clone();
-        let disc = Discretization::new(parse_scheme(scheme)?, ts, substeps)
+        let discretization = Discretization::new(parse_scheme(scheme)?, ts, substeps)
             .map_err(|e| crate::to_py(e, None))?;
-        let sys = DiscreteRobot::new(rb.clone(), disc).map_err(|e| crate::to_py(e, None))?;
-        let meas = rb.clone();
-        let (nx, nw, nz, n) = (
-            rb.n_state(),
-            rb.n_disturbance(),
-            rb.n_measurement(),
-            rb.n_joints(),
-        );
-        let nb = if bias_walk.is_some() { nz - n } else { 0 };
-        let r = matrix_from("R", &r, nz, nz)?;
-        let (noise_kind, pn) = match noise {
-            "additive" => {
-                let mut q = matrix_from("Q", &q, nx, nx)?;
-                if let Some(walk) = bias_walk {
-                    let mut qa = DMatrix::zeros(nx + nb, nx + nb);
-                    qa.view_mut((0, 0), (nx, nx)).copy_from(&q);
-                    for i in 0..nb {
-                        qa[(nx + i, nx + i)] = walk;
-                    }
-                    q = qa;
-                }
-                ("additive", ProcessNoise::Additive(q))
-            }
-            "torque" => {
-                let mut qv = matrix_from("Qv", &q, nw, nw)?;
-                if let Some(walk) = bias_walk {
-                    let mut qa = DMatrix::zeros(nw + nb, nw + nb);
-                    qa.view_mut((0, 0), (nw, nw)).copy_from(&qv);
-                    for i in 0..nb {
-                        qa[(nw + i, nw + i)] = walk;
-                    }
-                    qv = qa;
-                }
-                ("torque", ProcessNoise::Input(qv))
-            }
+        let (nx, nw, nz) = (rb.n_state(), rb.n_disturbance(), rb.n_measurement());
+        let (noise_kind, noise) = match noise {
+            "additive" => (
+                "additive",
+                NoiseForm::Additive(matrix_from("Q", &q, nx, nx)?),
+            ),
+            "torque" => ("torque", NoiseForm::Torque(matrix_from("Qv", &q, nw, nw)?)),
             other => {
                 return Err(ParameterError(format!(
                     "noise {other:?}: expected \"additive\" or \"torque\""
                 )))
             }
         };
-        if let Some(w) = bias_walk {
-            if !(w.is_finite() && w >= 0.0) {
-                return Err(ParameterError(format!(
-                    "bias_walk must be finite and >= 0, got {w}"
-                )));
-            }
-        }
-        let ukf_settings = UkfSettings { alpha, beta, kappa };
-        let rows: Vec<usize> = (n..nz).collect();
-        let filter = match (kind, bias_walk.is_some()) {
-            ("ekf", false) => {
-                AnyFilter::Ekf(Ekf::new(sys, meas, pn, r, EkfSettings { joseph }).map_err(ek)?)
-            }
-            ("ekf", true) => AnyFilter::EkfBias(
-                Ekf::new(
-                    BiasSystem::new(sys, nb),
-                    BiasMeasurement::new(meas, rows).map_err(ek)?,
-                    pn,
-                    r,
-                    EkfSettings { joseph },
-                )
-                .map_err(ek)?,
-            ),
-            ("ukf", false) => AnyFilter::Ukf(Ukf::new(sys, meas, pn, r, ukf_settings).map_err(ek)?),
-            ("ukf", true) => AnyFilter::UkfBias(
-                Ukf::new(
-                    BiasSystem::new(sys, nb),
-                    BiasMeasurement::new(meas, rows).map_err(ek)?,
-                    pn,
-                    r,
-                    ukf_settings,
-                )
-                .map_err(ek)?,
-            ),
-            (other, _) => {
+        let (kind, filter_kind) = match kind {
+            "ekf" => ("ekf", FilterKind::Ekf { joseph }),
+            "ukf" => ("ukf", FilterKind::Ukf(UkfSettings { alpha, beta, kappa })),
+            other => {
                 return Err(ParameterError(format!(
                     "kind {other:?}: expected \"ekf\" or \"ukf\""
                 )))
             }
         };
-        let kind = if kind == "ekf" { "ekf" } else { "ukf" };
+        let settings = RobotFilterSettings {
+            kind: filter_kind,
+            discretization,
+            noise,
+            r: matrix_from("R", &r, nz, nz)?,
+            bias_walk,
+        };
         Ok(Self {
-            filter,
+            filter: RobotFilter::new(&rb, settings).map_err(ek)?,
             robot: rb,
             kind,
             noise_kind,
-            bias: bias_walk.is_some(),
             online: Mutex::new(None),
         })
     }
@@ -331,12 +232,12 @@ impl PyFilter {
     /// Whether the state carries accelerometer bias states.
     #[getter]
     fn bias(&self) -> bool {
-        self.bias
+        self.filter.n_bias() > 0
     }
     /// Length of the filter's state (4N, plus the bias states).
     #[getter]
     fn n_state(&self) -> usize {
-        with_filter!(self, f, _o => f.nx())
+        self.filter.nx()
     }
 
     /// Filter a whole log in one call (GIL released): u (M, N), z (M, N + n_a) with NaN
@@ -379,7 +280,17 @@ impl PyFilter {
             store_for_smoother: false,
         };
         let out = py
-            .detach(|| with_filter!(self, f, o => run(f, Some(&o), &prior, &u, &z, truth.as_deref(), opts)))
+            .detach(|| {
+                run(
+                    &self.filter,
+                    Some(&self.filter.output()),
+                    &prior,
+                    &u,
+                    &z,
+                    truth.as_deref(),
+                    opts,
+                )
+            })
             .map_err(ek)?;
         run_output(py, out)
     }
@@ -393,7 +304,7 @@ impl PyFilter {
         x0: crate::Arr<'py>,
         p0: crate::Arr<'py>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        if self.kind != "ekf" {
+        if !self.filter.is_ekf() {
             return Err(ParameterError(
                 "the RTS smoother needs kind='ekf' (it uses the EKF's linearisation)",
             ));
@@ -410,27 +321,13 @@ impl PyFilter {
             store_covariance: false,
             store_for_smoother: true,
         };
-        let robot = self.robot.clone();
         let (xs, ps, tool) = py
             .detach(|| -> ekf::Result<_> {
-                let out = with_filter!(self, f, o => run(f, Some(&o), &prior, &u, &z, None, opts))?;
+                let output = self.filter.output();
+                let out = run(&self.filter, Some(&output), &prior, &u, &z, None, opts)?;
                 let s = ekf::smoother::rts_smooth(&out)?;
-                let mut d = robot.new_data();
-                let n = robot.n_joints();
-                let nt = robot.n_task();
-                let mut tool = vec![0.0; m * nt];
-                for k in 0..m {
-                    robot.tool_position(
-                        &mut d,
-                        &s.x[k * nx..k * nx + n],
-                        &mut tool[k * nt..(k + 1) * nt],
-                    )?;
-                }
-                let pd: Vec<f64> = (0..m)
-                    .flat_map(|k| (0..nx).map(move |i| (k, i)))
-                    .map(|(k, i)| s.p[k * nx * nx + i * nx + i])
-                    .collect();
-                Ok((s.x, pd, tool))
+                let (tool, p_diag) = (s.outputs(&output)?, s.p_diag());
+                Ok((s.x, p_diag, tool))
             })
             .map_err(ek)?;
         let d = PyDict::new(py);
@@ -450,7 +347,7 @@ impl PyFilter {
         u: crate::Arr<'py>,
         p0: crate::Arr<'py>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        if self.kind != "ekf" {
+        if !self.filter.is_ekf() {
             return Err(ParameterError(
                 "the Cramér–Rao bound needs kind='ekf' (it uses the EKF's linearisation)",
             ));
@@ -463,9 +360,9 @@ impl PyFilter {
         }
         let p0 = matrix_from("P0", &p0, nx, nx)?;
         let b = py
-            .detach(
-                || with_filter!(self, f, o => ekf::bound::posterior_crb(f, Some(&o), &p0, &t, &u)),
-            )
+            .detach(|| {
+                ekf::bound::posterior_crb(&self.filter, Some(&self.filter.output()), &p0, &t, &u)
+            })
             .map_err(ek)?;
         let nt = self.robot.n_task();
         let d = PyDict::new(py);
@@ -480,12 +377,7 @@ impl PyFilter {
         let nx = self.n_state();
         let est = Gaussian::new(&vector_of("x0", &x0, nx)?, matrix_from("P0", &p0, nx, nx)?)
             .map_err(ek)?;
-        let ws = match &self.filter {
-            AnyFilter::Ekf(f) => OnlineWorkspace::Ekf(f.new_workspace()),
-            AnyFilter::EkfBias(f) => OnlineWorkspace::EkfBias(f.new_workspace()),
-            AnyFilter::Ukf(f) => OnlineWorkspace::Ukf(f.new_workspace()),
-            AnyFilter::UkfBias(f) => OnlineWorkspace::UkfBias(f.new_workspace()),
-        };
+        let ws = self.filter.new_workspace();
         *self.online.lock().expect("not poisoned") = Some(Online { est, ws });
         Ok(())
     }
@@ -518,23 +410,13 @@ impl PyFilter {
             .as_mut()
             .ok_or_else(|| FlexrobotError("call reset(x0, P0) before step"))?;
         let Online { est, ws } = online;
-        macro_rules! go {
-            ($f:expr, $w:expr) => {{
-                (|| -> ekf::Result<_> {
-                    let info = $f.update(est, $w, &zv, &uv)?;
-                    let x = est.x.as_slice().to_vec();
-                    $f.predict(est, $w, &uv)?;
-                    Ok((x, info.nis))
-                })()
-            }};
-        }
-        let result = match (&self.filter, ws) {
-            (AnyFilter::Ekf(f), OnlineWorkspace::Ekf(w)) => go!(f, w),
-            (AnyFilter::EkfBias(f), OnlineWorkspace::EkfBias(w)) => go!(f, w),
-            (AnyFilter::Ukf(f), OnlineWorkspace::Ukf(w)) => go!(f, w),
-            (AnyFilter::UkfBias(f), OnlineWorkspace::UkfBias(w)) => go!(f, w),
-            _ => unreachable!("the workspace is made for this filter in reset"),
-        };
+        let f = &self.filter;
+        let result = (|| -> ekf::Result<_> {
+            let info = f.update(est, ws, &zv, &uv)?;
+            let x = est.x.as_slice().to_vec();
+            f.predict(est, ws, &uv)?;
+            Ok((x, info.nis))
+        })();
         match result {
             Ok((x, nis)) => Ok((numpy::PyArray1::from_vec(py, x), nis)),
             Err(e) => {
@@ -553,14 +435,67 @@ impl PyFilter {
             "Filter(kind={:?}, noise={:?}, bias={}, n_state={})",
             self.kind,
             self.noise_kind,
-            self.bias,
+            self.filter.n_bias() > 0,
             self.n_state()
         )
     }
 }
 
+/// MODEL.md's untuned covariances for `robot` at the sample time `ts`
+/// (`flexrobot::estimation::DefaultNoise`): (Qv (2N, 2N), Q (4N, 4N), R (nz, nz)).
+#[pyfunction]
+#[pyo3(signature = (robot, ts=5e-4))]
+fn default_noise<'py>(
+    py: Python<'py>,
+    robot: &PyRobot,
+    ts: f64,
+) -> PyResult<(Mat<'py>, Mat<'py>, Mat<'py>)> {
+    let n = DefaultNoise::for_robot(&robot.robot, ts).map_err(|e| crate::to_py(e, None))?;
+    Ok((mat(py, &n.qv), mat(py, &n.q), mat(py, &n.r)))
+}
+
+/// The prior mean from one measurement z0 (nz,) (`flexrobot::estimation::initial_state`).
+#[pyfunction]
+fn initial_state<'py>(
+    py: Python<'py>,
+    robot: &PyRobot,
+    z0: Vec<f64>,
+) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    let x = flexrobot::estimation::initial_state(&robot.robot, &z0)
+        .map_err(|e| crate::to_py(e, None))?;
+    Ok(numpy::PyArray1::from_vec(py, x))
+}
+
+/// The default prior (x0, P0) of a filter with `n_bias` bias states from a log's z (M, nz)
+/// (`flexrobot::estimation::PriorSettings::prior`).
+#[pyfunction]
+fn default_prior<'py>(
+    py: Python<'py>,
+    robot: &PyRobot,
+    z: crate::Arr<'py>,
+    n_bias: usize,
+) -> PyResult<(Bound<'py, numpy::PyArray1<f64>>, Mat<'py>)> {
+    let (_, z) = rows_of("z", &z, robot.robot.n_measurement(), true)?;
+    let g = PriorSettings::default()
+        .prior(&robot.robot, &z, n_bias)
+        .map_err(|e| crate::to_py(e, None))?;
+    Ok((
+        numpy::PyArray1::from_vec(py, g.x.as_slice().to_vec()),
+        mat(py, &g.p),
+    ))
+}
+
+type Mat<'py> = Bound<'py, numpy::PyArray2<f64>>;
+
+fn mat<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> Mat<'py> {
+    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyFilter>()?;
+    m.add_function(wrap_pyfunction!(default_noise, m)?)?;
+    m.add_function(wrap_pyfunction!(initial_state, m)?)?;
+    m.add_function(wrap_pyfunction!(default_prior, m)?)?;
     m.add_function(wrap_pyfunction!(chi2_interval, m)?)?;
     Ok(())
 }

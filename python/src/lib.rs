@@ -73,6 +73,7 @@ pub(crate) fn to_py(e: flexrobot::Error, row: Option<usize>) -> PyErr {
         E::InvalidParameter { .. } | E::InvalidSetting { .. } => ParameterError(msg),
         E::Description { .. } | E::Urdf(_) | E::Toml(_) | E::Io { .. } => DescriptionError(msg),
         E::MassMatrixNotPositiveDefinite { .. } => NumericalError(msg),
+        E::MissingData { .. } => py_error("DataError", msg),
         _ => FlexrobotError(msg),
     }
 }

@@ -2,7 +2,7 @@
 
 use crate::errors::*;
 use crate::{matrix_from, parse_scheme, py_error, PyRobot};
-use ekf::{Gaussian, ProcessNoise};
+use ekf::ProcessNoise;
 use nalgebra::DMatrix;
 use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
@@ -47,7 +47,7 @@ fn rows(name: &'static str, a: &Bound<'_, PyAny>, cols: usize, nan_ok: bool) -> 
 }
 
 /// Tune the covariances of the EKF on `robot` over `datasets` (a list of dicts with u, z,
-/// p_true, x0, p0): the paper's λ1…λ5 (`parameterisation="lambda"`), a free diagonal
+/// p_true; the prior of each is the default one, `flexrobot::estimation::PriorSettings`): the paper's λ1…λ5 (`parameterisation="lambda"`), a free diagonal
 /// ("diagonal"), torque σ's ("torque") or a log-Cholesky Q ("log_cholesky"). Runs in
 /// Rust (GIL released but for progress calls); Ctrl-C stops it and returns the best so
 /// far. Returns a dict.
@@ -69,7 +69,7 @@ fn tune_raw<'py>(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r = &robot.robot;
-    let (nu, nz, nt, nx) = (r.n_input(), r.n_measurement(), r.n_task(), r.n_state());
+    let (nu, nz, nt) = (r.n_input(), r.n_measurement(), r.n_task());
     if datasets.is_empty() {
         return Err(py_error("DataError", "no data sets to tune on"));
     }
@@ -92,17 +92,61 @@ fn tune_raw<'py>(
                 format!("data set {i}: u, z and p_true have different numbers of rows"),
             ));
         }
-        let x0: Vec<f64> = get("x0")?.extract()?;
-        let p0 = matrix_from("P0", &get("p0")?.extract()?, nx, nx)?;
-        let prior = Gaussian::new(&x0, p0).map_err(|e| ParameterError(e.to_string()))?;
-        data.push(TuningData {
-            u,
-            z,
-            y_true: p,
-            prior,
-        });
+        data.push(TuningData::from_log(r, u, z, p).map_err(tk)?);
     }
-    let kind = match parameterisation {
+    let kind = parse_parameterisation(parameterisation)?;
+    let noise = NoiseModel::robot_default(r, ts, kind).map_err(tk)?;
+    let problem = RobotProblem::robot(r, parse_scheme(scheme)?, ts, data, noise).map_err(tk)?;
+    let opt = OptimiserArgs {
+        metric,
+        budget,
+        n_samples,
+        n_starts,
+        seed,
+    };
+    tune_problem(py, problem, opt, progress)
+}
+
+/// Tune on a named scenario simulated along the reference path with `seed` (its first
+/// `samples` samples), with the problem built entirely in Rust
+/// (`tuner::RobotProblem::scenario`, the Rust tests' path): the same problem as
+/// `flexrobot.tune(flexrobot.simulate(name, seed).slice(0, samples))`. Returns the dict
+/// of `tune_raw`.
+#[pyfunction]
+#[pyo3(signature = (name, seed, samples=None, scheme="euler", parameterisation="lambda", metric="norm2", budget=600, n_samples=24, n_starts=3, opt_seed=0, progress=None))]
+#[allow(clippy::too_many_arguments)]
+fn tune_scenario<'py>(
+    py: Python<'py>,
+    name: &str,
+    seed: u64,
+    samples: Option<usize>,
+    scheme: &str,
+    parameterisation: &str,
+    metric: &str,
+    budget: usize,
+    n_samples: usize,
+    n_starts: usize,
+    opt_seed: u64,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let sc = flexrobot::sim::Scenario::by_name(name).map_err(|e| crate::to_py(e, None))?;
+    let kind = parse_parameterisation(parameterisation)?;
+    let scheme = parse_scheme(scheme)?;
+    let problem = py
+        .detach(|| RobotProblem::scenario(&sc, seed, samples, scheme, kind))
+        .map_err(tk)?;
+    let opt = OptimiserArgs {
+        metric,
+        budget,
+        n_samples,
+        n_starts,
+        seed: opt_seed,
+    };
+    tune_problem(py, problem, opt, progress)
+}
+
+fn parse_parameterisation(name: &str) -> PyResult<Parameterisation> {
+    Ok(match name {
         "lambda" => Parameterisation::Lambda,
         "diagonal" => Parameterisation::DiagonalQR,
         "torque" => Parameterisation::TorqueNoise,
@@ -112,10 +156,33 @@ fn tune_raw<'py>(
                 "parameterisation {o:?}: expected lambda, diagonal, torque or log_cholesky"
             )))
         }
-    };
-    let noise =
-        NoiseModel::robot_default(r, &flexrobot::sim::NoiseLevels::MODEL, ts, kind).map_err(tk)?;
-    let mut problem = RobotProblem::robot(r, parse_scheme(scheme)?, ts, data, noise).map_err(tk)?;
+    })
+}
+
+/// The optimiser's arguments as Python gives them.
+struct OptimiserArgs<'a> {
+    metric: &'a str,
+    budget: usize,
+    n_samples: usize,
+    n_starts: usize,
+    seed: u64,
+}
+
+/// Run the tuner on `problem` (GIL released but for progress calls; Ctrl-C stops it and
+/// returns the best so far) and return its result as a dict.
+fn tune_problem<'py>(
+    py: Python<'py>,
+    mut problem: RobotProblem,
+    opt: OptimiserArgs<'_>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let OptimiserArgs {
+        metric,
+        budget,
+        n_samples,
+        n_starts,
+        seed,
+    } = opt;
     problem.metric = match metric {
         "norm2" => Metric::Norm2,
         "mean" => Metric::Mean,
@@ -281,6 +348,7 @@ fn steady_state_gain<'py>(
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tune_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(tune_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(als_raw, m)?)?;
     m.add_function(wrap_pyfunction!(steady_state_gain, m)?)?;
     m.add_function(wrap_pyfunction!(box_qp, m)?)?;

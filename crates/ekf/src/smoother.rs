@@ -5,6 +5,7 @@
 //! $P_{k|M} = P_{k|k} + G_k(P_{k+1|M} - P_{k+1|k})G_k^\top$.
 
 use crate::error::{Error, Result};
+use crate::model::OutputModel;
 use crate::run::RunOutput;
 use nalgebra::DMatrix;
 
@@ -12,10 +13,40 @@ use nalgebra::DMatrix;
 /// per sample) from a run made with `store_for_smoother`.
 #[derive(Clone, Debug)]
 pub struct Smoothed {
+    /// Samples $M$.
+    pub len: usize,
+    /// State length $n_x$.
+    pub nx: usize,
     /// $\hat x_{k|M}$.
     pub x: Vec<f64>,
     /// $P_{k|M}$.
     pub p: Vec<f64>,
+}
+
+impl Smoothed {
+    /// The diagonals of $P_{k|M}$ ($M × n_x$, row-major).
+    pub fn p_diag(&self) -> Vec<f64> {
+        let n = self.nx;
+        self.p
+            .chunks_exact(n * n)
+            .flat_map(|p| (0..n).map(move |i| p[i * n + i]))
+            .collect()
+    }
+
+    /// The output $y_k = g(\hat x_{k|M})$ of every smoothed state ($M × n_y$,
+    /// row-major), e.g. the smoothed tool position.
+    pub fn outputs<O: OutputModel>(&self, output: &O) -> Result<Vec<f64>> {
+        let ny = output.ny();
+        let mut d = output.new_data();
+        let mut y = vec![0.0; self.len * ny];
+        if ny == 0 {
+            return Ok(y);
+        }
+        for (x, yk) in self.x.chunks_exact(self.nx).zip(y.chunks_exact_mut(ny)) {
+            output.output(&mut d, x, yk, None)?;
+        }
+        Ok(y)
+    }
 }
 
 /// Run the backward pass over a forward run.
@@ -28,7 +59,12 @@ pub fn rts_smooth(run: &RunOutput) -> Result<Smoothed> {
     let mut xs = run.x.clone();
     let mut ps = s.p_filt.clone();
     if m == 0 {
-        return Ok(Smoothed { x: xs, p: ps });
+        return Ok(Smoothed {
+            len: m,
+            nx: n,
+            x: xs,
+            p: ps,
+        });
     }
     let mat =
         |v: &[f64], k: usize| DMatrix::from_column_slice(n, n, &v[k * n * n..(k + 1) * n * n]);
@@ -61,5 +97,10 @@ pub fn rts_smooth(run: &RunOutput) -> Result<Smoothed> {
         crate::linalg::symmetrize(&mut p_s);
         ps[k * n * n..(k + 1) * n * n].copy_from_slice(p_s.as_slice());
     }
-    Ok(Smoothed { x: xs, p: ps })
+    Ok(Smoothed {
+        len: m,
+        nx: n,
+        x: xs,
+        p: ps,
+    })
 }

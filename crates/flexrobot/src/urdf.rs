@@ -73,6 +73,37 @@ pub const TWO_AXIS_FLEX: &str = include_str!("../robots/two_axis.flex.toml");
 const URDF_STRING: &str = "<urdf string>";
 const FLEX_STRING: &str = "<flexibility string>";
 
+/// The constructors of the Python `Robot` class, on the Rust [`Robot`] too.
+impl Robot {
+    /// A robot from a URDF file and its flexibility (TOML) file: [`robot_from_urdf_files`].
+    ///
+    /// ```no_run
+    /// let robot = flexrobot::Robot::from_urdf("my_robot.urdf", "my_robot.flex.toml")?;
+    /// # Ok::<(), flexrobot::Error>(())
+    /// ```
+    pub fn from_urdf(urdf: impl AsRef<Path>, flex: impl AsRef<Path>) -> Result<Robot> {
+        robot_from_urdf_files(urdf, flex)
+    }
+
+    /// A robot from URDF text and flexibility (TOML) text: [`robot_from_urdf_str`].
+    ///
+    /// ```
+    /// use flexrobot::urdf::{TWO_AXIS_FLEX, TWO_AXIS_URDF};
+    /// let robot = flexrobot::Robot::from_urdf_string(TWO_AXIS_URDF, TWO_AXIS_FLEX)?;
+    /// assert_eq!(robot.n_joints(), 2);
+    /// # Ok::<(), flexrobot::Error>(())
+    /// ```
+    pub fn from_urdf_string(urdf: &str, flex: &str) -> Result<Robot> {
+        robot_from_urdf_str(urdf, flex)
+    }
+
+    /// The two-axis robot from its shipped URDF and flexibility file, evaluated as a
+    /// serial chain: [`two_axis_from_urdf`].
+    pub fn two_axis_from_urdf() -> Result<Robot> {
+        two_axis_from_urdf()
+    }
+}
+
 /// The nominal two-axis robot of MODEL.md built from [`TWO_AXIS_URDF`] and
 /// [`TWO_AXIS_FLEX`]; it equals [`Robot::two_axis_nominal`] to rounding, evaluated as a
 /// [`SerialChain`].

@@ -24,8 +24,8 @@
 //!
 //! let sc = Scenario::sim1();
 //! let ds = simulate(&sc, &Trajectory::reference_path(sc.ts)?, 1)?;
-//! let data = TuningData::from_dataset(&ds, DMatrix::identity(8, 8) * 1e-10)?.head(400, 2, 4, 2);
-//! let noise = NoiseModel::robot_default(&sc.nominal, &sc.noise, sc.ts, Parameterisation::Lambda)?;
+//! let data = TuningData::from_dataset(&sc.nominal, &ds)?.head(400, 2, 4, 2);
+//! let noise = NoiseModel::robot_default(&sc.nominal, sc.ts, Parameterisation::Lambda)?;
 //! let problem = RobotProblem::robot(&sc.nominal, Scheme::Euler, sc.ts, vec![data], noise)?;
 //! let mut settings = TuneSettings::default();
 //! settings.optimiser.max_evals = 60; // a tiny budget for the example

@@ -64,7 +64,7 @@ fn torque_noise_scales_qv() {
 fn every_parameterisation_improves_on_its_initial_guess() {
     let sc = Scenario::sim1();
     let ds = simulate(&sc, &Trajectory::reference_path(sc.ts).unwrap(), 3).unwrap();
-    let data = TuningData::from_dataset(&ds, DMatrix::identity(8, 8) * 1e-10)
+    let data = TuningData::from_dataset(&sc.nominal, &ds)
         .unwrap()
         .head(1000, 2, 4, 2);
     for kind in [
@@ -72,7 +72,7 @@ fn every_parameterisation_improves_on_its_initial_guess() {
         Parameterisation::TorqueNoise,
         Parameterisation::LogCholesky,
     ] {
-        let noise = NoiseModel::robot_default(&sc.nominal, &sc.noise, sc.ts, kind.clone()).unwrap();
+        let noise = NoiseModel::robot_default(&sc.nominal, sc.ts, kind.clone()).unwrap();
         let p = RobotProblem::robot(&sc.nominal, Scheme::Euler, sc.ts, vec![data.clone()], noise)
             .unwrap();
         let mut s = TuneSettings::default();

@@ -2,34 +2,18 @@
 //! error below that of λ = 1, on the data it was tuned on and on the same path with
 //! another noise seed.
 
-use flexrobot::sim::{simulate, Scenario, Trajectory};
+use flexrobot::sim::Scenario;
 use flexrobot::Scheme;
-use nalgebra::DMatrix;
 use tuner::optim::StopReason;
-use tuner::tuning::lambda::{tune, Metric, RobotProblem, TuneSettings, TuningData};
-use tuner::tuning::{NoiseModel, Parameterisation};
+use tuner::tuning::lambda::{tune, Metric, RobotProblem, TuneSettings};
+use tuner::tuning::Parameterisation;
 
 #[test]
 fn tuned_lambda_beats_lambda_one() {
     let sc = Scenario::sim1();
-    let path = Trajectory::reference_path(sc.ts).unwrap();
     let m = 1500;
-    let data = |seed| {
-        let ds = simulate(&sc, &path, seed).unwrap();
-        TuningData::from_dataset(&ds, DMatrix::identity(8, 8) * 1e-10)
-            .unwrap()
-            .head(m, 2, 4, 2)
-    };
-    let noise =
-        NoiseModel::robot_default(&sc.nominal, &sc.noise, sc.ts, Parameterisation::Lambda).unwrap();
-    let mut p = RobotProblem::robot(
-        &sc.nominal,
-        Scheme::Euler,
-        sc.ts,
-        vec![data(1)],
-        noise.clone(),
-    )
-    .unwrap();
+    let mut p =
+        RobotProblem::scenario(&sc, 1, Some(m), Scheme::Euler, Parameterisation::Lambda).unwrap();
     p.metric = Metric::Norm2;
     let mut s = TuneSettings::default();
     s.optimiser.n_samples = 12;
@@ -56,7 +40,7 @@ fn tuned_lambda_beats_lambda_one() {
     );
     assert!(after.mean < 0.8 * before.mean);
     let other =
-        RobotProblem::robot(&sc.nominal, Scheme::Euler, sc.ts, vec![data(2)], noise).unwrap();
+        RobotProblem::scenario(&sc, 2, Some(m), Scheme::Euler, Parameterisation::Lambda).unwrap();
     assert!(
         other.evaluate(&t.log_params).unwrap()[0].mean < other.evaluate(&[0.0; 5]).unwrap()[0].mean
     );

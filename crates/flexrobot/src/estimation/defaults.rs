@@ -5,7 +5,7 @@
 //! ($\lambda = 1$), starts from these, so they are defined here once; the Python
 //! package's `default_noise`, `initial_state` and `Filter.prior` call them.
 
-use crate::discretize::{DiscreteRobot, Discretization};
+use crate::discretize::{DiscreteRobot, Discretization, Scheme};
 use crate::error::{Error, Result};
 use crate::robot::Robot;
 use crate::sim::{inverse_kinematics, NoiseLevels, Trajectory};
@@ -37,9 +37,12 @@ impl NoiseLevels {
 /// - $Q_v = \mathrm{diag}(\sigma_a^2 I_N, \sigma_m^2 I_N)$, the torque noise of (4.1)
 ///   ($2N × 2N$);
 /// - $\tilde Q = \mathrm{diag}\big(\max(\mathrm{diag}(B Q_v B^\top), 10^{-18})\big)$ with
-///   $B = \partial F/\partial w$ of the filter's own discretisation at rest at
+///   $B = \partial F/\partial w$ of one RK4 step of $T_s$ at rest at
 ///   [`DefaultNoise::linearisation_pose`] (holding torque): the additive stand-in of
-///   (3.3a) ($4N × 4N$);
+///   (3.3a) ($4N × 4N$). It is the covariance of what the torque noise does to the state
+///   over one sample, a property of the robot and its noise, so it is the same whatever
+///   scheme the filter uses: RK4 approximates the exact flow to $O(T_s^5)$, where forward
+///   Euler's $B$ would put no noise at all on the angles.
 /// - $\tilde R = \mathrm{diag}(\sigma_{enc}^2 I_N, \sigma_{acc}^2 I_{n_a})$ ($n_z × n_z$).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DefaultNoise {
@@ -52,22 +55,18 @@ pub struct DefaultNoise {
 }
 
 impl DefaultNoise {
-    /// The covariances for `robot` with `levels`, $\tilde Q$ from `discretization`.
+    /// The covariances for `robot` with `levels` at the sample time `ts` (s).
     ///
     /// ```
     /// use flexrobot::estimation::DefaultNoise;
-    /// use flexrobot::{Discretization, Robot, Scheme};
+    /// use flexrobot::Robot;
     /// let robot = Robot::two_axis_nominal();
-    /// let n = DefaultNoise::for_robot(&robot, Discretization::new(Scheme::Rk4, 5e-4, 1)?)?;
+    /// let n = DefaultNoise::for_robot(&robot, 5e-4)?;
     /// assert_eq!((n.qv.nrows(), n.q.nrows(), n.r.nrows()), (4, 8, 4));
     /// assert_eq!(n.qv[(0, 0)], 4.0); // (2 Nm)²
     /// # Ok::<(), flexrobot::Error>(())
     /// ```
-    pub fn new(
-        robot: &Robot,
-        levels: &NoiseLevels,
-        discretization: Discretization,
-    ) -> Result<Self> {
+    pub fn new(robot: &Robot, levels: &NoiseLevels, ts: f64) -> Result<Self> {
         levels.validate()?;
         let (n, nx, nz) = (robot.n_joints(), robot.n_state(), robot.n_measurement());
         let diag = |len: usize, f: &dyn Fn(usize) -> f64| {
@@ -90,7 +89,7 @@ impl DefaultNoise {
         let qa = Self::linearisation_pose(robot)?;
         let (mut x, mut u) = (vec![0.0; nx], vec![0.0; n]);
         robot.static_equilibrium(&mut robot.new_data(), &qa, &mut x, &mut u)?;
-        let model = DiscreteRobot::new(robot.clone(), discretization)?;
+        let model = DiscreteRobot::new(robot.clone(), Discretization::new(Scheme::Rk4, ts, 1)?)?;
         let mut bqb = DMatrix::zeros(nx, nx);
         model.process_noise(&mut model.new_data(), &x, &u, &qv, &mut bqb)?;
         let q = diag(nx, &|i| bqb[(i, i)].max(Q_FLOOR));
@@ -98,8 +97,8 @@ impl DefaultNoise {
     }
 
     /// [`DefaultNoise::new`] with [`NoiseLevels::of_robot`].
-    pub fn for_robot(robot: &Robot, discretization: Discretization) -> Result<Self> {
-        Self::new(robot, &NoiseLevels::of_robot(robot), discretization)
+    pub fn for_robot(robot: &Robot, ts: f64) -> Result<Self> {
+        Self::new(robot, &NoiseLevels::of_robot(robot), ts)
     }
 
     /// Where $\tilde Q$ is linearised: for a robot working in a task plane (two task

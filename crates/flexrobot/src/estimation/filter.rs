@@ -104,7 +104,7 @@ impl RobotFilter {
     /// use ekf::Estimator;
     /// let robot = Robot::two_axis_nominal();
     /// let disc = Discretization::new(Scheme::Rk4, 5e-4, 1)?;
-    /// let noise = DefaultNoise::for_robot(&robot, disc)?;
+    /// let noise = DefaultNoise::for_robot(&robot, 5e-4)?;
     /// let f = RobotFilter::new(&robot, RobotFilterSettings {
     ///     kind: FilterKind::Ekf { joseph: true },
     ///     discretization: disc,

@@ -12,9 +12,10 @@ use ekf::{
     Ekf, EkfSettings, Estimator, Gaussian, LinearizedMeasurementModel, LinearizedSystemModel,
     OutputModel, ProcessNoise,
 };
-use flexrobot::sim::{DataSet, NoiseLevels};
+use flexrobot::estimation::{DefaultNoise, PriorSettings};
+use flexrobot::sim::{simulate, DataSet, Scenario, Trajectory};
 use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme, ToolPosition};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use std::sync::atomic::AtomicBool;
 use std::sync::Mutex;
 
@@ -32,18 +33,32 @@ pub struct TuningData {
 }
 
 impl TuningData {
-    /// From a simulated [`DataSet`]: $u$, $z$, the true tool position, and the prior
-    /// $\mathcal N(x_{\text{true},0}, P_0)$.
-    pub fn from_dataset(ds: &DataSet, p0: DMatrix<f64>) -> Result<Self> {
-        if ds.is_empty() {
-            return Err(Error::EmptyData { what: "data set" });
+    /// From a robot's log: $u$ ($M × N$), $z$ ($M × n_z$, NaN where not measured) and
+    /// the true tool position `y_true` ($M × n_{task}$), all row-major, with the default
+    /// prior of [`PriorSettings::prior`] (the same prior as an untuned filter's, and as
+    /// the Python package's `tune`).
+    pub fn from_log(robot: &Robot, u: Vec<f64>, z: Vec<f64>, y_true: Vec<f64>) -> Result<Self> {
+        if z.is_empty() {
+            return Err(Error::EmptyData { what: "log" });
         }
+        let prior = PriorSettings::default().prior(robot, &z, 0)?;
         Ok(Self {
-            u: ds.u.data.clone(),
-            z: ds.z.data.clone(),
-            y_true: ds.p_true.data.clone(),
-            prior: Gaussian::new(ds.x_true.row(0), p0)?,
+            u,
+            z,
+            y_true,
+            prior,
         })
+    }
+
+    /// From a simulated [`DataSet`] of `robot` (the filter's nominal robot), by
+    /// [`TuningData::from_log`].
+    pub fn from_dataset(robot: &Robot, ds: &DataSet) -> Result<Self> {
+        Self::from_log(
+            robot,
+            ds.u.data.clone(),
+            ds.z.data.clone(),
+            ds.p_true.data.clone(),
+        )
     }
 
     /// The first `m` samples, given the sizes $n_u$, $n_z$, $n_y$.
@@ -305,6 +320,34 @@ where
 pub type RobotProblem = EkfProblem<DiscreteRobot, Robot, ToolPosition>;
 
 impl RobotProblem {
+    /// The problem of tuning on `scenario` simulated along the reference path with
+    /// `seed`, its first `samples` samples (all with `None`), the filter on the nominal
+    /// robot with `scheme`, $\lambda = 1$ at [`NoiseModel::robot_default`] and the default
+    /// prior: what the Python package's `tune(simulate(name, seed).slice(0, samples))`
+    /// solves, built here from the same definitions.
+    pub fn scenario(
+        scenario: &Scenario,
+        seed: u64,
+        samples: Option<usize>,
+        scheme: Scheme,
+        kind: super::Parameterisation,
+    ) -> Result<Self> {
+        let sc = scenario;
+        let path = Trajectory::reference_path(sc.ts)?;
+        let ds = simulate(sc, &path, seed)?;
+        let r = &sc.nominal;
+        let m = samples.unwrap_or(ds.len()).min(ds.len());
+        let (nu, nz, ny) = (r.n_input(), r.n_measurement(), r.n_task());
+        let data = TuningData::from_log(
+            r,
+            ds.u.data[..m * nu].to_vec(),
+            ds.z.data[..m * nz].to_vec(),
+            ds.p_true.data[..m * ny].to_vec(),
+        )?;
+        let noise = NoiseModel::robot_default(r, sc.ts, kind)?;
+        Self::robot(r, scheme, sc.ts, vec![data], noise)
+    }
+
     /// The nominal `robot` discretised with `scheme` at `ts` (one step per sample), the
     /// tool error in mm, the metric [`Metric::Norm2`], errors above 1 m counted as divergence.
     pub fn robot(
@@ -323,64 +366,17 @@ impl RobotProblem {
 }
 
 impl NoiseModel {
-    /// The initial guess for the robot: $\tilde R = \mathrm{diag}(\sigma_{enc}^2 I_N, \sigma_{acc}^2 I_{n_a})$
-    /// and $\tilde Q = \mathrm{diag}(B Q_v B^\top)$ with $Q_v = \mathrm{diag}(\sigma_a^2 I_N, \sigma_m^2 I_N)$
-    /// and $B = \partial F/\partial w$ of one RK4 sample at the static equilibrium $q_a = 0$
-    /// (RK4 so that the position rows are not zero), for the given parameterisation
-    /// (`Lambda`, `DiagonalQR`, `LogCholesky` or, with $\tilde Q_v = Q_v$, `TorqueNoise`).
-    pub fn robot_default(
-        robot: &Robot,
-        noise: &NoiseLevels,
-        ts: f64,
-        kind: super::Parameterisation,
-    ) -> Result<Self> {
+    /// The initial guess for the robot, $\lambda = 1$: $(\tilde Q, \tilde R)$ of
+    /// [`DefaultNoise::for_robot`] at the sample time `ts` (with $\tilde Q_v = Q_v$ for
+    /// `TorqueNoise`), so that the tuner starts where an untuned filter is.
+    pub fn robot_default(robot: &Robot, ts: f64, kind: super::Parameterisation) -> Result<Self> {
+        let DefaultNoise { qv, q, r } = DefaultNoise::for_robot(robot, ts)?;
         let n = robot.n_joints();
-        let nz = robot.n_measurement();
-        let r = DMatrix::from_diagonal(&DVector::from_iterator(
-            nz,
-            (0..nz).map(|i| {
-                if i < n {
-                    noise.encoder.powi(2)
-                } else {
-                    noise.accelerometer.powi(2)
-                }
-            }),
-        ));
-        let qv = DMatrix::from_diagonal(&DVector::from_iterator(
-            2 * n,
-            (0..2 * n).map(|i| {
-                if i < n {
-                    noise.arm_torque.powi(2)
-                } else {
-                    noise.motor_torque.powi(2)
-                }
-            }),
-        ));
-        if kind == super::Parameterisation::TorqueNoise {
-            return Self::torque(qv, r, n);
-        }
-        let dr = DiscreteRobot::new(robot.clone(), Discretization::new(Scheme::Rk4, ts, 1)?)?;
-        let (mut x, mut u) = (vec![0.0; 4 * n], vec![0.0; n]);
-        robot.static_equilibrium(&mut robot.new_data(), &vec![0.0; n], &mut x, &mut u)?;
-        let mut xn = vec![0.0; 4 * n];
-        let mut a = DMatrix::zeros(4 * n, 4 * n);
-        let mut b = DMatrix::zeros(4 * n, 2 * n);
-        dr.step_jacobians(
-            &mut dr.new_data(),
-            &x,
-            &u,
-            None,
-            &mut xn,
-            &mut a,
-            Some(&mut b),
-        )?;
-        let q = &b * &qv * b.transpose();
-        let floor = q.diagonal().max() * 1e-12;
-        let q = DMatrix::from_diagonal(&q.diagonal().map(|v| v.max(floor)));
         match kind {
+            super::Parameterisation::TorqueNoise => Self::torque(qv, r, n),
             super::Parameterisation::Lambda => Self::lambda(q, r, n),
             super::Parameterisation::LogCholesky => Self::log_cholesky(q, r, n),
-            _ => Self::diagonal(q, r),
+            super::Parameterisation::DiagonalQR => Self::diagonal(q, r),
         }
     }
 }
