@@ -1,7 +1,12 @@
-//! Binding of the `ekf` crate on robot models: EKF, UKF, smoother, bound.
+//! `flexrobot._core.Filter`: an EKF or UKF on a robot (`flexrobot::estimation::RobotFilter`)
+//! run over a log, smoothed, bounded or stepped online; and the untuned noise and prior.
 
+use crate::convert::{
+    fmt_shape, log_of, mat, matrix_from, parse_scheme, per_sample_row_major, rows_array, rows_of,
+    stack_array, vector_of, Arr, Mat,
+};
 use crate::errors::*;
-use crate::{matrix_from, parse_scheme, PyRobot};
+use crate::robot::PyRobot;
 use ekf::run::{run, RunOptions, RunOutput};
 use ekf::{Estimator, Gaussian, UkfSettings};
 use flexrobot::estimation::{
@@ -9,7 +14,7 @@ use flexrobot::estimation::{
     RobotFilterWorkspace,
 };
 use flexrobot::{Discretization, Robot};
-use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -31,117 +36,36 @@ pub struct PyFilter {
     online: Mutex<Option<Online>>,
 }
 
-fn ek(e: ekf::Error) -> PyErr {
-    use ekf::Error as E;
-    let msg = e.to_string();
-    match e {
-        E::DimensionMismatch { .. } => ShapeError(msg),
-        E::NonFinite { .. } => NonFiniteError(msg),
-        E::NotPositiveDefinite { .. } | E::NotSymmetric { .. } => ParameterError(msg),
-        E::InvalidSetting { .. } => ParameterError(msg),
-        E::Diverged { .. } => crate::py_error("DivergenceError", msg),
-        E::Model(inner) => match inner.downcast::<flexrobot::Error>() {
-            Ok(robot_error) => crate::to_py(*robot_error, None),
-            Err(other) => FlexrobotError(other.to_string()),
-        },
-        _ => FlexrobotError(msg),
+impl PyFilter {
+    /// The prior N(x0, P0) of this filter's state, checked.
+    fn prior(&self, x0: &Arr<'_>, p0: &Arr<'_>) -> PyResult<Gaussian> {
+        let nx = self.filter.nx();
+        Gaussian::new(&vector_of("x0", x0, nx)?, matrix_from("P0", p0, nx, nx)?).map_err(ek)
     }
-}
 
-fn arr2<'py>(py: Python<'py>, v: Vec<f64>, cols: usize) -> Bound<'py, numpy::PyArray2<f64>> {
-    let rows = v.len().checked_div(cols).unwrap_or(0);
-    Array2::from_shape_vec((rows, cols), v)
-        .expect("sizes")
-        .into_pyarray(py)
-}
-
-fn arr3<'py>(py: Python<'py>, v: Vec<f64>, a: usize, b: usize) -> Bound<'py, numpy::PyArray3<f64>> {
-    let rows = v.len().checked_div(a * b).unwrap_or(0);
-    Array3::from_shape_vec((rows, a, b), v)
-        .expect("sizes")
-        .into_pyarray(py)
-}
-
-/// Column-major per-sample matrices into row-major (M, n, n).
-fn per_sample_row_major(v: &[f64], n: usize) -> Vec<f64> {
-    let mut out = Vec::with_capacity(v.len());
-    for m in v.chunks(n * n) {
-        for r in 0..n {
-            for c in 0..n {
-                out.push(m[c * n + r]);
-            }
-        }
-    }
-    out
-}
-
-/// Rows of a 2-D array with `cols` columns, checked; NaN allowed where `nan_ok`.
-pub(crate) fn rows_of(
-    name: &'static str,
-    a: &crate::Arr<'_>,
-    cols: usize,
-    nan_ok: bool,
-) -> PyResult<(usize, Vec<f64>)> {
-    let v = a.as_array();
-    let shape = v.shape().to_vec();
-    if shape.len() != 2 || shape[1] != cols {
-        return Err(ShapeError(format!(
-            "{name} has shape {}, expected (M, {cols})",
-            crate::fmt_shape(&shape)
-        )));
-    }
-    let data: Vec<f64> = v.iter().copied().collect();
-    if let Some(k) = data.iter().position(|x| {
-        if nan_ok {
-            x.is_infinite()
+    /// Only the EKF linearises: the smoother and the bound need it.
+    fn require_ekf(&self, what: &str) -> PyResult<()> {
+        if self.filter.is_ekf() {
+            Ok(())
         } else {
-            !x.is_finite()
+            Err(ParameterError(format!(
+                "{what} needs kind='ekf' (it uses the EKF's linearisation)"
+            )))
         }
-    }) {
-        return Err(NonFiniteError(format!(
-            "{name} is not finite at row {}, column {} ({}){}",
-            k / cols,
-            k % cols,
-            data[k],
-            if nan_ok {
-                "; NaN marks a missing measurement, ±inf is not allowed"
-            } else {
-                ""
-            }
-        )));
     }
-    Ok((shape[0], data))
-}
-
-fn vector_of(name: &'static str, a: &crate::Arr<'_>, n: usize) -> PyResult<Vec<f64>> {
-    let v = a.as_array();
-    if v.shape() != [n] {
-        return Err(ShapeError(format!(
-            "{name} has shape {}, expected ({n},)",
-            crate::fmt_shape(v.shape())
-        )));
-    }
-    let data: Vec<f64> = v.iter().copied().collect();
-    if let Some(k) = data.iter().position(|x| !x.is_finite()) {
-        return Err(NonFiniteError(format!(
-            "{name} is not finite at entry {k} ({})",
-            data[k]
-        )));
-    }
-    Ok(data)
 }
 
 fn run_output<'py>(py: Python<'py>, o: RunOutput) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let (nx, nz, ny) = (o.nx, o.nz, o.ny);
-    d.set_item("x", arr2(py, o.x, nx))?;
-    d.set_item("p_diag", arr2(py, o.p_diag, nx))?;
+    d.set_item("x", rows_array(py, o.x, nx))?;
+    d.set_item("p_diag", rows_array(py, o.p_diag, nx))?;
     if let Some(p) = o.p {
-        d.set_item("p", arr3(py, per_sample_row_major(&p, nx), nx, nx))?;
+        d.set_item("p", stack_array(py, per_sample_row_major(&p, nx), nx, nx))?;
     }
-    d.set_item("tool", arr2(py, o.y, ny))?;
-    d.set_item("tool_cov", arr3(py, o.y_cov, ny, ny))?;
-    d.set_item("innovation", arr2(py, o.innovation, nz))?;
+    d.set_item("tool", rows_array(py, o.y, ny))?;
+    d.set_item("tool_cov", stack_array(py, o.y_cov, ny, ny))?;
+    d.set_item("innovation", rows_array(py, o.innovation, nz))?;
     d.set_item("nis", Array1::from_vec(o.nis).into_pyarray(py))?;
     d.set_item(
         "n_active",
@@ -170,8 +94,8 @@ impl PyFilter {
         ts: f64,
         substeps: usize,
         noise: &str,
-        q: crate::Arr<'_>,
-        r: crate::Arr<'_>,
+        q: Arr<'_>,
+        r: Arr<'_>,
         joseph: bool,
         bias_walk: Option<f64>,
         alpha: f64,
@@ -179,8 +103,8 @@ impl PyFilter {
         kappa: f64,
     ) -> PyResult<Self> {
         let rb = robot.robot.clone();
-        let discretization = Discretization::new(parse_scheme(scheme)?, ts, substeps)
-            .map_err(|e| crate::to_py(e, None))?;
+        let discretization =
+            Discretization::new(parse_scheme(scheme)?, ts, substeps).map_err(robot_err)?;
         let (nx, nw, nz) = (rb.n_state(), rb.n_disturbance(), rb.n_measurement());
         let (noise_kind, noise) = match noise {
             "additive" => (
@@ -250,19 +174,15 @@ impl PyFilter {
     fn run<'py>(
         &self,
         py: Python<'py>,
-        u: crate::Arr<'py>,
-        z: crate::Arr<'py>,
-        x0: crate::Arr<'py>,
-        p0: crate::Arr<'py>,
-        truth: Option<crate::Arr<'py>>,
+        u: Arr<'py>,
+        z: Arr<'py>,
+        x0: Arr<'py>,
+        p0: Arr<'py>,
+        truth: Option<Arr<'py>>,
         store_covariance: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let nx = self.n_state();
-        let (m, u) = rows_of("u", &u, self.robot.n_input(), false)?;
-        let (mz, z) = rows_of("z", &z, self.robot.n_measurement(), true)?;
-        if mz != m {
-            return Err(ShapeError(format!("z has {mz} rows but u has {m}")));
-        }
+        let (m, u, z) = log_of(&self.robot, &u, &z)?;
         let truth = match truth {
             Some(t) => {
                 let (mt, t) = rows_of("truth", &t, nx, false)?;
@@ -273,8 +193,7 @@ impl PyFilter {
             }
             None => None,
         };
-        let prior = Gaussian::new(&vector_of("x0", &x0, nx)?, matrix_from("P0", &p0, nx, nx)?)
-            .map_err(ek)?;
+        let prior = self.prior(&x0, &p0)?;
         let opts = RunOptions {
             store_covariance,
             store_for_smoother: false,
@@ -299,24 +218,15 @@ impl PyFilter {
     fn smooth<'py>(
         &self,
         py: Python<'py>,
-        u: crate::Arr<'py>,
-        z: crate::Arr<'py>,
-        x0: crate::Arr<'py>,
-        p0: crate::Arr<'py>,
+        u: Arr<'py>,
+        z: Arr<'py>,
+        x0: Arr<'py>,
+        p0: Arr<'py>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        if !self.filter.is_ekf() {
-            return Err(ParameterError(
-                "the RTS smoother needs kind='ekf' (it uses the EKF's linearisation)",
-            ));
-        }
+        self.require_ekf("the RTS smoother")?;
         let nx = self.n_state();
-        let (m, u) = rows_of("u", &u, self.robot.n_input(), false)?;
-        let (mz, z) = rows_of("z", &z, self.robot.n_measurement(), true)?;
-        if mz != m {
-            return Err(ShapeError(format!("z has {mz} rows but u has {m}")));
-        }
-        let prior = Gaussian::new(&vector_of("x0", &x0, nx)?, matrix_from("P0", &p0, nx, nx)?)
-            .map_err(ek)?;
+        let (_, u, z) = log_of(&self.robot, &u, &z)?;
+        let prior = self.prior(&x0, &p0)?;
         let opts = RunOptions {
             store_covariance: false,
             store_for_smoother: true,
@@ -331,9 +241,9 @@ impl PyFilter {
             })
             .map_err(ek)?;
         let d = PyDict::new(py);
-        d.set_item("x", arr2(py, xs, nx))?;
-        d.set_item("p_diag", arr2(py, ps, nx))?;
-        d.set_item("tool", arr2(py, tool, self.robot.n_task()))?;
+        d.set_item("x", rows_array(py, xs, nx))?;
+        d.set_item("p_diag", rows_array(py, ps, nx))?;
+        d.set_item("tool", rows_array(py, tool, self.robot.n_task()))?;
         Ok(d)
     }
 
@@ -343,15 +253,11 @@ impl PyFilter {
     fn crb<'py>(
         &self,
         py: Python<'py>,
-        x_true: crate::Arr<'py>,
-        u: crate::Arr<'py>,
-        p0: crate::Arr<'py>,
+        x_true: Arr<'py>,
+        u: Arr<'py>,
+        p0: Arr<'py>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        if !self.filter.is_ekf() {
-            return Err(ParameterError(
-                "the Cramér–Rao bound needs kind='ekf' (it uses the EKF's linearisation)",
-            ));
-        }
+        self.require_ekf("the Cramér–Rao bound")?;
         let nx = self.n_state();
         let (m, u) = rows_of("u", &u, self.robot.n_input(), false)?;
         let (mt, t) = rows_of("x_true", &x_true, nx, false)?;
@@ -366,17 +272,15 @@ impl PyFilter {
             .map_err(ek)?;
         let nt = self.robot.n_task();
         let d = PyDict::new(py);
-        d.set_item("p_diag", arr2(py, b.p_diag, nx))?;
-        d.set_item("tool_cov", arr3(py, b.y_cov, nt, nt))?;
+        d.set_item("p_diag", rows_array(py, b.p_diag, nx))?;
+        d.set_item("tool_cov", stack_array(py, b.y_cov, nt, nt))?;
         d.set_item("tool_rms", Array1::from_vec(b.y_rms).into_pyarray(py))?;
         Ok(d)
     }
 
     /// Start online filtering from the prior (x0, P0).
-    fn reset(&self, x0: crate::Arr<'_>, p0: crate::Arr<'_>) -> PyResult<()> {
-        let nx = self.n_state();
-        let est = Gaussian::new(&vector_of("x0", &x0, nx)?, matrix_from("P0", &p0, nx, nx)?)
-            .map_err(ek)?;
+    fn reset(&self, x0: Arr<'_>, p0: Arr<'_>) -> PyResult<()> {
+        let est = self.prior(&x0, &p0)?;
         let ws = self.filter.new_workspace();
         *self.online.lock().expect("not poisoned") = Some(Online { est, ws });
         Ok(())
@@ -387,14 +291,14 @@ impl PyFilter {
     fn step<'py>(
         &self,
         py: Python<'py>,
-        z: crate::Arr<'py>,
-        u: crate::Arr<'py>,
+        z: Arr<'py>,
+        u: Arr<'py>,
     ) -> PyResult<(Bound<'py, numpy::PyArray1<f64>>, f64)> {
         let nz = self.robot.n_measurement();
         if z.as_array().shape() != [nz] {
             return Err(ShapeError(format!(
                 "z has shape {}, expected ({nz},)",
-                crate::fmt_shape(z.as_array().shape())
+                fmt_shape(z.as_array().shape())
             )));
         }
         let zv: Vec<f64> = z.as_array().iter().copied().collect();
@@ -450,7 +354,7 @@ fn default_noise<'py>(
     robot: &PyRobot,
     ts: f64,
 ) -> PyResult<(Mat<'py>, Mat<'py>, Mat<'py>)> {
-    let n = DefaultNoise::for_robot(&robot.robot, ts).map_err(|e| crate::to_py(e, None))?;
+    let n = DefaultNoise::for_robot(&robot.robot, ts).map_err(robot_err)?;
     Ok((mat(py, &n.qv), mat(py, &n.q), mat(py, &n.r)))
 }
 
@@ -461,8 +365,7 @@ fn initial_state<'py>(
     robot: &PyRobot,
     z0: Vec<f64>,
 ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
-    let x = flexrobot::estimation::initial_state(&robot.robot, &z0)
-        .map_err(|e| crate::to_py(e, None))?;
+    let x = flexrobot::estimation::initial_state(&robot.robot, &z0).map_err(robot_err)?;
     Ok(numpy::PyArray1::from_vec(py, x))
 }
 
@@ -472,23 +375,17 @@ fn initial_state<'py>(
 fn default_prior<'py>(
     py: Python<'py>,
     robot: &PyRobot,
-    z: crate::Arr<'py>,
+    z: Arr<'py>,
     n_bias: usize,
 ) -> PyResult<(Bound<'py, numpy::PyArray1<f64>>, Mat<'py>)> {
     let (_, z) = rows_of("z", &z, robot.robot.n_measurement(), true)?;
     let g = PriorSettings::default()
         .prior(&robot.robot, &z, n_bias)
-        .map_err(|e| crate::to_py(e, None))?;
+        .map_err(robot_err)?;
     Ok((
         numpy::PyArray1::from_vec(py, g.x.as_slice().to_vec()),
         mat(py, &g.p),
     ))
-}
-
-type Mat<'py> = Bound<'py, numpy::PyArray2<f64>>;
-
-fn mat<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> Mat<'py> {
-    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

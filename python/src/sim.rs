@@ -1,7 +1,8 @@
 //! Binding of `flexrobot::sim`: trajectories, scenarios and the simulation.
 
+use crate::convert::{fmt_shape, Arr};
 use crate::errors::*;
-use crate::{to_py, PyRobot};
+use crate::robot::PyRobot;
 use flexrobot::sim::{
     inverse_kinematics, simulate, ControllerSettings, DataSet, JerkLimits, NoiseLevels, Scenario,
     Series, Trajectory, TrajectorySettings,
@@ -445,7 +446,7 @@ fn simulate_raw<'py>(
 fn inverse_kinematics_xz<'py>(
     py: Python<'py>,
     robot: &PyRobot,
-    p: crate::Arr<'py>,
+    p: Arr<'py>,
 ) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
     let v = p.as_array();
     let n = robot.robot.n_joints();
@@ -455,7 +456,7 @@ fn inverse_kinematics_xz<'py>(
         s => {
             return Err(ShapeError(format!(
                 "p has shape {}, expected (2,) or (M, 2)",
-                crate::fmt_shape(s)
+                fmt_shape(s)
             )))
         }
     };

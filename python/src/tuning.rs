@@ -1,11 +1,9 @@
 //! Binding of the `tuner` crate: the paper's λ tuning (and richer forms) and ALS.
 
+use crate::convert::{fmt_shape, mat, matrix_from, parse_scheme, rows_of, Arr};
 use crate::errors::*;
-use crate::{matrix_from, parse_scheme, py_error, PyRobot};
+use crate::robot::PyRobot;
 use ekf::ProcessNoise;
-use nalgebra::DMatrix;
-use numpy::ndarray::Array2;
-use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -14,32 +12,16 @@ use tuner::{
     Parameterisation, RobotProblem, StopReason, TuneSettings, TuningData,
 };
 
-fn tk(e: tuner::Error) -> PyErr {
-    use tuner::Error as E;
-    let msg = e.to_string();
-    match e {
-        E::EmptyData { .. } | E::LengthMismatch { .. } => py_error("DataError", msg),
-        E::NonFinite { .. } => NonFiniteError(msg),
-        E::InvalidBounds { .. } | E::InvalidSetting { .. } => ParameterError(msg),
-        E::NotIdentifiable { .. } => py_error("NotIdentifiableError", msg),
-        _ => FlexrobotError(msg),
-    }
-}
-
-fn mat<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, numpy::PyArray2<f64>> {
-    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
-}
-
 fn stop_name(s: &StopReason) -> String {
     format!("{s:?}")
 }
 
 /// The rows of an (M, cols) array with M > 0 (see `filters::rows_of`).
 fn rows(name: &'static str, a: &Bound<'_, PyAny>, cols: usize, nan_ok: bool) -> PyResult<Vec<f64>> {
-    let arr: crate::Arr<'_> = a
+    let arr: Arr<'_> = a
         .extract()
         .map_err(|_| ShapeError(format!("{name} must be a 2-D float array")))?;
-    let (m, data) = crate::filters::rows_of(name, &arr, cols, nan_ok)?;
+    let (m, data) = rows_of(name, &arr, cols, nan_ok)?;
     if m == 0 {
         return Err(ShapeError(format!("{name} has no rows")));
     }
@@ -71,7 +53,7 @@ fn tune_raw<'py>(
     let r = &robot.robot;
     let (nu, nz, nt) = (r.n_input(), r.n_measurement(), r.n_task());
     if datasets.is_empty() {
-        return Err(py_error("DataError", "no data sets to tune on"));
+        return Err(DataError("no data sets to tune on"));
     }
     let mut data = Vec::new();
     for (i, d) in datasets.iter().enumerate() {
@@ -80,7 +62,7 @@ fn tune_raw<'py>(
             .map_err(|_| ParameterError(format!("datasets[{i}] must be a dict")))?;
         let get = |k: &str| -> PyResult<Bound<'py, PyAny>> {
             d.get_item(k)?
-                .ok_or_else(|| py_error("DataError", format!("data set {i} has no {k:?}")))
+                .ok_or_else(|| DataError(format!("data set {i} has no {k:?}")))
         };
         let u = rows("u", &get("u")?, nu, false)?;
         let z = rows("z", &get("z")?, nz, true)?;
@@ -129,7 +111,7 @@ fn tune_scenario<'py>(
     opt_seed: u64,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let sc = flexrobot::sim::Scenario::by_name(name).map_err(|e| crate::to_py(e, None))?;
+    let sc = flexrobot::sim::Scenario::by_name(name).map_err(robot_err)?;
     let kind = parse_parameterisation(parameterisation)?;
     let scheme = parse_scheme(scheme)?;
     let problem = py
@@ -261,17 +243,17 @@ fn tune_problem<'py>(
 #[allow(clippy::too_many_arguments)]
 fn als_raw<'py>(
     py: Python<'py>,
-    a: crate::Arr<'py>,
-    c: crate::Arr<'py>,
-    g: crate::Arr<'py>,
-    l: crate::Arr<'py>,
-    e: crate::Arr<'py>,
+    a: Arr<'py>,
+    c: Arr<'py>,
+    g: Arr<'py>,
+    l: Arr<'py>,
+    e: Arr<'py>,
     lags: usize,
     burn_in: usize,
     trace_penalty: f64,
     psd: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let dims = |x: &crate::Arr<'_>| x.as_array().shape().to_vec();
+    let dims = |x: &Arr<'_>| x.as_array().shape().to_vec();
     let (da, dc, dg, dl) = (dims(&a), dims(&c), dims(&g), dims(&l));
     if da.len() != 2 || dc.len() != 2 || dg.len() != 2 || dl.len() != 2 {
         return Err(ShapeError("a, c, g, l must be matrices"));
@@ -322,17 +304,17 @@ fn als_raw<'py>(
 #[pyfunction]
 fn steady_state_gain<'py>(
     py: Python<'py>,
-    a: crate::Arr<'py>,
-    c: crate::Arr<'py>,
-    q: crate::Arr<'py>,
-    r: crate::Arr<'py>,
+    a: Arr<'py>,
+    c: Arr<'py>,
+    q: Arr<'py>,
+    r: Arr<'py>,
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
     let (da, dc) = (a.as_array().shape().to_vec(), c.as_array().shape().to_vec());
     if da.len() != 2 || dc.len() != 2 {
         return Err(ShapeError(format!(
             "A has shape {} and C {}: both must be matrices",
-            crate::fmt_shape(&da),
-            crate::fmt_shape(&dc)
+            fmt_shape(&da),
+            fmt_shape(&dc)
         )));
     }
     let (n, p) = (da[0], dc[0]);
@@ -357,7 +339,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 
 /// min ½ xᵀ P x + qᵀ x subject to lo ≤ x ≤ hi (Clarabel): the convex core of the ALS fits.
 #[pyfunction]
-fn box_qp(p: crate::Arr<'_>, q: Vec<f64>, lo: Vec<f64>, hi: Vec<f64>) -> PyResult<Vec<f64>> {
+fn box_qp(p: Arr<'_>, q: Vec<f64>, lo: Vec<f64>, hi: Vec<f64>) -> PyResult<Vec<f64>> {
     let n = q.len();
     let p = matrix_from("P", &p, n, n)?;
     tuner::qp::solve_box_qp(&p, &q, &lo, &hi).map_err(tk)

@@ -1,0 +1,167 @@
+//! `flexrobot._core.DiscreteModel`: a robot discretised by Euler or RK4 with sub-steps,
+//! its step, exact Jacobians and the process noise of (4.2); and the discretisation
+//! study.
+
+use crate::convert::{
+    at_least_one, map_rows_one, matrix_from, parse_scheme, scheme_name, state_inputs, Arr, Out,
+    Shape,
+};
+use crate::errors::robot_err;
+use crate::robot::{with_jacobians, PyRobot};
+use flexrobot::{DiscreteData, DiscreteRobot, Discretization};
+use nalgebra::DMatrix;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+/// A robot discretised with a scheme (Euler or RK4), a sample time and sub-steps.
+#[pyclass(module = "flexrobot._core", name = "DiscreteModel", frozen)]
+pub struct PyDiscreteModel {
+    model: DiscreteRobot,
+}
+
+impl PyDiscreteModel {
+    fn data(&self) -> DiscreteData {
+        self.model.new_data()
+    }
+}
+
+#[pymethods]
+impl PyDiscreteModel {
+    /// `DiscreteModel(robot, scheme="rk4", ts=5e-4, substeps=1)`.
+    #[new]
+    #[pyo3(signature = (robot, scheme="rk4", ts=5e-4, substeps=1))]
+    fn new(robot: &PyRobot, scheme: &str, ts: f64, substeps: i64) -> PyResult<Self> {
+        let substeps = at_least_one("substeps", substeps)?;
+        let disc = Discretization::new(parse_scheme(scheme)?, ts, substeps).map_err(robot_err)?;
+        let model = DiscreteRobot::new(robot.robot.clone(), disc).map_err(robot_err)?;
+        Ok(Self { model })
+    }
+
+    /// The continuous robot.
+    #[getter]
+    fn robot(&self) -> PyRobot {
+        PyRobot {
+            robot: self.model.robot().clone(),
+        }
+    }
+    /// "euler" or "rk4".
+    #[getter]
+    fn scheme(&self) -> &'static str {
+        scheme_name(self.model.discretization().scheme)
+    }
+    /// Sample time (s).
+    #[getter]
+    fn ts(&self) -> f64 {
+        self.model.discretization().ts
+    }
+    /// Sub-steps per sample.
+    #[getter]
+    fn substeps(&self) -> usize {
+        self.model.discretization().substeps
+    }
+
+    /// One sample x_{k+1} = F(x_k, u_k, w_k): x (4N,) or (M, 4N) → same shape.
+    #[pyo3(signature = (x, u, w=None))]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        x: Arr<'py>,
+        u: Arr<'py>,
+        w: Option<Arr<'py>>,
+    ) -> PyResult<Out<'py>> {
+        let m = &self.model;
+        let inputs = state_inputs(m.robot(), &x, &u, w.as_ref());
+        let shape = Shape::Vector(m.robot().n_state());
+        map_rows_one(py, &inputs, shape, self.data(), |d, i, o| {
+            m.step(d, &i[0], &i[1], i.get(2).map(|w| w.as_slice()), o.vec(0))
+        })
+    }
+
+    /// One sample with its exact Jacobians: (x_next, A = ∂F/∂x (…, 4N, 4N),
+    /// B = ∂F/∂w (…, 4N, 2N)); ∂F/∂u is B[..., N:].
+    #[pyo3(signature = (x, u, w=None))]
+    fn step_jacobians<'py>(
+        &self,
+        py: Python<'py>,
+        x: Arr<'py>,
+        u: Arr<'py>,
+        w: Option<Arr<'py>>,
+    ) -> PyResult<(Out<'py>, Out<'py>, Out<'py>)> {
+        let m = &self.model;
+        let inputs = state_inputs(m.robot(), &x, &u, w.as_ref());
+        with_jacobians(py, &inputs, m.robot(), self.data(), |d, i, x_next, a, b| {
+            let w = i.get(2).map(|w| w.as_slice());
+            m.step_jacobians(d, &i[0], &i[1], w, x_next, a, Some(b))
+        })
+    }
+
+    /// Discrete process noise of torque disturbances (4.2): Q = B(x) Qv B(x)ᵀ, with Qv the
+    /// (2N, 2N) covariance of w = (va, vm). x (4N,) or (M, 4N) → (…, 4N, 4N).
+    fn process_noise<'py>(
+        &self,
+        py: Python<'py>,
+        x: Arr<'py>,
+        u: Arr<'py>,
+        qv: Arr<'py>,
+    ) -> PyResult<Out<'py>> {
+        let m = &self.model;
+        let (nx, nw) = (m.robot().n_state(), m.robot().n_disturbance());
+        let qv = matrix_from("Qv", &qv, nw, nw)?;
+        let inputs = state_inputs(m.robot(), &x, &u, None);
+        let ws = (self.data(), DMatrix::zeros(nx, nx));
+        map_rows_one(py, &inputs, Shape::Matrix(nx, nx), ws, |(d, q), i, o| {
+            m.process_noise(d, &i[0], &i[1], &qv, q)?;
+            o.mat(0, q);
+            Ok(())
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        let d = self.model.discretization();
+        format!(
+            "DiscreteModel(scheme={:?}, ts={}, substeps={})",
+            scheme_name(d.scheme),
+            d.ts,
+            d.substeps
+        )
+    }
+}
+
+/// The discretisation study: one-sample error against a fine RK4 reference and
+/// stability, for every sample time and (scheme, substeps) variant. Returns a list of
+/// dicts; `variants=None` uses the default set.
+#[pyfunction]
+#[pyo3(signature = (robot, ts, variants=None, seed=0))]
+pub(crate) fn discretisation_study<'py>(
+    py: Python<'py>,
+    robot: &PyRobot,
+    ts: Vec<f64>,
+    variants: Option<Vec<(String, usize)>>,
+    seed: u64,
+) -> PyResult<Bound<'py, PyList>> {
+    let variants = match variants {
+        None => flexrobot::study::default_variants(),
+        Some(v) => v
+            .iter()
+            .map(|(s, n)| Ok((parse_scheme(s)?, *n)))
+            .collect::<PyResult<Vec<_>>>()?,
+    };
+    let r = &robot.robot;
+    let rows = py
+        .detach(|| flexrobot::study::discretisation_study(r, &ts, &variants, seed))
+        .map_err(robot_err)?;
+    let list = PyList::empty(py);
+    for row in rows {
+        let d = PyDict::new(py);
+        d.set_item("scheme", scheme_name(row.scheme))?;
+        d.set_item("substeps", row.substeps)?;
+        d.set_item("ts", row.ts)?;
+        d.set_item("evaluations", row.evaluations)?;
+        d.set_item("tool_error", row.tool_error)?;
+        d.set_item("state_error", row.state_error)?;
+        d.set_item("spectral_radius", row.spectral_radius)?;
+        d.set_item("stable", row.stable)?;
+        list.append(d)?;
+    }
+    Ok(list)
+}

@@ -1,0 +1,127 @@
+//! Parameter structs ⇄ Python dicts, through their own serde fields: no field is typed
+//! here, so a parameter added to a Rust struct is in Python at once.
+
+use crate::errors::{ParameterError, ShapeError};
+use flexrobot::Accelerometer;
+use nalgebra::{Matrix3, Vector3};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use pythonize::{depythonize, pythonize};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+/// A parameter struct as a dict of its fields.
+pub(crate) fn to_dict<'py, T: Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyDict>> {
+    let obj = pythonize(py, v).map_err(|e| ParameterError(e.to_string()))?;
+    obj.downcast_into::<PyDict>()
+        .map_err(|_| ParameterError("parameters are not a struct"))
+}
+
+/// `base` with the entries of `d` over it: a key that is not one of the struct's fields,
+/// or a value of the wrong type, is a `ParameterError` naming it (`what` says which
+/// parameters: "joint", "arm", …).
+pub(crate) fn updated<T: Serialize + DeserializeOwned>(
+    what: &str,
+    d: &Bound<'_, PyDict>,
+    base: &T,
+) -> PyResult<T> {
+    let full = to_dict(d.py(), base)?;
+    for (k, v) in d.iter() {
+        if !full.contains(&k)? {
+            let k: String = k.extract().unwrap_or_else(|_| format!("{k}"));
+            let known: Vec<String> = full.keys().iter().map(|k| k.to_string()).collect();
+            return Err(ParameterError(format!(
+                "unknown {what} parameter {k:?}; known: {}",
+                known.join(", ")
+            )));
+        }
+        full.set_item(k, v)?;
+    }
+    depythonize::<T>(full.as_any()).map_err(|e| ParameterError(format!("{what} parameters: {e}")))
+}
+
+/// A dict's key `key` as 3 numbers, or `base`.
+fn vec3(d: &Bound<'_, PyDict>, key: &str, base: Vector3<f64>) -> PyResult<Vector3<f64>> {
+    match d.get_item(key)? {
+        None => Ok(base),
+        Some(v) => {
+            let v: Vec<f64> = v
+                .extract()
+                .map_err(|_| ParameterError(format!("{key} must be 3 numbers")))?;
+            if v.len() != 3 {
+                return Err(ShapeError(format!(
+                    "{key} has length {}, expected 3",
+                    v.len()
+                )));
+            }
+            Ok(Vector3::new(v[0], v[1], v[2]))
+        }
+    }
+}
+
+const ACCELEROMETER_KEYS: [&str; 5] = ["rotation", "offset", "bias", "axes", "noise_std"];
+
+/// The accelerometer with the entries of `d` over `base` (its rotation as 3 rows).
+pub(crate) fn accelerometer_updated(
+    d: &Bound<'_, PyDict>,
+    base: &Accelerometer,
+) -> PyResult<Accelerometer> {
+    for k in d.keys() {
+        let k: String = k.extract()?;
+        if !ACCELEROMETER_KEYS.contains(&k.as_str()) {
+            return Err(ParameterError(format!(
+                "unknown accelerometer parameter {k:?}; known: {}",
+                ACCELEROMETER_KEYS.join(", ")
+            )));
+        }
+    }
+    let rotation = match d.get_item("rotation")? {
+        None => base.rotation,
+        Some(v) => {
+            let rows: Vec<Vec<f64>> = v
+                .extract()
+                .map_err(|_| ParameterError("rotation must be a 3×3 matrix (rows)"))?;
+            if rows.len() != 3 || rows.iter().any(|r| r.len() != 3) {
+                return Err(ShapeError("rotation must have shape (3, 3)"));
+            }
+            Matrix3::from_fn(|i, j| rows[i][j])
+        }
+    };
+    let axes = match d.get_item("axes")? {
+        None => base.axes.clone(),
+        Some(v) => v
+            .extract()
+            .map_err(|_| ParameterError("axes must be a list of 0, 1, 2"))?,
+    };
+    let noise_std = match d.get_item("noise_std")? {
+        None => base.noise_std,
+        Some(v) => v
+            .extract()
+            .map_err(|_| ParameterError("noise_std must be a number"))?,
+    };
+    Ok(Accelerometer {
+        rotation,
+        offset: vec3(d, "offset", base.offset)?,
+        bias: vec3(d, "bias", base.bias)?,
+        axes,
+        noise_std,
+    })
+}
+
+/// The accelerometer as a dict (its rotation as 3 rows).
+pub(crate) fn accelerometer_dict<'py>(
+    py: Python<'py>,
+    a: &Accelerometer,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let r = a.rotation;
+    let rows: Vec<Vec<f64>> = (0..3)
+        .map(|i| (0..3).map(|j| r[(i, j)]).collect())
+        .collect();
+    d.set_item("rotation", rows)?;
+    d.set_item("offset", a.offset.as_slice().to_vec())?;
+    d.set_item("bias", a.bias.as_slice().to_vec())?;
+    d.set_item("axes", a.axes.clone())?;
+    d.set_item("noise_std", a.noise_std)?;
+    Ok(d)
+}

@@ -1,0 +1,486 @@
+//! `flexrobot._core.Robot`: a flexible-joint robot (immutable) and its model functions,
+//! each on one sample or a batch of rows.
+
+use crate::convert::{map_rows, map_rows_one, state_inputs, Arr, Input, Out, RowOut, Shape};
+use crate::errors::{robot_err, ParameterError, ShapeError};
+use crate::fields::{accelerometer_dict, accelerometer_updated, to_dict, updated};
+use flexrobot::{Arm, JointParams, Robot, RobotData, Sensors, TwoAxisParams};
+use nalgebra::DMatrix;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+/// A flexible-joint robot (immutable). See the module docstring in `_core.pyi`.
+#[pyclass(module = "flexrobot._core", name = "Robot", frozen)]
+#[derive(Clone)]
+pub struct PyRobot {
+    pub(crate) robot: Robot,
+}
+
+impl PyRobot {
+    fn data(&self) -> RobotData {
+        self.robot.new_data()
+    }
+
+    /// `joints` (a list of dicts, one per joint) over `base`.
+    fn joints_updated(
+        joints: &Bound<'_, PyList>,
+        base: &[JointParams],
+    ) -> PyResult<Vec<JointParams>> {
+        if joints.len() != base.len() {
+            return Err(ShapeError(format!(
+                "joints has {} entries, the robot has {}",
+                joints.len(),
+                base.len()
+            )));
+        }
+        joints
+            .iter()
+            .zip(base)
+            .enumerate()
+            .map(|(i, (item, b))| {
+                let d = item
+                    .downcast::<PyDict>()
+                    .map_err(|_| ParameterError(format!("joints[{i}] must be a dict")))?;
+                updated("joint", d, b)
+            })
+            .collect()
+    }
+
+    /// A function of the arm angles `qa` (N,) or (M, N) only, one output of `shape` per
+    /// row.
+    fn of_qa<'py, W: Send>(
+        &self,
+        py: Python<'py>,
+        qa: &Arr<'py>,
+        shape: Shape,
+        ws: W,
+        f: impl Fn(&mut W, &[f64], &mut RowOut<'_>) -> flexrobot::Result<()> + Send + Sync,
+    ) -> PyResult<Out<'py>> {
+        let inputs = [Input::new("qa", qa, self.robot.n_joints())];
+        map_rows_one(py, &inputs, shape, ws, |w, i, o| f(w, &i[0], o))
+    }
+}
+
+#[pymethods]
+impl PyRobot {
+    /// The nominal two-axis robot of MODEL.md, optionally with parameters overridden.
+    #[staticmethod]
+    #[pyo3(signature = (arm=None, joints=None, accelerometer=None, encoder_noise_std=None))]
+    fn two_axis(
+        arm: Option<&Bound<'_, PyDict>>,
+        joints: Option<&Bound<'_, PyList>>,
+        accelerometer: Option<&Bound<'_, PyDict>>,
+        encoder_noise_std: Option<f64>,
+    ) -> PyResult<Self> {
+        let arm = match arm {
+            Some(d) => updated("arm", d, &TwoAxisParams::NOMINAL)?,
+            None => TwoAxisParams::NOMINAL,
+        };
+        let mut jp = [JointParams::NOMINAL_AXIS1, JointParams::NOMINAL_AXIS2];
+        if let Some(list) = joints {
+            let v = Self::joints_updated(list, &jp)?;
+            jp.copy_from_slice(&v);
+        }
+        let mut sensors = Sensors::nominal_planar();
+        if let Some(d) = accelerometer {
+            sensors.accelerometer = accelerometer_updated(d, &sensors.accelerometer)?;
+        }
+        if let Some(s) = encoder_noise_std {
+            sensors.encoder_noise_std = s;
+        }
+        let robot = Robot::two_axis(arm, jp, sensors).map_err(robot_err)?;
+        Ok(Self { robot })
+    }
+
+    /// The nominal two-axis robot of MODEL.md.
+    #[staticmethod]
+    fn nominal() -> Self {
+        Self {
+            robot: Robot::two_axis_nominal(),
+        }
+    }
+
+    /// Load a robot from a URDF file and its joint flexibility file (TOML).
+    #[staticmethod]
+    fn from_urdf(urdf_path: std::path::PathBuf, flex_path: std::path::PathBuf) -> PyResult<Self> {
+        let robot = Robot::from_urdf(&urdf_path, &flex_path).map_err(robot_err)?;
+        Ok(Self { robot })
+    }
+
+    /// Load a robot from URDF and flexibility (TOML) text.
+    #[staticmethod]
+    fn from_urdf_string(urdf: &str, flex: &str) -> PyResult<Self> {
+        let robot = Robot::from_urdf_string(urdf, flex).map_err(robot_err)?;
+        Ok(Self { robot })
+    }
+
+    /// The two-axis robot loaded from its shipped URDF and flexibility file.
+    #[staticmethod]
+    fn two_axis_from_urdf() -> PyResult<Self> {
+        let robot = Robot::two_axis_from_urdf().map_err(robot_err)?;
+        Ok(Self { robot })
+    }
+
+    /// The shipped URDF and flexibility file of the two-axis robot, as text.
+    #[staticmethod]
+    fn two_axis_description() -> (&'static str, &'static str) {
+        (
+            flexrobot::urdf::TWO_AXIS_URDF,
+            flexrobot::urdf::TWO_AXIS_FLEX,
+        )
+    }
+
+    /// The same robot with other joint parameters (a list of dicts, missing keys keep
+    /// their values).
+    fn with_joints(&self, joints: &Bound<'_, PyList>) -> PyResult<Self> {
+        let jp = Self::joints_updated(joints, self.robot.joints())?;
+        Ok(Self {
+            robot: self.robot.with_joints(jp).map_err(robot_err)?,
+        })
+    }
+
+    /// The same robot with another accelerometer (a dict; missing keys keep their values).
+    fn with_accelerometer(&self, accelerometer: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let mut s = self.robot.sensors().clone();
+        s.accelerometer = accelerometer_updated(accelerometer, &s.accelerometer)?;
+        Ok(Self {
+            robot: self.robot.with_sensors(s).map_err(robot_err)?,
+        })
+    }
+
+    /// Number of joints N.
+    #[getter]
+    fn n_joints(&self) -> usize {
+        self.robot.n_joints()
+    }
+    /// State length 4N: x = (qa, qm, qa_dot, qm_dot).
+    #[getter]
+    fn n_state(&self) -> usize {
+        self.robot.n_state()
+    }
+    /// Input length N (motor torques, arm side).
+    #[getter]
+    fn n_input(&self) -> usize {
+        self.robot.n_input()
+    }
+    /// Torque disturbance length 2N: w = (va, vm).
+    #[getter]
+    fn n_disturbance(&self) -> usize {
+        self.robot.n_disturbance()
+    }
+    /// Measurement length N + accelerometer axes.
+    #[getter]
+    fn n_measurement(&self) -> usize {
+        self.robot.n_measurement()
+    }
+    /// Length of the reported tool position.
+    #[getter]
+    fn n_task(&self) -> usize {
+        self.robot.n_task()
+    }
+    /// "two_axis" (closed form) or "chain" (URDF).
+    #[getter]
+    fn kind(&self) -> &'static str {
+        match self.robot.arm() {
+            Arm::TwoAxis(_) => "two_axis",
+            Arm::Chain(_) => "chain",
+        }
+    }
+
+    /// The parameters as a dict: joints, accelerometer, encoder_noise_std, task_axes, and
+    /// arm (for the closed-form two-axis robot).
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        let joints = PyList::empty(py);
+        for j in self.robot.joints() {
+            joints.append(to_dict(py, j)?)?;
+        }
+        d.set_item("joints", joints)?;
+        if let Arm::TwoAxis(a) = self.robot.arm() {
+            d.set_item("arm", to_dict(py, a.params())?)?;
+        }
+        let s = self.robot.sensors();
+        d.set_item("accelerometer", accelerometer_dict(py, &s.accelerometer)?)?;
+        d.set_item("encoder_noise_std", s.encoder_noise_std)?;
+        d.set_item("task_axes", self.robot.task_axes().to_vec())?;
+        Ok(d)
+    }
+
+    /// Continuous dynamics f(x, u, w) (3.2)/(4.1): x (4N,) or (M, 4N), u (N,) or (M, N),
+    /// w (2N,) or (M, 2N) or None. Returns x_dot with the shape of x.
+    #[pyo3(signature = (x, u, w=None))]
+    fn dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        x: Arr<'py>,
+        u: Arr<'py>,
+        w: Option<Arr<'py>>,
+    ) -> PyResult<Out<'py>> {
+        let r = &self.robot;
+        let inputs = state_inputs(r, &x, &u, w.as_ref());
+        map_rows_one(
+            py,
+            &inputs,
+            Shape::Vector(r.n_state()),
+            self.data(),
+            |d, i, o| r.dynamics(d, &i[0], &i[1], i.get(2).map(|w| w.as_slice()), o.vec(0)),
+        )
+    }
+
+    /// f and its exact Jacobians: returns (x_dot, fx (…, 4N, 4N), fw (…, 4N, 2N)); ∂f/∂u is
+    /// fw[..., N:].
+    #[pyo3(signature = (x, u, w=None))]
+    fn dynamics_jacobians<'py>(
+        &self,
+        py: Python<'py>,
+        x: Arr<'py>,
+        u: Arr<'py>,
+        w: Option<Arr<'py>>,
+    ) -> PyResult<(Out<'py>, Out<'py>, Out<'py>)> {
+        let r = &self.robot;
+        let inputs = state_inputs(r, &x, &u, w.as_ref());
+        with_jacobians(py, &inputs, r, self.data(), |d, i, xdot, fx, fw| {
+            let w = i.get(2).map(|w| w.as_slice());
+            r.dynamics_jacobians(d, &i[0], &i[1], w, xdot, fx, Some(fw))
+        })
+    }
+
+    /// Measurement h(x, u) = (qm, a_s) without noise (3.6)–(3.7).
+    fn measurement<'py>(&self, py: Python<'py>, x: Arr<'py>, u: Arr<'py>) -> PyResult<Out<'py>> {
+        let r = &self.robot;
+        let inputs = state_inputs(r, &x, &u, None);
+        map_rows_one(
+            py,
+            &inputs,
+            Shape::Vector(r.n_measurement()),
+            self.data(),
+            |d, i, o| r.measurement(d, &i[0], &i[1], o.vec(0)),
+        )
+    }
+
+    /// h(x, u) and H = ∂h/∂x: returns (z, H (…, N + n_a, 4N)).
+    fn measurement_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        x: Arr<'py>,
+        u: Arr<'py>,
+    ) -> PyResult<(Out<'py>, Out<'py>)> {
+        let r = &self.robot;
+        let (nx, nz) = (r.n_state(), r.n_measurement());
+        let inputs = state_inputs(r, &x, &u, None);
+        let ws = (self.data(), DMatrix::zeros(nz, nx));
+        let shapes = [Shape::Vector(nz), Shape::Matrix(nz, nx)];
+        let mut out = map_rows(py, &inputs, &shapes, ws, |(d, hx), i, o| {
+            r.measurement_jacobian(d, &i[0], &i[1], o.vec(0), hx)?;
+            o.mat(1, hx);
+            Ok(())
+        })?;
+        let hx = out.remove(1);
+        Ok((out.remove(0), hx))
+    }
+
+    /// Tool position p(qa): qa (N,) or (M, N) → (n_task,) or (M, n_task).
+    fn tool_position<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<Out<'py>> {
+        let r = &self.robot;
+        self.of_qa(
+            py,
+            &qa,
+            Shape::Vector(r.n_task()),
+            self.data(),
+            |d, q, o| r.tool_position(d, q, o.vec(0)),
+        )
+    }
+
+    /// Tool Jacobian J = ∂p/∂qa: (…, n_task, N).
+    fn tool_jacobian<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<Out<'py>> {
+        let r = &self.robot;
+        let (nt, n) = (r.n_task(), r.n_joints());
+        let ws = (self.data(), DMatrix::zeros(nt, n));
+        self.of_qa(py, &qa, Shape::Matrix(nt, n), ws, |(d, j), q, o| {
+            r.tool_jacobian(d, q, j)?;
+            o.mat(0, j);
+            Ok(())
+        })
+    }
+
+    /// J̇(qa, qa_dot) qa_dot of the tool: (…, n_task).
+    fn tool_acceleration_bias<'py>(
+        &self,
+        py: Python<'py>,
+        qa: Arr<'py>,
+        qa_dot: Arr<'py>,
+    ) -> PyResult<Out<'py>> {
+        let r = &self.robot;
+        let n = r.n_joints();
+        let inputs = [Input::new("qa", &qa, n), Input::new("qa_dot", &qa_dot, n)];
+        map_rows_one(
+            py,
+            &inputs,
+            Shape::Vector(r.n_task()),
+            self.data(),
+            |d, i, o| r.tool_acceleration_bias(d, &i[0], &i[1], o.vec(0)),
+        )
+    }
+
+    /// Arm mass matrix Ma(qa): (…, N, N).
+    fn mass_matrix<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<Out<'py>> {
+        let r = &self.robot;
+        let n = r.n_joints();
+        let ws = (r.arm().new_data(), DMatrix::zeros(n, n));
+        self.of_qa(py, &qa, Shape::Matrix(n, n), ws, |(d, m), q, o| {
+            r.arm().mass_matrix(d, q, m);
+            o.mat(0, m);
+            Ok(())
+        })
+    }
+
+    /// Coriolis matrix C(qa, qa_dot) (Christoffel form, Ṁ − 2C skew): (…, N, N).
+    fn coriolis_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        qa: Arr<'py>,
+        qa_dot: Arr<'py>,
+    ) -> PyResult<Out<'py>> {
+        let r = &self.robot;
+        let n = r.n_joints();
+        let inputs = [Input::new("qa", &qa, n), Input::new("qa_dot", &qa_dot, n)];
+        let ws = (r.arm().new_data(), DMatrix::zeros(n, n));
+        map_rows_one(py, &inputs, Shape::Matrix(n, n), ws, |(d, c), i, o| {
+            r.arm().coriolis_matrix(d, &i[0], &i[1], c);
+            o.mat(0, c);
+            Ok(())
+        })
+    }
+
+    /// Gravity torque G(qa): (…, N).
+    fn gravity_torque<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<Out<'py>> {
+        let r = &self.robot;
+        self.of_qa(
+            py,
+            &qa,
+            Shape::Vector(r.n_joints()),
+            r.arm().new_data(),
+            |d, q, o| {
+                r.arm().gravity_torque(d, q, o.vec(0));
+                Ok(())
+            },
+        )
+    }
+
+    /// Rigid inverse dynamics Ma q̈ + C q̇ + G: (…, N).
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        qa: Arr<'py>,
+        qa_dot: Arr<'py>,
+        qa_ddot: Arr<'py>,
+    ) -> PyResult<Out<'py>> {
+        let r = &self.robot;
+        let n = r.n_joints();
+        let inputs = [
+            Input::new("qa", &qa, n),
+            Input::new("qa_dot", &qa_dot, n),
+            Input::new("qa_ddot", &qa_ddot, n),
+        ];
+        map_rows_one(
+            py,
+            &inputs,
+            Shape::Vector(n),
+            r.arm().new_data(),
+            |d, i, o| {
+                r.arm().inverse_dynamics(d, &i[0], &i[1], &i[2], o.vec(0));
+                Ok(())
+            },
+        )
+    }
+
+    /// Total mechanical energy (kinetic, gravity, gear springs): (…,) for x (…, 4N).
+    fn energy<'py>(&self, py: Python<'py>, x: Arr<'py>) -> PyResult<Out<'py>> {
+        let r = &self.robot;
+        let inputs = [Input::new("x", &x, r.n_state())];
+        map_rows_one(py, &inputs, Shape::Scalar, self.data(), |d, i, o| {
+            o.vec(0)[0] = r.energy(d, &i[0])?;
+            Ok(())
+        })
+    }
+
+    /// Static equilibrium at arm angles qa: returns (x at rest, holding torque u).
+    fn static_equilibrium<'py>(
+        &self,
+        py: Python<'py>,
+        qa: Arr<'py>,
+    ) -> PyResult<(Out<'py>, Out<'py>)> {
+        let r = &self.robot;
+        let inputs = [Input::new("qa", &qa, r.n_joints())];
+        let shapes = [Shape::Vector(r.n_state()), Shape::Vector(r.n_input())];
+        let mut out = map_rows(py, &inputs, &shapes, self.data(), |d, i, o| {
+            let (x, u) = o.pair(0, 1);
+            r.static_equilibrium(d, &i[0], x, u)
+        })?;
+        let u = out.remove(1);
+        Ok((out.remove(0), u))
+    }
+
+    /// Modes of the dynamics linearised at the static equilibrium at qa (N,): a list of
+    /// dicts with frequency_hz, damping_ratio, re, im, sorted by frequency.
+    fn modes<'py>(&self, py: Python<'py>, qa: Vec<f64>) -> PyResult<Bound<'py, PyList>> {
+        let modes = self.robot.modes(&qa).map_err(robot_err)?;
+        let list = PyList::empty(py);
+        for m in modes {
+            let d = PyDict::new(py);
+            d.set_item("frequency_hz", m.frequency_hz)?;
+            d.set_item("damping_ratio", m.damping_ratio)?;
+            d.set_item("re", m.re)?;
+            d.set_item("im", m.im)?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Robot(kind={:?}, n_joints={}, n_state={}, n_measurement={})",
+            self.kind(),
+            self.robot.n_joints(),
+            self.robot.n_state(),
+            self.robot.n_measurement()
+        )
+    }
+}
+
+/// A function and its Jacobians with respect to x and w, per row: (value (…, 4N),
+/// ∂/∂x (…, 4N, 4N), ∂/∂w (…, 4N, 2N)), for the continuous and the discrete model alike.
+pub(crate) fn with_jacobians<'py, D: Send>(
+    py: Python<'py>,
+    inputs: &[Input<'_>],
+    robot: &Robot,
+    data: D,
+    f: impl Fn(
+            &mut D,
+            &[Vec<f64>],
+            &mut [f64],
+            &mut DMatrix<f64>,
+            &mut DMatrix<f64>,
+        ) -> flexrobot::Result<()>
+        + Send
+        + Sync,
+) -> PyResult<(Out<'py>, Out<'py>, Out<'py>)> {
+    let (nx, nw) = (robot.n_state(), robot.n_disturbance());
+    let ws = (data, DMatrix::zeros(nx, nx), DMatrix::zeros(nx, nw));
+    let shapes = [
+        Shape::Vector(nx),
+        Shape::Matrix(nx, nx),
+        Shape::Matrix(nx, nw),
+    ];
+    let out = map_rows(py, inputs, &shapes, ws, |(d, a, b), i, o| {
+        f(d, i, o.vec(0), a, b)?;
+        o.mat(1, a);
+        o.mat(2, b);
+        Ok(())
+    })?;
+    let mut it = out.into_iter();
+    match (it.next(), it.next(), it.next()) {
+        (Some(v), Some(a), Some(b)) => Ok((v, a, b)),
+        _ => unreachable!("map_rows returns one array per output shape"),
+    }
+}
