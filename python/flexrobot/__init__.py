@@ -37,7 +37,7 @@ from .errors import (
     ParameterError,
     ShapeError,
 )
-from .estimation import Estimate, Filter, default_noise, initial_state
+from .estimation import CramerRaoBound, Estimate, Filter, Smoothed, default_noise, initial_state
 from .simulation import scenario, simulate, tool_deflection
 from .tuning import AlsResult, TuneResult, als, tune
 
@@ -49,6 +49,8 @@ __all__ = [
     "DataSet",
     "Filter",
     "Estimate",
+    "Smoothed",
+    "CramerRaoBound",
     "simulate",
     "tune",
     "als",

@@ -19,7 +19,7 @@ import numpy as np
 from . import _core
 from .data import DataSet
 
-__all__ = ["Filter", "Estimate", "default_noise", "initial_state"]
+__all__ = ["Filter", "Estimate", "Smoothed", "CramerRaoBound", "default_noise", "initial_state"]
 
 #: MODEL.md's torque disturbances: arm side σ = 2 Nm, motor side σ = 5 Nm
 ARM_TORQUE_STD = 2.0
@@ -82,6 +82,30 @@ class Estimate:
     def bias(self, n_joints: int) -> Optional[np.ndarray]:
         """The estimated accelerometer bias per sample (the states after 4N), if any."""
         return self.x[:, 4 * n_joints :] if self.x.shape[1] > 4 * n_joints else None
+
+
+@dataclasses.dataclass(frozen=True)
+class Smoothed:
+    """What the RTS smoother returns, one row per sample (x̂_{k|M})."""
+
+    x: np.ndarray
+    p_diag: np.ndarray
+    tool: np.ndarray
+
+    def tool_error(self, data: DataSet) -> np.ndarray:
+        """‖p_true − p(q̂a)‖ per sample (m)."""
+        if data.p_true is None:
+            raise ValueError("the data set has no true tool position")
+        return np.linalg.norm(data.p_true - self.tool, axis=1)
+
+
+@dataclasses.dataclass(frozen=True)
+class CramerRaoBound:
+    """The posterior Cramér–Rao bound per sample."""
+
+    p_diag: np.ndarray
+    tool_cov: np.ndarray
+    tool_rms: np.ndarray
 
 
 class Filter:
@@ -183,20 +207,22 @@ class Filter:
         out = self._f.run(data.u, data.z, x0, P0, truth, store_covariance)
         return Estimate(**out)
 
-    def smooth(self, data: DataSet, x0=None, P0=None) -> dict:
+    def smooth(self, data: DataSet, x0=None, P0=None) -> Smoothed:
         """The extended RTS smoother (EKF): x, p_diag, tool per sample."""
         self._check_ts(data)
         x0, P0 = self.prior(data, x0, P0)
-        return self._f.smooth(data.u, data.z, x0, P0)
+        out = self._f.smooth(data.u, data.z, x0, P0)
+        return Smoothed(x=out["x"], p_diag=out["p_diag"], tool=out["tool"])
 
-    def crb(self, data: DataSet, P0=None) -> dict:
+    def crb(self, data: DataSet, P0=None) -> CramerRaoBound:
         """The posterior Cramér–Rao bound along the data set's true states (EKF, no
         bias states): p_diag, tool_cov, tool_rms (m) per sample."""
         if data.x_true is None:
             raise ValueError("the bound needs the true state (a simulated data set)")
         self._check_ts(data)
         _, P0 = self.prior(data, data.x_true[0], P0)
-        return self._f.crb(data.x_true, data.u, P0)
+        out = self._f.crb(data.x_true, data.u, P0)
+        return CramerRaoBound(p_diag=out["p_diag"], tool_cov=out["tool_cov"], tool_rms=out["tool_rms"])
 
     def reset(self, x0, P0) -> None:
         """Start online filtering (then call :meth:`step` once per sample)."""

@@ -156,15 +156,14 @@ def run(
         row = {}
         for s in scenarios if "smoother" in chosen else ():
             f = Filter(ts=ts, kind="ekf", scheme="rk4", noise="torque")
-            sm = f.smooth(data[s])
-            e = np.linalg.norm(data[s].p_true - sm["tool"], axis=1)
+            e = f.smooth(data[s]).tool_error(data[s])
             row[s] = (float(e.max()), float(e.mean()))
         if row:
             beyond_rows.append(("RTS smoother (EKF-RK4, B(x)), offline", row))
         row, floors = {}, {}
         for s in scenarios if "bound" in chosen else ():
             truth_filter = Filter(scen[s].truth, ts=ts, kind="ekf", scheme="rk4", noise="torque")
-            b = truth_filter.crb(data[s])["tool_rms"]
+            b = truth_filter.crb(data[s]).tool_rms
             floors[s] = b
             row[s] = (float(b.max()), float(b.mean()))
         if row:

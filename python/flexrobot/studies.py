@@ -40,7 +40,7 @@ def compare_filters(data: dict[str, DataSet], filters: Optional[Iterable] = None
     if bound:
         row = {"filter": "Cramér–Rao floor (RMS, true noise model)"}
         for name, d in data.items():
-            b = Filter(ts=d.ts, kind="ekf", scheme="rk4", noise="torque").crb(d)["tool_rms"]
+            b = Filter(ts=d.ts, kind="ekf", scheme="rk4", noise="torque").crb(d).tool_rms
             row[name] = (float(b.max()), float(b.mean()))
         rows.append(row)
     return rows

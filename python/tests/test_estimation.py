@@ -43,7 +43,11 @@ def test_euler_ekf_is_not_consistent_and_rk4_is_better(sim1):
 def test_error_is_near_the_cramer_rao_bound(sim1):
     f = flexrobot.Filter(kind="ekf", scheme="rk4", noise="torque")
     e = f.run(sim1)
-    bound = f.crb(sim1)["tool_rms"]
+    crb = f.crb(sim1)
+    m = len(sim1)
+    assert crb.p_diag.shape == (m, 8) and crb.tool_cov.shape == (m, 2, 2) and crb.tool_rms.shape == (m,)
+    np.testing.assert_allclose(crb.tool_rms**2, np.trace(crb.tool_cov, axis1=1, axis2=2), rtol=1e-12)
+    bound = crb.tool_rms
     rms = np.sqrt(np.mean(e.tool_error(sim1) ** 2))
     floor = np.sqrt(np.mean(bound**2))
     assert floor <= rms * 1.05, "the bound lies below what the filter reaches (up to sampling)"
@@ -54,9 +58,13 @@ def test_smoother_beats_the_filter(sim1):
     f = flexrobot.Filter(kind="ekf", scheme="rk4", noise="torque")
     e = f.run(sim1)
     s = f.smooth(sim1)
-    err_s = np.linalg.norm(sim1.p_true - s["tool"], axis=1)
+    assert isinstance(s, flexrobot.Smoothed)
+    assert s.x.shape == s.p_diag.shape == (len(sim1), 8) and s.tool.shape == (len(sim1), 2)
+    with pytest.raises(AttributeError):
+        s.tool = e.tool  # a result, not a workspace
+    err_s = s.tool_error(sim1)
     assert err_s.mean() < 0.9 * e.tool_error(sim1).mean()
-    assert np.all(s["p_diag"][:-1, :4].sum(axis=1) <= e.p_diag[:-1, :4].sum(axis=1) + 1e-18)
+    assert np.all(s.p_diag[:-1, :4].sum(axis=1) <= e.p_diag[:-1, :4].sum(axis=1) + 1e-18)
 
 
 def test_ukf_matches_the_ekf_on_sim1(sim1):
