@@ -45,7 +45,7 @@ def default_noise(robot: "_core.Robot", scheme: str = "euler", ts: float = 5e-4,
     return qv, q, r
 
 
-def initial_state(robot: "_core.Robot", z0: Sequence[float], u0: Optional[Sequence[float]] = None):
+def initial_state(robot: "_core.Robot", z0: Sequence[float]):
     """A prior mean from the first measurement: the static equilibrium whose motor angles
     are the measured ones (a fixed point on qa = qm + δ(qa))."""
     n = robot.n_joints
