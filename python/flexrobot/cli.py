@@ -13,7 +13,7 @@ import sys
 import time
 
 from . import _core
-from .errors import FlexrobotError
+from .errors import FlexrobotError, ParameterError
 
 
 
@@ -116,7 +116,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     scenarios = tuple(args.scenarios.split(",")) if args.scenarios else SCENARIOS
     for s in scenarios:
         if s not in SCENARIOS:
-            raise ValueError(f"unknown scenario {s!r}; known: {', '.join(SCENARIOS)}")
+            raise ParameterError(f"unknown scenario {s!r}; known: {', '.join(SCENARIOS)}")
     res = run(out=args.out, seed=args.seed, quick=args.quick, scenarios=scenarios, beyond=not args.paper_only,
               progress=Progress(quiet=args.quiet), tune_budget=args.budget,
               filters=tuple(args.filters.split(",")) if args.filters else None)

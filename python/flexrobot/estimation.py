@@ -18,6 +18,7 @@ import numpy as np
 
 from . import _core
 from .data import DataSet
+from .errors import DataError, ParameterError
 
 __all__ = ["Filter", "Estimate", "Smoothed", "CramerRaoBound", "default_noise", "initial_state"]
 
@@ -76,7 +77,7 @@ class Estimate:
     def tool_error(self, data: DataSet) -> np.ndarray:
         """‖p_true − p(q̂a)‖ per sample (m): the paper's figure of merit."""
         if data.p_true is None:
-            raise ValueError("the data set has no true tool position")
+            raise DataError("the data set has no true tool position")
         return np.linalg.norm(data.p_true - self.tool, axis=1)
 
     def bias(self, n_joints: int) -> Optional[np.ndarray]:
@@ -95,7 +96,7 @@ class Smoothed:
     def tool_error(self, data: DataSet) -> np.ndarray:
         """‖p_true − p(q̂a)‖ per sample (m)."""
         if data.p_true is None:
-            raise ValueError("the data set has no true tool position")
+            raise DataError("the data set has no true tool position")
         return np.linalg.norm(data.p_true - self.tool, axis=1)
 
 
@@ -141,8 +142,6 @@ class Filter:
         kappa: float = 0.0,
     ) -> None:
         self.robot = robot if robot is not None else _core.Robot.nominal()
-        from .errors import ParameterError
-
         if noise == "additive" and Qv is not None:
             raise ParameterError("Qv (torque covariance) is for noise='torque'; with noise='additive' give Q")
         if noise == "torque" and Q is not None:
@@ -170,15 +169,11 @@ class Filter:
         """The default prior: at rest at the first measurement, small P0."""
         n = self.robot.n_joints
         if len(data) == 0:
-            from .errors import DataError
-
             raise DataError("the data set is empty")
         if x0 is None:
             # the first sample with all encoders measured (NaN marks a missing one)
             rows = np.flatnonzero(np.all(np.isfinite(data.z[:, :n]), axis=1))
             if rows.size == 0:
-                from .errors import DataError
-
                 raise DataError("no sample has all motor encoders measured: give x0")
             x0 = initial_state(self.robot, data.z[rows[0]])
             if self._f.bias:
@@ -191,8 +186,6 @@ class Filter:
     def _check_ts(self, data: DataSet) -> None:
         ts = self.settings["ts"]
         if abs(data.ts - ts) > 1e-9 * ts:
-            from .errors import ParameterError
-
             raise ParameterError(f"the data set is sampled at {data.ts} s but the filter's model at ts = {ts} s")
 
     def run(self, data: DataSet, x0=None, P0=None, store_covariance: bool = False) -> Estimate:
@@ -218,7 +211,7 @@ class Filter:
         """The posterior Cramér–Rao bound along the data set's true states (EKF, no
         bias states): p_diag, tool_cov, tool_rms (m) per sample."""
         if data.x_true is None:
-            raise ValueError("the bound needs the true state (a simulated data set)")
+            raise DataError("the bound needs the true state (a simulated data set)")
         self._check_ts(data)
         _, P0 = self.prior(data, data.x_true[0], P0)
         out = self._f.crb(data.x_true, data.u, P0)

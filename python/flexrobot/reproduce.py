@@ -23,6 +23,7 @@ import numpy as np
 
 from . import _core
 from .data import DataSet
+from .errors import ParameterError
 from .estimation import Filter
 from .simulation import simulate, tool_deflection
 
@@ -102,7 +103,7 @@ def run(
     chosen = set(filters) if filters else set(BEYOND_FILTERS) | set(BEYOND_EXTRAS)
     unknown = chosen - set(BEYOND_FILTERS) - set(BEYOND_EXTRAS)
     if unknown:
-        raise ValueError(f"unknown filter key(s) {', '.join(sorted(unknown))}; known: {', '.join(list(BEYOND_FILTERS) + list(BEYOND_EXTRAS))}")
+        raise ParameterError(f"unknown filter key(s) {', '.join(sorted(unknown))}; known: {', '.join(list(BEYOND_FILTERS) + list(BEYOND_EXTRAS))}")
     os.makedirs(out, exist_ok=True)
     t_start = time.perf_counter()
     ts = 5e-4

@@ -6,6 +6,7 @@ from typing import Optional, Union
 
 from . import _core
 from .data import DataSet
+from .errors import DataError
 
 __all__ = ["simulate", "scenario", "tool_deflection"]
 
@@ -39,7 +40,7 @@ def tool_deflection(robot: "_core.Robot", data: DataSet):
     import numpy as np
 
     if data.x_true is None:
-        raise ValueError("tool deflection needs the true state (a simulated data set)")
+        raise DataError("tool deflection needs the true state (a simulated data set)")
     n = robot.n_joints
     p_arm = robot.tool_position(data.x_true[:, :n])
     p_motor = robot.tool_position(data.x_true[:, n : 2 * n])

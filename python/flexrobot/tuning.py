@@ -20,6 +20,7 @@ import numpy as np
 
 from . import _core
 from .data import DataSet
+from .errors import DataError, NotIdentifiableError, ParameterError
 from .estimation import Filter, default_noise, initial_state
 
 __all__ = ["tune", "TuneResult", "als", "AlsResult"]
@@ -83,19 +84,19 @@ def tune(
     phase) as the search goes; the result is deterministic for a seed.
     """
     if kind != "ekf":
-        raise ValueError(f"tuning runs the EKF (kind='ekf'), got {kind!r}")
+        raise ParameterError(f"tuning runs the EKF (kind='ekf'), got {kind!r}")
     if isinstance(datasets, DataSet):
         datasets = [datasets]
     robot = robot if robot is not None else _core.Robot.nominal()
     if parameterisation is None:
         parameterisation = "torque" if noise == "torque" else "lambda"
     if (parameterisation == "torque") != (noise == "torque"):
-        raise ValueError(f"parameterisation {parameterisation!r} does not fit noise={noise!r}")
+        raise ParameterError(f"parameterisation {parameterisation!r} does not fit noise={noise!r}")
     ts = datasets[0].ts if datasets else 5e-4
     raw = []
     for d in datasets:
         if d.p_true is None:
-            raise ValueError("tuning by the tool error needs p_true in every data set (use als() without it)")
+            raise DataError("tuning by the tool error needs p_true in every data set (use als() without it)")
         raw.append(dict(u=d.u, z=d.z, p_true=d.p_true, x0=initial_state(robot, d.z[0]), p0=_p0(robot.n_state)))
     out = _core.tune_raw(robot, raw, scheme, parameterisation, metric, ts, budget, n_samples, n_starts, seed, progress)
     settings = dict(kind=kind, scheme=scheme, ts=ts, noise=out["noise"], parameterisation=parameterisation, metric=metric, budget=budget, seed=seed)
@@ -157,7 +158,7 @@ def als(
     if form == "time-varying":
         return _als_time_varying(data, scheme, robot, lags, burn_in, guess, trace_penalty)
     if form != "stationary":
-        raise ValueError(f"form {form!r}: expected 'time-varying' or 'stationary'")
+        raise ParameterError(f"form {form!r}: expected 'time-varying' or 'stationary'")
     model = _core.DiscreteModel(robot, scheme, data.ts, 1)
     qv0, _, r0 = default_noise(robot, scheme, data.ts, 1)
     x = initial_state(robot, data.z[0])
@@ -179,12 +180,12 @@ def als(
 
 
 def _als_time_varying(data: DataSet, scheme: str, robot, lags: int, burn_in: int, guess: float, trace_penalty: float) -> AlsResult:
-    from .errors import NotIdentifiableError
-
     nx, nz, nw = robot.n_state, robot.n_measurement, robot.n_disturbance
     m = len(data)
-    if lags < 1 or m <= burn_in + lags:
-        raise ValueError(f"the time-varying ALS needs lags ≥ 1 and more than burn_in + lags = {burn_in + lags} samples, got {m}")
+    if lags < 1:
+        raise ParameterError(f"the time-varying ALS needs lags ≥ 1, got {lags}")
+    if m <= burn_in + lags:
+        raise DataError(f"the time-varying ALS needs more than burn_in + lags = {burn_in + lags} samples, got {m}")
     qv0, _, r0 = default_noise(robot, scheme, data.ts, 1)
     f = Filter(robot, kind="ekf", scheme=scheme, ts=data.ts, noise="torque", Qv=guess * qv0, R=guess * r0)
     x0, p0 = f.prior(data)

@@ -78,3 +78,43 @@ def test_a_diverging_state_is_reported_not_returned(robot):
     x[4] = 1e200
     with pytest.raises((NonFiniteError, flexrobot.NumericalError)):
         flexrobot.DiscreteModel(robot, "rk4", ts=1e-3).step(x, np.zeros(2))
+
+
+@pytest.fixture(scope="module")
+def log_at_rest(robot):
+    """A short log without ground truth, as a real robot's: 50 samples at rest."""
+    x, u = robot.static_equilibrium([0.3, -0.2])
+    m = 50
+    z = np.tile(robot.measurement(x, u), (m, 1))
+    return flexrobot.DataSet(t=5e-4 * np.arange(m), u=np.tile(u, (m, 1)), z=z, ts=5e-4)
+
+
+def test_missing_ground_truth_is_a_data_error(robot, log_at_rest):
+    d = log_at_rest
+    est = flexrobot.Filter().run(d)
+    with pytest.raises(flexrobot.DataError, match="true tool position"):
+        est.tool_error(d)
+    with pytest.raises(flexrobot.DataError, match="true state"):
+        flexrobot.Filter().crb(d)
+    with pytest.raises(flexrobot.DataError, match="true state"):
+        flexrobot.tool_deflection(robot, d)
+    with pytest.raises(flexrobot.DataError, match="p_true"):
+        flexrobot.tune(d, budget=10)
+
+
+def test_impossible_tuning_settings_are_parameter_errors(log_at_rest):
+    d = log_at_rest
+    with pytest.raises(ParameterError, match="kind='ekf'"):
+        flexrobot.tune(d, kind="ukf")
+    with pytest.raises(ParameterError, match="parameterisation"):
+        flexrobot.tune(d, noise="torque", parameterisation="lambda")
+    with pytest.raises(ParameterError, match="form"):
+        flexrobot.als(d, form="steady")
+    with pytest.raises(ParameterError, match="lags"):
+        flexrobot.als(d, lags=0)
+    with pytest.raises(flexrobot.DataError, match="samples, got 50"):
+        flexrobot.als(d)
+    from flexrobot import reproduce
+
+    with pytest.raises(ParameterError, match="unknown filter key"):
+        reproduce.run(filters=("kalman",))
