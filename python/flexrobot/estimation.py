@@ -1,11 +1,20 @@
 """Estimators on robot models: the EKF of the paper's (3.3)–(3.5), the UKF, the RTS
 smoother, bias states, and the posterior Cramér–Rao bound.
 
+Sizes: ``n_samples`` samples of a data set, ``n_joints`` joints, ``n_acc`` accelerometer
+axes, ``n_task`` tool coordinates; the state is x = (qa, qm, qa_dot, qm_dot) (rad, rad/s)
+of length ``4 * n_joints``, followed by ``n_acc`` accelerometer bias states (m/s²) when
+the filter has them (``n_state`` in general).
+
+Examples
+--------
 >>> import flexrobot
 >>> data = flexrobot.simulate("sim1", seed=1)
 >>> ekf = flexrobot.Filter(kind="ekf", scheme="rk4", noise="torque")
 >>> est = ekf.run(data)
->>> bool(est.tool_error(data).mean() < 1e-3)   # mean tool error below 1 mm
+>>> est.x.shape                                  # (n_samples, 4 * n_joints)
+(4462, 8)
+>>> bool(est.tool_error(data).mean() < 1e-3)     # mean tool error below 1 mm
 True
 """
 
@@ -15,6 +24,7 @@ import dataclasses
 from typing import Optional, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .data import DataSet
@@ -22,17 +32,58 @@ from .errors import DataError, ParameterError
 
 __all__ = ["Filter", "Estimate", "Smoothed", "CramerRaoBound", "default_noise", "initial_state"]
 
-#: MODEL.md's torque disturbances: arm side σ = 2 Nm, motor side σ = 5 Nm
+#: The scenarios' torque disturbances (Nm): arm side σ = 2 Nm, motor side σ = 5 Nm.
 ARM_TORQUE_STD = 2.0
 MOTOR_TORQUE_STD = 5.0
 
 
-def default_noise(robot: "_core.Robot", scheme: str = "euler", ts: float = 5e-4, substeps: int = 1):
-    """Untuned covariances from MODEL.md's noise levels: (Qv, Q, R).
+def default_noise(
+    robot: _core.Robot, scheme: str = "euler", ts: float = 5e-4, substeps: int = 1
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Untuned covariances from the scenarios' noise levels: ``(Qv, Q, R)``.
 
-    Qv = diag(σ_arm², σ_motor²) per joint (the torque noise of (4.1)); Q the diagonal of
-    B(x) Qv B(x)ᵀ at rest at the reference path's first corner (the additive stand-in of
-    (3.3a)); R = diag(σ_encoder², σ_accelerometer²).
+    ``Qv = diag(σ_arm², …, σ_motor², …)`` is the torque noise w = (va, vm) of (4.1), with
+    σ_arm = 2 Nm and σ_motor = 5 Nm. ``Q`` is the diagonal of B(x) Qv B(x)ᵀ of the
+    discrete model at rest at the reference path's first corner, (1.20, 1.05) m — the
+    additive stand-in of (3.3a), floored at 1e-18. ``R = diag(σ_encoder², …,
+    σ_accelerometer², …)`` with the robot's own sensor noise levels.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot model whose sizes and sensor noise levels are used.
+    scheme : {"euler", "rk4"}, default "euler"
+        Discretisation of the model that maps Qv into Q.
+    ts : float, default 5e-4
+        Sample time (s).
+    substeps : int, default 1
+        Integration steps per sample.
+
+    Returns
+    -------
+    Qv : ndarray, shape (2 * n_joints, 2 * n_joints)
+        Torque covariance (Nm²), arm side first.
+    Q : ndarray, shape (4 * n_joints, 4 * n_joints)
+        Diagonal additive process covariance per sample (rad², (rad/s)²).
+    R : ndarray, shape (n_joints + n_acc, n_joints + n_acc)
+        Measurement covariance: encoders (rad²), then accelerometer axes ((m/s²)²).
+
+    Raises
+    ------
+    ParameterError
+        If `scheme`, `ts` or `substeps` is invalid.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexrobot
+    >>> Qv, Q, R = flexrobot.default_noise(flexrobot.Robot.nominal())
+    >>> Qv.shape, Q.shape, R.shape
+    ((4, 4), (8, 8), (4, 4))
+    >>> np.sqrt(np.diag(Qv)).tolist()
+    [2.0, 2.0, 5.0, 5.0]
+    >>> np.sqrt(np.diag(R)).round(6).tolist()
+    [1e-06, 1e-06, 0.05, 0.05]
     """
     n = robot.n_joints
     p = robot.params()
@@ -46,9 +97,38 @@ def default_noise(robot: "_core.Robot", scheme: str = "euler", ts: float = 5e-4,
     return qv, q, r
 
 
-def initial_state(robot: "_core.Robot", z0: Sequence[float]):
-    """A prior mean from the first measurement: the static equilibrium whose motor angles
-    are the measured ones (a fixed point on qa = qm + δ(qa))."""
+def initial_state(robot: _core.Robot, z0: ArrayLike) -> NDArray[np.float64]:
+    """A prior mean from one measurement: the robot at rest with the measured motor angles.
+
+    The arm angles solve the fixed point qa = qm + δ(qa), where δ(qa) = qa − qm is the
+    spring deflection that holds gravity at rest (k1 δ + k3 δ³ = −G(qa)); eight
+    iterations from qa = qm. Velocities are zero. Only the encoder part of `z0` is used:
+    at rest the torque that holds the arm is G(qa), which the model knows, so the applied
+    torque is not needed.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot model.
+    z0 : array_like, shape (n_joints + n_acc,)
+        One measurement z = (qm, a_s); its first ``n_joints`` entries, the motor angles
+        (rad), must be finite.
+
+    Returns
+    -------
+    x0 : ndarray, shape (4 * n_joints,)
+        The state (qa, qm, 0, 0) at rest.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexrobot
+    >>> robot = flexrobot.Robot.nominal()
+    >>> x, u = robot.static_equilibrium([0.3, -0.2])
+    >>> x0 = flexrobot.initial_state(robot, robot.measurement(x, u))
+    >>> bool(np.allclose(x0, x, rtol=0, atol=1e-12))
+    True
+    """
     n = robot.n_joints
     qm = np.asarray(z0, dtype=float)[:n]
     qa = qm.copy()
@@ -59,81 +139,238 @@ def initial_state(robot: "_core.Robot", z0: Sequence[float]):
     return x
 
 
+def _tool_error(tool: NDArray[np.float64], data: DataSet) -> NDArray[np.float64]:
+    if data.p_true is None:
+        raise DataError("the data set has no true tool position")
+    return np.linalg.norm(data.p_true - tool, axis=1)
+
+
 @dataclasses.dataclass(frozen=True)
 class Estimate:
-    """What a filter run returns, one row per sample (x̂_{k|k})."""
+    """What a filter run returns: the filtered estimate x̂_{k|k}, one row per sample.
 
-    x: np.ndarray
-    p_diag: np.ndarray
-    tool: np.ndarray
-    tool_cov: np.ndarray
-    innovation: np.ndarray
-    nis: np.ndarray
-    n_active: np.ndarray
-    log_likelihood: np.ndarray
-    nees: Optional[np.ndarray] = None
-    p: Optional[np.ndarray] = None
+    Attributes
+    ----------
+    x : ndarray, shape (n_samples, n_state)
+        x̂_{k|k}: (qa, qm, qa_dot, qm_dot) in rad and rad/s, then any bias states (m/s²).
+    p_diag : ndarray, shape (n_samples, n_state)
+        The diagonal of P_{k|k}.
+    tool : ndarray, shape (n_samples, n_task)
+        Estimated tool position p(q̂a) (m).
+    tool_cov : ndarray, shape (n_samples, n_task, n_task)
+        Its covariance J P_{k|k} Jᵀ (m²), J = ∂p/∂qa.
+    innovation : ndarray, shape (n_samples, n_joints + n_acc)
+        Innovations z_k − h(x̂_{k|k−1}, u_k) (rad, m/s²); NaN where not measured.
+    nis : ndarray, shape (n_samples,)
+        Normalised innovation squared, χ²(n_active) for a consistent filter.
+    n_active : ndarray, shape (n_samples,)
+        Measurement rows used per sample (the NIS's degrees of freedom), as float64.
+    log_likelihood : ndarray, shape (n_samples,)
+        log p(z_k | z_{1:k−1}) per sample.
+    nees : ndarray, shape (n_samples,), optional
+        Normalised estimation error squared against the data set's true state; None
+        without one, or with bias states (the truth has no bias entries).
+    p : ndarray, shape (n_samples, n_state, n_state), optional
+        P_{k|k}, when the run was asked to store it.
+    """
 
-    def tool_error(self, data: DataSet) -> np.ndarray:
-        """‖p_true − p(q̂a)‖ per sample (m): the paper's figure of merit."""
-        if data.p_true is None:
-            raise DataError("the data set has no true tool position")
-        return np.linalg.norm(data.p_true - self.tool, axis=1)
+    x: NDArray[np.float64]
+    p_diag: NDArray[np.float64]
+    tool: NDArray[np.float64]
+    tool_cov: NDArray[np.float64]
+    innovation: NDArray[np.float64]
+    nis: NDArray[np.float64]
+    n_active: NDArray[np.float64]
+    log_likelihood: NDArray[np.float64]
+    nees: Optional[NDArray[np.float64]] = None
+    p: Optional[NDArray[np.float64]] = None
 
-    def bias(self, n_joints: int) -> Optional[np.ndarray]:
-        """The estimated accelerometer bias per sample (the states after 4N), if any."""
+    def tool_error(self, data: DataSet) -> NDArray[np.float64]:
+        """Tool position error ‖p_true − p(q̂a)‖ per sample: the paper's figure of merit.
+
+        Parameters
+        ----------
+        data : DataSet
+            The data set that was filtered; it must have ``p_true``.
+
+        Returns
+        -------
+        ndarray, shape (n_samples,)
+            The Euclidean tool error (m).
+
+        Raises
+        ------
+        DataError
+            If `data` has no true tool position.
+        """
+        return _tool_error(self.tool, data)
+
+    def bias(self, n_joints: int) -> Optional[NDArray[np.float64]]:
+        """The estimated accelerometer bias per sample, if the filter had bias states.
+
+        Parameters
+        ----------
+        n_joints : int
+            Number of joints of the filter's robot; the bias states follow the first
+            ``4 * n_joints``.
+
+        Returns
+        -------
+        ndarray, shape (n_samples, n_acc), or None
+            The bias estimate (m/s²), or None without bias states.
+        """
         return self.x[:, 4 * n_joints :] if self.x.shape[1] > 4 * n_joints else None
 
 
 @dataclasses.dataclass(frozen=True)
 class Smoothed:
-    """What the RTS smoother returns, one row per sample (x̂_{k|M})."""
+    """What the RTS smoother returns: the smoothed estimate x̂_{k|M}, one row per sample.
 
-    x: np.ndarray
-    p_diag: np.ndarray
-    tool: np.ndarray
+    Each estimate uses the whole log, past and future samples, so it is for offline
+    analysis (M is the number of samples).
 
-    def tool_error(self, data: DataSet) -> np.ndarray:
-        """‖p_true − p(q̂a)‖ per sample (m)."""
-        if data.p_true is None:
-            raise DataError("the data set has no true tool position")
-        return np.linalg.norm(data.p_true - self.tool, axis=1)
+    Attributes
+    ----------
+    x : ndarray, shape (n_samples, n_state)
+        x̂_{k|M}: (qa, qm, qa_dot, qm_dot) in rad and rad/s, then any bias states (m/s²).
+    p_diag : ndarray, shape (n_samples, n_state)
+        The diagonal of the smoothed covariance P_{k|M}.
+    tool : ndarray, shape (n_samples, n_task)
+        Smoothed tool position p(q̂a) (m).
+    """
+
+    x: NDArray[np.float64]
+    p_diag: NDArray[np.float64]
+    tool: NDArray[np.float64]
+
+    def tool_error(self, data: DataSet) -> NDArray[np.float64]:
+        """Tool position error ‖p_true − p(q̂a)‖ per sample.
+
+        Parameters
+        ----------
+        data : DataSet
+            The data set that was smoothed; it must have ``p_true``.
+
+        Returns
+        -------
+        ndarray, shape (n_samples,)
+            The Euclidean tool error (m).
+
+        Raises
+        ------
+        DataError
+            If `data` has no true tool position.
+        """
+        return _tool_error(self.tool, data)
 
 
 @dataclasses.dataclass(frozen=True)
 class CramerRaoBound:
-    """The posterior Cramér–Rao bound per sample."""
+    """The posterior Cramér–Rao bound per sample: no estimator's error covariance is smaller.
 
-    p_diag: np.ndarray
-    tool_cov: np.ndarray
-    tool_rms: np.ndarray
+    The Fisher information J_k is propagated along the true states with the filter's
+    noise models (the EKF's linearisation); the bound after the update with z_k is
+    J_k⁻¹.
+
+    Attributes
+    ----------
+    p_diag : ndarray, shape (n_samples, n_state)
+        The diagonal of J_k⁻¹, in the state's units squared (rad², (rad/s)²).
+    tool_cov : ndarray, shape (n_samples, n_task, n_task)
+        The bound on the tool position covariance, G J_k⁻¹ Gᵀ with G = ∂p/∂x (m²).
+    tool_rms : ndarray, shape (n_samples,)
+        √tr(tool_cov): the floor on the RMS tool position error (m).
+    """
+
+    p_diag: NDArray[np.float64]
+    tool_cov: NDArray[np.float64]
+    tool_rms: NDArray[np.float64]
 
 
 class Filter:
-    """An EKF or UKF on a robot (the nominal two-axis robot by default). The defaults are
-    the paper's filter: EKF, forward Euler, additive Q.
+    """An EKF or UKF on a robot model, for whole logs and for online use.
 
-    kind: "ekf" or "ukf"; scheme: "euler" or "rk4" with `substeps` per sample `ts`;
-    noise: "additive" (the paper's constant Q of (3.3a)) or "torque" (the paper's (4.2):
-    Q_k = B(x̂) Qv B(x̂)ᵀ for the EKF, the augmented UKF for the UKF); Q is the additive
-    (4N, 4N) covariance, Qv the (2N, 2N) torque covariance, R the (N + n_a)² measurement
-    covariance — MODEL.md's untuned values by default (:func:`default_noise`).
-    bias=True adds random-walk accelerometer bias states (variance `bias_walk` per
-    sample). joseph: the Joseph-form covariance update (EKF). alpha, beta, kappa: the
-    UKF's sigma-point scaling (defaults 1, 2, 0).
+    The defaults are the paper's filter: EKF, forward Euler, constant additive Q, on the
+    nominal two-axis robot at Ts = 0.5 ms, with the untuned covariances of
+    :func:`default_noise`. Each sample k runs the measurement update with z_k, then the
+    time update with u_k: x̂_{k+1|k} = F(x̂_{k|k}, u_k), P_{k+1|k} = A P_{k|k} Aᵀ + Q_k.
+
+    Parameters
+    ----------
+    robot : Robot, optional
+        The filter's model; the nominal two-axis robot (:meth:`Robot.nominal`) if None.
+    kind : {"ekf", "ukf"}, default "ekf"
+        Extended (linearised, Joseph-form update) or unscented Kalman filter.
+    scheme : {"euler", "rk4"}, default "euler"
+        Discretisation of the continuous model (3.2).
+    ts : float, default 5e-4
+        Sample time (s); a data set must be sampled at the same ts.
+    substeps : int, default 1
+        Integration steps of `scheme` per sample.
+    noise : {"additive", "torque"}, default "additive"
+        "additive": the constant process covariance `Q` of (3.3a). "torque": torque
+        disturbances w = (va, vm) with covariance `Qv` entering through the dynamics,
+        Q_k = B(x̂) Qv B(x̂)ᵀ as in (4.2) for the EKF, the augmented-state UKF for the UKF.
+    Q : array_like, shape (4 * n_joints, 4 * n_joints), optional
+        Additive process covariance per sample (rad², (rad/s)²); only with
+        ``noise="additive"``. Default: :func:`default_noise`'s Q.
+    Qv : array_like, shape (2 * n_joints, 2 * n_joints), optional
+        Torque covariance (Nm²), arm side first; only with ``noise="torque"``.
+        Default: :func:`default_noise`'s Qv.
+    R : array_like, shape (n_joints + n_acc, n_joints + n_acc), optional
+        Measurement covariance: encoders (rad²), then accelerometer axes ((m/s²)²).
+        Default: :func:`default_noise`'s R.
+    joseph : bool, default True
+        Use the Joseph form of the EKF's covariance update (numerically symmetric).
+    bias : bool, default False
+        Add one random-walk bias state (m/s²) per accelerometer axis.
+    bias_walk : float, default 1e-10
+        Variance ((m/s²)²) of the bias random walk per sample; used with ``bias=True``.
+    alpha, beta, kappa : float, default 1.0, 2.0, 0.0
+        The UKF's sigma-point spread, prior-distribution and secondary scaling.
+
+    Attributes
+    ----------
+    robot : Robot
+        The filter's model.
+    Q : ndarray, shape (4 * n_joints, 4 * n_joints)
+        The additive process covariance (the default one with ``noise="torque"``).
+    Qv : ndarray, shape (2 * n_joints, 2 * n_joints)
+        The torque covariance (the default one with ``noise="additive"``).
+    R : ndarray, shape (n_joints + n_acc, n_joints + n_acc)
+        The measurement covariance.
+    settings : dict
+        kind, scheme, ts, substeps, noise, joseph and bias, as given.
+
+    Raises
+    ------
+    ParameterError
+        If a setting is unknown or out of range, `Qv` is given with additive noise or
+        `Q` with torque noise, or a covariance is not symmetric positive (semi-)definite.
+    ShapeError
+        If a covariance has the wrong shape.
+
+    Examples
+    --------
+    >>> import flexrobot
+    >>> f = flexrobot.Filter(kind="ekf", scheme="rk4", noise="torque")
+    >>> f
+    flexrobot.Filter(kind='ekf', scheme='rk4', ts=0.0005, substeps=1, noise='torque', joseph=True, bias=False)
+    >>> f.n_state, flexrobot.Filter(bias=True).n_state
+    (8, 10)
     """
 
     def __init__(
         self,
-        robot: Optional["_core.Robot"] = None,
+        robot: Optional[_core.Robot] = None,
         kind: str = "ekf",
         scheme: str = "euler",
         ts: float = 5e-4,
         substeps: int = 1,
         noise: str = "additive",
-        Q=None,
-        Qv=None,
-        R=None,
+        Q: Optional[ArrayLike] = None,
+        Qv: Optional[ArrayLike] = None,
+        R: Optional[ArrayLike] = None,
         joseph: bool = True,
         bias: bool = False,
         bias_walk: float = 1e-10,
@@ -162,11 +399,49 @@ class Filter:
 
     @property
     def n_state(self) -> int:
-        """State length: 4N, plus the accelerometer axes with bias states."""
+        """State length: ``4 * n_joints``, plus ``n_acc`` with bias states."""
         return self._f.n_state
 
-    def prior(self, data: DataSet, x0=None, P0=None):
-        """The default prior: at rest at the first measurement, small P0."""
+    def prior(
+        self, data: DataSet, x0: Optional[ArrayLike] = None, P0: Optional[ArrayLike] = None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The prior (x̂_{0|−1}, P_{0|−1}) a run starts from, filling in what is not given.
+
+        By default the robot is at rest at the first sample whose motor encoders are all
+        measured (:func:`initial_state`), with zero bias; P0 is diagonal with variances
+        1e-10 rad² on the angles, 1e-6 (rad/s)² on the velocities and 0.01 (m/s²)² on
+        any bias states.
+
+        Parameters
+        ----------
+        data : DataSet
+            The log to be filtered.
+        x0 : array_like, shape (n_state,), optional
+            Prior mean; the default above if None.
+        P0 : array_like, shape (n_state, n_state), optional
+            Prior covariance; the default above if None.
+
+        Returns
+        -------
+        x0 : ndarray, shape (n_state,)
+        P0 : ndarray, shape (n_state, n_state)
+
+        Raises
+        ------
+        DataError
+            If `data` is empty, or `x0` is not given and no sample has every encoder.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import flexrobot
+        >>> data = flexrobot.simulate("sim1", seed=1)
+        >>> x0, P0 = flexrobot.Filter().prior(data)
+        >>> x0.shape, P0.shape
+        ((8,), (8, 8))
+        >>> bool(np.abs(x0 - data.x_true[0]).max() < 1e-4)   # rad, within encoder noise
+        True
+        """
         n = self.robot.n_joints
         if len(data) == 0:
             raise DataError("the data set is empty")
@@ -188,8 +463,55 @@ class Filter:
         if abs(data.ts - ts) > 1e-9 * ts:
             raise ParameterError(f"the data set is sampled at {data.ts} s but the filter's model at ts = {ts} s")
 
-    def run(self, data: DataSet, x0=None, P0=None, store_covariance: bool = False) -> Estimate:
-        """Filter a whole data set in one call into Rust (GIL released)."""
+    def run(
+        self,
+        data: DataSet,
+        x0: Optional[ArrayLike] = None,
+        P0: Optional[ArrayLike] = None,
+        store_covariance: bool = False,
+    ) -> Estimate:
+        """Filter a whole log in one call into Rust (the GIL is released meanwhile).
+
+        Missing measurements (NaN in ``data.z``) are skipped in the update of their
+        sample, so multi-rate sensors need no special treatment.
+
+        Parameters
+        ----------
+        data : DataSet
+            The log, sampled at this filter's ts. If it has ``x_true`` (and the filter
+            has no bias states) the NEES against it is computed too.
+        x0 : array_like, shape (n_state,), optional
+            Prior mean; see :meth:`prior` for the default.
+        P0 : array_like, shape (n_state, n_state), optional
+            Prior covariance; see :meth:`prior` for the default.
+        store_covariance : bool, default False
+            Also return the full P_{k|k} per sample (``Estimate.p``).
+
+        Returns
+        -------
+        Estimate
+            x̂_{k|k}, its covariance diagonal, the tool position and its covariance,
+            innovations, NIS, log-likelihood and (with the truth) NEES per sample.
+
+        Raises
+        ------
+        ParameterError
+            If `data` is sampled at another ts, or `P0` is not positive semi-definite.
+        ShapeError, NonFiniteError
+            If an array in `data`, `x0` or `P0` has the wrong shape or bad values.
+        DataError
+            If `data` is empty or gives no prior (see :meth:`prior`).
+        DivergenceError
+            If the filter diverges; the message names the sample.
+
+        Examples
+        --------
+        >>> import flexrobot
+        >>> data = flexrobot.simulate("sim1", seed=1)
+        >>> est = flexrobot.Filter(scheme="rk4", noise="torque").run(data)
+        >>> est.tool.shape, est.nees.shape
+        ((4462, 2), (4462,))
+        """
         self._check_ts(data)
         x0, P0 = self.prior(data, x0, P0)
         truth = None
@@ -200,16 +522,87 @@ class Filter:
         out = self._f.run(data.u, data.z, x0, P0, truth, store_covariance)
         return Estimate(**out)
 
-    def smooth(self, data: DataSet, x0=None, P0=None) -> Smoothed:
-        """The extended RTS smoother (EKF): x, p_diag, tool per sample."""
+    def smooth(self, data: DataSet, x0: Optional[ArrayLike] = None, P0: Optional[ArrayLike] = None) -> Smoothed:
+        """The extended Rauch–Tung–Striebel smoother over a whole log (EKF only).
+
+        A forward EKF run followed by the backward pass
+        x̂_{k|M} = x̂_{k|k} + G_k (x̂_{k+1|M} − x̂_{k+1|k}) with the smoother gain
+        G_k = P_{k|k} A_kᵀ P_{k+1|k}⁻¹, and P_{k|M} = P_{k|k} + G_k (P_{k+1|M} − P_{k+1|k}) G_kᵀ.
+
+        Parameters
+        ----------
+        data : DataSet
+            The log, sampled at this filter's ts.
+        x0 : array_like, shape (n_state,), optional
+            Prior mean; see :meth:`prior` for the default.
+        P0 : array_like, shape (n_state, n_state), optional
+            Prior covariance; see :meth:`prior` for the default.
+
+        Returns
+        -------
+        Smoothed
+            x̂_{k|M}, the diagonal of P_{k|M} and the tool position per sample.
+
+        Raises
+        ------
+        ParameterError
+            If the filter is not an EKF, or `data` is sampled at another ts.
+        DivergenceError
+            If the forward pass diverges.
+
+        Examples
+        --------
+        >>> import flexrobot
+        >>> data = flexrobot.simulate("sim1", seed=1)
+        >>> f = flexrobot.Filter(scheme="rk4", noise="torque")
+        >>> sm = f.smooth(data)
+        >>> sm.tool.shape
+        (4462, 2)
+        >>> bool(sm.tool_error(data).mean() < f.run(data).tool_error(data).mean())
+        True
+        """
         self._check_ts(data)
         x0, P0 = self.prior(data, x0, P0)
         out = self._f.smooth(data.u, data.z, x0, P0)
         return Smoothed(x=out["x"], p_diag=out["p_diag"], tool=out["tool"])
 
-    def crb(self, data: DataSet, P0=None) -> CramerRaoBound:
-        """The posterior Cramér–Rao bound along the data set's true states (EKF, no
-        bias states): p_diag, tool_cov, tool_rms (m) per sample."""
+    def crb(self, data: DataSet, P0: Optional[ArrayLike] = None) -> CramerRaoBound:
+        """The posterior Cramér–Rao bound along the data set's true states (EKF only).
+
+        The bound uses this filter's robot and noise models, so with the true robot and
+        the true noise levels it is the floor no estimator can beat on this log.
+
+        Parameters
+        ----------
+        data : DataSet
+            A simulated log with ``x_true`` of shape (n_samples, 4 * n_joints).
+        P0 : array_like, shape (n_state, n_state), optional
+            Prior covariance; see :meth:`prior` for the default.
+
+        Returns
+        -------
+        CramerRaoBound
+            The state bound's diagonal, the tool position bound and its RMS (m).
+
+        Raises
+        ------
+        DataError
+            If `data` has no true state.
+        ParameterError
+            If the filter is not an EKF, or `data` is sampled at another ts.
+        ShapeError
+            If the filter has bias states (the true state has none).
+
+        Examples
+        --------
+        >>> import flexrobot
+        >>> data = flexrobot.simulate("sim1", seed=1)
+        >>> b = flexrobot.Filter(scheme="rk4", noise="torque").crb(data)
+        >>> b.tool_rms.shape, b.tool_cov.shape
+        ((4462,), (4462, 2, 2))
+        >>> bool(b.tool_rms.mean() < 1e-4)   # below 0.1 mm
+        True
+        """
         if data.x_true is None:
             raise DataError("the bound needs the true state (a simulated data set)")
         self._check_ts(data)
@@ -217,10 +610,60 @@ class Filter:
         out = self._f.crb(data.x_true, data.u, P0)
         return CramerRaoBound(p_diag=out["p_diag"], tool_cov=out["tool_cov"], tool_rms=out["tool_rms"])
 
-    def reset(self, x0, P0) -> None:
-        """Start online filtering (then call :meth:`step` once per sample)."""
+    def reset(self, x0: ArrayLike, P0: ArrayLike) -> None:
+        """Start online filtering from the prior (x0, P0); then call :meth:`step` per sample.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n_state,)
+            Prior mean x̂_{0|−1}.
+        P0 : array_like, shape (n_state, n_state)
+            Prior covariance P_{0|−1}.
+
+        Raises
+        ------
+        ShapeError, NonFiniteError, ParameterError
+            If `x0` or `P0` has the wrong shape, bad values, or `P0` is not a covariance.
+        """
         self._f.reset(x0, P0)
 
-    def step(self, z, u):
-        """One sample online: returns (x̂_{k|k}, NIS)."""
+    def step(self, z: ArrayLike, u: ArrayLike) -> tuple[NDArray[np.float64], float]:
+        """One sample online: the update with z_k, then the time update with u_k.
+
+        Gives the same numbers as :meth:`run` on the same samples.
+
+        Parameters
+        ----------
+        z : array_like, shape (n_joints + n_acc,)
+            Measurement (rad, m/s²); NaN marks an entry not measured this sample.
+        u : array_like, shape (n_joints,)
+            Applied motor torque, arm side (Nm).
+
+        Returns
+        -------
+        x : ndarray, shape (n_state,)
+            x̂_{k|k}.
+        nis : float
+            The normalised innovation squared of this update.
+
+        Raises
+        ------
+        FlexrobotError
+            If :meth:`reset` was not called first.
+        ShapeError, NonFiniteError
+            If `z` or `u` has the wrong shape or infinite entries.
+        DivergenceError
+            If the step fails; the filter then needs a new :meth:`reset`.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import flexrobot
+        >>> data = flexrobot.simulate("sim1", seed=1)
+        >>> f = flexrobot.Filter(scheme="rk4", noise="torque")
+        >>> f.reset(*f.prior(data))
+        >>> x, nis = f.step(data.z[0], data.u[0])
+        >>> x.shape, bool(np.isfinite(nis))
+        ((8,), True)
+        """
         return self._f.step(z, u)
