@@ -1,21 +1,36 @@
 """Data sets: what a simulation returns and what a robot log must look like.
 
-A data set holds, one row per sample k (sample time ``ts``):
+A data set holds, one row per sample k (sample time ``ts``); M is ``n_samples``, N
+``n_joints`` and n_a ``n_acc``, the number of accelerometer axes:
 
-========== ============ ====================================================
+========== ============ ======================================================
 ``t``      (M,)         time (s)
-``u``      (M, N)       applied motor torques, arm side (without disturbances)
-``z``      (M, N + n_a) measured motor angles and accelerations (NaN: not measured)
-``x_true`` (M, 4N)      true state (qa, qm, qa_dot, qm_dot) — simulations only
-``p_true`` (M, n_task)  true tool position — simulations, or a laser tracker
-``a_true`` (M, n_a)     accelerometer signal without noise — simulations only
-``p_ref``  (M, 2)       reference tool path — optional
-``w``      (M, 2N)      torque disturbances drawn — simulations only
-========== ============ ====================================================
+``u``      (M, N)       applied motor torques, arm side, without disturbances (Nm)
+``z``      (M, N + n_a) measured motor angles (rad) and accelerations (m/s²);
+                        NaN marks a value not measured
+``x_true`` (M, 4N)      true state (qa, qm, qa_dot, qm_dot) (rad, rad/s) —
+                        simulations only
+``p_true`` (M, n_task)  true tool position (m) — simulations, or a laser tracker
+``a_true`` (M, n_a)     accelerometer signal without noise (m/s²) — simulations only
+``p_ref``  (M, 2)       reference tool path (m) — optional
+``w``      (M, 2N)      torque disturbances drawn (va, vm) (Nm) — simulations only
+========== ============ ======================================================
 
 Only ``t``, ``u`` and ``z`` are required, so a real robot's log fits the same shape.
-Files are NPZ (NumPy) or CSV with one header row naming the columns (``u0``, ``u1``,
-``z0``, …).
+Files are NPZ (NumPy) or CSV with one header row naming the columns (``t``, ``u0``,
+``u1``, ``z0``, …).
+
+Examples
+--------
+>>> import numpy as np
+>>> import flexrobot
+>>> robot = flexrobot.Robot.nominal()
+>>> x, u = robot.static_equilibrium([0.3, -0.2])
+>>> m = 100                                   # 50 ms of a robot at rest
+>>> log = flexrobot.DataSet(t=5e-4 * np.arange(m), u=np.tile(u, (m, 1)),
+...                         z=np.tile(robot.measurement(x, u), (m, 1)), ts=5e-4)
+>>> len(log), log.z.shape, log.has_truth
+(100, (100, 4), False)
 """
 
 from __future__ import annotations
@@ -24,9 +39,10 @@ import csv
 import dataclasses
 import os
 import re
-from typing import Optional
+from typing import Optional, Union
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .errors import DataError
 
@@ -38,17 +54,69 @@ OPTIONAL = ("x_true", "p_true", "a_true", "p_ref", "w")
 
 @dataclasses.dataclass(frozen=True)
 class DataSet:
-    """A simulated or logged experiment (see the module docstring for the shapes)."""
+    """A simulated or logged experiment: inputs, measurements and, if known, the truth.
 
-    t: np.ndarray
-    u: np.ndarray
-    z: np.ndarray
+    Every array is converted to float64 and checked on construction; the data set is
+    immutable afterwards.
+
+    Parameters
+    ----------
+    t : array_like, shape (n_samples,)
+        Time of each sample (s).
+    u : array_like, shape (n_samples, n_joints)
+        Applied motor torques, arm side, without disturbances (Nm).
+    z : array_like, shape (n_samples, n_joints + n_acc)
+        Measured motor angles (rad) and accelerometer axes (m/s²); NaN marks a value
+        not measured in that sample.
+    ts : float
+        Sample time (s), > 0.
+    x_true : array_like, shape (n_samples, 4 * n_joints), optional
+        True state (qa, qm, qa_dot, qm_dot) (rad, rad/s).
+    p_true : array_like, shape (n_samples, n_task), optional
+        True tool position (m).
+    a_true : array_like, shape (n_samples, n_acc), optional
+        Accelerometer signal without noise (m/s²).
+    p_ref : array_like, shape (n_samples, 2), optional
+        Reference tool path (m).
+    w : array_like, shape (n_samples, 2 * n_joints), optional
+        Torque disturbances (va, vm) that were drawn (Nm).
+    description : str, default ""
+        Free text: where the data came from.
+
+    Raises
+    ------
+    DataError
+        If a required array is missing, an array has the wrong number of dimensions,
+        the arrays disagree in length, an array other than `z` is not finite, `z` has
+        infinite entries, or `ts` is not a finite positive number.
+
+    See Also
+    --------
+    flexrobot.simulate : A simulated data set with the truth.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexrobot
+    >>> t = 5e-4 * np.arange(3)
+    >>> d = flexrobot.DataSet(t=t, u=np.zeros((3, 2)), z=np.zeros((3, 4)), ts=5e-4)
+    >>> d.u.dtype, d.has_truth
+    (dtype('float64'), False)
+    >>> flexrobot.DataSet(t=t, u=np.zeros((2, 2)), z=np.zeros((3, 4)), ts=5e-4)
+    Traceback (most recent call last):
+    ...
+    flexrobot.errors.DataError: u has 2 rows but t has 3: the lengths disagree
+    """
+
+    t: NDArray[np.float64]
+    u: NDArray[np.float64]
+    z: NDArray[np.float64]
     ts: float
-    x_true: Optional[np.ndarray] = None
-    p_true: Optional[np.ndarray] = None
-    a_true: Optional[np.ndarray] = None
-    p_ref: Optional[np.ndarray] = None
-    w: Optional[np.ndarray] = None
+    x_true: Optional[NDArray[np.float64]] = None
+    p_true: Optional[NDArray[np.float64]] = None
+    a_true: Optional[NDArray[np.float64]] = None
+    p_ref: Optional[NDArray[np.float64]] = None
+    w: Optional[NDArray[np.float64]] = None
     description: str = ""
 
     def __post_init__(self) -> None:
@@ -79,22 +147,71 @@ class DataSet:
             raise DataError(f"ts must be finite and > 0, got {self.ts}")
 
     def __len__(self) -> int:
+        """The number of samples, ``n_samples``."""
         return int(self.t.shape[0])
 
     @property
     def has_truth(self) -> bool:
-        """Whether the true state is known (a simulation)."""
+        """Whether the true state ``x_true`` is known (a simulation)."""
         return self.x_true is not None
 
-    def slice(self, start: int = 0, stop: Optional[int] = None) -> "DataSet":
-        """Samples start..stop of this data set."""
+    def slice(self, start: int = 0, stop: Optional[int] = None) -> DataSet:
+        """The samples ``start:stop`` of this data set, every array cut alike.
+
+        Parameters
+        ----------
+        start : int, default 0
+            First sample (Python slice semantics: negative counts from the end).
+        stop : int, optional
+            One past the last sample; the end if None.
+
+        Returns
+        -------
+        DataSet
+            The same ts and description, the arrays sliced along their first axis.
+
+        Examples
+        --------
+        >>> import flexrobot
+        >>> data = flexrobot.simulate("sim1", seed=1)
+        >>> part = data.slice(100, 300)
+        >>> len(part), float(part.t[0]) == float(data.t[100])
+        (200, True)
+        """
         kw = {n: (None if getattr(self, n) is None else getattr(self, n)[start:stop]) for n in REQUIRED + OPTIONAL}
         return DataSet(ts=self.ts, description=self.description, **kw)
 
     # -- files ---------------------------------------------------------------------------
 
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Write an NPZ file (or CSV when the name ends in .csv)."""
+    def save(self, path: Union[str, os.PathLike[str]]) -> None:
+        """Write the data set to a file: NPZ, or CSV when the name ends in ``.csv``.
+
+        NPZ keeps ``ts`` and ``description`` as entries; CSV keeps them in a first
+        comment line ``# ts=... description=...`` and names the columns ``t``, ``u0``,
+        ``u1``, …, ``z0``, …. Either reads back with :meth:`load`.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write (overwritten). NumPy appends ``.npz`` to a name without it.
+
+        Raises
+        ------
+        OSError
+            If the file cannot be written.
+
+        Examples
+        --------
+        >>> import os, tempfile
+        >>> import numpy as np
+        >>> import flexrobot
+        >>> d = flexrobot.DataSet(t=[0.0, 5e-4], u=np.ones((2, 2)), z=np.zeros((2, 4)), ts=5e-4)
+        >>> path = os.path.join(tempfile.mkdtemp(), "log.csv")
+        >>> d.save(path)
+        >>> back = flexrobot.DataSet.load(path)
+        >>> back.ts, bool(np.array_equal(back.u, d.u))
+        (0.0005, True)
+        """
         path = os.fspath(path)
         if path.endswith(".csv"):
             return self._save_csv(path)
@@ -102,8 +219,29 @@ class DataSet:
         np.savez(path, ts=np.float64(self.ts), description=np.str_(self.description), **arrays)
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> "DataSet":
-        """Read an NPZ or CSV file written by :meth:`save` or by the user's logger."""
+    def load(cls, path: Union[str, os.PathLike[str]]) -> DataSet:
+        """Read a data set from an NPZ or CSV file, written by :meth:`save` or a logger.
+
+        Without a stored ``ts`` (an NPZ without the entry, a CSV without the comment
+        line) the sample time is the median spacing of ``t``.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            An ``.npz`` file with arrays named as the fields, or a ``.csv`` file with a
+            header row naming the columns (``t``, ``u0``, ``u1``, ``z0``, …).
+
+        Returns
+        -------
+        DataSet
+
+        Raises
+        ------
+        DataError
+            If the file does not exist, cannot be parsed, lacks ``t``, ``u`` or ``z``,
+            or its arrays fail the checks of :class:`DataSet`; the message names the
+            file.
+        """
         path = os.fspath(path)
         if not os.path.exists(path):
             raise DataError(f"{path}: no such file")
@@ -141,7 +279,7 @@ class DataSet:
             w.writerows(np.hstack(cols).tolist())
 
     @classmethod
-    def _load_csv(cls, path: str) -> "DataSet":
+    def _load_csv(cls, path: str) -> DataSet:
         ts, description = None, ""
         with open(path, newline="") as f:
             first = f.readline()
