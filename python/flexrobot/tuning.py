@@ -7,16 +7,27 @@ ground truth.
   ("log_cholesky") — by a bounded quasi-Newton SQP in log λ (Clarabel QPs,
   finite-difference gradients in parallel) from seeded multi-starts; the local minima
   found are reported. Ctrl-C stops it and returns the best so far.
-- :func:`als`: autocovariance least squares from the innovations of a suboptimal
-  fixed-gain filter — no ground truth needed.
+- :func:`als`: autocovariance least squares from the innovations of a deliberately
+  mistuned filter — no ground truth needed.
+
+Examples
+--------
+>>> import flexrobot
+>>> data = flexrobot.simulate("sim1", seed=4).slice(0, 1500)
+>>> r = flexrobot.tune(data, budget=80, seed=3)
+>>> r.names
+['λ1', 'λ2', 'λ3', 'λ4', 'λ5']
+>>> bool(r.objective < r.initial_objective)
+True
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable, Optional, Sequence
+from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
+from numpy.typing import NDArray
 
 from . import _core
 from .data import DataSet
@@ -28,29 +39,87 @@ __all__ = ["tune", "TuneResult", "als", "AlsResult"]
 
 @dataclasses.dataclass(frozen=True)
 class TuneResult:
-    """The tuned covariances and how they were found."""
+    """The tuned covariances and how they were found, as :func:`tune` returns them.
 
-    params: list
-    names: list
+    Attributes
+    ----------
+    params : list of float
+        The tuned multipliers θ of the initial guess (λ1…λ5 for the paper's
+        parameterisation; 1 everywhere is the guess itself).
+    names : list of str
+        Their names: "λ1"…"λ5"; "σ²_a1", …, "σ²_m1", …, "λ5" for torque noise;
+        "q1", …, "r1", … for a free diagonal; "log L00", "L10", … for log-Cholesky.
+    noise : {"additive", "torque"}
+        Whether `Q` is the additive process covariance or the torque covariance Qv.
+    Q : ndarray, shape (4 * n_joints, 4 * n_joints) or (2 * n_joints, 2 * n_joints)
+        The tuned Q (rad², (rad/s)²) with additive noise, or Qv (Nm²) with torque noise.
+    R : ndarray, shape (n_joints + n_acc, n_joints + n_acc)
+        The tuned measurement covariance (rad², (m/s²)²).
+    objective : float
+        The objective (mm, see :func:`tune`) at `params`.
+    initial_objective : float
+        The objective at θ = 1, the initial guess.
+    evaluations : int
+        Objective evaluations (filter runs over all the data sets) used.
+    reason : str
+        Why the search stopped: "GradientTolerance", "StepTolerance",
+        "FunctionTolerance", "MaxIterations", "MaxEvaluations", "Cancelled",
+        "LineSearchFailed" or "NoFiniteValue".
+    minima : list of dict
+        The distinct local minima found, best first: ``params`` (list of float),
+        ``objective``, ``hits`` (starts that ended there) and ``reason``.
+    history : list of float
+        The best objective so far: after the global sampling, then after each
+        iteration of the local search that found the optimum.
+    interrupted : bool
+        Whether Ctrl-C stopped the search (the result is then the best so far).
+    settings : dict
+        kind, scheme, ts, noise, parameterisation, metric, budget and seed.
+    """
+
+    params: list[float]
+    names: list[str]
     noise: str
-    Q: np.ndarray
-    R: np.ndarray
+    Q: NDArray[np.float64]
+    R: NDArray[np.float64]
     objective: float
     initial_objective: float
     evaluations: int
     reason: str
-    minima: list
-    history: list
+    minima: list[dict[str, Any]]
+    history: list[float]
     interrupted: bool
-    settings: dict
+    settings: dict[str, Any]
 
     @property
-    def lambdas(self) -> list:
-        """The tuned parameters (λ for the paper's parameterisation)."""
+    def lambdas(self) -> list[float]:
+        """The tuned parameters, :attr:`params` (the λ of the paper's parameterisation)."""
         return self.params
 
-    def filter(self, robot=None, **overrides) -> Filter:
-        """The filter with these covariances (the same kind, scheme and noise form)."""
+    def filter(self, robot: Optional[_core.Robot] = None, **overrides: Any) -> Filter:
+        """The filter with these covariances: the same kind, scheme, ts and noise form.
+
+        Parameters
+        ----------
+        robot : Robot, optional
+            The filter's model; the nominal robot if None.
+        **overrides
+            Further :class:`Filter` keyword arguments (e.g. ``substeps``), or ones that
+            replace kind, scheme or ts.
+
+        Returns
+        -------
+        Filter
+
+        Examples
+        --------
+        >>> import flexrobot
+        >>> data = flexrobot.simulate("sim1", seed=4).slice(0, 1500)
+        >>> r = flexrobot.tune(data, budget=80, seed=3)
+        >>> f = r.filter()
+        >>> bool(f.run(data).tool_error(data).mean() < flexrobot.Filter().run(data).tool_error(data).mean())
+        True
+        """
         kw = {k: v for k, v in self.settings.items() if k in ("kind", "scheme", "ts")}
         kw.update(overrides)
         cov = {"Q": self.Q} if self.noise == "additive" else {"Qv": self.Q}
@@ -63,7 +132,7 @@ def _p0(n_state: int) -> np.ndarray:
 
 
 def tune(
-    datasets: Sequence[DataSet] | DataSet,
+    datasets: Union[Sequence[DataSet], DataSet],
     kind: str = "ekf",
     scheme: str = "euler",
     noise: str = "additive",
@@ -73,15 +142,76 @@ def tune(
     n_samples: int = 24,
     n_starts: int = 3,
     seed: int = 0,
-    robot=None,
-    progress: Optional[Callable[[dict], None]] = None,
+    robot: Optional[_core.Robot] = None,
+    progress: Optional[Callable[[dict[str, Any]], None]] = None,
 ) -> TuneResult:
-    """Tune the EKF's covariances on one or several data sets with a true tool position.
+    """Tune the EKF's covariances on data sets with a true tool position (the paper's 3.2).
 
-    The objective is the 2-norm (or "mean", "max") of ‖p_true − p(q̂a)‖ in mm, summed
-    over the data sets. `parameterisation` defaults to "lambda" for additive noise and
-    "torque" for noise="torque". `progress` is called with a dict (evaluations, best,
-    phase) as the search goes; the result is deterministic for a seed.
+    The objective is a norm of the per-sample tool error e_k = ‖p_true,k − p(q̂a,k)‖ in
+    mm, summed over the data sets, as a function of multipliers θ of an initial guess
+    (Q̃, R̃) that the Rust core builds from the scenarios' noise levels (θ = 1). It is
+    minimised over 1e-4 ≤ θ ≤ 1e4, in log θ, by a bounded quasi-Newton SQP (Clarabel
+    QPs, finite-difference gradients in parallel) from the best well-separated of
+    `n_samples` Latin-hypercube samples, `n_starts` times.
+    Each run starts from :func:`initial_state` at the first sample. The result is
+    deterministic for a seed; Ctrl-C stops the search and returns the best so far.
+
+    Parameters
+    ----------
+    datasets : DataSet or sequence of DataSet
+        The logs, each with ``p_true`` and sampled at the same ts.
+    kind : {"ekf"}, default "ekf"
+        The filter tuned; only the EKF.
+    scheme : {"euler", "rk4"}, default "euler"
+        Its discretisation.
+    noise : {"additive", "torque"}, default "additive"
+        Its process noise form (see :class:`Filter`).
+    parameterisation : {"lambda", "diagonal", "log_cholesky", "torque"}, optional
+        What θ scales: "lambda", the paper's Q̃λ = blockdiag(λ1 I, λ2 I, λ3 I, λ4 I) Q̃
+        and R̃λ = blockdiag(λ5 I, I) R̃; "diagonal", every diagonal entry of Q and R;
+        "log_cholesky", a full Q; these three need additive noise. "torque", one
+        variance multiplier per torque input and λ5, needs ``noise="torque"``. Default:
+        "torque" with torque noise, else "lambda".
+    metric : {"norm2", "mean", "max"}, default "norm2"
+        √(Σ_k e_k²) (the paper's 2-norm), the mean or the max of e_k.
+    budget : int, default 600
+        Maximum objective evaluations; must exceed `n_samples`.
+    n_samples : int, default 24
+        Global samples before the local searches.
+    n_starts : int, default 3
+        Local searches, from the best well-separated samples.
+    seed : int, default 0
+        Seed of the global sampling.
+    robot : Robot, optional
+        The filter's model; the nominal robot if None.
+    progress : callable, optional
+        Called as the search goes with a dict: ``evaluations`` (int), ``best`` (the
+        best objective so far, mm) and ``phase`` (str). An exception it raises stops
+        the search.
+
+    Returns
+    -------
+    TuneResult
+        The tuned covariances, the objective before and after, and the search's record.
+
+    Raises
+    ------
+    ParameterError
+        If `kind` is not "ekf", `parameterisation` does not fit `noise`, or a setting
+        is unknown or out of range.
+    DataError
+        If there is no data set, or one has no ``p_true``.
+
+    Examples
+    --------
+    >>> import flexrobot
+    >>> data = flexrobot.simulate("sim1", seed=4).slice(0, 1500)
+    >>> seen = []
+    >>> r = flexrobot.tune(data, budget=80, seed=3, progress=seen.append)
+    >>> r.noise, r.Q.shape, r.R.shape
+    ('additive', (8, 8), (4, 4))
+    >>> sorted(seen[0])
+    ['best', 'evaluations', 'phase']
     """
     if kind != "ekf":
         raise ParameterError(f"tuning runs the EKF (kind='ekf'), got {kind!r}")
@@ -109,17 +239,47 @@ def tune(
 
 @dataclasses.dataclass(frozen=True)
 class AlsResult:
-    """Torque and measurement covariances estimated from innovations alone."""
+    """Torque and measurement covariances estimated from innovations alone (:func:`als`).
 
-    Qv: np.ndarray
-    R: np.ndarray
+    Attributes
+    ----------
+    Qv : ndarray, shape (2 * n_joints, 2 * n_joints)
+        Diagonal torque covariance (Nm²), arm side first.
+    R : ndarray, shape (n_joints + n_acc, n_joints + n_acc)
+        Diagonal measurement covariance: encoders (rad²), accelerometer ((m/s²)²).
+    residual : float
+        The least-squares residual at the solution (scaled units).
+    singular_values : list of float
+        Singular values of the (scaled) ALS matrix, largest first: how well the data
+        determine each direction of (diag Qv, diag R).
+    samples : int
+        Innovation samples used (after the burn-in).
+    settings : dict
+        scheme, ts and lags (and form for the time-varying ALS).
+    """
+
+    Qv: NDArray[np.float64]
+    R: NDArray[np.float64]
     residual: float
-    singular_values: list
+    singular_values: list[float]
     samples: int
-    settings: dict
+    settings: dict[str, Any]
 
-    def filter(self, robot=None, **overrides) -> Filter:
-        """The EKF with B(x) noise using these covariances."""
+    def filter(self, robot: Optional[_core.Robot] = None, **overrides: Any) -> Filter:
+        """The EKF with B(x) torque noise and these covariances, on the ALS's scheme and ts.
+
+        Parameters
+        ----------
+        robot : Robot, optional
+            The filter's model; the nominal robot if None.
+        **overrides
+            Further :class:`Filter` keyword arguments, or ones that replace the
+            defaults (kind="ekf", noise="torque", the ALS's scheme and ts).
+
+        Returns
+        -------
+        Filter
+        """
         kw = dict(kind="ekf", scheme=self.settings["scheme"], ts=self.settings["ts"], noise="torque")
         kw.update(overrides)
         return Filter(robot, Qv=self.Qv, R=self.R, **kw)
@@ -128,17 +288,19 @@ class AlsResult:
 def als(
     data: DataSet,
     scheme: str = "rk4",
-    robot=None,
+    robot: Optional[_core.Robot] = None,
     lags: int = 15,
     burn_in: int = 200,
     guess: float = 10.0,
     trace_penalty: float = 0.0,
     form: str = "time-varying",
 ) -> AlsResult:
-    """Diagonal ALS for the robot, without ground truth (Odelson–Rajamani–Rawlings).
+    """Estimate Qv and R from the innovations alone, without ground truth (ALS).
+
+    The ALS of Odelson, Rajamani and Rawlings, extended to the robot's nonlinear model.
 
     form="time-varying" (default): the EKF with deliberately wrong covariances
-    (MODEL.md's × `guess`) runs over the data, and the lagged products of its innovations
+    (:func:`default_noise`'s × `guess`) runs over the data, and the lagged products of its innovations
     e_{k+j} e_kᵀ are fitted to their expectations along the trajectory, which are linear
     in θ = (diag Qv, diag R). With ε_k = x_k − x̂_{k|k-1} and Ā_k = A_k (I − L_k C_k):
     P_{k+1} = Ā_k P_k Ā_kᵀ + G_k Qv G_kᵀ + A_k L_k R L_kᵀ A_kᵀ,
@@ -153,7 +315,49 @@ def als(
     guess, run the nonlinear fixed-gain filter x̂⁺ = x̂ + L e, x̂_{k+1|k} = F(x̂⁺, u) for
     its innovations e, and solve the stationary ALS.
 
-    Raises NotIdentifiableError when the ALS matrix is rank deficient."""
+    Parameters
+    ----------
+    data : DataSet
+        The log: only ``u`` and ``z`` are used.
+    scheme : {"euler", "rk4"}, default "rk4"
+        The discretisation of the filter and the linearisations.
+    robot : Robot, optional
+        The model; the nominal robot if None.
+    lags : int, default 15
+        Lags j = 0 … lags − 1 of the innovation autocovariances fitted.
+    burn_in : int, default 200
+        Samples left out at the start, while the filter forgets its prior.
+    guess : float, default 10.0
+        How wrong the filter's covariances are: :func:`default_noise`'s × `guess`.
+    trace_penalty : float, default 0.0
+        Weight of a penalty on tr(Qv), to favour small torque noise where the data
+        cannot tell.
+    form : {"time-varying", "stationary"}, default "time-varying"
+        Linearise along the trajectory, or once at the first sample's static pose.
+
+    Returns
+    -------
+    AlsResult
+        Qv and R, the fit's residual and the ALS matrix's singular values.
+
+    Raises
+    ------
+    ParameterError
+        If `form` is unknown or `lags` < 1 (time-varying form).
+    DataError
+        If the log is not longer than ``burn_in + lags`` samples (time-varying form).
+    NotIdentifiableError
+        If the ALS matrix is rank deficient: the data do not determine every variance.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexrobot
+    >>> data = flexrobot.simulate("sim1", seed=6)
+    >>> a = flexrobot.als(data)                      # doctest: +SKIP
+    >>> np.sqrt(np.diag(a.R)).round(3).tolist()      # doctest: +SKIP
+    [0.0, 0.0, 0.05, 0.05]
+    """
     robot = robot if robot is not None else _core.Robot.nominal()
     if form == "time-varying":
         return _als_time_varying(data, scheme, robot, lags, burn_in, guess, trace_penalty)
@@ -179,7 +383,9 @@ def als(
     return AlsResult(Qv=res["q"], R=r, residual=res["residual"], singular_values=res["singular_values"], samples=res["samples"], settings=dict(scheme=scheme, ts=data.ts, lags=lags))
 
 
-def _als_time_varying(data: DataSet, scheme: str, robot, lags: int, burn_in: int, guess: float, trace_penalty: float) -> AlsResult:
+def _als_time_varying(
+    data: DataSet, scheme: str, robot: _core.Robot, lags: int, burn_in: int, guess: float, trace_penalty: float
+) -> AlsResult:
     nx, nz, nw = robot.n_state, robot.n_measurement, robot.n_disturbance
     m = len(data)
     if lags < 1:
