@@ -1,9 +1,16 @@
 """The ``flexrobot`` command line.
 
-``flexrobot demo`` prints the embedded default robot's flexible modes and the
-discretisation study (one-sample error against a fine RK4 reference, and stability,
-for Euler, RK4 and sub-steps at several sample times). The paper's full reproduction
-(``flexrobot reproduce``) replaces it as the main job when the estimators land.
+Commands (``flexrobot COMMAND --help`` lists each one's options):
+
+- ``reproduce``: the paper's study (Table 3.1, Figures 3.1–3.2) and what goes beyond
+  it, into a Markdown report with figures (:func:`flexrobot.reproduce.run`).
+- ``simulate``: simulate sim1–sim3 on the reference path and write the data set.
+- ``filter``: run an EKF or UKF over a data set file and write the estimates.
+- ``tune``: tune the EKF's covariances on data set files with a true tool position.
+- ``demo``: the robot's flexible modes and the discretisation study (one-sample error
+  against a fine RK4 reference, and stability, of Euler, RK4 and sub-steps).
+
+Bad input ends the command with one line on stderr and exit status 2, not a traceback.
 """
 
 from __future__ import annotations
@@ -11,10 +18,12 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from typing import Optional, Sequence
 
 from . import _core
 from .errors import FlexrobotError, ParameterError
 
+__all__ = ["main"]
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -132,7 +141,32 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run the ``flexrobot`` command line.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name; ``sys.argv[1:]`` if None.
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success, 2 when the command failed on bad input (a
+        :class:`FlexrobotError`, ``ValueError`` or ``OSError``, reported as one line on
+        stderr).
+
+    Raises
+    ------
+    SystemExit
+        From argparse, for unknown commands or options and for ``--help``.
+
+    Examples
+    --------
+    >>> from flexrobot.cli import main
+    >>> main(["filter", "no-such-log.npz"])   # the error goes to stderr
+    2
+    """
     parser = argparse.ArgumentParser(prog="flexrobot", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="the paper's study and what goes beyond it (the main job)")
@@ -176,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     flt.add_argument("--bias", action="store_true", help="estimate the accelerometer bias")
     flt.add_argument("--out", default="estimates.npz")
     flt.set_defaults(run=_filter)
-    args = parser.parse_args(argv)
+    args = parser.parse_args(None if argv is None else list(argv))
     try:
         return args.run(args)
     except (FlexrobotError, ValueError, OSError) as e:

@@ -2,22 +2,43 @@
 estimated paths magnified (Figure 3.2), tool deflection and tool error over time, and
 error against discretisation cost.
 
-matplotlib is imported on first use with the non-interactive Agg backend, so the
-functions work on a headless machine; each returns the figure and, given ``path``,
-writes a PNG.
+matplotlib is imported on first use with the non-interactive Agg backend (unless a
+backend was chosen already), so the functions work on a headless machine. Each returns
+the figure and, given ``path``, writes it as a PNG at 120 dpi. The figures are made with
+pyplot and stay open there: close them with ``matplotlib.pyplot.close(fig)`` when many
+are drawn.
+
+Examples
+--------
+>>> import numpy as np
+>>> import matplotlib.pyplot as plt
+>>> from flexrobot import plots
+>>> t = 5e-4 * np.arange(100)
+>>> fig = plots.plot_deflection(t, 1e-3 * np.sin(t))
+>>> fig.axes[0].get_ylabel()
+'deflection [mm]'
+>>> plt.close(fig)
 """
 
 from __future__ import annotations
 
 import os
-from typing import Mapping, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ._core import Trajectory
+
+PathLike = Union[str, "os.PathLike[str]"]
 
 __all__ = ["plot_path", "plot_deflection", "plot_tool_errors", "plot_paths_magnified", "plot_error_vs_cost"]
 
 
-def _plt():
+def _plt() -> Any:
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -26,15 +47,49 @@ def _plt():
     return plt
 
 
-def _finish(fig, path: Optional[str | os.PathLike[str]]):
+def _finish(fig: Figure, path: Optional[PathLike]) -> Figure:
     if path is not None:
         fig.savefig(os.fspath(path), dpi=120, bbox_inches="tight")
     return fig
 
 
-def plot_path(trajectory, path=None, zero_position=(1.40, 1.10), magnified: Optional[tuple[int, int]] = None):
-    """The reference path (Figure 3.1): start marked with a star, clockwise, the tool at the
-    zero position as a circle, and optionally the magnified stretch (sample range) thick."""
+def plot_path(
+    trajectory: Trajectory,
+    path: Optional[PathLike] = None,
+    zero_position: tuple[float, float] = (1.40, 1.10),
+    magnified: Optional[tuple[int, int]] = None,
+) -> Figure:
+    """The tool reference path in the (x, z) plane, like the paper's Figure 3.1.
+
+    The start is marked with a star, an arrow shows the direction of travel, and the
+    tool at the robot's zero position is a circle.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The reference; its ``position`` (n_samples, 2) in m is drawn.
+    path : str or os.PathLike, optional
+        Write the figure to this PNG file.
+    zero_position : (float, float), default (1.40, 1.10)
+        The tool position (m) with all joint angles zero.
+    magnified : (int, int), optional
+        A sample range ``(start, stop)`` drawn thick: the stretch that a magnified
+        figure shows.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import flexrobot
+    >>> from flexrobot import plots
+    >>> fig = plots.plot_path(flexrobot.Trajectory.reference_path(), magnified=(1000, 1600))
+    >>> fig.axes[0].get_title()
+    'Reference path'
+    >>> plt.close(fig)
+    """
     plt = _plt()
     p = np.asarray(trajectory.position)
     fig, ax = plt.subplots(figsize=(5.5, 4.5))
@@ -56,8 +111,29 @@ def plot_path(trajectory, path=None, zero_position=(1.40, 1.10), magnified: Opti
     return _finish(fig, path)
 
 
-def plot_deflection(t, deflection, path=None, title="Tool deflection ‖p(qa) − p(qm)‖"):
-    """Tool deflection over time in mm."""
+def plot_deflection(
+    t: ArrayLike,
+    deflection: ArrayLike,
+    path: Optional[PathLike] = None,
+    title: str = "Tool deflection ‖p(qa) − p(qm)‖",
+) -> Figure:
+    """Tool deflection over time, drawn in mm.
+
+    Parameters
+    ----------
+    t : array_like, shape (n_samples,)
+        Time (s).
+    deflection : array_like, shape (n_samples,)
+        Deflection (m), e.g. from :func:`flexrobot.tool_deflection`.
+    path : str or os.PathLike, optional
+        Write the figure to this PNG file.
+    title : str, optional
+        The axes' title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 3))
     ax.plot(t, 1e3 * np.asarray(deflection), lw=0.8)
@@ -68,8 +144,43 @@ def plot_deflection(t, deflection, path=None, title="Tool deflection ‖p(qa) �
     return _finish(fig, path)
 
 
-def plot_tool_errors(t, errors: Mapping[str, np.ndarray], path=None, title="Tool position error", floor=None):
-    """Tool error over time (mm) for several estimators; `floor` an RMS bound to draw."""
+def plot_tool_errors(
+    t: ArrayLike,
+    errors: Mapping[str, ArrayLike],
+    path: Optional[PathLike] = None,
+    title: str = "Tool position error",
+    floor: Optional[ArrayLike] = None,
+) -> Figure:
+    """Tool error over time of several estimators, in mm on a log scale.
+
+    Parameters
+    ----------
+    t : array_like, shape (n_samples,)
+        Time (s).
+    errors : mapping of str to array_like, each of shape (n_samples,)
+        Tool error (m) per estimator, by legend label.
+    path : str or os.PathLike, optional
+        Write the figure to this PNG file.
+    title : str, optional
+        The axes' title.
+    floor : array_like, shape (n_samples,), optional
+        An RMS bound (m) drawn dashed, e.g. :attr:`CramerRaoBound.tool_rms`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import matplotlib.pyplot as plt
+    >>> from flexrobot import plots
+    >>> t = 5e-4 * np.arange(100)
+    >>> fig = plots.plot_tool_errors(t, {"EKF": np.full(100, 2e-5)}, floor=np.full(100, 1e-5))
+    >>> [line.get_label() for line in fig.axes[0].get_lines()]
+    ['EKF', 'Cramér–Rao floor (RMS)']
+    >>> plt.close(fig)
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 3.5))
     for name, e in errors.items():
@@ -85,8 +196,32 @@ def plot_tool_errors(t, errors: Mapping[str, np.ndarray], path=None, title="Tool
     return _finish(fig, path)
 
 
-def plot_paths_magnified(true_path, estimates: Mapping[str, np.ndarray], window: tuple[int, int], path=None, title=""):
-    """True (grey) and estimated tool paths over a stretch of samples, like Figure 3.2."""
+def plot_paths_magnified(
+    true_path: ArrayLike,
+    estimates: Mapping[str, ArrayLike],
+    window: tuple[int, int],
+    path: Optional[PathLike] = None,
+    title: str = "",
+) -> Figure:
+    """True (thick grey) and estimated tool paths over a stretch of samples, like Figure 3.2.
+
+    Parameters
+    ----------
+    true_path : array_like, shape (n_samples, 2)
+        True tool position (x, z) (m).
+    estimates : mapping of str to array_like, each of shape (n_samples, 2)
+        Estimated tool positions (m) by legend label; up to four line styles cycle.
+    window : (int, int)
+        The sample range ``(start, stop)`` drawn.
+    path : str or os.PathLike, optional
+        Write the figure to this PNG file.
+    title : str, default ""
+        The axes' title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     plt = _plt()
     a, b = window
     fig, ax = plt.subplots(figsize=(5, 4.5))
@@ -106,8 +241,37 @@ def plot_paths_magnified(true_path, estimates: Mapping[str, np.ndarray], window:
     return _finish(fig, path)
 
 
-def plot_error_vs_cost(rows: Sequence[Mapping], path=None, title="Tool error against discretisation cost"):
-    """Mean tool error (mm) against evaluations of f per sample, one point per scheme."""
+def plot_error_vs_cost(
+    rows: Sequence[Mapping[str, Any]],
+    path: Optional[PathLike] = None,
+    title: str = "Tool error against discretisation cost",
+) -> Figure:
+    """Mean tool error against the evaluations of f per sample, one labelled point per scheme.
+
+    Parameters
+    ----------
+    rows : sequence of mapping
+        One per scheme: ``name`` (str, the label), ``cost`` (evaluations of the
+        continuous dynamics f per sample, > 0) and ``mean_error`` (m).
+    path : str or os.PathLike, optional
+        Write the figure to this PNG file.
+    title : str, optional
+        The axes' title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from flexrobot import plots
+    >>> fig = plots.plot_error_vs_cost([{"name": "Euler", "cost": 1, "mean_error": 2e-5},
+    ...                                 {"name": "RK4", "cost": 4, "mean_error": 4e-6}])
+    >>> [tx.get_text() for tx in fig.axes[0].texts]
+    ['Euler', 'RK4']
+    >>> plt.close(fig)
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for r in rows:

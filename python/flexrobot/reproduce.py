@@ -1,13 +1,16 @@
 """``flexrobot reproduce``: the paper's study (Table 3.1, Figures 3.1–3.2) and what goes
 beyond it, on the embedded default robot, in one command.
 
-1. Simulate sim1, sim2, sim3 on the reference path (MODEL.md).
+1. Simulate sim1, sim2, sim3 on the reference path (the paper's Figure 3.1).
 2. Tune Cov1–Cov3 with the paper's filter (EKF, Euler, additive Q, λ1…λ5) on each, and
    evaluate all nine combinations: Table 3.1, the best of each row marked.
 3. Per scenario, what goes beyond the paper: Euler vs RK4 vs sub-steps, additive vs B(x)
    noise, EKF vs UKF, bias states, the RTS smoother, the Cramér–Rao floor, ALS vs
    supervised tuning, and held-out paths.
 4. Figures (PNG) and a Markdown report in ``--out``.
+
+The full run takes minutes (three tunings of 600 evaluations each); ``quick=True``
+(``--quick``) runs the same steps on a shortened path with small budgets.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import os
 import platform
 import sys
 import time
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 
@@ -27,9 +30,13 @@ from .errors import ParameterError
 from .estimation import Filter
 from .simulation import simulate, tool_deflection
 
-SCENARIOS = ("sim1", "sim2", "sim3")
-#: the filters of the table beyond the paper, by the key ``--filters`` takes
-BEYOND_FILTERS = {
+__all__ = ["SCENARIOS", "BEYOND_FILTERS", "BEYOND_EXTRAS", "PAPER_FILTER", "Progress", "table_3_1", "run"]
+
+#: The scenarios of Table 3.1, in its row order.
+SCENARIOS: tuple[str, ...] = ("sim1", "sim2", "sim3")
+#: The filters of the table beyond the paper, by the key ``--filters`` takes:
+#: (label, :class:`Filter` keyword arguments, evaluations of f per sample).
+BEYOND_FILTERS: dict[str, tuple[str, dict[str, Any], int]] = {
     "euler": ("EKF-Euler, additive Q (paper, untuned)", dict(kind="ekf", scheme="euler", noise="additive"), 1),
     "euler4": ("EKF-Euler ×4 sub-steps, additive Q", dict(kind="ekf", scheme="euler", substeps=4, noise="additive"), 4),
     "rk4": ("EKF-RK4, additive Q", dict(kind="ekf", scheme="rk4", noise="additive"), 4),
@@ -37,20 +44,44 @@ BEYOND_FILTERS = {
     "ukf": ("UKF-RK4, augmented torque noise", dict(kind="ukf", scheme="rk4", noise="torque"), 4 * 25),
     "bias": ("EKF-RK4, B(x) noise + bias states", dict(kind="ekf", scheme="rk4", noise="torque", bias=True), 4),
 }
-#: the further rows, by key
-BEYOND_EXTRAS = ("smoother", "bound", "als", "heldout", "tuned-rk4")
-#: the paper's filter: EKF, forward Euler, additive Q
-PAPER_FILTER = dict(kind="ekf", scheme="euler", noise="additive")
+#: The further rows, by key: the RTS smoother, the Cramér–Rao floor, ALS tuning,
+#: held-out paths and Table 3.1 again with the tuned EKF-RK4 with B(x) noise.
+BEYOND_EXTRAS: tuple[str, ...] = ("smoother", "bound", "als", "heldout", "tuned-rk4")
+#: The paper's filter: EKF, forward Euler, additive Q.
+PAPER_FILTER: dict[str, Any] = dict(kind="ekf", scheme="euler", noise="additive")
 
 
 @dataclasses.dataclass
 class Progress:
-    """Prints one line per step with the elapsed time (to stderr, so tables stay clean)."""
+    """A progress reporter for :func:`run`: one line per step with the elapsed time.
+
+    Lines go to stderr, so that tables printed to stdout stay clean.
+
+    Parameters
+    ----------
+    quiet : bool, default False
+        Print nothing.
+    start : float, optional
+        The ``time.perf_counter()`` the elapsed times count from; now by default.
+
+    Examples
+    --------
+    >>> from flexrobot.reproduce import Progress
+    >>> say = Progress(quiet=True)
+    >>> say("tuning Cov1")         # prints "[   0.0 s] tuning Cov1" to stderr unless quiet
+    """
 
     quiet: bool = False
     start: float = dataclasses.field(default_factory=time.perf_counter)
 
     def __call__(self, message: str) -> None:
+        """Print a message after the seconds elapsed since `start`, unless quiet.
+
+        Parameters
+        ----------
+        message : str
+            One line, without the newline.
+        """
         if not self.quiet:
             print(f"[{time.perf_counter() - self.start:6.1f} s] {message}", file=sys.stderr, flush=True)
 
@@ -60,8 +91,27 @@ def _mm(v: float) -> str:
 
 
 def table_3_1(results: dict[str, dict[str, tuple[float, float]]]) -> str:
-    """Markdown of the nine combinations; the smallest max (bold) and mean (italic) of
-    each row marked as in the paper."""
+    """Table 3.1 in Markdown: the smallest max (bold) and mean (italic) of each row marked.
+
+    Parameters
+    ----------
+    results : dict of str to dict of str to (float, float)
+        Per scenario (row), per covariance set (column pair), the (max, mean) tool error
+        in m; NaN prints as "diverged". Every row has the same columns.
+
+    Returns
+    -------
+    str
+        The table, values in mm with three decimals.
+
+    Examples
+    --------
+    >>> from flexrobot.reproduce import table_3_1
+    >>> print(table_3_1({"sim1": {"Cov1": (2e-5, 1e-5), "Cov2": (3e-5, 0.9e-5)}}))
+    | | Cov1 max | Cov1 mean | Cov2 max | Cov2 mean |
+    |---|---|---|---|---|
+    | Sim1 | **0.020** | 0.010 | 0.030 | *0.009* |
+    """
     covs = list(next(iter(results.values())).keys())
     head = "| | " + " | ".join(f"{c} max | {c} mean" for c in covs) + " |"
     lines = [head, "|---|" + "---|---|" * len(covs)]
@@ -94,8 +144,50 @@ def run(
     progress: Optional[Callable[[str], None]] = None,
     tune_budget: Optional[int] = None,
     filters: Optional[tuple[str, ...]] = None,
-) -> dict:
-    """Run the study; returns the tables (Markdown) and writes the report and figures."""
+) -> dict[str, Any]:
+    """Run the study: simulate, tune, evaluate, and write the report and figures.
+
+    Parameters
+    ----------
+    out : str, default "flexrobot-report"
+        Directory of ``report.md`` and the PNG figures (created if missing).
+    seed : int, default 0
+        Seed of the simulations and tunings (scenario i's tuning uses ``seed + i``).
+    quick : bool, default False
+        A shortened path (the reference path's first two corners) and budgets of 60
+        evaluations: the same steps in a fraction of the time.
+    scenarios : tuple of str, default SCENARIOS
+        A subset of "sim1", "sim2", "sim3".
+    beyond : bool, default True
+        Also the table beyond the paper; False gives Table 3.1 and its figures only.
+    progress : callable, optional
+        Called with a one-line message per step; a :class:`Progress` if None.
+    tune_budget : int, optional
+        Objective evaluations per tuning; 600 (60 with `quick`) if None.
+    filters : tuple of str, optional
+        The rows beyond the paper, by the keys of :data:`BEYOND_FILTERS` and
+        :data:`BEYOND_EXTRAS`; all if None.
+
+    Returns
+    -------
+    dict
+        ``table_3_1`` and ``table_3_1_rk4`` and ``beyond`` (Markdown tables, "" when not
+        made), ``t31`` (the (max, mean) errors in m of Table 3.1, by scenario and
+        covariance set), ``tuned`` (the :class:`TuneResult` per "Cov1"…),
+        ``figures`` (figure key to file name), ``report`` (the report's path) and
+        ``elapsed`` (s).
+
+    Raises
+    ------
+    ParameterError
+        If `filters` has an unknown key.
+
+    Examples
+    --------
+    >>> from flexrobot import reproduce
+    >>> res = reproduce.run(out="report", quick=True, scenarios=("sim1",))  # doctest: +SKIP
+    >>> print(res["table_3_1"])                                             # doctest: +SKIP
+    """
     from . import plots
     from .tuning import als, tune
 
