@@ -1,13 +1,35 @@
-"""flexrobot: tool position estimation for flexible industrial robots.
+"""flexrobot: tool position estimation for flexible-joint industrial robots.
 
-A Rust core (models, discretisations, simulator, estimators) with a thin Python layer.
-Every array function takes one sample (1-D arrays) or a batch (2-D arrays, one row per
-sample) and crosses into Rust once per call; simulations and filter runs loop in Rust
-with the GIL released.
+A Rust core (robot models, discretisations, simulator, estimators, tuning) with a thin
+Python layer. Every array function of the models takes one sample (1-D arrays) or a
+batch (2-D arrays, one row per sample) and crosses into Rust once per call;
+simulations, filter runs and tunings loop in Rust with the GIL released.
 
+Sizes and units, as in the docstrings: ``n_joints`` joints; the state
+x = (qa, qm, qa_dot, qm_dot) of arm and motor angles (rad, motor angles on the arm side
+of the gearbox) and their rates (rad/s), length ``4 * n_joints``; the input u, motor
+torques on the arm side (Nm), length ``n_joints``; torque disturbances w = (va, vm)
+(Nm), length ``2 * n_joints``; the measurement z = (qm, a_s), encoder angles (rad) and
+``n_acc`` accelerometer axes (m/s²); the tool position, ``n_task`` coordinates (m); a
+data set has ``n_samples`` rows at sample time ``ts`` (s).
+
+- Models: :class:`Robot`, :class:`DiscreteModel`, :func:`inverse_kinematics_xz`,
+  :func:`discretisation_study`.
+- Data: :class:`DataSet`, :class:`Trajectory`, :class:`Scenario`, :func:`simulate`,
+  :func:`scenario`, :func:`tool_deflection`.
+- Estimation: :class:`Filter` returning :class:`Estimate`, :class:`Smoothed` and
+  :class:`CramerRaoBound`; :func:`default_noise`, :func:`initial_state`,
+  :func:`chi2_interval`.
+- Tuning: :func:`tune` (:class:`TuneResult`), :func:`als` (:class:`AlsResult`).
+- Errors: :class:`FlexrobotError` and its subclasses (:mod:`flexrobot.errors`).
+- Also :mod:`flexrobot.plots`, :mod:`flexrobot.studies`, :mod:`flexrobot.reproduce`
+  and the ``flexrobot`` command (:mod:`flexrobot.cli`).
+
+Examples
+--------
 >>> import flexrobot
 >>> robot = flexrobot.Robot.nominal()
->>> x, u = robot.static_equilibrium([0.3, -0.2])
+>>> x, u = robot.static_equilibrium([0.3, -0.2])   # at rest: x (8,), holding torque u (2,)
 >>> float(abs(robot.dynamics(x, u)).max()) < 1e-9
 True
 """

@@ -1,7 +1,22 @@
 """The exceptions flexrobot raises.
 
 Every error is a :class:`FlexrobotError`; errors caused by bad input are also
-:class:`ValueError`, so ``except ValueError`` catches them as a NumPy user expects.
+:class:`ValueError`, so ``except ValueError`` catches them as a NumPy user expects, and
+numerical failures are :class:`ArithmeticError`. Each error of the Rust core arrives
+as the fitting class here, with a message that names what was wrong.
+
+Examples
+--------
+>>> import numpy as np
+>>> import flexrobot
+>>> robot = flexrobot.Robot.nominal()
+>>> try:
+...     robot.dynamics(np.zeros(7), np.zeros(2))
+... except flexrobot.ShapeError as e:
+...     print(e)
+x has shape (7,), expected (8,) or (M, 8)
+>>> issubclass(flexrobot.ShapeError, ValueError)
+True
 """
 
 from __future__ import annotations
@@ -20,11 +35,26 @@ __all__ = [
 
 
 class FlexrobotError(Exception):
-    """Base class of every flexrobot error."""
+    """Base class of every flexrobot error.
+
+    Raised as itself for misuse that is neither bad input nor a numerical failure,
+    e.g. :meth:`Filter.step <flexrobot.Filter.step>` before
+    :meth:`~flexrobot.Filter.reset`.
+    """
 
 
 class ShapeError(FlexrobotError, ValueError):
-    """An array has the wrong shape: the message names it and the shape expected."""
+    """An array has the wrong shape: the message names it and the shape expected.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexrobot
+    >>> flexrobot.Robot.nominal().tool_position(np.zeros(3))
+    Traceback (most recent call last):
+    ...
+    flexrobot.errors.ShapeError: qa has shape (3,), expected (2,) or (M, 2)
+    """
 
 
 class NonFiniteError(FlexrobotError, ValueError):
@@ -32,7 +62,16 @@ class NonFiniteError(FlexrobotError, ValueError):
 
 
 class ParameterError(FlexrobotError, ValueError):
-    """A physical parameter or a setting is out of range or unknown."""
+    """A physical parameter or a setting is out of range or unknown.
+
+    Examples
+    --------
+    >>> import flexrobot
+    >>> flexrobot.DiscreteModel(flexrobot.Robot.nominal(), "midpoint")
+    Traceback (most recent call last):
+    ...
+    flexrobot.errors.ParameterError: invalid setting scheme: unknown scheme "midpoint"; expected "euler" or "rk4"
+    """
 
 
 class DescriptionError(FlexrobotError, ValueError):
@@ -48,7 +87,11 @@ class DivergenceError(FlexrobotError, ArithmeticError):
 
 
 class DataError(FlexrobotError, ValueError):
-    """A data set file is malformed: missing columns, lengths that disagree."""
+    """A data set is unusable: a malformed file, missing or inconsistent columns.
+
+    Also raised when an analysis needs a truth the data set lacks (``p_true`` for tool
+    errors and tuning, ``x_true`` for the Cramér–Rao bound and the tool deflection).
+    """
 
 
 class NotIdentifiableError(FlexrobotError, ValueError):
