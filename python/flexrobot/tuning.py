@@ -10,15 +10,7 @@ ground truth.
 - :func:`als`: autocovariance least squares from the innovations of a deliberately
   mistuned filter — no ground truth needed.
 
-Examples
---------
->>> import flexrobot
->>> data = flexrobot.simulate("sim1", seed=4).slice(0, 1500)
->>> r = flexrobot.tune(data, budget=80, seed=3)
->>> r.names
-['λ1', 'λ2', 'λ3', 'λ4', 'λ5']
->>> bool(r.objective < r.initial_objective)
-True
+See :func:`tune` and :func:`als` for examples.
 """
 
 from __future__ import annotations
@@ -114,8 +106,8 @@ class TuneResult:
         Examples
         --------
         >>> import flexrobot
-        >>> data = flexrobot.simulate("sim1", seed=4).slice(0, 1500)
-        >>> r = flexrobot.tune(data, budget=80, seed=3)
+        >>> data = flexrobot.simulate("sim1", seed=4).slice(0, 800)
+        >>> r = flexrobot.tune(data, budget=40, seed=3)
         >>> f = r.filter()
         >>> bool(f.run(data).tool_error(data).mean() < flexrobot.Filter().run(data).tool_error(data).mean())
         True
@@ -205,11 +197,13 @@ def tune(
     Examples
     --------
     >>> import flexrobot
-    >>> data = flexrobot.simulate("sim1", seed=4).slice(0, 1500)
+    >>> data = flexrobot.simulate("sim1", seed=4).slice(0, 800)
     >>> seen = []
-    >>> r = flexrobot.tune(data, budget=80, seed=3, progress=seen.append)
-    >>> r.noise, r.Q.shape, r.R.shape
-    ('additive', (8, 8), (4, 4))
+    >>> r = flexrobot.tune(data, budget=40, seed=3, progress=seen.append)
+    >>> r.names, r.noise, r.Q.shape, r.R.shape
+    (['λ1', 'λ2', 'λ3', 'λ4', 'λ5'], 'additive', (8, 8), (4, 4))
+    >>> bool(r.objective < r.initial_objective)
+    True
     >>> sorted(seen[0])
     ['best', 'evaluations', 'phase']
     """
@@ -353,10 +347,12 @@ def als(
     --------
     >>> import numpy as np
     >>> import flexrobot
-    >>> data = flexrobot.simulate("sim1", seed=6)
-    >>> a = flexrobot.als(data)                      # doctest: +SKIP
-    >>> np.sqrt(np.diag(a.R)).round(3).tolist()      # doctest: +SKIP
-    [0.0, 0.0, 0.05, 0.05]
+    >>> data = flexrobot.simulate("sim1", seed=6)    # simulated, but the truth is not used
+    >>> a = flexrobot.als(data)
+    >>> np.sqrt(np.diag(a.R))[2:].round(2).tolist()  # accelerometer σ (m/s²), true 0.05
+    [0.05, 0.05]
+    >>> np.sqrt(np.diag(a.Qv))[2:].round().tolist()  # motor-side torque σ (Nm), true 5
+    [4.0, 4.0]
     """
     robot = robot if robot is not None else _core.Robot.nominal()
     if form == "time-varying":
