@@ -293,14 +293,15 @@ class Filter:
     The defaults are the paper's filter: EKF, forward Euler, constant additive Q, on the
     nominal two-axis robot at Ts = 0.5 ms, with the untuned covariances of
     :func:`default_noise`. Each sample k runs the measurement update with z_k, then the
-    time update with u_k: x̂_{k+1|k} = F(x̂_{k|k}, u_k), P_{k+1|k} = A P_{k|k} Aᵀ + Q_k.
+    time update with u_k through the discrete model, x̂_{k+1|k} = F(x̂_{k|k}, u_k) (for
+    the EKF with P_{k+1|k} = A_k P_{k|k} A_kᵀ + Q_k, A_k = ∂F/∂x).
 
     Parameters
     ----------
     robot : Robot, optional
         The filter's model; the nominal two-axis robot (:meth:`Robot.nominal`) if None.
     kind : {"ekf", "ukf"}, default "ekf"
-        Extended (linearised, Joseph-form update) or unscented Kalman filter.
+        Extended (linearised) or unscented Kalman filter.
     scheme : {"euler", "rk4"}, default "euler"
         Discretisation of the continuous model (3.2).
     ts : float, default 5e-4

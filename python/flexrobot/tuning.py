@@ -178,8 +178,8 @@ def tune(
         The filter's model; the nominal robot if None.
     progress : callable, optional
         Called as the search goes with a dict: ``evaluations`` (int), ``best`` (the
-        best objective so far, mm) and ``phase`` (str). An exception it raises stops
-        the search.
+        best objective so far, mm) and ``phase`` (str). If it raises, the exception is
+        printed and the search stops with the best so far.
 
     Returns
     -------
