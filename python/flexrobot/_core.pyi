@@ -244,9 +244,22 @@ class Filter:
 def chi2_interval(dof: float, samples: int, prob: float = 0.95) -> tuple[float, float]:
     """Acceptance interval of the average of `samples` χ²(dof) variables."""
 
+def default_noise(robot: Robot, ts: float = 5e-4) -> tuple[F64, F64, F64]:
+    """MODEL.md's untuned (Qv (2N, 2N), Q (4N, 4N), R (nz, nz)) at the sample time ts."""
+def initial_state(robot: Robot, z0: Sequence[float]) -> F64:
+    """The equilibrium (4N,) at rest whose motor angles are z0[:N]."""
+def default_prior(robot: Robot, z: ArrayLike, n_bias: int) -> tuple[F64, F64]:
+    """The default prior (x0 (4N + n_bias,), P0) from a log's z (M, nz)."""
+def default_prior_covariance(robot: Robot, n_bias: int) -> F64:
+    """The default P0 (4N + n_bias, 4N + n_bias)."""
 def tune_raw(robot: Robot, datasets: list[dict[str, Any]], scheme: str = "euler", parameterisation: str = "lambda",
              metric: str = "norm2", ts: float = 5e-4, budget: int = 600, n_samples: int = 24, n_starts: int = 3,
-             seed: int = 0, progress: Any = None) -> dict[str, Any]: ...
+             seed: int = 0, progress: Any = None) -> dict[str, Any]:
+    """Tune on data sets, each a dict with u (M, N), z (M, nz), p_true (M, n_task)."""
+def tune_scenario(name: str, seed: int, samples: int | None = None, scheme: str = "euler",
+                  parameterisation: str = "lambda", metric: str = "norm2", budget: int = 600, n_samples: int = 24,
+                  n_starts: int = 3, opt_seed: int = 0, progress: Any = None) -> dict[str, Any]:
+    """Tune on a named scenario with the problem built in Rust (the Rust tests' path)."""
 def als_raw(a: ArrayLike, c: ArrayLike, g: ArrayLike, l: ArrayLike, e: ArrayLike, lags: int = 15,
             burn_in: int = 100, trace_penalty: float = 0.0, psd: bool = False) -> dict[str, Any]:
     """ALS from innovations: diagonal (QP) or, psd=True, full Q_w ⪰ 0, R ⪰ 0."""

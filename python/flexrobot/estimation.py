@@ -32,32 +32,27 @@ from .errors import DataError, ParameterError
 
 __all__ = ["Filter", "Estimate", "Smoothed", "CramerRaoBound", "default_noise", "initial_state"]
 
-#: The scenarios' torque disturbances (Nm): arm side σ = 2 Nm, motor side σ = 5 Nm.
-ARM_TORQUE_STD = 2.0
-MOTOR_TORQUE_STD = 5.0
-
-
 def default_noise(
-    robot: _core.Robot, scheme: str = "euler", ts: float = 5e-4, substeps: int = 1
+    robot: _core.Robot, ts: float = 5e-4
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Untuned covariances from the scenarios' noise levels: ``(Qv, Q, R)``.
 
+    Defined once, in Rust (``flexrobot::estimation::DefaultNoise``), and used by the
+    untuned filters, as the tuner's starting point (λ = 1) and by ALS alike.
     ``Qv = diag(σ_arm², …, σ_motor², …)`` is the torque noise w = (va, vm) of (4.1), with
-    σ_arm = 2 Nm and σ_motor = 5 Nm. ``Q`` is the diagonal of B(x) Qv B(x)ᵀ of the
-    discrete model at rest at the reference path's first corner, (1.20, 1.05) m — the
-    additive stand-in of (3.3a), floored at 1e-18. ``R = diag(σ_encoder², …,
-    σ_accelerometer², …)`` with the robot's own sensor noise levels.
+    σ_arm = 2 Nm and σ_motor = 5 Nm. ``Q`` is the diagonal of B Qv Bᵀ, B = ∂F/∂w of one
+    RK4 step of `ts` at rest at the reference path's first corner, (1.20, 1.05) m (q = 0
+    for a robot without a task plane) — the additive stand-in of (3.3a), floored at
+    1e-18; it is the one-sample covariance of the torque noise's effect, the same
+    whatever scheme the filter uses. ``R = diag(σ_encoder², …, σ_accelerometer², …)``
+    with the robot's own sensor noise levels.
 
     Parameters
     ----------
     robot : Robot
         The robot model whose sizes and sensor noise levels are used.
-    scheme : {"euler", "rk4"}, default "euler"
-        Discretisation of the model that maps Qv into Q.
     ts : float, default 5e-4
         Sample time (s).
-    substeps : int, default 1
-        Integration steps per sample.
 
     Returns
     -------
@@ -71,7 +66,7 @@ def default_noise(
     Raises
     ------
     ParameterError
-        If `scheme`, `ts` or `substeps` is invalid.
+        If `ts` is invalid.
 
     Examples
     --------
@@ -85,16 +80,7 @@ def default_noise(
     >>> np.sqrt(np.diag(R)).round(6).tolist()
     [1e-06, 1e-06, 0.05, 0.05]
     """
-    n = robot.n_joints
-    p = robot.params()
-    qv = np.diag([ARM_TORQUE_STD**2] * n + [MOTOR_TORQUE_STD**2] * n)
-    n_acc = robot.n_measurement - n
-    r = np.diag([p["encoder_noise_std"] ** 2] * n + [p["accelerometer"]["noise_std"] ** 2] * n_acc)
-    model = _core.DiscreteModel(robot, scheme, ts, substeps)
-    qa = _core.inverse_kinematics_xz(robot, [1.20, 1.05]) if robot.n_task == 2 else np.zeros(n)
-    x, u = robot.static_equilibrium(qa)
-    q = np.diag(np.maximum(np.diag(model.process_noise(x, u, qv)), 1e-18))
-    return qv, q, r
+    return _core.default_noise(robot, ts)
 
 
 def initial_state(robot: _core.Robot, z0: ArrayLike) -> NDArray[np.float64]:
@@ -129,14 +115,7 @@ def initial_state(robot: _core.Robot, z0: ArrayLike) -> NDArray[np.float64]:
     >>> bool(np.allclose(x0, x, rtol=0, atol=1e-12))
     True
     """
-    n = robot.n_joints
-    qm = np.asarray(z0, dtype=float)[:n]
-    qa = qm.copy()
-    for _ in range(8):
-        x, _ = robot.static_equilibrium(qa)
-        qa = qm + (x[:n] - x[n : 2 * n])
-    x, _ = robot.static_equilibrium(qa)
-    return x
+    return _core.initial_state(robot, np.asarray(z0, dtype=float).tolist())
 
 
 def _tool_error(tool: NDArray[np.float64], data: DataSet) -> NDArray[np.float64]:
@@ -384,7 +363,7 @@ class Filter:
             raise ParameterError("Qv (torque covariance) is for noise='torque'; with noise='additive' give Q")
         if noise == "torque" and Q is not None:
             raise ParameterError("Q (additive covariance) is for noise='additive'; with noise='torque' give Qv")
-        qv0, q0, r0 = default_noise(self.robot, scheme, ts, substeps)
+        qv0, q0, r0 = default_noise(self.robot, ts)
         self.Qv = np.asarray(Qv if Qv is not None else qv0, dtype=float)
         self.Q = np.asarray(Q if Q is not None else q0, dtype=float)
         self.R = np.asarray(R if R is not None else r0, dtype=float)
@@ -443,21 +422,14 @@ class Filter:
         >>> bool(np.abs(x0 - data.x_true[0]).max() < 1e-4)   # rad, within encoder noise
         True
         """
-        n = self.robot.n_joints
         if len(data) == 0:
             raise DataError("the data set is empty")
+        n_bias = self.n_state - 4 * self.robot.n_joints
         if x0 is None:
-            # the first sample with all encoders measured (NaN marks a missing one)
-            rows = np.flatnonzero(np.all(np.isfinite(data.z[:, :n]), axis=1))
-            if rows.size == 0:
-                raise DataError("no sample has all motor encoders measured: give x0")
-            x0 = initial_state(self.robot, data.z[rows[0]])
-            if self._f.bias:
-                x0 = np.concatenate([x0, np.zeros(self.n_state - 4 * n)])
-        if P0 is None:
-            d = [1e-10] * (2 * n) + [1e-6] * (2 * n) + [0.1**2] * (self.n_state - 4 * n)
-            P0 = np.diag(d)
-        return np.asarray(x0, dtype=float), np.asarray(P0, dtype=float)
+            x0, P0_default = _core.default_prior(self.robot, data.z, n_bias)
+        else:
+            P0_default = _core.default_prior_covariance(self.robot, n_bias)
+        return np.asarray(x0, dtype=float), np.asarray(P0 if P0 is not None else P0_default, dtype=float)
 
     def _check_ts(self, data: DataSet) -> None:
         ts = self.settings["ts"]

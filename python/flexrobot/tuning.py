@@ -118,11 +118,6 @@ class TuneResult:
         return Filter(robot, noise=self.noise, R=self.R, **cov, **kw)
 
 
-def _p0(n_state: int) -> np.ndarray:
-    n = n_state // 4
-    return np.diag([1e-10] * (2 * n) + [1e-6] * (2 * n))
-
-
 def tune(
     datasets: Union[Sequence[DataSet], DataSet],
     kind: str = "ekf",
@@ -145,7 +140,7 @@ def tune(
     minimised over 1e-4 ≤ θ ≤ 1e4, in log θ, by a bounded quasi-Newton SQP (Clarabel
     QPs, finite-difference gradients in parallel) from the best well-separated of
     `n_samples` Latin-hypercube samples, `n_starts` times.
-    Each run starts from :func:`initial_state` at the first sample. The result is
+    Each run starts from the default prior (:meth:`Filter.prior`). The result is
     deterministic for a seed; Ctrl-C stops the search and returns the best so far.
 
     Parameters
@@ -221,7 +216,7 @@ def tune(
     for d in datasets:
         if d.p_true is None:
             raise DataError("tuning by the tool error needs p_true in every data set (use als() without it)")
-        raw.append(dict(u=d.u, z=d.z, p_true=d.p_true, x0=initial_state(robot, d.z[0]), p0=_p0(robot.n_state)))
+        raw.append(dict(u=d.u, z=d.z, p_true=d.p_true))
     out = _core.tune_raw(robot, raw, scheme, parameterisation, metric, ts, budget, n_samples, n_starts, seed, progress)
     settings = dict(kind=kind, scheme=scheme, ts=ts, noise=out["noise"], parameterisation=parameterisation, metric=metric, budget=budget, seed=seed)
     return TuneResult(
@@ -360,7 +355,7 @@ def als(
     if form != "stationary":
         raise ParameterError(f"form {form!r}: expected 'time-varying' or 'stationary'")
     model = _core.DiscreteModel(robot, scheme, data.ts, 1)
-    qv0, _, r0 = default_noise(robot, scheme, data.ts, 1)
+    qv0, _, r0 = default_noise(robot, data.ts)
     x = initial_state(robot, data.z[0])
     n = robot.n_joints
     x_eq, u_eq = robot.static_equilibrium(x[:n])
@@ -388,7 +383,7 @@ def _als_time_varying(
         raise ParameterError(f"the time-varying ALS needs lags ≥ 1, got {lags}")
     if m <= burn_in + lags:
         raise DataError(f"the time-varying ALS needs more than burn_in + lags = {burn_in + lags} samples, got {m}")
-    qv0, _, r0 = default_noise(robot, scheme, data.ts, 1)
+    qv0, _, r0 = default_noise(robot, data.ts)
     f = Filter(robot, kind="ekf", scheme=scheme, ts=data.ts, noise="torque", Qv=guess * qv0, R=guess * r0)
     x0, p0 = f.prior(data)
     est = f.run(data, x0, p0, store_covariance=True)

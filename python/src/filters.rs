@@ -388,7 +388,15 @@ fn default_prior<'py>(
     ))
 }
 
+/// The default prior covariance P0 (4N + n_bias, 4N + n_bias)
+/// (`flexrobot::estimation::PriorSettings::covariance`).
+#[pyfunction]
+fn default_prior_covariance<'py>(py: Python<'py>, robot: &PyRobot, n_bias: usize) -> Mat<'py> {
+    mat(py, &PriorSettings::default().covariance(&robot.robot, n_bias))
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(default_prior_covariance, m)?)?;
     m.add_class::<PyFilter>()?;
     m.add_function(wrap_pyfunction!(default_noise, m)?)?;
     m.add_function(wrap_pyfunction!(initial_state, m)?)?;

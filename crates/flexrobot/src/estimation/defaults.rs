@@ -167,18 +167,24 @@ impl PriorSettings {
             })?;
         let mut x0 = initial_state_with(robot, row, self.iterations)?;
         x0.resize(4 * n + n_bias, 0.0);
-        let p0 = DMatrix::from_diagonal(&DVector::from_iterator(
+        Gaussian::new(&x0, self.covariance(robot, n_bias)).map_err(|e| Error::InvalidSetting {
+            name: "prior",
+            reason: e.to_string(),
+        })
+    }
+
+    /// $P_0 = \mathrm{diag}(\sigma_q^2 I_{2N}, \sigma_{\dot q}^2 I_{2N}, \sigma_b^2 I_{n_b})$,
+    /// $(4N + n_b) × (4N + n_b)$.
+    pub fn covariance(&self, robot: &Robot, n_bias: usize) -> DMatrix<f64> {
+        let n = robot.n_joints();
+        DMatrix::from_diagonal(&DVector::from_iterator(
             4 * n + n_bias,
             (0..4 * n + n_bias).map(|i| match i / (2 * n) {
                 0 => self.angle_variance,
                 1 => self.rate_variance,
                 _ => self.bias_variance,
             }),
-        ));
-        Gaussian::new(&x0, p0).map_err(|e| Error::InvalidSetting {
-            name: "prior",
-            reason: e.to_string(),
-        })
+        ))
     }
 }
 
