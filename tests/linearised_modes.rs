@@ -2,15 +2,12 @@
 //! (measured here: 14–18 Hz and 21–28 Hz along the reference path, 5–10 % damping;
 //! MODEL.md says "near 18 Hz and 30 Hz with 5–8 % damping").
 
+use flexrobot::sim::inverse_kinematics;
 use flexrobot::Robot;
 
-/// Inverse kinematics of MODEL.md's p(qa), elbow branch with small qa2 (the one the
-/// reference path lives on, near the zero position (l2, l1)).
-fn ik(x: f64, z: f64) -> [f64; 2] {
-    let (l1, l2) = (1.10, 1.40);
-    let q2 = -((x * x + z * z - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).asin();
-    let (vx, vz) = (l2 * q2.cos(), l1 - l2 * q2.sin());
-    [vz.atan2(vx) - z.atan2(x), q2]
+/// The reference path's joint angles at a corner: the library's inverse kinematics.
+fn ik(x: f64, z: f64) -> Vec<f64> {
+    inverse_kinematics(&Robot::two_axis_nominal(), [x, z], None).unwrap()
 }
 
 const CORNERS: [(f64, f64); 5] = [
@@ -20,17 +17,6 @@ const CORNERS: [(f64, f64); 5] = [
     (1.35, 0.65),
     (1.20, 0.65),
 ];
-
-#[test]
-fn inverse_kinematics_of_the_test_reaches_the_corners() {
-    let robot = Robot::two_axis_nominal();
-    let mut d = robot.new_data();
-    for (x, z) in CORNERS {
-        let mut p = [0.0; 2];
-        robot.tool_position(&mut d, &ik(x, z), &mut p).unwrap();
-        assert!((p[0] - x).abs() < 1e-12 && (p[1] - z).abs() < 1e-12);
-    }
-}
 
 #[test]
 fn two_lightly_damped_flexible_modes_along_the_path() {

@@ -60,6 +60,7 @@ use crate::arm::TwoAxisParams;
 use crate::discretize::{DiscreteRobot, Discretization, Scheme};
 use crate::error::{Error, Result};
 use crate::robot::Robot;
+use crate::sim::{ik::Elbow, Trajectory};
 use nalgebra::DMatrix;
 use std::fmt::Write as _;
 
@@ -119,22 +120,17 @@ pub fn default_variants() -> Vec<(Scheme, usize)> {
     ]
 }
 
-/// Arm angles $q_a$ (rad) of the first corner (1.20, 1.05) m of the reference path, by
-/// inverse kinematics of MODEL.md's $p(q_a)$ with the nominal $l_1$, $l_2$.
-///
-/// $|p|^2 = l_1^2 + l_2^2 - 2l_1l_2\sin q_{a2}$ gives
-/// $q_{a2} = \arcsin\big((l_1^2 + l_2^2 - |p|^2)/(2l_1l_2)\big)$, taking the branch
-/// $|q_{a2}| < \pi/2$: the one that contains the zero position (link 1 up, link 2 forward)
-/// and on which the whole path lies, with the elbow above the shoulder–TCP line. Then
-/// $p = R(q_{a1})\,v$ with $v = (l_2\cos q_{a2},\ l_1 - l_2\sin q_{a2})$, so
-/// $q_{a1} = \operatorname{atan2}(p_x, p_z) - \operatorname{atan2}(v_x, v_z)$.
-/// The result is about $(-0.1825, 0.2052)$.
+/// Arm angles $q_a$ (rad) of the first corner (1.20, 1.05) m of the reference path:
+/// the closed-form inverse kinematics [`crate::sim::ik::two_axis_ik`] of the nominal arm
+/// on its reference elbow branch (the one of the zero position, on which the whole path
+/// lies). The result is about $(-0.1825, 0.2052)$.
 pub fn reference_pose() -> [f64; 2] {
-    let TwoAxisParams { l1, l2, .. } = TwoAxisParams::NOMINAL;
-    let (px, pz) = (1.20_f64, 1.05_f64);
-    let q2 = ((l1 * l1 + l2 * l2 - px * px - pz * pz) / (2.0 * l1 * l2)).asin();
-    let (vx, vz) = (l2 * q2.cos(), l1 - l2 * q2.sin());
-    [px.atan2(pz) - vx.atan2(vz), q2]
+    crate::sim::ik::two_axis_ik(
+        &TwoAxisParams::NOMINAL,
+        Trajectory::REFERENCE_WAYPOINTS[0],
+        Elbow::Reference,
+    )
+    .expect("the reference path's first corner is inside the nominal arm's reach")
 }
 
 /// The study at [`reference_pose`] for a two-joint robot; see [`discretisation_study_at`].
