@@ -2,7 +2,7 @@
 //! joint rates and accelerations consistent with the Cartesian ones.
 
 use flexrobot::sim::{ik, two_axis_ik, Elbow, JointTrajectory, Trajectory};
-use flexrobot::{Robot, TwoAxisParams};
+use flexrobot::{Error, Robot, TwoAxisParams};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -51,13 +51,48 @@ fn newton_ik_on_the_urdf_chain_agrees_with_the_closed_form() {
 fn unreachable_points_are_named() {
     let robot = Robot::two_axis_nominal();
     let e = ik::inverse_kinematics(&robot, [2.6, 0.0], None).unwrap_err();
-    assert!(e.to_string().contains("(2.6, 0)"), "{e}");
-    let tr = Trajectory::polyline(&[[1.2, 1.0], [0.1, 0.0]], &Default::default()).unwrap();
-    let e = JointTrajectory::new(&robot, &tr).unwrap_err();
+    // the reach of the nominal arm: |l1 - l2| = 0.3 m to l1 + l2 = 2.5 m
     assert!(
-        e.to_string().contains("t = ") && e.to_string().contains("not reachable"),
+        matches!(&e, Error::Unreachable { point, at: None, .. } if point == &[2.6, 0.0]),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string().contains("(2.6, 0)") && e.to_string().contains(", 2.5] m"),
         "{e}"
     );
+    let tr = Trajectory::polyline(&[[1.2, 1.0], [0.1, 0.0]], &Default::default()).unwrap();
+    let e = JointTrajectory::new(&robot, &tr).unwrap_err();
+    let Error::Unreachable {
+        point,
+        at: Some(at),
+        ..
+    } = &e
+    else {
+        panic!("expected Unreachable at a sample, got {e:?}");
+    };
+    // the first sample inside |p| < 0.3 m of the shoulder
+    assert!(point[0].hypot(point[1]) < 0.3, "{point:?}");
+    assert!(at.starts_with("sample ") && at.contains("t = "), "{at}");
+    assert!(e.to_string().contains("not reachable"), "{e}");
+}
+
+#[test]
+fn a_path_through_the_stretched_arm_is_singular() {
+    // (2.5, 0) is the arm stretched: reachable, but no joint rate moves the tool outwards
+    let robot = Robot::two_axis_nominal();
+    let tr = Trajectory::polyline(&[[2.0, 0.0], [2.5, 0.0]], &Default::default()).unwrap();
+    let e = JointTrajectory::new(&robot, &tr).unwrap_err();
+    let Error::Singular {
+        point,
+        at: Some(at),
+        sigma_min,
+        limit,
+    } = &e
+    else {
+        panic!("expected Singular, got {e:?}");
+    };
+    assert!(sigma_min < limit && (point[0] - 2.5).abs() < 1e-6, "{e}");
+    assert!(at.starts_with("sample "), "{at}");
 }
 
 #[test]

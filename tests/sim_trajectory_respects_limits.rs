@@ -1,7 +1,9 @@
 //! The jerk-limited trajectories: limits respected, corners reached at rest, sampled
 //! derivatives consistent with the returned ones.
 
-use flexrobot::sim::{JerkLimits, SCurve, Trajectory, TrajectorySettings};
+use flexrobot::sim::{
+    check_reachable, random_moves, JerkLimits, SCurve, Trajectory, TrajectorySettings,
+};
 use flexrobot::{Error, Robot};
 
 const TS: f64 = 5e-4;
@@ -177,9 +179,9 @@ fn random_moves_are_seeded_reachable_and_stop_at_each_point() {
     let robot = Robot::two_axis_nominal();
     let s = TrajectorySettings::default();
     let (lo, hi) = ([1.0, 0.4], [1.6, 1.2]);
-    let a = Trajectory::random_moves(&robot, lo, hi, 5, &s, 7).unwrap();
-    let b = Trajectory::random_moves(&robot, lo, hi, 5, &s, 7).unwrap();
-    let c = Trajectory::random_moves(&robot, lo, hi, 5, &s, 8).unwrap();
+    let a = random_moves(&robot, lo, hi, 5, &s, 7).unwrap();
+    let b = random_moves(&robot, lo, hi, 5, &s, 7).unwrap();
+    let c = random_moves(&robot, lo, hi, 5, &s, 8).unwrap();
     assert_eq!(a, b);
     assert_ne!(a.waypoints, c.waypoints);
     assert_eq!(a.waypoints.len(), 6);
@@ -190,7 +192,7 @@ fn random_moves_are_seeded_reachable_and_stop_at_each_point() {
             (p[0] - w[0]).abs() < 1e-12 && (p[1] - w[1]).abs() < 1e-12 && v[0].hypot(v[1]) < 1e-12
         );
     }
-    a.check_reachable(&robot).unwrap();
+    check_reachable(&robot, &a).unwrap();
 }
 
 #[test]
@@ -210,12 +212,18 @@ fn invalid_limits_and_unreachable_points_are_named() {
     assert!(e.to_string().contains("waypoint 1"), "{e}");
     let robot = Robot::two_axis_nominal();
     let far = Trajectory::polyline(&[[1.2, 1.0], [3.0, 1.0]], &Default::default()).unwrap();
-    let e = far.check_reachable(&robot).unwrap_err();
+    let e = check_reachable(&robot, &far).unwrap_err();
     assert!(
-        e.to_string().contains("waypoint 1") && e.to_string().contains("(3, 1)"),
+        matches!(&e, Error::Unreachable { point, at: Some(at), .. }
+            if point == &[3.0, 1.0] && at == "waypoint 1"),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string().contains("waypoint 1")
+            && e.to_string().contains("(3, 1)")
+            && e.to_string().contains(", 2.5] m"),
         "{e}"
     );
-    let e = Trajectory::random_moves(&robot, [5.0, 5.0], [6.0, 6.0], 2, &Default::default(), 1)
-        .unwrap_err();
+    let e = random_moves(&robot, [5.0, 5.0], [6.0, 6.0], 2, &Default::default(), 1).unwrap_err();
     assert!(e.to_string().contains("no reachable"), "{e}");
 }

@@ -70,7 +70,10 @@ pub(crate) fn to_py(e: flexrobot::Error, row: Option<usize>) -> PyErr {
     match e {
         E::DimensionMismatch { .. } => ShapeError(msg),
         E::NonFinite { .. } => NonFiniteError(msg),
-        E::InvalidParameter { .. } | E::InvalidSetting { .. } => ParameterError(msg),
+        E::InvalidParameter { .. }
+        | E::InvalidSetting { .. }
+        | E::Unreachable { .. }
+        | E::Singular { .. } => ParameterError(msg),
         E::Description { .. } | E::Urdf(_) | E::Toml(_) | E::Io { .. } => DescriptionError(msg),
         E::MassMatrixNotPositiveDefinite { .. } => NumericalError(msg),
         _ => FlexrobotError(msg),

@@ -3,8 +3,8 @@
 use crate::errors::*;
 use crate::{to_py, PyRobot};
 use flexrobot::sim::{
-    inverse_kinematics, simulate, ControllerSettings, DataSet, JerkLimits, NoiseLevels, Scenario,
-    Series, Trajectory, TrajectorySettings,
+    check_reachable, inverse_kinematics, random_moves, simulate, ControllerSettings, DataSet,
+    JerkLimits, NoiseLevels, Scenario, Series, Trajectory, TrajectorySettings,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -135,7 +135,7 @@ impl PyTrajectory {
         rest: f64,
         ts: f64,
     ) -> PyResult<Self> {
-        let traj = Trajectory::random_moves(
+        let traj = random_moves(
             &robot.robot,
             [lo.0, lo.1],
             [hi.0, hi.1],
@@ -202,9 +202,7 @@ impl PyTrajectory {
     }
     /// Raise if any sample is out of reach of `robot`, naming it.
     fn check_reachable(&self, robot: &PyRobot) -> PyResult<()> {
-        self.traj
-            .check_reachable(&robot.robot)
-            .map_err(|e| to_py(e, None))
+        check_reachable(&robot.robot, &self.traj).map_err(|e| to_py(e, None))
     }
     fn __repr__(&self) -> String {
         format!(

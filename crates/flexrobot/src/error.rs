@@ -44,6 +44,40 @@ pub enum Error {
         /// Why it is rejected.
         reason: String,
     },
+    /// A tool position the arm cannot reach: outside its reach, not finite, or one where
+    /// the inverse kinematics does not converge.
+    #[error(
+        "tool position {}{} is not reachable: {reason}",
+        fmt_point(point),
+        fmt_at(at)
+    )]
+    Unreachable {
+        /// The tool position in the robot's task axes, e.g. (x, z) (m).
+        point: Vec<f64>,
+        /// Where it lies on a path or in a batch ("waypoint 1", "sample 120 (t = 0.0600 s)",
+        /// "point 3"), if it came from one.
+        at: Option<String>,
+        /// Why, with the arm's reach where that is the reason.
+        reason: String,
+    },
+    /// The tool Jacobian loses rank at a point of a path: the arm is stretched or folded
+    /// there, and no finite joint rate gives the path's tool velocity.
+    #[error(
+        "tool position {}{} is singular: the tool Jacobian's smallest singular value is \
+         {sigma_min:e} m, below {limit:e} m (the arm is stretched or folded there)",
+        fmt_point(point),
+        fmt_at(at)
+    )]
+    Singular {
+        /// The tool position in the robot's task axes (m).
+        point: Vec<f64>,
+        /// Where it lies on a path, as for [`Error::Unreachable`].
+        at: Option<String>,
+        /// The smallest singular value of the tool Jacobian there (m/rad).
+        sigma_min: f64,
+        /// The smallest singular value accepted (m/rad).
+        limit: f64,
+    },
     /// The arm's mass matrix is not positive definite at this configuration.
     #[error("mass matrix is not positive definite (pivot {pivot})")]
     MassMatrixNotPositiveDefinite {
@@ -72,6 +106,15 @@ pub enum Error {
         /// The underlying error.
         source: std::io::Error,
     },
+}
+
+fn fmt_point(p: &[f64]) -> String {
+    let v: Vec<String> = p.iter().map(|x| x.to_string()).collect();
+    format!("({})", v.join(", "))
+}
+
+fn fmt_at(at: &Option<String>) -> String {
+    at.as_ref().map_or_else(String::new, |a| format!(" at {a}"))
 }
 
 /// `Result` with the crate's [`Error`].

@@ -26,7 +26,7 @@
 //! $K_d = 2\zeta\omega J_i$ with $\omega = 2\pi\cdot 10$ Hz and $\zeta = 0.7$. Collocated
 //! PD on the motor is passive, so the loop is stable for any positive gains.
 
-use super::ik::JointTrajectory;
+use super::joint_path::JointTrajectory;
 use crate::error::{check_len, Error, Result};
 use crate::robot::{solve_stiffness, Robot};
 use nalgebra::DMatrix;

@@ -1,5 +1,6 @@
 //! Inverse kinematics in the task plane (x, z): joint angles, rates and accelerations
-//! that put the tool centre point on a [`Trajectory`].
+//! that put the tool centre point on given tool positions. Nothing here knows of
+//! trajectories; [`super::joint_path`] applies it to one.
 //!
 //! For the closed-form two-axis arm, $|p|^2 = l_1^2 + l_2^2 - 2l_1l_2\sin q_2$ gives
 //! $q_2 = -\arcsin\big((x^2+z^2-l_1^2-l_2^2)/(2l_1l_2)\big)$ on the [`Elbow::Reference`]
@@ -12,7 +13,6 @@
 //! [`Robot::tool_jacobian`] and [`Robot::tool_acceleration_bias`] ($J^{+} = J^{-1}$ for a
 //! square Jacobian, the minimum-norm pseudo-inverse otherwise).
 
-use super::trajectory::Trajectory;
 use crate::arm::{Arm, TwoAxisParams};
 use crate::error::{Error, Result};
 use crate::robot::{Robot, RobotData};
@@ -28,14 +28,56 @@ pub enum Elbow {
     Flipped,
 }
 
-fn unreachable(p: [f64; 2], why: String) -> Error {
-    Error::InvalidSetting {
-        name: "trajectory point",
-        reason: format!("(x, z) = ({}, {}) is not reachable: {why}", p[0], p[1]),
+fn unreachable(p: [f64; 2], reason: String) -> Error {
+    Error::Unreachable {
+        point: p.to_vec(),
+        at: None,
+        reason,
     }
 }
 
-/// Closed-form inverse kinematics of the two-axis arm: $q_a$ with $p(q_a) = p$.
+/// The smallest singular value of the tool Jacobian (m/rad) below which
+/// [`joint_rates`] calls a point [`Error::Singular`].
+pub const SINGULAR_LIMIT: f64 = 1e-6;
+
+/// `e` with its place on a path: `at` set on [`Error::Unreachable`] and
+/// [`Error::Singular`], other errors unchanged.
+pub(crate) fn located(e: Error, place: String) -> Error {
+    match e {
+        Error::Unreachable { point, reason, .. } => Error::Unreachable {
+            point,
+            at: Some(place),
+            reason,
+        },
+        Error::Singular {
+            point,
+            sigma_min,
+            limit,
+            ..
+        } => Error::Singular {
+            point,
+            at: Some(place),
+            sigma_min,
+            limit,
+        },
+        other => other,
+    }
+}
+
+/// Closed-form inverse kinematics of the two-axis arm: $q_a$ with $p(q_a) = p$ (see the
+/// module docs), $q_1$ wrapped into $(-\pi, \pi]$. The project's only closed form:
+/// everything that needs the two-axis arm's angles at a tool position calls it.
+///
+/// Errors: [`Error::Unreachable`] if $|p|$ is outside $[|l_1 - l_2|, l_1 + l_2]$ (the
+/// message names both).
+///
+/// ```
+/// use flexrobot::sim::ik::{two_axis_ik, Elbow};
+/// use flexrobot::TwoAxisParams;
+/// // the zero position: link 1 up, link 2 forward, the tool at (l2, l1)
+/// let q = two_axis_ik(&TwoAxisParams::NOMINAL, [1.40, 1.10], Elbow::Reference).unwrap();
+/// assert!(q[0].abs() < 1e-12 && q[1].abs() < 1e-12);
+/// ```
 pub fn two_axis_ik(params: &TwoAxisParams, p: [f64; 2], elbow: Elbow) -> Result<[f64; 2]> {
     let (l1, l2) = (params.l1, params.l2);
     let r2 = p[0] * p[0] + p[1] * p[1];
@@ -83,7 +125,7 @@ fn check_planar(robot: &Robot) -> Result<()> {
 pub fn inverse_kinematics(robot: &Robot, p: [f64; 2], guess: Option<&[f64]>) -> Result<Vec<f64>> {
     check_planar(robot)?;
     if !(p[0].is_finite() && p[1].is_finite()) {
-        return Err(unreachable(p, "not finite".into()));
+        return Err(unreachable(p, "it is not finite".into()));
     }
     if let Arm::TwoAxis(a) = robot.arm() {
         if robot.task_axes() == [0, 2] {
@@ -114,10 +156,14 @@ pub fn inverse_kinematics(robot: &Robot, p: [f64; 2], guess: Option<&[f64]>) -> 
         }
         robot.tool_jacobian(&mut d, q.as_slice(), &mut j)?;
         let a = &j * j.transpose() + DMatrix::identity(2, 2) * lambda2;
-        let y = a
-            .lu()
-            .solve(&e)
-            .ok_or_else(|| unreachable(p, "singular Jacobian in Newton".into()))?;
+        let Some(y) = a.lu().solve(&e) else {
+            return Err(Error::Singular {
+                point: p.to_vec(),
+                at: None,
+                sigma_min: j.singular_values().min(),
+                limit: SINGULAR_LIMIT,
+            });
+        };
         q += j.transpose() * y;
     }
     Err(unreachable(
@@ -141,8 +187,10 @@ pub fn is_well_conditioned(robot: &Robot, p: [f64; 2]) -> bool {
 }
 
 /// Joint rates $\dot q = J^{+}\dot p$ and accelerations $\ddot q = J^{+}(\ddot p - \dot J\dot q)$
-/// at $q$ (each length N); errors near a singularity (smallest singular value of $J$
-/// below $10^{-6}$ m).
+/// at $q$ (each length N).
+///
+/// Errors: [`Error::Singular`] near a singularity (smallest singular value of $J$ below
+/// [`SINGULAR_LIMIT`]), naming the tool position there.
 pub fn joint_rates(
     robot: &Robot,
     d: &mut RobotData,
@@ -157,17 +205,26 @@ pub fn joint_rates(
     let mut j = DMatrix::zeros(2, n);
     robot.tool_jacobian(d, q, &mut j)?;
     let svd = j.clone().svd(true, true);
-    if svd.singular_values.min() < 1e-6 {
+    let sigma_min = svd.singular_values.min();
+    let singular = |p: [f64; 2]| Error::Singular {
+        point: p.to_vec(),
+        at: None,
+        sigma_min,
+        limit: SINGULAR_LIMIT,
+    };
+    if sigma_min < SINGULAR_LIMIT || sigma_min.is_nan() {
         let mut p = [0.0; 2];
         robot.tool_position(d, q, &mut p)?;
-        return Err(unreachable(p, "the tool Jacobian is singular there".into()));
+        return Err(singular(p));
     }
-    let jp = svd
-        .pseudo_inverse(1e-12)
-        .map_err(|e| Error::InvalidSetting {
-            name: "trajectory point",
-            reason: e.to_string(),
-        })?;
+    // pseudo_inverse fails only for a negative tolerance
+    let jp = svd.pseudo_inverse(1e-12).map_err(|_| {
+        let mut p = [0.0; 2];
+        match robot.tool_position(d, q, &mut p) {
+            Ok(()) => singular(p),
+            Err(e) => e,
+        }
+    })?;
     let v = &jp * DVector::from_column_slice(&pd);
     qd.copy_from_slice(v.as_slice());
     let mut bias = [0.0; 2];
@@ -175,65 +232,4 @@ pub fn joint_rates(
     let a = &jp * DVector::from_column_slice(&[pdd[0] - bias[0], pdd[1] - bias[1]]);
     qdd.copy_from_slice(a.as_slice());
     Ok(())
-}
-
-/// The joint-space reference of a [`Trajectory`]: $q$, $\dot q$, $\ddot q$, each M × N
-/// row-major.
-#[derive(Clone, Debug, PartialEq)]
-pub struct JointTrajectory {
-    /// Number of joints N.
-    pub n_joints: usize,
-    /// $q_a$ (M × N).
-    pub q: Vec<f64>,
-    /// $\dot q_a$ (M × N).
-    pub qd: Vec<f64>,
-    /// $\ddot q_a$ (M × N).
-    pub qdd: Vec<f64>,
-}
-
-impl JointTrajectory {
-    /// Inverse kinematics of every sample (each Newton solve starts from the previous
-    /// sample's angles). The error names the first unreachable point and its time.
-    pub fn new(robot: &Robot, traj: &Trajectory) -> Result<Self> {
-        check_planar(robot)?;
-        let n = robot.n_joints();
-        let m = traj.len();
-        let mut out = Self {
-            n_joints: n,
-            q: vec![0.0; m * n],
-            qd: vec![0.0; m * n],
-            qdd: vec![0.0; m * n],
-        };
-        let mut d = robot.new_data();
-        let mut prev: Option<Vec<f64>> = None;
-        for k in 0..m {
-            let at = |e: Error| match e {
-                Error::InvalidSetting { name, reason } => Error::InvalidSetting {
-                    name,
-                    reason: format!("at t = {:.4} s (sample {k}): {reason}", traj.t[k]),
-                },
-                other => other,
-            };
-            let p = traj.p(k);
-            let q = inverse_kinematics(robot, p, prev.as_deref()).map_err(at)?;
-            let pd = [traj.velocity[2 * k], traj.velocity[2 * k + 1]];
-            let pdd = [traj.acceleration[2 * k], traj.acceleration[2 * k + 1]];
-            let r = k * n..(k + 1) * n;
-            let (qd, qdd) = (&mut out.qd[r.clone()], &mut out.qdd[r.clone()]);
-            joint_rates(robot, &mut d, &q, pd, pdd, qd, qdd).map_err(at)?;
-            out.q[r].copy_from_slice(&q);
-            prev = Some(q);
-        }
-        Ok(out)
-    }
-
-    /// Number of samples M.
-    pub fn len(&self) -> usize {
-        self.q.len() / self.n_joints
-    }
-
-    /// Whether there are no samples.
-    pub fn is_empty(&self) -> bool {
-        self.q.is_empty()
-    }
 }

@@ -4,7 +4,10 @@
 //!
 //! - [`trajectory`]: jerk-limited rest-to-rest moves (the reference polygon, circle,
 //!   figure-eight, random moves), sampled at $T_s$;
-//! - [`ik`]: closed-form two-axis inverse kinematics and joint rates;
+//! - [`ik`]: inverse kinematics of tool positions (the closed-form two-axis one, damped
+//!   Newton for other arms) and joint rates;
+//! - [`joint_path`]: a trajectory seen by a robot: its joint reference, reachability,
+//!   random reachable moves;
 //! - [`controller`]: feedforward with static deflection compensation plus PD on $q_m$;
 //! - [`mod@simulate`]: [`Scenario`] (the paper's Sim1–Sim3) and [`simulate()`].
 //!
@@ -19,10 +22,12 @@
 
 pub mod controller;
 pub mod ik;
+pub mod joint_path;
 pub mod simulate;
 pub mod trajectory;
 
 pub use controller::{Controller, ControllerReference, ControllerSettings};
-pub use ik::{inverse_kinematics, two_axis_ik, Elbow, JointTrajectory};
+pub use ik::{inverse_kinematics, two_axis_ik, Elbow};
+pub use joint_path::{check_reachable, random_moves, JointTrajectory};
 pub use simulate::{simulate, DataSet, NoiseLevels, Scenario, Series};
 pub use trajectory::{JerkLimits, SCurve, Trajectory, TrajectorySettings};

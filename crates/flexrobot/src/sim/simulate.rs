@@ -15,7 +15,7 @@
 //! The truth starts at its own static equilibrium at the reference's first pose.
 
 use super::controller::{Controller, ControllerSettings};
-use super::ik::JointTrajectory;
+use super::joint_path::JointTrajectory;
 use super::trajectory::Trajectory;
 use crate::arm::{Arm, TwoAxisArm};
 use crate::discretize::{DiscreteRobot, Discretization, Scheme};
@@ -358,6 +358,10 @@ impl DataSet {
 
 /// Simulate `scenario` following `trajectory` (sampled at the scenario's $T_s$) with the
 /// random numbers of `seed` (see the module docs for the order of events).
+///
+/// Errors, all before the first sample is integrated: a point of the trajectory the
+/// nominal robot cannot follow ([`Error::Unreachable`], [`Error::Singular`]), mismatched
+/// sample times, invalid settings.
 pub fn simulate(scenario: &Scenario, trajectory: &Trajectory, seed: u64) -> Result<DataSet> {
     scenario.validate()?;
     if (trajectory.ts - scenario.ts).abs() > 1e-12 * scenario.ts {

@@ -5,9 +5,11 @@
 //! Every trajectory is a continuous-time function of $t$ ([`Trajectory::eval`]) sampled at
 //! $T_s$: positions $p$, velocities $\dot p$, accelerations $\ddot p$ and jerks
 //! $\dddot p$, each `len() × 2` row-major with columns (x, z).
+//!
+//! Trajectories are pure task-space objects: nothing here knows of a robot. Whether a
+//! robot can follow one, and its joint-space reference, are in [`super::joint_path`].
 
 use crate::error::{Error, Result};
-use crate::robot::Robot;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -602,15 +604,18 @@ impl Trajectory {
     }
 
     /// `n_moves` rest-to-rest moves between seeded random points drawn uniformly in the
-    /// box `lo`–`hi` (x, z), each reachable by `robot` away from singularities
-    /// ([`super::ik::is_well_conditioned`]); points that are not are drawn again.
-    pub fn random_moves(
-        robot: &Robot,
+    /// box `lo`–`hi` (x, z) for which `accept` is true; points that are not are drawn
+    /// again, up to 10 000 times per point. `accepted` says what `accept` tests, for the
+    /// error ("reachable, well-conditioned"). [`super::joint_path::random_moves`] draws
+    /// points a robot reaches well.
+    pub fn random_moves_where(
         lo: [f64; 2],
         hi: [f64; 2],
         n_moves: usize,
         settings: &TrajectorySettings,
         seed: u64,
+        accepted: &str,
+        mut accept: impl FnMut([f64; 2]) -> bool,
     ) -> Result<Self> {
         settings.validate()?;
         check_point("box corner lo", lo)?;
@@ -633,7 +638,7 @@ impl Trajectory {
                     rng.random_range(lo[0]..hi[0]),
                     rng.random_range(lo[1]..hi[1]),
                 ];
-                if super::ik::is_well_conditioned(robot, p) {
+                if accept(p) {
                     found = Some(p);
                     break;
                 }
@@ -644,7 +649,7 @@ impl Trajectory {
                     return Err(Error::InvalidSetting {
                         name: "workspace box",
                         reason: format!(
-                            "no reachable, well-conditioned point found in ({}, {})–({}, {})",
+                            "no {accepted} point found in ({}, {})–({}, {}) in 10 000 draws",
                             lo[0], lo[1], hi[0], hi[1]
                         ),
                     })
@@ -657,25 +662,5 @@ impl Trajectory {
             lo[0], lo[1], hi[0], hi[1], tr.description
         );
         Ok(tr)
-    }
-
-    /// Check every waypoint and every sample is reachable by `robot` (inverse kinematics
-    /// succeeds); the error names the first point that is not.
-    pub fn check_reachable(&self, robot: &Robot) -> Result<()> {
-        for (i, &w) in self.waypoints.iter().enumerate() {
-            super::ik::inverse_kinematics(robot, w, None)
-                .map_err(|e| rename(e, &format!("waypoint {i}")))?;
-        }
-        super::ik::JointTrajectory::new(robot, self).map(|_| ())
-    }
-}
-
-fn rename(e: Error, what: &str) -> Error {
-    match e {
-        Error::InvalidSetting { name, reason } => Error::InvalidSetting {
-            name,
-            reason: format!("{what}: {reason}"),
-        },
-        other => other,
     }
 }
