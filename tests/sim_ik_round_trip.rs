@@ -96,6 +96,26 @@ fn a_path_through_the_stretched_arm_is_singular() {
 }
 
 #[test]
+fn a_batch_of_points_is_solved_in_order_and_names_the_failing_one() {
+    let robot = Robot::two_axis_nominal();
+    let pts = Trajectory::REFERENCE_WAYPOINTS;
+    let q = ik::inverse_kinematics_path(&robot, &pts, None).unwrap();
+    let mut d = robot.new_data();
+    let mut p = [0.0; 2];
+    for (k, w) in pts.iter().enumerate() {
+        robot
+            .tool_position(&mut d, &q[2 * k..2 * k + 2], &mut p)
+            .unwrap();
+        assert!((p[0] - w[0]).hypot(p[1] - w[1]) < 1e-12, "point {k}");
+    }
+    let e = ik::inverse_kinematics_path(&robot, &[pts[0], pts[1], [0.0, 3.0]], None).unwrap_err();
+    assert!(
+        matches!(&e, Error::Unreachable { at: Some(at), .. } if at == "point 2"),
+        "{e:?}"
+    );
+}
+
+#[test]
 fn joint_rates_map_back_to_cartesian_rates() {
     let robot = Robot::two_axis_nominal();
     let tr = Trajectory::reference_path(5e-4).unwrap();

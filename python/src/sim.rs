@@ -3,7 +3,7 @@
 use crate::errors::*;
 use crate::{to_py, PyRobot};
 use flexrobot::sim::{
-    check_reachable, inverse_kinematics, random_moves, simulate, ControllerSettings, DataSet,
+    check_reachable, inverse_kinematics_path, random_moves, simulate, ControllerSettings, DataSet,
     JerkLimits, NoiseLevels, Scenario, Series, Trajectory, TrajectorySettings,
 };
 use numpy::ndarray::Array2;
@@ -438,7 +438,9 @@ fn simulate_raw<'py>(
     dataset_dict(py, &data)
 }
 
-/// Inverse kinematics of the tool positions p (2,) or (M, 2) (x, z): arm angles (…, N).
+/// Inverse kinematics of the tool positions p (2,) or (M, 2) (x, z): arm angles (…, N),
+/// by `flexrobot::sim::inverse_kinematics_path` with the GIL released (the error names
+/// the failing point).
 #[pyfunction]
 fn inverse_kinematics_xz<'py>(
     py: Python<'py>,
@@ -447,9 +449,9 @@ fn inverse_kinematics_xz<'py>(
 ) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
     let v = p.as_array();
     let n = robot.robot.n_joints();
-    let (batched, m) = match v.shape() {
-        [2] => (false, 1),
-        [m, 2] => (true, *m),
+    let points: Vec<[f64; 2]> = match v.shape() {
+        [2] => vec![[v[[0]], v[[1]]]],
+        [m, 2] => (0..*m).map(|k| [v[[k, 0]], v[[k, 1]]]).collect(),
         s => {
             return Err(ShapeError(format!(
                 "p has shape {}, expected (2,) or (M, 2)",
@@ -457,22 +459,16 @@ fn inverse_kinematics_xz<'py>(
             )))
         }
     };
-    let mut out = Vec::with_capacity(m * n);
-    let mut guess: Option<Vec<f64>> = None;
-    for k in 0..m {
-        let pk = if batched {
-            [v[[k, 0]], v[[k, 1]]]
-        } else {
-            [v[[0]], v[[1]]]
-        };
-        let q = inverse_kinematics(&robot.robot, pk, guess.as_deref())
-            .map_err(|e| to_py(e, batched.then_some(k)))?;
-        out.extend_from_slice(&q);
-        guess = Some(q);
-    }
-    let shape: Vec<usize> = if batched { vec![m, n] } else { vec![n] };
+    let shape: Vec<usize> = match v.shape() {
+        [_] => vec![n],
+        _ => vec![points.len(), n],
+    };
+    let r = &robot.robot;
+    let q = py
+        .detach(|| inverse_kinematics_path(r, &points, None))
+        .map_err(|e| to_py(e, None))?;
     Ok(
-        numpy::ndarray::ArrayD::from_shape_vec(numpy::ndarray::IxDyn(&shape), out)
+        numpy::ndarray::ArrayD::from_shape_vec(numpy::ndarray::IxDyn(&shape), q)
             .expect("sizes")
             .into_pyarray(py),
     )

@@ -233,3 +233,35 @@ pub fn joint_rates(
     qdd.copy_from_slice(a.as_slice());
     Ok(())
 }
+
+/// Inverse kinematics of a batch of tool positions `points` (M, each (x, z)): the joint
+/// angles, M × N row-major. Each damped-Newton solve starts from the previous point's
+/// angles (the first from `guess`, length N, or zeros), so a path stays on one branch.
+///
+/// Errors: those of [`inverse_kinematics`], the first failing point named as
+/// "point k" in [`Error::Unreachable`]'s or [`Error::Singular`]'s `at`.
+///
+/// ```
+/// use flexrobot::{sim::ik::inverse_kinematics_path, Robot};
+/// let robot = Robot::two_axis_nominal();
+/// let q = inverse_kinematics_path(&robot, &[[1.2, 1.05], [1.45, 0.8]], None).unwrap();
+/// assert_eq!(q.len(), 2 * 2);
+/// let e = inverse_kinematics_path(&robot, &[[1.2, 1.05], [5.0, 0.0]], None).unwrap_err();
+/// assert!(e.to_string().contains("point 1"), "{e}");
+/// ```
+pub fn inverse_kinematics_path(
+    robot: &Robot,
+    points: &[[f64; 2]],
+    guess: Option<&[f64]>,
+) -> Result<Vec<f64>> {
+    check_planar(robot)?;
+    let mut out = Vec::with_capacity(points.len() * robot.n_joints());
+    let mut prev: Option<Vec<f64>> = guess.map(<[f64]>::to_vec);
+    for (k, &p) in points.iter().enumerate() {
+        let q = inverse_kinematics(robot, p, prev.as_deref())
+            .map_err(|e| located(e, format!("point {k}")))?;
+        out.extend_from_slice(&q);
+        prev = Some(q);
+    }
+    Ok(out)
+}

@@ -5,7 +5,7 @@
 //! - [`trajectory`]: jerk-limited rest-to-rest moves (the reference polygon, circle,
 //!   figure-eight, random moves), sampled at $T_s$;
 //! - [`ik`]: inverse kinematics of tool positions (the closed-form two-axis one, damped
-//!   Newton for other arms) and joint rates;
+//!   Newton for other arms, a batch along a path) and joint rates;
 //! - [`joint_path`]: a trajectory seen by a robot: its joint reference, reachability,
 //!   random reachable moves;
 //! - [`controller`]: feedforward with static deflection compensation plus PD on $q_m$;
@@ -27,7 +27,7 @@ pub mod simulate;
 pub mod trajectory;
 
 pub use controller::{Controller, ControllerReference, ControllerSettings};
-pub use ik::{inverse_kinematics, two_axis_ik, Elbow};
+pub use ik::{inverse_kinematics, inverse_kinematics_path, two_axis_ik, Elbow};
 pub use joint_path::{check_reachable, random_moves, JointTrajectory};
 pub use simulate::{simulate, DataSet, NoiseLevels, Scenario, Series};
 pub use trajectory::{JerkLimits, SCurve, Trajectory, TrajectorySettings};
