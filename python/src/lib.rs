@@ -73,7 +73,8 @@ pub(crate) fn to_py(e: flexrobot::Error, row: Option<usize>) -> PyErr {
         E::InvalidParameter { .. }
         | E::InvalidSetting { .. }
         | E::Unreachable { .. }
-        | E::Singular { .. } => ParameterError(msg),
+        | E::Singular { .. }
+        | E::UnstableController { .. } => ParameterError(msg),
         E::Description { .. } | E::Urdf(_) | E::Toml(_) | E::Io { .. } => DescriptionError(msg),
         E::MassMatrixNotPositiveDefinite { .. } => NumericalError(msg),
         _ => FlexrobotError(msg),

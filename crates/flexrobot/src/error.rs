@@ -78,6 +78,29 @@ pub enum Error {
         /// The smallest singular value accepted (m/rad).
         limit: f64,
     },
+    /// The sampled motor-side PD loop of the simulator's controller is unstable: a mode
+    /// of the closed loop, linearised at the reference's first pose, grows by
+    /// `spectral_radius` per sample (see [`crate::sim::controller`]).
+    #[error(
+        "the controller is unstable at Ts = {ts} s: the sampled closed loop grows by a \
+         factor {spectral_radius:.4} per sample, led by joint {joint}, whose gains have a \
+         bandwidth of {bandwidth_hz:.3} Hz; scaled at the same damping ratio they are \
+         stable up to {limit_hz:.3} Hz (lower the bandwidth or the sample time)"
+    )]
+    UnstableController {
+        /// The joint (numbered from 1) whose motor moves most in the growing mode.
+        joint: usize,
+        /// Bandwidth of that joint's gains (Hz): the `bandwidth_hz` setting for the default
+        /// gains, $\sqrt{K_p/J}/2\pi$ for gains given explicitly.
+        bandwidth_hz: f64,
+        /// The largest bandwidth (Hz) at which the same gains, scaled at the same damping
+        /// ratio ($K_p s^2$, $K_d s$), keep the sampled loop stable; 0 if none does.
+        limit_hz: f64,
+        /// Spectral radius of the sampled closed loop (> 1).
+        spectral_radius: f64,
+        /// The sample time (s).
+        ts: f64,
+    },
     /// The arm's mass matrix is not positive definite at this configuration.
     #[error("mass matrix is not positive definite (pivot {pivot})")]
     MassMatrixNotPositiveDefinite {

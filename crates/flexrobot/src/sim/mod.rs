@@ -8,7 +8,8 @@
 //!   Newton for other arms, a batch along a path) and joint rates;
 //! - [`joint_path`]: a trajectory seen by a robot: its joint reference, reachability,
 //!   random reachable moves;
-//! - [`controller`]: feedforward with static deflection compensation plus PD on $q_m$;
+//! - [`controller`]: feedforward with static deflection compensation plus PD on $q_m$,
+//!   its gains checked against the sampled loop;
 //! - [`mod@simulate`]: [`Scenario`] (the paper's Sim1–Sim3) and [`simulate()`].
 //!
 //! ```

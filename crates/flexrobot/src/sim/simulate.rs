@@ -360,8 +360,9 @@ impl DataSet {
 /// random numbers of `seed` (see the module docs for the order of events).
 ///
 /// Errors, all before the first sample is integrated: a point of the trajectory the
-/// nominal robot cannot follow ([`Error::Unreachable`], [`Error::Singular`]), mismatched
-/// sample times, invalid settings.
+/// nominal robot cannot follow ([`Error::Unreachable`], [`Error::Singular`]), controller
+/// gains under which the sampled loop is unstable ([`Error::UnstableController`], see
+/// [`super::controller`]), mismatched sample times, invalid settings.
 pub fn simulate(scenario: &Scenario, trajectory: &Trajectory, seed: u64) -> Result<DataSet> {
     scenario.validate()?;
     if (trajectory.ts - scenario.ts).abs() > 1e-12 * scenario.ts {
