@@ -108,7 +108,7 @@ pub fn two_axis_ik(params: &TwoAxisParams, p: [f64; 2], elbow: Elbow) -> Result<
 fn check_planar(robot: &Robot) -> Result<()> {
     if robot.n_task() != 2 {
         return Err(Error::DimensionMismatch {
-            what: "robot task axes (the trajectory is in the x–z plane)",
+            what: "robot task axes (the inverse kinematics is in the x–z plane)",
             expected: "2 task axes".into(),
             got: format!("{} task axes", robot.n_task()),
         });
