@@ -12,6 +12,7 @@
 //! cargo bench --bench discretisation            # all
 //! cargo bench --bench discretisation -- step/   # one group
 //! ```
+#![allow(missing_docs)] // criterion_group! makes an undocumented pub fn
 
 use criterion::{criterion_main, BenchmarkId, Criterion};
 use flexrobot::study::reference_pose;

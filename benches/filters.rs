@@ -1,6 +1,7 @@
 //! Time per sample (measurement update + time update) of the estimators on the
 //! two-axis robot at Ts = 0.5 ms: EKF with Euler and RK4, additive and B(x) noise, UKF
 //! and augmented UKF. Workspaces are made outside the timed loop.
+#![allow(missing_docs)] // criterion_group! makes an undocumented pub fn
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise, Ukf, UkfSettings};

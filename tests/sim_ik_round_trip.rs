@@ -2,7 +2,7 @@
 //! joint rates and accelerations consistent with the Cartesian ones.
 
 use flexrobot::sim::{ik, two_axis_ik, Elbow, JointTrajectory, Trajectory};
-use flexrobot::{Robot, TwoAxisParams};
+use flexrobot::{Error, Robot, TwoAxisParams};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -51,12 +51,67 @@ fn newton_ik_on_the_urdf_chain_agrees_with_the_closed_form() {
 fn unreachable_points_are_named() {
     let robot = Robot::two_axis_nominal();
     let e = ik::inverse_kinematics(&robot, [2.6, 0.0], None).unwrap_err();
-    assert!(e.to_string().contains("(2.6, 0)"), "{e}");
+    // the reach of the nominal arm: |l1 - l2| = 0.3 m to l1 + l2 = 2.5 m
+    assert!(
+        matches!(&e, Error::Unreachable { point, at: None, .. } if point == &[2.6, 0.0]),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string().contains("(2.6, 0)") && e.to_string().contains(", 2.5] m"),
+        "{e}"
+    );
     let tr = Trajectory::polyline(&[[1.2, 1.0], [0.1, 0.0]], &Default::default()).unwrap();
     let e = JointTrajectory::new(&robot, &tr).unwrap_err();
+    let Error::Unreachable {
+        point,
+        at: Some(at),
+        ..
+    } = &e
+    else {
+        panic!("expected Unreachable at a sample, got {e:?}");
+    };
+    // the first sample inside |p| < 0.3 m of the shoulder
+    assert!(point[0].hypot(point[1]) < 0.3, "{point:?}");
+    assert!(at.starts_with("sample ") && at.contains("t = "), "{at}");
+    assert!(e.to_string().contains("not reachable"), "{e}");
+}
+
+#[test]
+fn a_path_through_the_stretched_arm_is_singular() {
+    // (2.5, 0) is the arm stretched: reachable, but no joint rate moves the tool outwards
+    let robot = Robot::two_axis_nominal();
+    let tr = Trajectory::polyline(&[[2.0, 0.0], [2.5, 0.0]], &Default::default()).unwrap();
+    let e = JointTrajectory::new(&robot, &tr).unwrap_err();
+    let Error::Singular {
+        point,
+        at: Some(at),
+        sigma_min,
+        limit,
+    } = &e
+    else {
+        panic!("expected Singular, got {e:?}");
+    };
+    assert!(sigma_min < limit && (point[0] - 2.5).abs() < 1e-6, "{e}");
+    assert!(at.starts_with("sample "), "{at}");
+}
+
+#[test]
+fn a_batch_of_points_is_solved_in_order_and_names_the_failing_one() {
+    let robot = Robot::two_axis_nominal();
+    let pts = Trajectory::REFERENCE_WAYPOINTS;
+    let q = ik::inverse_kinematics_path(&robot, &pts, None).unwrap();
+    let mut d = robot.new_data();
+    let mut p = [0.0; 2];
+    for (k, w) in pts.iter().enumerate() {
+        robot
+            .tool_position(&mut d, &q[2 * k..2 * k + 2], &mut p)
+            .unwrap();
+        assert!((p[0] - w[0]).hypot(p[1] - w[1]) < 1e-12, "point {k}");
+    }
+    let e = ik::inverse_kinematics_path(&robot, &[pts[0], pts[1], [0.0, 3.0]], None).unwrap_err();
     assert!(
-        e.to_string().contains("t = ") && e.to_string().contains("not reachable"),
-        "{e}"
+        matches!(&e, Error::Unreachable { at: Some(at), .. } if at == "point 2"),
+        "{e:?}"
     );
 }
 
