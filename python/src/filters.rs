@@ -392,7 +392,10 @@ fn default_prior<'py>(
 /// (`flexrobot::estimation::PriorSettings::covariance`).
 #[pyfunction]
 fn default_prior_covariance<'py>(py: Python<'py>, robot: &PyRobot, n_bias: usize) -> Mat<'py> {
-    mat(py, &PriorSettings::default().covariance(&robot.robot, n_bias))
+    mat(
+        py,
+        &PriorSettings::default().covariance(&robot.robot, n_bias),
+    )
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

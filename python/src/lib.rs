@@ -2,7 +2,7 @@
 //!
 //! It converts NumPy arrays to Rust types and back, maps each crate's structured error to
 //! a named Python exception, and releases the GIL while Rust computes; it computes
-//! nothing itself. One file per Python class (`robot`, `discrete`, `filter`, `sim`),
+//! nothing itself. One file per Python class (`robot`, `discrete`, `filters`, `trajectory`, `scenario`),
 //! the functions of the tuner in `tuning`, the shared conversions in `convert` and
 //! `fields`, the exceptions in `errors`.
 
@@ -12,7 +12,8 @@ mod errors;
 mod fields;
 mod filters;
 mod robot;
-mod sim;
+mod scenario;
+mod trajectory;
 mod tuning;
 
 use pyo3::prelude::*;
@@ -23,7 +24,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<discrete::PyDiscreteModel>()?;
     m.add_function(wrap_pyfunction!(discrete::discretisation_study, m)?)?;
-    sim::register(m)?;
+    trajectory::register(m)?;
+    scenario::register(m)?;
     filters::register(m)?;
     tuning::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

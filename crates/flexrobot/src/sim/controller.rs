@@ -71,7 +71,8 @@ use crate::robot::{solve_stiffness, Robot};
 use nalgebra::{Complex, DMatrix, DVector};
 
 /// Controller settings, validated by [`ControllerSettings::validate`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ControllerSettings {
     /// Closed-loop bandwidth of the default gains (Hz, default 10).
     pub bandwidth_hz: f64,

@@ -28,7 +28,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 /// Standard deviations of everything random in a simulation (0 turns a source off).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct NoiseLevels {
     /// Encoder noise σ (rad, arm side).
     pub encoder: f64,

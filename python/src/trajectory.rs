@@ -1,0 +1,243 @@
+//! `flexrobot._core.Trajectory`: jerk-limited tool paths in the task plane, and the
+//! inverse kinematics of task-space points.
+
+use crate::convert::{fmt_shape, rows_array, Arr};
+use crate::errors::*;
+use crate::robot::PyRobot;
+use flexrobot::sim::{
+    check_reachable, inverse_kinematics_path, random_moves, JerkLimits, Trajectory,
+    TrajectorySettings,
+};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::prelude::*;
+
+fn settings(v_max: f64, a_max: f64, j_max: f64, rest: f64, ts: f64) -> TrajectorySettings {
+    TrajectorySettings {
+        limits: JerkLimits {
+            v_max,
+            a_max,
+            j_max,
+        },
+        rest,
+        ts,
+    }
+}
+
+/// A sampled reference trajectory of the tool in the (x, z) plane.
+#[pyclass(module = "flexrobot._core", name = "Trajectory", frozen)]
+pub struct PyTrajectory {
+    pub(crate) traj: Trajectory,
+}
+
+#[pymethods]
+impl PyTrajectory {
+    /// MODEL.md's reference polygon (the paper's Figure 3.1), clockwise, stopping at
+    /// every corner, 0.2 s at rest at each end.
+    #[staticmethod]
+    #[pyo3(signature = (ts=5e-4))]
+    fn reference_path(ts: f64) -> PyResult<Self> {
+        Ok(Self {
+            traj: Trajectory::reference_path(ts).map_err(|e| to_py(e, None))?,
+        })
+    }
+
+    /// Rest-to-rest jerk-limited moves through `waypoints` [(x, z), ...], stopping at each.
+    #[staticmethod]
+    #[pyo3(signature = (waypoints, v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
+    fn polyline(
+        waypoints: Vec<(f64, f64)>,
+        v_max: f64,
+        a_max: f64,
+        j_max: f64,
+        rest: f64,
+        ts: f64,
+    ) -> PyResult<Self> {
+        let pts: Vec<[f64; 2]> = waypoints.iter().map(|&(x, z)| [x, z]).collect();
+        let traj = Trajectory::polyline(&pts, &settings(v_max, a_max, j_max, rest, ts))
+            .map_err(|e| to_py(e, None))?;
+        Ok(Self { traj })
+    }
+
+    /// `turns` times around a circle, one jerk-limited profile along the arc.
+    #[staticmethod]
+    #[pyo3(signature = (center, radius, turns=1.0, v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
+    #[allow(clippy::too_many_arguments)]
+    fn circle(
+        center: (f64, f64),
+        radius: f64,
+        turns: f64,
+        v_max: f64,
+        a_max: f64,
+        j_max: f64,
+        rest: f64,
+        ts: f64,
+    ) -> PyResult<Self> {
+        let traj = Trajectory::circle(
+            [center.0, center.1],
+            radius,
+            turns,
+            &settings(v_max, a_max, j_max, rest, ts),
+        )
+        .map_err(|e| to_py(e, None))?;
+        Ok(Self { traj })
+    }
+
+    /// Gerono's figure-eight about `center`.
+    #[staticmethod]
+    #[pyo3(signature = (center, half_width, height, v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
+    #[allow(clippy::too_many_arguments)]
+    fn figure_eight(
+        center: (f64, f64),
+        half_width: f64,
+        height: f64,
+        v_max: f64,
+        a_max: f64,
+        j_max: f64,
+        rest: f64,
+        ts: f64,
+    ) -> PyResult<Self> {
+        let traj = Trajectory::figure_eight(
+            [center.0, center.1],
+            half_width,
+            height,
+            &settings(v_max, a_max, j_max, rest, ts),
+        )
+        .map_err(|e| to_py(e, None))?;
+        Ok(Self { traj })
+    }
+
+    /// `n_moves` seeded random point-to-point moves inside the box lo–hi (x, z).
+    #[staticmethod]
+    #[pyo3(signature = (robot, lo, hi, n_moves, seed=0, v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
+    #[allow(clippy::too_many_arguments)]
+    fn random_moves(
+        robot: &PyRobot,
+        lo: (f64, f64),
+        hi: (f64, f64),
+        n_moves: usize,
+        seed: u64,
+        v_max: f64,
+        a_max: f64,
+        j_max: f64,
+        rest: f64,
+        ts: f64,
+    ) -> PyResult<Self> {
+        let traj = random_moves(
+            &robot.robot,
+            [lo.0, lo.1],
+            [hi.0, hi.1],
+            n_moves,
+            &settings(v_max, a_max, j_max, rest, ts),
+            seed,
+        )
+        .map_err(|e| to_py(e, None))?;
+        Ok(Self { traj })
+    }
+
+    /// Sample time (s).
+    #[getter]
+    fn ts(&self) -> f64 {
+        self.traj.ts
+    }
+    /// Sample times (M,).
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.traj.t)
+    }
+    /// Positions (M, 2): x, z.
+    #[getter]
+    fn position<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows_array(py, self.traj.position.clone(), 2)
+    }
+    /// Velocities (M, 2).
+    #[getter]
+    fn velocity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows_array(py, self.traj.velocity.clone(), 2)
+    }
+    /// Accelerations (M, 2).
+    #[getter]
+    fn acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows_array(py, self.traj.acceleration.clone(), 2)
+    }
+    /// Jerks (M, 2).
+    #[getter]
+    fn jerk<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows_array(py, self.traj.jerk.clone(), 2)
+    }
+    /// The corners [(x, z), ...].
+    #[getter]
+    fn waypoints(&self) -> Vec<(f64, f64)> {
+        self.traj.waypoints.iter().map(|p| (p[0], p[1])).collect()
+    }
+    /// Times at which each corner is reached.
+    #[getter]
+    fn waypoint_times(&self) -> Vec<f64> {
+        self.traj.waypoint_times.clone()
+    }
+    /// What the trajectory is.
+    #[getter]
+    fn description(&self) -> String {
+        self.traj.description.clone()
+    }
+    /// Duration (s).
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.traj.duration()
+    }
+    fn __len__(&self) -> usize {
+        self.traj.len()
+    }
+    /// Raise if any sample is out of reach of `robot`, naming it.
+    fn check_reachable(&self, robot: &PyRobot) -> PyResult<()> {
+        check_reachable(&robot.robot, &self.traj).map_err(|e| to_py(e, None))
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Trajectory({:?}, samples={})",
+            self.traj.description,
+            self.traj.len()
+        )
+    }
+}
+
+/// Inverse kinematics of the tool positions p (2,) or (M, 2) (x, z): arm angles (…, N),
+/// by `flexrobot::sim::inverse_kinematics_path` with the GIL released (the error names
+/// the failing point).
+#[pyfunction]
+fn inverse_kinematics_xz<'py>(
+    py: Python<'py>,
+    robot: &PyRobot,
+    p: Arr<'py>,
+) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
+    let v = p.as_array();
+    let n = robot.robot.n_joints();
+    let points: Vec<[f64; 2]> = match v.shape() {
+        [2] => vec![[v[[0]], v[[1]]]],
+        [m, 2] => (0..*m).map(|k| [v[[k, 0]], v[[k, 1]]]).collect(),
+        s => {
+            return Err(ShapeError(format!(
+                "p has shape {}, expected (2,) or (M, 2)",
+                fmt_shape(s)
+            )))
+        }
+    };
+    let shape: Vec<usize> = match v.shape() {
+        [_] => vec![n],
+        _ => vec![points.len(), n],
+    };
+    let r = &robot.robot;
+    let q = py
+        .detach(|| inverse_kinematics_path(r, &points, None))
+        .map_err(|e| to_py(e, None))?;
+    Ok(
+        numpy::ndarray::ArrayD::from_shape_vec(numpy::ndarray::IxDyn(&shape), q)
+            .expect("sizes")
+            .into_pyarray(py),
+    )
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyTrajectory>()?;
+    m.add_function(wrap_pyfunction!(inverse_kinematics_xz, m)?)?;
+    Ok(())
+}
