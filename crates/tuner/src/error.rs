@@ -57,6 +57,28 @@ pub enum Error {
         /// Why.
         reason: String,
     },
+    /// An iterative solver stopped before its convergence test was met; `residual` is
+    /// the quantity that was still too large (relative change or equation residual).
+    #[error("{what} did not converge in {iterations} iterations (residual {residual:.3e})")]
+    NotConverged {
+        /// The equation or solver.
+        what: &'static str,
+        /// Iterations taken.
+        iterations: usize,
+        /// The last relative residual.
+        residual: f64,
+    },
+    /// The Riccati recursion of a Kalman filter does not settle to a stabilising
+    /// solution: the system has an unstable mode its measurements do not see ($(A, C)$
+    /// not detectable), or a mode on or outside the unit circle its noise does not
+    /// excite ($(A, Q^{1/2})$ not stabilisable).
+    #[error("{what} has no stabilising solution: {reason}")]
+    NoStabilisingSolution {
+        /// The equation.
+        what: &'static str,
+        /// What was found.
+        reason: String,
+    },
     /// The quadratic-programming solver (Clarabel) failed.
     #[error("QP solver failed: {reason}")]
     Qp {

@@ -32,7 +32,7 @@ mod vech;
 pub use autocovariance::sample_autocovariances;
 pub use diagonal::{als_diagonal, als_diagonal_from_innovations, AlsResult};
 pub use psd::{als_psd, als_psd_from_innovations, AlsPsdResult};
-pub use riccati::steady_state_gain;
+pub use riccati::{solve_dare, steady_state_gain, RiccatiSolution, MAX_DOUBLINGS, RICCATI_TOL};
 pub use system::AlsSystem;
 pub use vech::{unvech, vech};
 
