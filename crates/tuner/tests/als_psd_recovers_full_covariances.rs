@@ -68,8 +68,8 @@ fn theta_of(q: &DMatrix<f64>, r: &DMatrix<f64>) -> DVector<f64> {
 
 /// The per-unknown statistical tolerance of the module docs.
 fn tolerances(sys: &AlsSystem, theta: &DVector<f64>, s: &AlsSettings, samples: usize) -> Vec<f64> {
-    let p = sys.c.nrows();
-    let am = sys.als_matrix_full(s.lags);
+    let p = sys.c().nrows();
+    let am = sys.als_matrix_full(s.lags).unwrap();
     let pinv = am.clone().pseudo_inverse(1e-12).unwrap();
     let c0 = (&am * theta).rows(0, p * p).amax();
     let db = ((s.lags * p * p) as f64).sqrt() * c0 / (samples as f64).sqrt();
@@ -89,7 +89,7 @@ fn residual(
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
 ) -> f64 {
-    (sys.als_matrix_full(lags) * theta_of(q, r) - b).norm()
+    (sys.als_matrix_full(lags).unwrap() * theta_of(q, r) - b).norm()
 }
 
 fn two_by_two_system() -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
@@ -105,7 +105,7 @@ fn full_matrix_extends_the_diagonal_one() {
     let (a, c, g) = two_by_two_system();
     let l = steady_state_gain(&a, &c, &DMatrix::identity(2, 2), &DMatrix::identity(2, 2)).unwrap();
     let sys = AlsSystem::new(a, c, g, l).unwrap();
-    let (d, f) = (sys.als_matrix(5), sys.als_matrix_full(5));
+    let (d, f) = (sys.als_matrix(5).unwrap(), sys.als_matrix_full(5).unwrap());
     assert_eq!(f.ncols(), 6);
     // vech order: q00 q10 q11 r00 r10 r11; the diagonal columns are the diagonal ALS's
     for (dc, fc) in [(0, 0), (1, 2), (2, 3), (3, 5)] {
@@ -185,7 +185,7 @@ fn diagonal_truth_agrees_with_diagonal_als() {
     let theta = theta_of(&q, &r);
     let tol_full = tolerances(&sys, &theta, &s, full.samples);
     // the diagonal estimator's own tolerance (its 𝒜 has only the diagonal columns)
-    let ad = sys.als_matrix(s.lags);
+    let ad = sys.als_matrix(s.lags).unwrap();
     let pinv_d = ad.clone().pseudo_inverse(1e-12).unwrap();
     let td = DVector::from_column_slice(&[0.5, 0.3, 0.2, 0.3]);
     let c0 = (&ad * &td).rows(0, 4).amax();
@@ -222,18 +222,18 @@ fn result_is_psd_where_least_squares_is_not() {
     let l = steady_state_gain(&a, &c, &DMatrix::identity(2, 2), &DMatrix::identity(2, 2)).unwrap();
     let sys = AlsSystem::new(a.clone(), c.clone(), g.clone(), l).unwrap();
     let s = AlsSettings::default();
-    let am = sys.als_matrix_full(s.lags);
+    let am = sys.als_matrix_full(s.lags).unwrap();
     let svd = am.clone().svd(true, true);
     let smax = svd.singular_values.max();
     let mut found = None;
     for seed in 0..20 {
         let y = simulate(&a, &c, &g, &q, &r, 4_000, seed);
         let e = sys.innovations(&y).unwrap();
-        let b = DVector::from_vec(sample_autocovariances(&e[s.burn_in * 2..], 2, s.lags));
+        let b = DVector::from_vec(sample_autocovariances(&e[s.burn_in * 2..], 2, s.lags).unwrap());
         let ls = svd.solve(&b, 1e-13 * smax).unwrap();
         let (q_ls, r_ls) = (
-            unvech(&ls.as_slice()[..3], 2),
-            unvech(&ls.as_slice()[3..], 2),
+            unvech(&ls.as_slice()[..3], 2).unwrap(),
+            unvech(&ls.as_slice()[3..], 2).unwrap(),
         );
         if min_eig(&q_ls) < -1e-3 * q.amax() {
             found = Some((y, b, q_ls, r_ls));

@@ -66,7 +66,7 @@ fn diagonal_q_and_r_are_recovered() {
     let s = AlsSettings::default();
     let est = als_diagonal(&sys, &y, &s).unwrap();
     // tolerance from the sample size (module docs)
-    let am = sys.als_matrix(s.lags);
+    let am = sys.als_matrix(s.lags).unwrap();
     let pinv = am.clone().pseudo_inverse(1e-12).unwrap();
     let theta = nalgebra::DVector::from_column_slice(&[q[0], q[1], r[0], r[1]]);
     let b = &am * &theta;

@@ -3,8 +3,17 @@
 use super::{AlsSettings, AlsSystem};
 use crate::error::{check_finite, Error, Result};
 
-/// The stacked sample autocovariances $\hat b$ of innovations `e` (M × p), lags 0..N−1.
-pub fn sample_autocovariances(e: &[f64], p: usize, lags: usize) -> Vec<f64> {
+/// The stacked sample autocovariances $\hat b$ of innovations `e` (M × p row-major,
+/// p ≥ 1), lags 0..N−1: $\hat{\mathcal C}_j = \frac1{M-j}\sum_{k<M-j}\mathcal Y_{k+j}\mathcal Y_k^\top$,
+/// each column-major, length $N p^2$ (lags $j \ge M$ are left 0).
+pub fn sample_autocovariances(e: &[f64], p: usize, lags: usize) -> Result<Vec<f64>> {
+    if p == 0 || !e.len().is_multiple_of(p) {
+        return Err(Error::LengthMismatch {
+            what: "innovations".into(),
+            expected: format!("M × {p} values with p ≥ 1"),
+            got: format!("{} values", e.len()),
+        });
+    }
     let m = e.len() / p;
     let mut b = vec![0.0; lags * p * p];
     for j in 0..lags.min(m) {
@@ -19,7 +28,7 @@ pub fn sample_autocovariances(e: &[f64], p: usize, lags: usize) -> Vec<f64> {
             }
         }
     }
-    b
+    Ok(b)
 }
 
 /// Check the innovations and the settings shared by both ALS variants; return $\hat b$
@@ -29,7 +38,7 @@ pub(super) fn checked_autocovariances(
     e: &[f64],
     settings: &AlsSettings,
 ) -> Result<(Vec<f64>, usize)> {
-    let p = sys.c.nrows();
+    let p = sys.c().nrows();
     if e.is_empty() || !e.len().is_multiple_of(p) {
         return Err(Error::LengthMismatch {
             what: "innovations".into(),
@@ -51,17 +60,15 @@ pub(super) fn checked_autocovariances(
         });
     }
     let m = e.len() / p;
-    if m <= settings.burn_in + settings.lags {
+    let need = settings.burn_in.saturating_add(settings.lags);
+    if m <= need {
         return Err(Error::LengthMismatch {
             what: "y".into(),
-            expected: format!(
-                "more than burn_in + lags = {} samples",
-                settings.burn_in + settings.lags
-            ),
+            expected: format!("more than burn_in + lags = {need} samples"),
             got: format!("{m} samples"),
         });
     }
     let e = &e[settings.burn_in * p..];
-    let b = sample_autocovariances(e, p, settings.lags);
+    let b = sample_autocovariances(e, p, settings.lags)?;
     Ok((b, m - settings.burn_in))
 }

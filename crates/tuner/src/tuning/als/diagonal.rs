@@ -37,9 +37,9 @@ pub fn als_diagonal_from_innovations(
     settings: &AlsSettings,
 ) -> Result<AlsResult> {
     let (b, samples) = checked_autocovariances(sys, e, settings)?;
-    let gq = sys.g.ncols();
-    let p = sys.c.nrows();
-    let a = sys.als_matrix(settings.lags);
+    let gq = sys.g().ncols();
+    let p = sys.c().nrows();
+    let a = sys.als_matrix(settings.lags)?;
     // column scaling: the unknowns may differ by many orders of magnitude
     let np = gq + p;
     let scale: Vec<f64> = (0..np)

@@ -84,10 +84,10 @@ pub fn als_psd_from_innovations(
             reason: "need at least one iteration".into(),
         });
     }
-    let (gq, p) = (sys.g.ncols(), sys.c.nrows());
+    let (gq, p) = (sys.g().ncols(), sys.c().nrows());
     let (nq, nr) = (gq * (gq + 1) / 2, p * (p + 1) / 2);
     let np = nq + nr;
-    let a = sys.als_matrix_full(settings.lags);
+    let a = sys.als_matrix_full(settings.lags)?;
     // the lower-triangle entries (block, i, j) in the column order of als_matrix_full
     let mut entries = Vec::with_capacity(np);
     for (blk, k) in [(0, gq), (1, p)] {
@@ -97,11 +97,11 @@ pub fn als_psd_from_innovations(
             }
         }
     }
+    // the column of the diagonal entry (i, i) of a k × k block starting at column `off`:
+    // the columns j < i of the lower triangle hold k − j entries each
     let diag_col = |blk: usize, i: usize| {
-        entries
-            .iter()
-            .position(|&x| x == (blk, i, i))
-            .expect("every diagonal entry has a column")
+        let (off, k) = if blk == 0 { (0, gq) } else { (nq, p) };
+        off + (0..i).map(|j| k - j).sum::<usize>()
     };
     let d: Vec<Vec<f64>> = [(0, gq), (1, p)]
         .iter()
@@ -215,8 +215,8 @@ pub fn als_psd_from_innovations(
     let th = nalgebra::DVector::from_column_slice(&theta);
     let residual = (&a * &th - &bv).norm();
     Ok(AlsPsdResult {
-        q: unvech(&theta[..nq], gq),
-        r: unvech(&theta[nq..], p),
+        q: unvech(&theta[..nq], gq)?,
+        r: unvech(&theta[nq..], p)?,
         residual,
         singular_values: svs,
         samples,
@@ -232,10 +232,11 @@ fn project_psd_svec(v: &[f64], k: usize) -> Vec<f64> {
         return Vec::new();
     }
     let mut s = DMatrix::zeros(k, k);
-    let mut it = v.iter();
+    let mut it = v.iter().copied();
     for j in 0..k {
         for i in j..k {
-            let x = *it.next().expect("svec length");
+            // `v` has k(k+1)/2 entries (the caller slices it so)
+            let x = it.next().unwrap_or(0.0);
             let x = if i == j {
                 x
             } else {

@@ -5,21 +5,22 @@
 use crate::error::{check_finite, Error, Result};
 use nalgebra::DMatrix;
 
-/// The LTI system and the filter gain of the ALS.
+/// The LTI system and the filter gain of the ALS, checked at construction
+/// ([`AlsSystem::new`]), so that every method below works on consistent shapes and a
+/// stable $\bar A$.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AlsSystem {
-    /// $A$ ($n × n$).
-    pub a: DMatrix<f64>,
-    /// $C$ ($p × n$).
-    pub c: DMatrix<f64>,
-    /// $G$ ($n × g$).
-    pub g: DMatrix<f64>,
-    /// The filter gain $L$ ($n × p$); $\bar A = A - ALC$ must be stable.
-    pub l: DMatrix<f64>,
+    a: DMatrix<f64>,
+    c: DMatrix<f64>,
+    g: DMatrix<f64>,
+    l: DMatrix<f64>,
 }
 
 impl AlsSystem {
-    /// Check the shapes and that $\bar A$ is stable.
+    /// The system $x_{k+1} = Ax_k + Gw_k$, $y_k = Cx_k + v_k$ and the filter gain $L$:
+    /// `a` $A$ ($n × n$), `c` $C$ ($p × n$), `g` $G$ ($n × g$), `l` $L$ ($n × p$), with
+    /// $n, p, g \ge 1$, all finite, and $\bar A = A - ALC$ stable (else
+    /// [`Error::InvalidSetting`] naming `L`).
     pub fn new(a: DMatrix<f64>, c: DMatrix<f64>, g: DMatrix<f64>, l: DMatrix<f64>) -> Result<Self> {
         let n = a.nrows();
         let shape = |what: &str, m: &DMatrix<f64>, r: usize, cc: usize| -> Result<()> {
@@ -47,7 +48,7 @@ impl AlsSystem {
             .iter()
             .map(|e| e.norm())
             .fold(0.0, f64::max);
-        if rho >= 1.0 {
+        if rho.is_nan() || rho >= 1.0 {
             return Err(Error::InvalidSetting {
                 name: "L",
                 reason: format!(
@@ -56,6 +57,23 @@ impl AlsSystem {
             });
         }
         Ok(s)
+    }
+
+    /// $A$ ($n × n$).
+    pub fn a(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+    /// $C$ ($p × n$).
+    pub fn c(&self) -> &DMatrix<f64> {
+        &self.c
+    }
+    /// $G$ ($n × g$).
+    pub fn g(&self) -> &DMatrix<f64> {
+        &self.g
+    }
+    /// The filter gain $L$ ($n × p$).
+    pub fn l(&self) -> &DMatrix<f64> {
+        &self.l
     }
 
     /// $\bar A = A - ALC$.
@@ -93,7 +111,7 @@ impl AlsSystem {
 
     /// The ALS matrix $\mathcal A$ ($N p^2 × (g + p)$): column $i$ is the stacked
     /// autocovariance for $Q_w = e_ie_i^\top$, $R = 0$ ($i < g$) or $Q_w = 0$, $R = e_je_j^\top$.
-    pub fn als_matrix(&self, lags: usize) -> DMatrix<f64> {
+    pub fn als_matrix(&self, lags: usize) -> Result<DMatrix<f64>> {
         let (p, gq) = (self.c.nrows(), self.g.ncols());
         let mut basis = Vec::with_capacity(gq + p);
         for i in 0..gq {
@@ -107,11 +125,11 @@ impl AlsSystem {
 
     /// The ALS matrix for full symmetric $Q_w$ and $R$ ($N p^2 × (g(g+1)/2 + p(p+1)/2)$):
     /// $\mathcal A\,[\mathrm{vech}\,Q_w; \mathrm{vech}\,R] = b$, with
-    /// [`vech`] the column-major lower triangle. The column of the unknown $(Q_w)_{ij}$,
+    /// [`vech`](super::vech) the column-major lower triangle. The column of the unknown $(Q_w)_{ij}$,
     /// $i \ge j$, is the stacked autocovariance for $Q_w = E_{ij} + E_{ji}$ ($E_{ii}$ if
     /// $i = j$), $R = 0$, and likewise for $R$; the diagonal columns are those of
     /// [`als_matrix`](Self::als_matrix).
-    pub fn als_matrix_full(&self, lags: usize) -> DMatrix<f64> {
+    pub fn als_matrix_full(&self, lags: usize) -> Result<DMatrix<f64>> {
         let (p, gq) = (self.c.nrows(), self.g.ncols());
         let mut basis = Vec::with_capacity(gq * (gq + 1) / 2 + p * (p + 1) / 2);
         for j in 0..gq {
@@ -129,7 +147,7 @@ impl AlsSystem {
 
     /// One column per basis element: $\mathrm{vec}\,\mathcal C_0 \ldots \mathrm{vec}\,\mathcal C_{N-1}$
     /// for $(Q_w, R) = $ that element.
-    fn autocovariance_columns(&self, lags: usize, basis: &[Basis]) -> DMatrix<f64> {
+    fn autocovariance_columns(&self, lags: usize, basis: &[Basis]) -> Result<DMatrix<f64>> {
         let (n, p) = (self.a.nrows(), self.c.nrows());
         let abar = self.a_bar();
         let al = &self.a * &self.l;
@@ -137,10 +155,16 @@ impl AlsSystem {
         let kron = abar.kronecker(&abar);
         let lhs = DMatrix::<f64>::identity(n * n, n * n) - kron;
         let lu = lhs.lu();
-        let lyap = |w: &DMatrix<f64>| -> DMatrix<f64> {
+        // I − Ā⊗Ā is invertible for the stable Ā that `new` checked; a zero pivot could
+        // only come from rounding on a spectral radius within ulps of 1
+        let lyap = |w: &DMatrix<f64>| -> Result<DMatrix<f64>> {
             let v = nalgebra::DVector::from_column_slice(w.as_slice());
-            let p = lu.solve(&v).expect("I − Ā⊗Ā is invertible for a stable Ā");
-            DMatrix::from_column_slice(n, n, p.as_slice())
+            let p = lu.solve(&v).ok_or_else(|| Error::InvalidSetting {
+                name: "L",
+                reason: "I − Ā⊗Ā is numerically singular: A − ALC is on the edge of stability"
+                    .into(),
+            })?;
+            Ok(DMatrix::from_column_slice(n, n, p.as_slice()))
         };
         let sym = |k: usize, i: usize, j: usize| -> DMatrix<f64> {
             let mut e = DMatrix::zeros(k, k);
@@ -160,7 +184,7 @@ impl AlsSystem {
                     (&al * &r * al.transpose(), r)
                 }
             };
-            let pm = lyap(&w);
+            let pm = lyap(&w)?;
             let pct = &pm * self.c.transpose();
             let mut apow = DMatrix::<f64>::identity(n, n); // Ā^j
             let mut apow_prev = DMatrix::<f64>::identity(n, n); // Ā^(j−1)
@@ -178,7 +202,7 @@ impl AlsSystem {
                 apow = &abar * &apow;
             }
         }
-        m
+        Ok(m)
     }
 }
 

@@ -1,5 +1,6 @@
 //! Half-vectorisation of symmetric matrices, the unknowns of the full ALS.
 
+use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 
 /// $\mathrm{vech}\,S$: the lower triangle of a square `s` ($k × k$), column by column
@@ -15,20 +16,25 @@ pub fn vech(s: &DMatrix<f64>) -> Vec<f64> {
     v
 }
 
-/// The symmetric $k × k$ matrix whose [`vech`] is `v` (length $k(k+1)/2$).
-///
-/// # Panics
-/// If `v.len()` is not $k(k+1)/2$.
-pub fn unvech(v: &[f64], k: usize) -> DMatrix<f64> {
-    assert_eq!(v.len(), k * (k + 1) / 2, "vech of a {k} × {k} matrix");
+/// The symmetric $k × k$ matrix whose [`vech`] is `v` (length $k(k+1)/2$, else
+/// [`Error::LengthMismatch`]).
+pub fn unvech(v: &[f64], k: usize) -> Result<DMatrix<f64>> {
+    let len = k * (k + 1) / 2;
+    if v.len() != len {
+        return Err(Error::LengthMismatch {
+            what: format!("vech of a {k} × {k} matrix"),
+            expected: format!("length {len}"),
+            got: format!("length {}", v.len()),
+        });
+    }
     let mut s = DMatrix::zeros(k, k);
-    let mut it = v.iter();
+    let mut idx = 0;
     for j in 0..k {
         for i in j..k {
-            let x = *it.next().expect("length checked");
-            s[(i, j)] = x;
-            s[(j, i)] = x;
+            s[(i, j)] = v[idx];
+            s[(j, i)] = v[idx];
+            idx += 1;
         }
     }
-    s
+    Ok(s)
 }
