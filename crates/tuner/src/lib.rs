@@ -45,8 +45,9 @@ pub use optim::multistart::{minimize, LocalMinimum, MultiStartSettings, OptimRes
 pub use optim::sqp::{minimize_local, FiniteDifference, LocalResult, SqpSettings};
 pub use optim::{Bounds, Phase, Progress, StopReason};
 pub use tuning::als::{
-    als_diagonal, als_diagonal_from_innovations, als_psd, als_psd_from_innovations, AlsPsdResult,
-    AlsResult, AlsSettings, AlsSystem,
+    als_diagonal, als_diagonal_from_innovations, als_psd, als_psd_from_innovations,
+    als_time_varying, als_time_varying_robot, steady_state_gain, AlsPsdResult, AlsResult,
+    AlsSettings, AlsSystem, AlsTimeVaryingResult, AlsTimeVaryingSettings,
 };
 pub use tuning::lambda::{
     tune, EkfProblem, ErrorStats, Metric, RobotProblem, StateOutput, TuneSettings, Tuning,

@@ -14,26 +14,42 @@
 //! is a QP on the nonnegative cone (Clarabel) — [`als_diagonal`].
 //!
 //! For full symmetric $Q_w$, $R$ ([`als_psd`]) the unknowns are
-//! $\theta = (\mathrm{vech}\,Q_w, \mathrm{vech}\,R)$ ([`vech`]; the columns of
+//! $\theta = (\mathrm{vech}\,Q_w, \mathrm{vech}\,R)$ ([`vech`](fn@vech); the columns of
 //! [`AlsSystem::als_matrix_full`] are the autocovariances of the basis elements
 //! $E_{ij} + E_{ji}$) and the constraints $Q_w \succeq 0$, $R \succeq 0$. Clarabel's SDP
 //! cone needs BLAS/LAPACK, so this convex problem is solved by an accelerated projected
 //! gradient (FISTA with restart) whose projection is a clipped symmetric
 //! eigen-decomposition. In both cases, if $\mathcal A$ does not have full column rank the
 //! answer is [`Error::NotIdentifiable`](crate::Error::NotIdentifiable), not an arbitrary point.
+//!
+//! For a nonlinear system ([`als_time_varying`]) the same fit is made along the
+//! trajectory of an EKF with deliberately wrong covariances: its linearisations
+//! $A_k, G_k, C_k$ and gains $L_k$ give the expected lagged innovation products sample by
+//! sample, for any model of the `ekf` crate ([`als_time_varying_robot`] for a robot with
+//! its default guess and prior). The suboptimal gain of the stationary form is the
+//! steady-state Kalman gain of the wrong guess ([`steady_state_gain`], by doubling).
+//!
+//! Modules (their items are re-exported here): [`AlsSystem`] and the ALS matrices
+//! ([`system`]), sample autocovariances ([`autocovariance`]), the two stationary solvers
+//! ([`diagonal`], [`psd`]), half-vectorisation ([`vech`](mod@vech)), the steady-state Kalman
+//! filter ([`riccati`]) and the time-varying ALS ([`time_varying`]).
 
-mod autocovariance;
-mod diagonal;
-mod psd;
-mod riccati;
-mod system;
-mod vech;
+pub mod autocovariance;
+pub mod diagonal;
+pub mod psd;
+pub mod riccati;
+pub mod system;
+pub mod time_varying;
+pub mod vech;
 
 pub use autocovariance::sample_autocovariances;
 pub use diagonal::{als_diagonal, als_diagonal_from_innovations, AlsResult};
 pub use psd::{als_psd, als_psd_from_innovations, AlsPsdResult};
 pub use riccati::{solve_dare, steady_state_gain, RiccatiSolution, MAX_DOUBLINGS, RICCATI_TOL};
 pub use system::AlsSystem;
+pub use time_varying::{
+    als_time_varying, als_time_varying_robot, AlsTimeVaryingResult, AlsTimeVaryingSettings,
+};
 pub use vech::{unvech, vech};
 
 /// Settings of [`als_diagonal`] and [`als_psd`] (defaults in brackets).

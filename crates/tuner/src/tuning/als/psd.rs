@@ -42,7 +42,7 @@ pub fn als_psd(sys: &AlsSystem, y: &[f64], settings: &AlsSettings) -> Result<Als
 ///
 /// **Scaling.** A diagonal congruence $Q_w = D_Q \tilde Q_w D_Q$, $R = D_R\tilde R D_R$
 /// with $d_i = \lVert a_{ii}\rVert^{-1/2}$ ($a_{ii}$ the column of the diagonal entry)
-/// gives the diagonal columns unit norm, as the column scaling of [`als_diagonal`]
+/// gives the diagonal columns unit norm, as the column scaling of [`als_diagonal`](super::als_diagonal)
 /// does, and maps the PSD cone onto itself ($\tilde Q_w \succeq 0 \iff Q_w \succeq 0$);
 /// so $\rho\,\mathrm{tr}\,\tilde Q_w$ is the penalty of the diagonal version. $\hat b$ is
 /// divided by $\lVert\hat b\rVert$. The unknowns are $z = [\mathrm{svec}\,\tilde Q_w;

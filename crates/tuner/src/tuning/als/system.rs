@@ -125,7 +125,7 @@ impl AlsSystem {
 
     /// The ALS matrix for full symmetric $Q_w$ and $R$ ($N p^2 × (g(g+1)/2 + p(p+1)/2)$):
     /// $\mathcal A\,[\mathrm{vech}\,Q_w; \mathrm{vech}\,R] = b$, with
-    /// [`vech`](super::vech) the column-major lower triangle. The column of the unknown $(Q_w)_{ij}$,
+    /// [`vech`](fn@super::vech) the column-major lower triangle. The column of the unknown $(Q_w)_{ij}$,
     /// $i \ge j$, is the stacked autocovariance for $Q_w = E_{ij} + E_{ji}$ ($E_{ii}$ if
     /// $i = j$), $R = 0$, and likewise for $R$; the diagonal columns are those of
     /// [`als_matrix`](Self::als_matrix).
