@@ -214,7 +214,17 @@ where
         });
     }
     check_finite("u", u)?;
-    check_finite("z (the time-varying ALS needs every measurement)", z)?;
+    if let Some(i) = z.iter().position(|v| !v.is_finite()) {
+        return Err(Error::NonFinite {
+            what: format!(
+                "z (row {}, column {}: the time-varying ALS needs every measurement)",
+                i / nz,
+                i % nz
+            ),
+            index: i,
+            value: z[i],
+        });
+    }
     if prior.x.len() != nx || prior.p.shape() != (nx, nx) {
         return Err(Error::LengthMismatch {
             what: "prior (x̂, P)".into(),
