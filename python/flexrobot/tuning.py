@@ -179,75 +179,9 @@ def als(
 
 
 def _als_time_varying(data: DataSet, scheme: str, robot, lags: int, burn_in: int, guess: float, trace_penalty: float) -> AlsResult:
-    from .errors import NotIdentifiableError
-
-    nx, nz, nw = robot.n_state, robot.n_measurement, robot.n_disturbance
-    m = len(data)
-    if lags < 1 or m <= burn_in + lags:
-        raise ValueError(f"the time-varying ALS needs lags ≥ 1 and more than burn_in + lags = {burn_in + lags} samples, got {m}")
-    qv0, _, r0 = default_noise(robot, scheme, data.ts, 1)
-    f = Filter(robot, kind="ekf", scheme=scheme, ts=data.ts, noise="torque", Qv=guess * qv0, R=guess * r0)
-    x0, p0 = f.prior(data)
-    est = f.run(data, x0, p0, store_covariance=True)
-    e = est.innovation
-    model = _core.DiscreteModel(robot, scheme, data.ts, 1)
-    # the linearisations along the trajectory, one batched call each
-    _, a, g = model.step_jacobians(est.x, data.u)  # at x̂_{k|k}
-    x_prior = np.vstack([x0[None, :], model.step(est.x[:-1], data.u[:-1])])
-    _, c = robot.measurement_jacobian(x_prior, data.u)  # at x̂_{k|k-1}
-    q_filter = np.einsum("kij,jl,kml->kim", g, guess * qv0, g)
-    p_prior = np.empty_like(est.p)
-    p_prior[0] = p0
-    p_prior[1:] = np.einsum("kij,kjl,kml->kim", a[:-1], est.p[:-1], a[:-1]) + q_filter[:-1]
-    s_cov = np.einsum("kij,kjl,kml->kim", c, p_prior, c) + guess * r0
-    pct = np.einsum("kij,klj->kil", p_prior, c)  # P Cᵀ
-    gain = np.linalg.solve(s_cov, pct.transpose(0, 2, 1)).transpose(0, 2, 1)  # P Cᵀ S⁻¹ (S symmetric)
-    abar = a - np.einsum("kij,kjl,klm->kim", a, gain, c)
-    al = np.einsum("kij,kjl->kil", a, gain)
-    nt = nw + nz
-    basis_r = np.zeros((nt, nz, nz))
-    for i in range(nz):
-        basis_r[nw + i, i, i] = 1.0
-    # P_k for every basis element θ_i = 1, from P = 0 (the start is forgotten by burn-in)
-    p = np.zeros((nt, nx, nx))
-    c0 = np.empty((m, nt, nz, nz))  # E[e_k e_kᵀ] per unit θ_i
-    cross = np.empty((m, nt, nx, nz))  # Ā_k P_k C_kᵀ − A_k L_k R per unit θ_i
-    for k in range(m):
-        c0[k] = np.einsum("ij,tjl,ml->tim", c[k], p, c[k]) + basis_r
-        cross[k] = np.einsum("ij,tjl,ml->tim", abar[k], p, c[k]) - np.einsum("ij,tjl->til", al[k], basis_r)
-        gq = np.zeros((nt, nx, nx))
-        gq[:nw] = np.einsum("ji,li->ijl", g[k], g[k])  # G_k e_i e_iᵀ G_kᵀ
-        p = np.einsum("ij,tjl,ml->tim", abar[k], p, abar[k]) + gq + np.einsum("ij,tjl,ml->tim", al[k], basis_r, al[k])
-    # rows scaled so that encoder and accelerometer residuals weigh alike
-    sc = 1.0 / np.sqrt(np.diag(r0))
-    es = e * sc[None, :]
-    outer = sc[None, None, :, None] * sc[None, None, None, :]
-    ks = np.arange(burn_in, m - lags + 1)
-    hmat, gvec, dd = np.zeros((nt, nt)), np.zeros(nt), 0.0
-    z = cross[ks]
-    for j in range(lags):
-        mod = (c0[ks] if j == 0 else np.einsum("kij,ktjl->ktil", c[ks + j], z)) * outer
-        dat = (es[ks + j][:, :, None] * es[ks][:, None, :]).reshape(len(ks), -1)
-        mm = mod.reshape(len(ks), nt, -1)
-        hmat += np.einsum("kta,ksa->ts", mm, mm)
-        gvec += np.einsum("kta,ka->t", mm, dat)
-        dd += float(np.sum(dat**2))
-        if j > 0:
-            z = np.einsum("kij,ktjl->ktil", abar[ks + j], z)
-    # unknowns scaled to MODEL.md's values; rank test; least squares on θ ≥ 0
-    scale = np.concatenate([np.diag(qv0), np.diag(r0)])
-    hs = hmat * scale[:, None] * scale[None, :]
-    gs = gvec * scale
-    ev = np.linalg.eigvalsh(hs)
-    if ev[0] <= 1e-12 * ev[-1]:
-        rank = int(np.sum(ev > 1e-12 * ev[-1]))
-        raise NotIdentifiableError(f"the time-varying ALS normal matrix has rank {rank} of {nt} unknowns")
-    penalty = np.concatenate([np.full(nw, trace_penalty), np.zeros(nz)]) * scale
-    phi = np.asarray(_core.box_qp(hs, list(-gs + 0.5 * penalty), [0.0] * nt, [float("inf")] * nt))
-    theta = phi * scale
-    residual = float(max(dd - 2 * gs @ phi + phi @ hs @ phi, 0.0))
+    # in Rust (tuner::als_time_varying_robot): the guess and the prior are the robot's defaults
+    out = _core._als_time_varying(robot, scheme, data.ts, data.u, data.z, lags, burn_in, guess, trace_penalty)
     return AlsResult(
-        Qv=np.diag(theta[:nw]), R=np.diag(theta[nw:]), residual=residual,
-        singular_values=np.sqrt(np.maximum(ev, 0.0))[::-1].tolist(), samples=int(len(ks)),
-        settings=dict(scheme=scheme, ts=data.ts, lags=lags, form="time-varying"),
+        Qv=out["qv"], R=out["r"], residual=out["residual"], singular_values=out["singular_values"],
+        samples=out["samples"], settings=dict(scheme=scheme, ts=data.ts, lags=lags, form="time-varying"),
     )

@@ -251,6 +251,49 @@ fn als_raw<'py>(
     Ok(out)
 }
 
+/// The time-varying ALS on `robot` from u (M, N) and z (M, nz) sampled at `ts`: the
+/// EKF with `guess` × the robot's default covariances and its default prior, linearised
+/// along the log (`tuner::als_time_varying_robot`). Returns qv, r, residual,
+/// singular_values, samples. Private (`flexrobot.als(form="time-varying")` calls it).
+#[pyfunction]
+#[pyo3(name = "_als_time_varying", signature = (robot, scheme, ts, u, z, lags=15, burn_in=200, guess=10.0, trace_penalty=0.0))]
+#[allow(clippy::too_many_arguments)]
+fn als_time_varying<'py>(
+    py: Python<'py>,
+    robot: &PyRobot,
+    scheme: &str,
+    ts: f64,
+    u: crate::Arr<'py>,
+    z: crate::Arr<'py>,
+    lags: usize,
+    burn_in: usize,
+    guess: f64,
+    trace_penalty: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let r = &robot.robot;
+    let u = rows("u", u.as_any(), r.n_input(), false)?;
+    let z = rows("z", z.as_any(), r.n_measurement(), true)?;
+    let disc = flexrobot::Discretization::new(parse_scheme(scheme)?, ts, 1)
+        .map_err(|e| crate::to_py(e, None))?;
+    let settings = tuner::AlsTimeVaryingSettings {
+        lags,
+        burn_in,
+        guess,
+        trace_penalty,
+        ..Default::default()
+    };
+    let res = py
+        .detach(|| tuner::als_time_varying_robot(r, disc, &u, &z, &settings))
+        .map_err(tk)?;
+    let out = PyDict::new(py);
+    out.set_item("qv", mat(py, &res.qv))?;
+    out.set_item("r", mat(py, &res.r))?;
+    out.set_item("residual", res.residual)?;
+    out.set_item("singular_values", res.singular_values.clone())?;
+    out.set_item("samples", res.samples)?;
+    Ok(out)
+}
+
 /// The steady-state Kalman gain L = P Cᵀ (C P Cᵀ + R)⁻¹ of the prediction Riccati equation.
 #[pyfunction]
 fn steady_state_gain<'py>(
@@ -282,6 +325,7 @@ fn steady_state_gain<'py>(
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tune_raw, m)?)?;
     m.add_function(wrap_pyfunction!(als_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(als_time_varying, m)?)?;
     m.add_function(wrap_pyfunction!(steady_state_gain, m)?)?;
     m.add_function(wrap_pyfunction!(box_qp, m)?)?;
     Ok(())
