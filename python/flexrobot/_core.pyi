@@ -263,6 +263,9 @@ def tune_scenario(name: str, seed: int, samples: int | None = None, scheme: str 
 def als_raw(a: ArrayLike, c: ArrayLike, g: ArrayLike, l: ArrayLike, e: ArrayLike, lags: int = 15,
             burn_in: int = 100, trace_penalty: float = 0.0, psd: bool = False) -> dict[str, Any]:
     """ALS from innovations: diagonal (QP) or, psd=True, full Q_w ⪰ 0, R ⪰ 0."""
+def als_time_varying_raw(robot: Robot, scheme: str, ts: float, u: ArrayLike, z: ArrayLike, lags: int = 15,
+                         burn_in: int = 200, guess: float = 10.0, trace_penalty: float = 0.0) -> dict[str, Any]:
+    """The time-varying ALS on a robot log: qv, r, residual, singular_values, samples."""
 def box_qp(p: ArrayLike, q: Sequence[float], lo: Sequence[float], hi: Sequence[float]) -> list[float]:
     """min ½ xᵀPx + qᵀx on lo ≤ x ≤ hi (Clarabel)."""
 def steady_state_gain(a: ArrayLike, c: ArrayLike, q: ArrayLike, r: ArrayLike) -> F64: ...
