@@ -32,7 +32,9 @@ fn robot_filters(c: &mut Criterion, name: &str, robot: Robot) {
     let mut d = robot.new_data();
     let (mut x0, mut u) = (vec![0.0; 4 * n], vec![0.0; n]);
     let qa: Vec<f64> = (0..n).map(|i| 0.2 - 0.1 * i as f64).collect();
-    robot.static_equilibrium(&mut d, &qa, &mut x0, &mut u).unwrap();
+    robot
+        .static_equilibrium(&mut d, &qa, &mut x0, &mut u)
+        .unwrap();
     for i in 0..n {
         x0[2 * n + i] = 0.3; // moving, so every term of the dynamics is exercised
         x0[3 * n + i] = 0.3;
@@ -41,8 +43,11 @@ fn robot_filters(c: &mut Criterion, name: &str, robot: Robot) {
     robot.measurement(&mut d, &x0, &u, &mut z).unwrap();
     let ts = 0.5e-3;
     let noise = DefaultNoise::for_robot(&robot, ts).unwrap();
-    let sys = DiscreteRobot::new(robot.clone(), Discretization::new(Scheme::Rk4, ts, 1).unwrap())
-        .unwrap();
+    let sys = DiscreteRobot::new(
+        robot.clone(),
+        Discretization::new(Scheme::Rk4, ts, 1).unwrap(),
+    )
+    .unwrap();
     let e = Ekf::new(
         sys.clone(),
         robot.clone(),

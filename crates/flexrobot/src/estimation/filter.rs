@@ -136,22 +136,37 @@ impl RobotFilter {
         }
         let sys = DiscreteRobot::new(robot.clone(), discretization)?;
         let nb = if bias_walk.is_some() { nz - n } else { 0 };
-        let with_walk = |m: DMatrix<f64>| match bias_walk {
-            None => m,
-            Some(walk) => {
-                let k = m.nrows();
-                let mut a = DMatrix::zeros(k + nb, k + nb);
-                a.view_mut((0, 0), (k, m.ncols().min(k)))
-                    .copy_from(&m.columns(0, m.ncols().min(k)));
-                for i in 0..nb {
-                    a[(k + i, k + i)] = walk;
-                }
-                a
+        // Q (or Qv) over the robot's own states, extended by q_b I over the bias states;
+        // its size is checked here, where the expected size is known
+        let with_walk = |what: &'static str, m: DMatrix<f64>, k: usize| -> Result<DMatrix<f64>> {
+            if m.shape() != (k, k) {
+                return Err(Error::DimensionMismatch {
+                    what,
+                    expected: format!("shape {k}×{k}"),
+                    got: format!("shape {}×{}", m.nrows(), m.ncols()),
+                });
             }
+            Ok(match bias_walk {
+                None => m,
+                Some(walk) => {
+                    let mut a = DMatrix::zeros(k + nb, k + nb);
+                    a.view_mut((0, 0), (k, k)).copy_from(&m);
+                    for i in 0..nb {
+                        a[(k + i, k + i)] = walk;
+                    }
+                    a
+                }
+            })
         };
         let pn = match noise {
-            NoiseForm::Additive(q) => ProcessNoise::Additive(with_walk(q)),
-            NoiseForm::Torque(qv) => ProcessNoise::Input(with_walk(qv)),
+            NoiseForm::Additive(q) => {
+                ProcessNoise::Additive(with_walk("Q (additive, 4N × 4N)", q, robot.n_state())?)
+            }
+            NoiseForm::Torque(qv) => ProcessNoise::Input(with_walk(
+                "Qv (torque noise, 2N × 2N)",
+                qv,
+                robot.n_disturbance(),
+            )?),
         };
         let bias = || -> Result<(BSys, BMeas)> {
             Ok((

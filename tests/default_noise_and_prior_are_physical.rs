@@ -1,0 +1,122 @@
+//! The untuned noise and the prior every published result starts from
+//! (`flexrobot::estimation`): Q̃ is the one-sample covariance of the torque noise's
+//! effect on the state, so it agrees with a finely sub-stepped RK4 (the exact flow) and
+//! is not Euler's (which puts nothing on the angles); R̃ and Qv are the stated σ²; the
+//! prior mean at a measured rest pose is that pose, found from the first sample whose
+//! encoders are all measured.
+
+use flexrobot::estimation::{DefaultNoise, PriorSettings};
+use flexrobot::sim::{inverse_kinematics, NoiseLevels, Trajectory};
+use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
+use nalgebra::DMatrix;
+
+const TS: f64 = 0.5e-3;
+
+fn bqb(
+    robot: &Robot,
+    scheme: Scheme,
+    substeps: usize,
+    qa: &[f64],
+    qv: &DMatrix<f64>,
+) -> DMatrix<f64> {
+    let (mut x, mut u) = (vec![0.0; 8], vec![0.0; 2]);
+    robot
+        .static_equilibrium(&mut robot.new_data(), qa, &mut x, &mut u)
+        .unwrap();
+    let m = DiscreteRobot::new(
+        robot.clone(),
+        Discretization::new(scheme, TS, substeps).unwrap(),
+    )
+    .unwrap();
+    let mut q = DMatrix::zeros(8, 8);
+    m.process_noise(&mut m.new_data(), &x, &u, qv, &mut q)
+        .unwrap();
+    q
+}
+
+#[test]
+fn q_tilde_is_the_torque_noise_over_one_sample_of_the_exact_flow() {
+    let robot = Robot::two_axis_nominal();
+    let n = DefaultNoise::for_robot(&robot, TS).unwrap();
+    let l = NoiseLevels::MODEL;
+    assert_eq!(
+        n.qv.diagonal().as_slice(),
+        &[
+            l.arm_torque.powi(2),
+            l.arm_torque.powi(2),
+            l.motor_torque.powi(2),
+            l.motor_torque.powi(2)
+        ]
+    );
+    assert_eq!(
+        n.r.diagonal().as_slice(),
+        &[
+            l.encoder.powi(2),
+            l.encoder.powi(2),
+            l.accelerometer.powi(2),
+            l.accelerometer.powi(2)
+        ]
+    );
+    // off-diagonals are dropped: Q̃ is diagonal
+    assert_eq!(n.q, DMatrix::from_diagonal(&n.q.diagonal()));
+    // at the reference path's first corner, against RK4 with 16 sub-steps (the exact flow
+    // to ~1e-9 here): every entry within 1e-4 relative
+    let qa = inverse_kinematics(&robot, Trajectory::REFERENCE_WAYPOINTS[0], None).unwrap();
+    let fine = bqb(&robot, Scheme::Rk4, 16, &qa, &n.qv);
+    for i in 0..8 {
+        let (a, b) = (n.q[(i, i)], fine[(i, i)]);
+        assert!(
+            (a - b).abs() <= 1e-4 * b,
+            "Q̃[{i}] = {a:e}, exact flow {b:e}"
+        );
+    }
+    // the angles do get noise within a sample (∝ Ts⁴, ~6e-18 rad² on the arm side, so
+    // not the floor); Euler's B would give none
+    let euler = bqb(&robot, Scheme::Euler, 1, &qa, &n.qv);
+    for i in 0..4 {
+        assert_eq!(euler[(i, i)], 0.0);
+        assert!(
+            n.q[(i, i)] > flexrobot::estimation::Q_FLOOR,
+            "Q̃[{i}] = {:e}",
+            n.q[(i, i)]
+        );
+    }
+}
+
+#[test]
+fn the_prior_mean_is_the_measured_rest_pose() {
+    let robot = Robot::two_axis_nominal();
+    let (mut x, mut u, mut z) = (vec![0.0; 8], vec![0.0; 2], vec![0.0; 4]);
+    let mut d = robot.new_data();
+    robot
+        .static_equilibrium(&mut d, &[0.4, -0.3], &mut x, &mut u)
+        .unwrap();
+    robot.measurement(&mut d, &x, &u, &mut z).unwrap();
+    // the first sample misses an encoder: the prior comes from the second
+    let mut log = vec![f64::NAN, 0.1, 0.0, 0.0];
+    log.extend_from_slice(&z);
+    let g = PriorSettings::default().prior(&robot, &log, 2).unwrap();
+    for i in 0..8 {
+        assert!(
+            (g.x[i] - x[i]).abs() < 1e-12,
+            "x0[{i}] = {} vs {}",
+            g.x[i],
+            x[i]
+        );
+    }
+    assert_eq!(&g.x.as_slice()[8..], &[0.0, 0.0]);
+    let s = PriorSettings::default();
+    let expected: Vec<f64> = [[s.angle_variance; 4], [s.rate_variance; 4]]
+        .concat()
+        .into_iter()
+        .chain([s.bias_variance; 2])
+        .collect();
+    assert_eq!(g.p.diagonal().as_slice(), expected.as_slice());
+    // and the gear deflection was found, not assumed zero: qa ≠ qm at rest under gravity
+    assert!((g.x[0] - g.x[2]).abs() > 1e-5);
+    // nothing to start from is a named error
+    let e = PriorSettings::default()
+        .prior(&robot, &[f64::NAN, 0.0, 0.0, 0.0], 0)
+        .unwrap_err();
+    assert!(matches!(e, flexrobot::Error::MissingData { .. }), "{e}");
+}
