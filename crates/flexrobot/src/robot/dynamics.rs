@@ -1,0 +1,176 @@
+//! The continuous dynamics $\dot x = f(x, u, w)$ (the paper's (3.2), (4.1)): the gear
+//! torque, the arm's acceleration through $M_a$ (inverted in closed form for two
+//! joints), the motors' acceleration.
+
+use super::{check_finite, Robot, RobotData};
+use crate::error::{check_len, Error, Result};
+use ekf::linalg::{cholesky_in_place, cholesky_solve_vec};
+
+impl Robot {
+    /// Gear torque $A(x)$ into `d.gear` and its stiffness $k_1 + 3k_3\delta^2$ into
+    /// `d.stiffness`.
+    #[inline(always)]
+    fn gear_torque(&self, d: &mut RobotData, x: &[f64], n: usize) {
+        for (i, j) in self.joints[..n].iter().enumerate() {
+            let delta = x[i] - x[n + i];
+            let rate = x[2 * n + i] - x[3 * n + i];
+            d.gear[i] = j.damping * rate + j.k1 * delta + j.k3 * delta * delta * delta;
+            d.stiffness[i] = j.k1 + 3.0 * j.k3 * delta * delta;
+        }
+    }
+
+    /// Arm acceleration $\ddot q_a$ into `d.qdd_a`, factorising $M_a$ into `d.chol`.
+    pub(super) fn arm_acceleration(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        va: Option<&[f64]>,
+    ) -> Result<()> {
+        self.arm_acceleration_n(d, x, va, self.n_joints())
+    }
+
+    /// [`Self::arm_acceleration`] with `n` the number of joints (a constant where inlined).
+    #[inline(always)]
+    fn arm_acceleration_n(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        va: Option<&[f64]>,
+        n: usize,
+    ) -> Result<()> {
+        let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
+        self.gear_torque(d, x, n);
+        self.arm.mass_matrix_and_bias(
+            &mut d.arm,
+            q,
+            qd,
+            d.zeros.as_slice(),
+            &mut d.chol,
+            d.tau.as_mut_slice(),
+        );
+        if n == 2 {
+            Self::invert_2x2(d)?;
+        } else {
+            cholesky_in_place(&mut d.chol)
+                .map_err(|pivot| Error::MassMatrixNotPositiveDefinite { pivot })?;
+        }
+        for i in 0..n {
+            d.qdd_a[i] = -d.tau[i] - d.gear[i] + va.map_or(0.0, |v| v[i]);
+        }
+        if n == 2 {
+            let (m, b) = (d.minv.as_slice(), d.qdd_a.as_mut_slice());
+            let (b0, b1) = (b[0], b[1]);
+            // one store of both: the caller's 16-byte copy of q̈_a then forwards from it
+            // (two 8-byte stores stalled it)
+            b[..2].copy_from_slice(&[m[0] * b0 + m[2] * b1, m[1] * b0 + m[3] * b1]);
+        } else {
+            cholesky_solve_vec(&d.chol, d.qdd_a.as_mut_slice());
+        }
+        Ok(())
+    }
+
+    /// $M_a^{-1}$ of the 2 × 2 mass matrix in `d.chol` into `d.minv`, by its adjugate:
+    /// one division where the Cholesky factor and its solve take two square roots and
+    /// two divisions in a chain (most of the time of $f$ at this size). $M_a$ is positive
+    /// definite exactly when $M_{11} > 0$ and $\det M_a > 0$; the failing one is
+    /// reported as the pivot the Cholesky factorisation would have failed at.
+    #[inline]
+    fn invert_2x2(d: &mut RobotData) -> Result<()> {
+        let m = d.chol.as_slice();
+        let (a, b, c) = (m[0], m[1], m[3]);
+        if !(a.is_finite() && a > 0.0) {
+            return Err(Error::MassMatrixNotPositiveDefinite { pivot: 0 });
+        }
+        let det = a * c - b * b;
+        if !(det.is_finite() && det > 0.0) {
+            return Err(Error::MassMatrixNotPositiveDefinite { pivot: 1 });
+        }
+        let inv = 1.0 / det;
+        d.minv
+            .as_mut_slice()
+            .copy_from_slice(&[c * inv, -b * inv, -b * inv, a * inv]);
+        Ok(())
+    }
+
+    /// Continuous dynamics $\dot x = f(x, u, w)$ (the paper's (3.2), (4.1)) into `xdot`
+    /// (length $4N$). `w = None` means no disturbance.
+    pub fn dynamics(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        xdot: &mut [f64],
+    ) -> Result<()> {
+        self.check_x_u(x, u, w)?;
+        check_len("xdot", xdot, self.n_state())?;
+        self.dynamics_unchecked(d, x, u, w, xdot)
+    }
+
+    /// [`Self::dynamics`] for arguments of checked lengths.
+    pub(crate) fn dynamics_unchecked(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        xdot: &mut [f64],
+    ) -> Result<()> {
+        // the two-axis size with n a constant: fixed-size copies and unrolled loops
+        match self.n_joints() {
+            2 => self.dynamics_n(d, x, u, w, xdot, 2),
+            n => self.dynamics_n(d, x, u, w, xdot, n),
+        }
+    }
+
+    #[inline(always)]
+    fn dynamics_n(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        xdot: &mut [f64],
+        n: usize,
+    ) -> Result<()> {
+        let (x, u, xdot) = (&x[..4 * n], &u[..n], &mut xdot[..4 * n]);
+        self.arm_acceleration_n(d, x, w.map(|w| &w[..n]), n)?;
+        xdot[..2 * n].copy_from_slice(&x[2 * n..]);
+        xdot[2 * n..3 * n].copy_from_slice(&d.qdd_a.as_slice()[..n]);
+        if n == 2 {
+            // one store of both, as for q̈_a: the next RK4 stage reads them as one
+            // 16-byte load, which two 8-byte stores could not forward to
+            let m = [
+                self.motor_acceleration(d, x, u, w, n, 0),
+                self.motor_acceleration(d, x, u, w, n, 1),
+            ];
+            xdot[3 * n..].copy_from_slice(&m);
+        } else {
+            for i in 0..n {
+                xdot[3 * n + i] = self.motor_acceleration(d, x, u, w, n, i);
+            }
+        }
+        check_finite("f(x, u)", xdot)
+    }
+
+    /// $\ddot q_{m,i} = (A_i(x) + \kappa_i(\dot q_m) + u_i + v_{m,i}) / (J_m r^2)$, after
+    /// [`Self::gear_torque`], keeping $\tanh(c\,\dot q_{m,i})$ in `d.friction_tanh`.
+    #[inline(always)]
+    fn motor_acceleration(
+        &self,
+        d: &mut RobotData,
+        x: &[f64],
+        u: &[f64],
+        w: Option<&[f64]>,
+        n: usize,
+        i: usize,
+    ) -> f64 {
+        let j = &self.joints[i];
+        let qmd = x[3 * n + i];
+        let t = (j.coulomb_smoothing * qmd).tanh();
+        d.friction_tanh[i] = t;
+        let kappa = -(j.viscous_friction * qmd + j.coulomb_friction * t);
+        let vm = w.map_or(0.0, |w| w[n + i]);
+        (d.gear[i] + kappa + u[i] + vm) * self.inv_motor_inertia[i]
+    }
+}

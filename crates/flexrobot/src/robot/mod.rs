@@ -1,0 +1,253 @@
+//! The flexible-joint robot: an [`Arm`] behind elastic gears, with encoders and a
+//! tool-mounted accelerometer.
+//!
+//! State (the paper's (3.1)), length $4N$: $x = (q_a, q_m, \dot q_a, \dot q_m)$.
+//! Input, length $N$: motor torques $u$ (arm side). Torque disturbances, length $2N$:
+//! $w = (v_a, v_m)$, the paper's (4.1). Measurement, length $N + n_a$:
+//! $z = (q_m, a_s)$ with $n_a$ accelerometer axes, the paper's (3.6).
+//!
+//! Dynamics, the paper's (3.2) with the disturbances of (4.1):
+//! $$\ddot q_a = M_a(q_a)^{-1}\big(-C(q_a,\dot q_a)\dot q_a - G(q_a) - A(x) + v_a\big),\qquad
+//!   \ddot q_m = M_m^{-1}\big(A(x) + \kappa(\dot q_m) + u + v_m\big).$$
+//!
+//! The evaluations, by concern: [`dynamics`] ($f$ and the arm's acceleration),
+//! [`jacobians`] ($\partial f/\partial x$, $\partial f/\partial w$), [`state_jacobian_products`]
+//! (products with $\partial f/\partial x$ by its structure, for the RK4 stages),
+//! [`measurement`] ($h$ and $H$), [`tool`] (the tool position and its Jacobian) and
+//! [`analysis`] (energy, static equilibrium, modes).
+
+mod analysis;
+mod dynamics;
+mod jacobians;
+mod measurement;
+mod state_jacobian_products;
+mod tool;
+
+pub(crate) use analysis::solve_stiffness;
+pub use analysis::Mode;
+
+use crate::arm::{Arm, ArmData, TwoAxisArm, TwoAxisParams};
+use crate::error::{check_len, Error, Result};
+use crate::params::{JointParams, Sensors};
+use nalgebra::{DMatrix, DVector, Matrix3xX};
+
+/// [`crate::error::check_finite`] behind a branch-free test of the common case.
+#[inline]
+fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
+    if ekf::linalg::all_finite(v) {
+        Ok(())
+    } else {
+        crate::error::check_finite(what, v)
+    }
+}
+
+/// An immutable flexible-joint robot model (Pinocchio's `Model`); evaluate it with a
+/// [`RobotData`] workspace from [`Robot::new_data`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Robot {
+    arm: Arm,
+    joints: Vec<JointParams>,
+    sensors: Sensors,
+    task_axes: Vec<usize>,
+    /// $1/(J_m r^2)$ per joint: the motor rows of $f$ multiply by it rather than divide
+    /// (a division's latency sat at the end of every evaluation).
+    inv_motor_inertia: Vec<f64>,
+}
+
+/// Preallocated scratch for one [`Robot`]: nothing allocates after it exists.
+#[derive(Clone, Debug)]
+pub struct RobotData {
+    arm: ArmData,
+    /// Cholesky factor of $M_a$ at the last evaluated configuration (for N = 2, $M_a$
+    /// itself: it is inverted in closed form instead).
+    chol: DMatrix<f64>,
+    /// $M_a^{-1}$, after a Jacobian evaluation (for N = 2, after any evaluation of
+    /// $\ddot q_a$).
+    minv: DMatrix<f64>,
+    zeros: DVector<f64>,
+    tau: DVector<f64>,
+    gear: DVector<f64>,
+    stiffness: DVector<f64>,
+    qdd_a: DVector<f64>,
+    /// $\tanh(c\,\dot q_m)$ of the Coulomb friction, kept for its derivative.
+    friction_tanh: DVector<f64>,
+    /// One row of $R_{ts}^\top\,\partial f_t/\partial\ddot q$ (length N).
+    h_row: DVector<f64>,
+    dtau_dq: DMatrix<f64>,
+    dtau_dqd: DMatrix<f64>,
+    /// $\partial\ddot q_a/\partial x$ (N × 4N).
+    dqdd_dx: DMatrix<f64>,
+    f_dq: Matrix3xX<f64>,
+    f_dqd: Matrix3xX<f64>,
+    f_dqdd: Matrix3xX<f64>,
+    jac: Matrix3xX<f64>,
+}
+
+impl Robot {
+    /// Assemble a robot, validating every parameter. `task_axes` are the Cartesian
+    /// components of the tool position that are reported (`[0, 2]`: x and z of a planar
+    /// arm; `[0, 1, 2]` in space).
+    pub fn new(
+        arm: Arm,
+        joints: Vec<JointParams>,
+        sensors: Sensors,
+        task_axes: Vec<usize>,
+    ) -> Result<Self> {
+        if joints.len() != arm.dof() {
+            return Err(Error::DimensionMismatch {
+                what: "joint parameters",
+                expected: format!("{} entries (one per arm joint)", arm.dof()),
+                got: format!("{} entries", joints.len()),
+            });
+        }
+        for (i, j) in joints.iter().enumerate() {
+            j.validate(&(i + 1).to_string())?;
+        }
+        sensors.validate()?;
+        if task_axes.is_empty() || task_axes.len() > 3 || task_axes.iter().any(|&a| a > 2) {
+            return Err(Error::InvalidSetting {
+                name: "task_axes",
+                reason: format!("{task_axes:?}: need 1 to 3 of the axes 0, 1, 2"),
+            });
+        }
+        let inv_motor_inertia = joints
+            .iter()
+            .map(|j| 1.0 / j.arm_side_motor_inertia())
+            .collect();
+        Ok(Self {
+            arm,
+            joints,
+            sensors,
+            task_axes,
+            inv_motor_inertia,
+        })
+    }
+
+    /// The nominal two-axis robot of MODEL.md, the project's embedded default.
+    pub fn two_axis_nominal() -> Self {
+        Self::two_axis(
+            TwoAxisParams::NOMINAL,
+            [JointParams::NOMINAL_AXIS1, JointParams::NOMINAL_AXIS2],
+            Sensors::nominal_planar(),
+        )
+        .expect("the nominal parameters are valid")
+    }
+
+    /// A two-axis robot with the given parameters.
+    pub fn two_axis(
+        arm: TwoAxisParams,
+        joints: [JointParams; 2],
+        sensors: Sensors,
+    ) -> Result<Self> {
+        Self::new(
+            Arm::TwoAxis(TwoAxisArm::new(arm)?),
+            joints.to_vec(),
+            sensors,
+            vec![0, 2],
+        )
+    }
+
+    /// The same robot with other joint parameters.
+    pub fn with_joints(&self, joints: Vec<JointParams>) -> Result<Self> {
+        Self::new(
+            self.arm.clone(),
+            joints,
+            self.sensors.clone(),
+            self.task_axes.clone(),
+        )
+    }
+
+    /// The same robot with other sensors (e.g. a mounting error).
+    pub fn with_sensors(&self, sensors: Sensors) -> Result<Self> {
+        Self::new(
+            self.arm.clone(),
+            self.joints.clone(),
+            sensors,
+            self.task_axes.clone(),
+        )
+    }
+
+    /// The same robot with another arm of the same number of joints.
+    pub fn with_arm(&self, arm: Arm) -> Result<Self> {
+        Self::new(
+            arm,
+            self.joints.clone(),
+            self.sensors.clone(),
+            self.task_axes.clone(),
+        )
+    }
+
+    /// The rigid arm.
+    pub fn arm(&self) -> &Arm {
+        &self.arm
+    }
+    /// Joint flexibility parameters, one per joint.
+    pub fn joints(&self) -> &[JointParams] {
+        &self.joints
+    }
+    /// The sensors.
+    pub fn sensors(&self) -> &Sensors {
+        &self.sensors
+    }
+    /// Reported Cartesian components of the tool position.
+    pub fn task_axes(&self) -> &[usize] {
+        &self.task_axes
+    }
+    /// Number of joints N.
+    pub fn n_joints(&self) -> usize {
+        self.joints.len()
+    }
+    /// State length $4N$.
+    pub fn n_state(&self) -> usize {
+        4 * self.n_joints()
+    }
+    /// Input length $N$.
+    pub fn n_input(&self) -> usize {
+        self.n_joints()
+    }
+    /// Disturbance length $2N$: $(v_a, v_m)$.
+    pub fn n_disturbance(&self) -> usize {
+        2 * self.n_joints()
+    }
+    /// Measurement length $N + n_a$.
+    pub fn n_measurement(&self) -> usize {
+        self.n_joints() + self.sensors.accelerometer.axes.len()
+    }
+    /// Length of the reported tool position.
+    pub fn n_task(&self) -> usize {
+        self.task_axes.len()
+    }
+
+    /// A workspace for this robot.
+    pub fn new_data(&self) -> RobotData {
+        let n = self.n_joints();
+        RobotData {
+            arm: self.arm.new_data(),
+            chol: DMatrix::zeros(n, n),
+            minv: DMatrix::zeros(n, n),
+            zeros: DVector::zeros(n),
+            tau: DVector::zeros(n),
+            gear: DVector::zeros(n),
+            stiffness: DVector::zeros(n),
+            qdd_a: DVector::zeros(n),
+            friction_tanh: DVector::zeros(n),
+            h_row: DVector::zeros(n),
+            dtau_dq: DMatrix::zeros(n, n),
+            dtau_dqd: DMatrix::zeros(n, n),
+            dqdd_dx: DMatrix::zeros(n, 4 * n),
+            f_dq: Matrix3xX::zeros(n),
+            f_dqd: Matrix3xX::zeros(n),
+            f_dqdd: Matrix3xX::zeros(n),
+            jac: Matrix3xX::zeros(n),
+        }
+    }
+
+    fn check_x_u(&self, x: &[f64], u: &[f64], w: Option<&[f64]>) -> Result<()> {
+        check_len("x", x, self.n_state())?;
+        check_len("u", u, self.n_input())?;
+        if let Some(w) = w {
+            check_len("w (torque disturbance)", w, self.n_disturbance())?;
+        }
+        Ok(())
+    }
+}
