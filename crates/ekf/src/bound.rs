@@ -12,7 +12,8 @@
 //! expectations over trajectories in Tichavský's $D$ terms are evaluated on the one given
 //! true trajectory (exact for linear models).
 
-use crate::error::{check_len, Error, Result};
+use crate::check::check_len;
+use crate::error::{Error, Result};
 use crate::filters::{Estimator, Gaussian};
 use crate::model::OutputModel;
 use nalgebra::DMatrix;

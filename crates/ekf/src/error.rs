@@ -67,43 +67,21 @@ pub enum Error {
 /// `Result` with the crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
-pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<()> {
-    if v.len() == n {
-        Ok(())
-    } else {
-        Err(Error::DimensionMismatch {
-            what,
-            expected: format!("length {n}"),
-            got: format!("length {}", v.len()),
-        })
-    }
-}
-
-pub(crate) fn check_shape(
-    what: &'static str,
-    m: &nalgebra::DMatrix<f64>,
-    r: usize,
-    c: usize,
-) -> Result<()> {
-    if m.nrows() == r && m.ncols() == c {
-        Ok(())
-    } else {
-        Err(Error::DimensionMismatch {
-            what,
-            expected: format!("shape {r}×{c}"),
-            got: format!("shape {}×{}", m.nrows(), m.ncols()),
-        })
-    }
-}
-
-pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(Error::NonFinite {
-            what,
-            index,
-            value: v[index],
-        }),
+impl From<crate::check::Invalid<'static>> for Error {
+    fn from(e: crate::check::Invalid<'static>) -> Self {
+        use crate::check::Invalid;
+        match e {
+            Invalid::DimensionMismatch {
+                what,
+                expected,
+                got,
+            } => Error::DimensionMismatch {
+                what,
+                expected,
+                got,
+            },
+            Invalid::NonFinite { what, index, value } => Error::NonFinite { what, index, value },
+        }
     }
 }
 
@@ -115,8 +93,8 @@ pub fn check_covariance(
     n: usize,
     strict: bool,
 ) -> Result<()> {
-    check_shape(what, m, n, n)?;
-    check_finite(what, m.as_slice())?;
+    crate::check::check_shape(what, m, n, n)?;
+    crate::check::check_finite(what, m.as_slice())?;
     let scale = m.amax().max(f64::MIN_POSITIVE);
     let asymmetry = (m - m.transpose()).amax();
     if asymmetry > 1e-9 * scale {

@@ -36,6 +36,7 @@
 
 pub mod bias;
 pub mod bound;
+pub mod check;
 pub mod consistency;
 pub mod error;
 pub mod filters;

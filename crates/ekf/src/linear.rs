@@ -2,7 +2,8 @@
 //! $z_k = C x_k + D u_k + v_k$ — for tests against the exact Kalman filter and for users
 //! with linear plants.
 
-use crate::error::{check_shape, Result};
+use crate::check::check_shape;
+use crate::error::Result;
 use crate::model::{
     LinearizedMeasurementModel, LinearizedSystemModel, MeasurementModel, OutputModel, SystemModel,
 };

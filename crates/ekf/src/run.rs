@@ -1,7 +1,8 @@
 //! Batch filtering: one call runs a whole log, the way Python drives it (one crossing
 //! per batch). Arrays are row-major, one row per sample.
 
-use crate::error::{check_len, Error, Result};
+use crate::check::check_len;
+use crate::error::{Error, Result};
 use crate::filters::{Estimator, Gaussian};
 use crate::model::OutputModel;
 use nalgebra::DMatrix;

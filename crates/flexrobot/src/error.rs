@@ -83,48 +83,24 @@ pub enum Error {
 /// `Result` with the crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
-/// Check that `v` has length `n`.
-#[inline]
-pub(crate) fn check_len(what: &'static str, v: &[f64], n: usize) -> Result<()> {
-    if v.len() == n {
-        Ok(())
-    } else {
-        Err(Error::DimensionMismatch {
-            what,
-            expected: format!("length {n}"),
-            got: format!("length {}", v.len()),
-        })
+/// A failed check of [`ekf::check`] as this crate's error.
+impl From<ekf::check::Invalid<'static>> for Error {
+    fn from(e: ekf::check::Invalid<'static>) -> Self {
+        use ekf::check::Invalid;
+        match e {
+            Invalid::DimensionMismatch {
+                what,
+                expected,
+                got,
+            } => Error::DimensionMismatch {
+                what,
+                expected,
+                got,
+            },
+            Invalid::NonFinite { what, index, value } => Error::NonFinite { what, index, value },
+        }
     }
 }
 
-/// Check that `m` is `rows × cols`.
-#[inline]
-pub(crate) fn check_shape(
-    what: &'static str,
-    m: &nalgebra::DMatrix<f64>,
-    rows: usize,
-    cols: usize,
-) -> Result<()> {
-    if m.nrows() == rows && m.ncols() == cols {
-        Ok(())
-    } else {
-        Err(Error::DimensionMismatch {
-            what,
-            expected: format!("shape {rows}×{cols}"),
-            got: format!("shape {}×{}", m.nrows(), m.ncols()),
-        })
-    }
-}
-
-/// Check that every entry of `v` is finite.
-#[inline]
-pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(Error::NonFinite {
-            what,
-            index,
-            value: v[index],
-        }),
-    }
-}
+/// [`ekf::check::check_len`], where the simulator's call sites look for it.
+pub(crate) use ekf::check::check_len;

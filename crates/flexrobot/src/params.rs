@@ -133,7 +133,7 @@ impl Accelerometer {
             ("accelerometer offset", self.offset.as_slice()),
             ("accelerometer bias", self.bias.as_slice()),
         ] {
-            crate::error::check_finite(what, v)?;
+            ekf::check::check_finite(what, v)?;
         }
         let err = (self.rotation.transpose() * self.rotation - Matrix3::identity()).norm();
         if err > 1e-9 || self.rotation.determinant() < 0.0 {

@@ -74,24 +74,32 @@ pub enum Error {
 /// `Result` with the tuner's [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
 
-pub(crate) fn check_finite(what: &str, v: &[f64]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(Error::NonFinite {
-            what: what.into(),
-            index,
-            value: v[index],
-        }),
-        None => Ok(()),
+/// A failed check of [`ekf::check`] as the tuner's error: its `what` is owned, since
+/// the tuner's checks name data sets and coordinates by number.
+impl From<ekf::check::Invalid<'_>> for Error {
+    fn from(e: ekf::check::Invalid<'_>) -> Self {
+        use ekf::check::Invalid;
+        match e {
+            Invalid::DimensionMismatch {
+                what,
+                expected,
+                got,
+            } => Error::LengthMismatch {
+                what: what.into(),
+                expected,
+                got,
+            },
+            Invalid::NonFinite { what, index, value } => Error::NonFinite {
+                what: what.into(),
+                index,
+                value,
+            },
+        }
     }
 }
 
-pub(crate) fn check_len(what: &str, v: &[f64], n: usize) -> Result<()> {
-    if v.len() != n {
-        return Err(Error::LengthMismatch {
-            what: what.into(),
-            expected: format!("length {n}"),
-            got: format!("length {}", v.len()),
-        });
-    }
-    Ok(())
+/// [`ekf::check::check_finite`] with the tuner's `Result`, for call sites that return it
+/// as is rather than through `?`.
+pub(crate) fn check_finite(what: &str, v: &[f64]) -> Result<()> {
+    Ok(ekf::check::check_finite(what, v)?)
 }

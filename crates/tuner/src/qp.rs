@@ -27,8 +27,8 @@ pub fn solve_box_qp(p: &DMatrix<f64>, q: &[f64], lo: &[f64], hi: &[f64]) -> Resu
             });
         }
     }
-    crate::error::check_finite("q", q)?;
-    crate::error::check_finite("P", p.as_slice())?;
+    ekf::check::check_finite("q", q)?;
+    ekf::check::check_finite("P", p.as_slice())?;
     // infinite bounds are left out of the QP; NaN or lo > hi is an error
     if let Some(i) = (0..n).find(|&i| lo[i].is_nan() || hi[i].is_nan() || lo[i] > hi[i]) {
         return Err(Error::InvalidBounds {

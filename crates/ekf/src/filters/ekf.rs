@@ -7,7 +7,8 @@
 //! $P_{k+1|k} = A_kP_{k|k}A_k^\top + Q_k$, with $Q_k$ additive or $B(\hat x)Q_vB(\hat x)^\top$ (4.2).
 
 use super::{check_estimate, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch};
-use crate::error::{check_len, Result};
+use crate::check::check_len;
+use crate::error::Result;
 use crate::linalg::{gemm, gemm_nt, symmetrize};
 use crate::model::{LinearizedMeasurementModel, LinearizedSystemModel};
 use nalgebra::DMatrix;

@@ -4,7 +4,8 @@
 pub mod ekf;
 pub mod ukf;
 
-use crate::error::{check_finite, check_len, Error, Result};
+use crate::check::{check_finite, check_len};
+use crate::error::{Error, Result};
 use crate::linalg::{all_finite, cholesky_in_place, cholesky_solve_right, gemm_nt, symmetrize};
 use nalgebra::{DMatrix, DVector};
 

@@ -15,7 +15,8 @@
 //! the sigma points then span $(x, w)$ with covariance $\mathrm{blockdiag}(P, Q_v)$.
 
 use super::{check_estimate, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch};
-use crate::error::{check_len, Error, Result};
+use crate::check::check_len;
+use crate::error::{Error, Result};
 use crate::linalg::{cholesky_in_place, gemm_nt, symmetrize};
 use crate::model::{MeasurementModel, SystemModel};
 use nalgebra::DMatrix;

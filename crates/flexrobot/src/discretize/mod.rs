@@ -18,20 +18,11 @@
 pub mod euler;
 pub mod rk4;
 
-use crate::error::{check_len, check_shape, Error, Result};
+use crate::error::{Error, Result};
 use crate::robot::{Robot, RobotData};
+use ekf::check::{check_finite, check_len, check_shape};
 use ekf::linalg::gemm;
 use nalgebra::{DMatrix, DVector};
-
-/// [`crate::error::check_finite`] behind a branch-free test of the common case.
-#[inline]
-fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
-    if ekf::linalg::all_finite(v) {
-        Ok(())
-    } else {
-        crate::error::check_finite(what, v)
-    }
-}
 
 /// An integration scheme for one sub-step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -206,7 +197,8 @@ impl DiscreteRobot {
             check_len("w (torque disturbance)", w, r.n_disturbance())?;
             check_finite("w (torque disturbance)", w)?;
         }
-        check_len("x_next", x_next, r.n_state())
+        check_len("x_next", x_next, r.n_state())?;
+        Ok(())
     }
 
     /// One sample: $x_{k+1} = F(x_k, u_k, w_k)$ into `x_next` (length 4N).
@@ -220,7 +212,8 @@ impl DiscreteRobot {
     ) -> Result<()> {
         self.check(x, u, w, x_next)?;
         self.step_unchecked(d, self.disc.h(), x, u, w, x_next)?;
-        check_finite("F(x, u)", x_next)
+        check_finite("F(x, u)", x_next)?;
+        Ok(())
     }
 
     /// [`Self::step`] for each column of `x` (4N × m) into the same column of `x_next`
@@ -247,7 +240,8 @@ impl DiscreteRobot {
         {
             self.step_unchecked(d, h, xc, u, None, yc)?;
         }
-        check_finite("F(x, u)", x_next.as_slice())
+        check_finite("F(x, u)", x_next.as_slice())?;
+        Ok(())
     }
 
     /// The sub-steps of [`Self::step`] for checked arguments, without the final check.
@@ -329,7 +323,8 @@ impl DiscreteRobot {
         r?;
         x_next.copy_from_slice(d.s.as_slice());
         check_finite("F(x, u)", x_next)?;
-        check_finite("∂F/∂x", fx.as_slice())
+        check_finite("∂F/∂x", fx.as_slice())?;
+        Ok(())
     }
 
     /// Discrete process noise of the torque disturbances, the paper's (4.2):

@@ -202,7 +202,7 @@ fn initial_state_with(robot: &Robot, z0: &[f64], iterations: usize) -> Result<Ve
         });
     }
     let qm = &z0[..n];
-    crate::error::check_finite("z0 (motor angles)", qm)?;
+    ekf::check::check_finite("z0 (motor angles)", qm)?;
     let mut d = robot.new_data();
     let (mut x, mut u) = (vec![0.0; 4 * n], vec![0.0; n]);
     let mut qa = qm.to_vec();

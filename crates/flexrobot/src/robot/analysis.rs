@@ -2,8 +2,9 @@
 //! equilibrium that holds the arm at given angles, and the modes of the dynamics
 //! linearised there.
 
-use super::{check_finite, Robot, RobotData};
-use crate::error::{check_len, Result};
+use super::{Robot, RobotData};
+use crate::error::Result;
+use ekf::check::{check_finite, check_len};
 use nalgebra::DMatrix;
 
 /// A mode of the linearised dynamics.

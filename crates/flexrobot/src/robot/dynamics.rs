@@ -2,8 +2,9 @@
 //! torque, the arm's acceleration through $M_a$ (inverted in closed form for two
 //! joints), the motors' acceleration.
 
-use super::{check_finite, Robot, RobotData};
-use crate::error::{check_len, Error, Result};
+use super::{Robot, RobotData};
+use crate::error::{Error, Result};
+use ekf::check::{check_finite, check_len};
 use ekf::linalg::{cholesky_in_place, cholesky_solve_vec};
 
 impl Robot {
@@ -150,7 +151,8 @@ impl Robot {
                 xdot[3 * n + i] = self.motor_acceleration(d, x, u, w, n, i);
             }
         }
-        check_finite("f(x, u)", xdot)
+        check_finite("f(x, u)", xdot)?;
+        Ok(())
     }
 
     /// $\ddot q_{m,i} = (A_i(x) + \kappa_i(\dot q_m) + u_i + v_{m,i}) / (J_m r^2)$, after

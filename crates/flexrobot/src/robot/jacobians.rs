@@ -2,8 +2,9 @@
 //! dynamics' derivatives, then $\partial f/\partial x$ and $\partial f/\partial w$ by
 //! their block structure.
 
-use super::{check_finite, Robot, RobotData};
-use crate::error::{check_len, check_shape, Result};
+use super::{Robot, RobotData};
+use crate::error::Result;
+use ekf::check::{check_finite, check_len, check_shape};
 use ekf::linalg::cholesky_solve_vec;
 use nalgebra::DMatrix;
 
@@ -95,7 +96,8 @@ impl Robot {
         self.check_x_u(x, u, w)?;
         check_len("xdot", xdot, self.n_state())?;
         self.dynamics_jacobians_unchecked(d, x, u, w, xdot, fx, fw)?;
-        check_finite("∂f/∂x", fx.as_slice())
+        check_finite("∂f/∂x", fx.as_slice())?;
+        Ok(())
     }
 
     /// [`Self::dynamics_jacobians`] for arguments of checked lengths, without the final

@@ -2,9 +2,10 @@
 //! encoders and the tool-mounted accelerometer, which sees $\ddot q_a$ from the
 //! dynamics; and its Jacobian $H$.
 
-use super::{check_finite, Robot, RobotData};
+use super::{Robot, RobotData};
 use crate::arm::SpecificForceDerivatives;
-use crate::error::{check_len, check_shape, Result};
+use crate::error::Result;
+use ekf::check::{check_finite, check_len, check_shape};
 use nalgebra::{DMatrix, Vector3};
 
 impl Robot {
@@ -51,7 +52,8 @@ impl Robot {
         self.arm_acceleration(d, x, None)?;
         z[..n].copy_from_slice(&x[n..2 * n]);
         self.accelerometer(d, x, &mut z[n..], false);
-        check_finite("h(x, u)", z)
+        check_finite("h(x, u)", z)?;
+        Ok(())
     }
 
     /// [`Self::measurement`] for each column of `x` (4N × m) into the same column of `z`
@@ -77,7 +79,8 @@ impl Robot {
             zc[..n].copy_from_slice(&xc[n..2 * n]);
             self.accelerometer(d, xc, &mut zc[n..], false);
         }
-        check_finite("h(x, u)", z.as_slice())
+        check_finite("h(x, u)", z.as_slice())?;
+        Ok(())
     }
 
     /// $h(x,u)$ and $H = \partial h/\partial x$ ($(N + n_a)$ × 4N).
@@ -130,6 +133,7 @@ impl Robot {
             }
         }
         check_finite("h(x, u)", z)?;
-        check_finite("∂h/∂x", hx.as_slice())
+        check_finite("∂h/∂x", hx.as_slice())?;
+        Ok(())
     }
 }

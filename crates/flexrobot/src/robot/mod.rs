@@ -27,19 +27,10 @@ pub(crate) use analysis::solve_stiffness;
 pub use analysis::Mode;
 
 use crate::arm::{Arm, ArmData, TwoAxisArm, TwoAxisParams};
-use crate::error::{check_len, Error, Result};
+use crate::error::{Error, Result};
 use crate::params::{JointParams, Sensors};
+use ekf::check::check_len;
 use nalgebra::{DMatrix, DVector, Matrix3xX};
-
-/// [`crate::error::check_finite`] behind a branch-free test of the common case.
-#[inline]
-fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
-    if ekf::linalg::all_finite(v) {
-        Ok(())
-    } else {
-        crate::error::check_finite(what, v)
-    }
-}
 
 /// An immutable flexible-joint robot model (Pinocchio's `Model`); evaluate it with a
 /// [`RobotData`] workspace from [`Robot::new_data`].

@@ -2,7 +2,8 @@
 //! the robot's task components.
 
 use super::{Robot, RobotData};
-use crate::error::{check_len, check_shape, Result};
+use crate::error::Result;
+use ekf::check::{check_len, check_shape};
 use nalgebra::{DMatrix, Vector3};
 
 impl Robot {

@@ -30,7 +30,7 @@ impl Bounds {
         if lo.is_empty() {
             return Err(Error::EmptyData { what: "bounds" });
         }
-        crate::error::check_len("hi", &hi, lo.len())?;
+        ekf::check::check_len("hi", &hi, lo.len())?;
         for i in 0..lo.len() {
             if !(lo[i].is_finite() && hi[i].is_finite() && lo[i] <= hi[i]) {
                 return Err(Error::InvalidBounds {
@@ -74,8 +74,8 @@ impl Bounds {
     }
 
     pub(crate) fn check_point(&self, what: &str, x: &[f64]) -> Result<()> {
-        crate::error::check_len(what, x, self.dim())?;
-        crate::error::check_finite(what, x)
+        ekf::check::check_len(what, x, self.dim())?;
+        Ok(ekf::check::check_finite(what, x)?)
     }
 }
 

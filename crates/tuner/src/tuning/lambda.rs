@@ -3,10 +3,11 @@
 //! error, e.g. the Cartesian tool error $\lVert p(q_{a,k}) - p(\hat q_{a,k|k})\rVert$.
 
 use super::noise::NoiseModel;
-use crate::error::{check_finite, Error, Result};
+use crate::error::{Error, Result};
 use crate::optim::multistart::{minimize, MultiStartSettings, OptimResult};
 use crate::optim::sqp::FiniteDifference;
 use crate::optim::{Bounds, ProgressFn};
+use ekf::check::{check_finite, check_len};
 use ekf::filters::ekf::EkfWorkspace;
 use ekf::{
     Ekf, EkfSettings, Estimator, Gaussian, LinearizedMeasurementModel, LinearizedSystemModel,
@@ -177,7 +178,7 @@ where
                     });
                 }
             }
-            crate::error::check_len(&format!("data set {i}: prior x0"), d.prior.x.as_slice(), nx)?;
+            check_len(&format!("data set {i}: prior x0"), d.prior.x.as_slice(), nx)?;
             check_finite(&format!("data set {i}: u"), &d.u)?;
             check_finite(&format!("data set {i}: y_true"), &d.y_true)?;
             if let Some(k) = d.z.iter().position(|v| v.is_infinite()) {
@@ -453,7 +454,7 @@ where
     let owned;
     let bounds = match bounds {
         Some(b) => {
-            crate::error::check_len("bounds.lo", &b.lo, d)?;
+            check_len("bounds.lo", &b.lo, d)?;
             b
         }
         None => {

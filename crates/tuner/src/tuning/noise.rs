@@ -45,7 +45,7 @@ fn check_square(what: &str, m: &DMatrix<f64>) -> Result<()> {
             got: format!("{} × {}", m.nrows(), m.ncols()),
         });
     }
-    crate::error::check_finite(what, m.as_slice())
+    Ok(ekf::check::check_finite(what, m.as_slice())?)
 }
 
 impl NoiseModel {
@@ -206,8 +206,8 @@ impl NoiseModel {
 
     /// $(Q, R)$ at $\theta$ (of length [`NoiseModel::dim`]).
     pub fn noise(&self, theta: &[f64]) -> Result<(ProcessNoise, DMatrix<f64>)> {
-        crate::error::check_len("θ", theta, self.dim())?;
-        crate::error::check_finite("θ", theta)?;
+        ekf::check::check_len("θ", theta, self.dim())?;
+        ekf::check::check_finite("θ", theta)?;
         let (nq, nr) = (self.q_tilde.nrows(), self.r_tilde.nrows());
         let n = self.n_joints;
         if self.kind == Parameterisation::LogCholesky {
