@@ -5,6 +5,10 @@
 //! $z = h(x,u) + E b$ where $E$ puts bias $i$ on measurement row `rows[i]`. The
 //! augmented noise input is $(w, w_b)$, so $B_{aug} = \mathrm{blockdiag}(B, I)$ and a
 //! random-walk variance per bias enters through the same $Q_v$ mechanism.
+//!
+//! In errors the bias states are named after the rows they add to ("bias of measurement
+//! row 3") when the system knows them ([`BiasSystem::for_rows`]), the other entries by the
+//! underlying models' names.
 
 use crate::error::{Error, Result};
 use crate::model::{
@@ -18,6 +22,8 @@ pub struct BiasSystem<S> {
     /// The underlying system.
     pub inner: S,
     nb: usize,
+    /// The measurement row of each bias, if known (for the names of the bias states).
+    rows: Option<Vec<usize>>,
 }
 
 /// A measurement with biases added to some rows.
@@ -47,9 +53,33 @@ pub struct BiasData<D> {
 }
 
 impl<S: SystemModel> BiasSystem<S> {
-    /// Augment `inner` with `nb` bias states.
+    /// Augment `inner` with `nb` bias states (named "bias state i" in errors).
     pub fn new(inner: S, nb: usize) -> Self {
-        Self { inner, nb }
+        Self {
+            inner,
+            nb,
+            rows: None,
+        }
+    }
+
+    /// Augment `inner` with one bias state per entry of `rows`, the measurement rows the
+    /// biases add to (those of the [`BiasMeasurement`]): the same filter as
+    /// [`BiasSystem::new`] with `rows.len()` states, whose errors name bias `i` "bias of
+    /// measurement row `rows[i]`".
+    pub fn for_rows(inner: S, rows: Vec<usize>) -> Self {
+        Self {
+            inner,
+            nb: rows.len(),
+            rows: Some(rows),
+        }
+    }
+
+    /// What bias state `i` (counted from the first bias) is.
+    fn bias_name(&self, i: usize) -> String {
+        match self.rows.as_ref().and_then(|r| r.get(i)) {
+            Some(r) => format!("bias of measurement row {r}"),
+            None => format!("bias state {i}"),
+        }
     }
 }
 
@@ -63,6 +93,11 @@ impl<M: MeasurementModel> BiasMeasurement<M> {
             });
         }
         Ok(Self { inner, rows })
+    }
+
+    /// The measurement row of each bias.
+    pub fn rows(&self) -> &[usize] {
+        &self.rows
     }
 }
 
@@ -93,6 +128,21 @@ impl<S: SystemModel> SystemModel for BiasSystem<S> {
     }
     fn nw(&self) -> usize {
         self.inner.nw() + self.nb
+    }
+    fn state_name(&self, i: usize) -> String {
+        match i.checked_sub(self.inner.nx()) {
+            None => self.inner.state_name(i),
+            Some(k) => self.bias_name(k),
+        }
+    }
+    fn input_name(&self, i: usize) -> String {
+        self.inner.input_name(i)
+    }
+    fn noise_name(&self, i: usize) -> String {
+        match i.checked_sub(self.inner.nw()) {
+            None => self.inner.noise_name(i),
+            Some(k) => format!("random walk of the {}", self.bias_name(k)),
+        }
     }
     fn transition(
         &self,
@@ -175,6 +225,9 @@ impl<M: MeasurementModel> MeasurementModel for BiasMeasurement<M> {
     }
     fn nz(&self) -> usize {
         self.inner.nz()
+    }
+    fn measurement_name(&self, i: usize) -> String {
+        self.inner.measurement_name(i)
     }
     fn measure(&self, d: &mut Self::Data, x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()> {
         let n = self.inner.nx();

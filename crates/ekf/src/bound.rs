@@ -50,7 +50,7 @@ pub fn posterior_crb<E: Estimator, O: OutputModel>(
     }
     let m = crate::run::samples(u, nu)?;
     check_len("truth (M × nx)", truth, m * nx)?;
-    crate::error::check_covariance("P0", p0, nx, false)?;
+    crate::error::check_covariance_named("P0", p0, nx, false, |i| est.state_name(i))?;
     let ny = output.map_or(0, |o| o.ny());
     let mut g = Gaussian {
         x: nalgebra::DVector::from_column_slice(&truth[..nx.min(truth.len())]),

@@ -6,22 +6,25 @@
 //! it into the caller's own structured error:
 //!
 //! ```
-//! use ekf::check::{check_finite, check_len};
+//! use ekf::check::{check_finite_named, check_len};
 //! fn step(x: &[f64]) -> ekf::Result<()> {
 //!     check_len("x", x, 2)?;
-//!     check_finite("x", x)?;
+//!     check_finite_named("x", x, |i| ["position", "velocity"][i].to_string())?;
 //!     Ok(())
 //! }
 //! let e = step(&[0.0, f64::NAN]).unwrap_err();
-//! assert_eq!(e.to_string(), "x is not finite (entry 1 is NaN)");
+//! assert_eq!(e.to_string(), "x is not finite: velocity (entry 1) is NaN");
 //! assert_eq!(step(&[0.0]).unwrap_err().to_string(), "x has length 1, expected length 2");
 //! ```
 //!
-//! The common case costs one branch-free pass over the values
-//! ([`crate::linalg::all_finite`]); the offending entry is looked for only when it fails.
+//! The names of matrix entries ([`covariance_entry`], [`jacobian_entry`],
+//! [`column_entry`]) are built from the names of the rows and columns, only when a check
+//! fails: the common case costs one branch-free pass over the values
+//! ([`crate::linalg::all_finite`]).
 
 use crate::linalg::all_finite;
 use nalgebra::DMatrix;
+use std::fmt;
 
 /// What a check found wrong; converted by `?` into the calling crate's error, which
 /// keeps the same fields.
@@ -38,15 +41,50 @@ pub enum Invalid<'a> {
         got: String,
     },
     /// A value is NaN or infinite.
-    #[error("{what} is not finite (entry {index} is {value})")]
+    #[error("{what} is not finite{}", NonFiniteEntry::of(.name, .index, .value))]
     NonFinite {
         /// Which argument or result.
         what: &'a str,
         /// First offending entry (column-major for matrices).
         index: usize,
+        /// What that entry is, e.g. "q̇a of joint 1", if the caller knows.
+        name: Option<String>,
         /// Its value.
         value: f64,
     },
+}
+
+/// The end of every crate's non-finite message: `": {name} (entry {index}) is {value}"`
+/// with a name, `" (entry {index} is {value})"` without.
+#[derive(Clone, Copy, Debug)]
+pub struct NonFiniteEntry<'a> {
+    /// What the entry is.
+    pub name: Option<&'a str>,
+    /// Its index.
+    pub index: usize,
+    /// Its value.
+    pub value: f64,
+}
+
+impl<'a> NonFiniteEntry<'a> {
+    /// From the fields of a `NonFinite` variant, as an error message's format arguments
+    /// see them (by reference).
+    pub fn of(name: &'a Option<String>, index: &usize, value: &f64) -> Self {
+        Self {
+            name: name.as_deref(),
+            index: *index,
+            value: *value,
+        }
+    }
+}
+
+impl fmt::Display for NonFiniteEntry<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.name {
+            Some(name) => write!(f, ": {name} (entry {}) is {}", self.index, self.value),
+            None => write!(f, " (entry {} is {})", self.index, self.value),
+        }
+    }
 }
 
 /// Check that `v` has length `n`.
@@ -88,19 +126,76 @@ pub fn check_finite<'a>(what: &'a str, v: &[f64]) -> Result<(), Invalid<'a>> {
     if all_finite(v) {
         Ok(())
     } else {
-        Err(first_non_finite(what, v))
+        Err(first_non_finite(what, v, None))
+    }
+}
+
+/// [`check_finite`] that names the offending entry: `name(i)` says what entry `i` is
+/// ("q̇a of joint 1"), called only if the check fails.
+#[inline]
+pub fn check_finite_named<'a>(
+    what: &'a str,
+    v: &[f64],
+    name: impl FnOnce(usize) -> String,
+) -> Result<(), Invalid<'a>> {
+    if all_finite(v) {
+        Ok(())
+    } else {
+        Err(named_non_finite(what, v, name))
     }
 }
 
 #[cold]
 #[inline(never)]
-fn first_non_finite<'a>(what: &'a str, v: &[f64]) -> Invalid<'a> {
+fn first_non_finite<'a>(what: &'a str, v: &[f64], name: Option<String>) -> Invalid<'a> {
     let index = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
     Invalid::NonFinite {
         what,
         index,
+        name,
         value: v.get(index).copied().unwrap_or(f64::NAN),
     }
+}
+
+#[cold]
+fn named_non_finite<'a>(
+    what: &'a str,
+    v: &[f64],
+    name: impl FnOnce(usize) -> String,
+) -> Invalid<'a> {
+    let index = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
+    first_non_finite(what, v, Some(name(index)))
+}
+
+/// The name of the column-major entry `index` of an $n × n$ covariance whose rows and
+/// columns are named by `name`: "the variance of q̇a of joint 1" on the diagonal, "the
+/// covariance of qa of joint 1 and qm of joint 2" off it.
+pub fn covariance_entry(name: impl Fn(usize) -> String, n: usize, index: usize) -> String {
+    let (r, c) = (index % n.max(1), index / n.max(1));
+    if r == c {
+        format!("the variance of {}", name(r))
+    } else {
+        format!("the covariance of {} and {}", name(r), name(c))
+    }
+}
+
+/// The name of the column-major entry `index` of a Jacobian with `nrows` rows named by
+/// `row` and columns named by `col`: "∂(q̇a of joint 1)/∂(qa of joint 2)".
+pub fn jacobian_entry(
+    row: impl Fn(usize) -> String,
+    col: impl Fn(usize) -> String,
+    nrows: usize,
+    index: usize,
+) -> String {
+    let (r, c) = (index % nrows.max(1), index / nrows.max(1));
+    format!("∂({})/∂({})", row(r), col(c))
+}
+
+/// The name of the column-major entry `index` of a matrix whose columns are separate
+/// vectors (a filter's sigma points) with rows named by `row`: "qa of joint 1 in column 3".
+pub fn column_entry(row: impl Fn(usize) -> String, nrows: usize, index: usize) -> String {
+    let (r, c) = (index % nrows.max(1), index / nrows.max(1));
+    format!("{} in column {c}", row(r))
 }
 
 #[cfg(test)]
@@ -116,10 +211,22 @@ mod tests {
                 .to_string(),
             "v is not finite (entry 1 is inf)"
         );
+        let e = check_finite_named("P", &[1.0, 0.0, f64::NAN, 1.0], |i| {
+            covariance_entry(|k| format!("s{k}"), 2, i)
+        });
+        assert_eq!(
+            e.unwrap_err().to_string(),
+            "P is not finite: the covariance of s0 and s1 (entry 2) is NaN"
+        );
         let m = DMatrix::<f64>::zeros(2, 3);
         assert_eq!(
             check_shape("A", &m, 2, 2).unwrap_err().to_string(),
             "A has shape 2×3, expected shape 2×2"
         );
+        assert_eq!(
+            jacobian_entry(|r| format!("r{r}"), |c| format!("c{c}"), 2, 5),
+            "∂(r1)/∂(c2)"
+        );
+        assert_eq!(column_entry(|r| format!("r{r}"), 2, 5), "r1 in column 2");
     }
 }

@@ -15,23 +15,56 @@ pub enum Error {
         got: String,
     },
     /// A value is NaN or infinite.
-    #[error("{what} is not finite (entry {index} is {value})")]
+    #[error("{what} is not finite{}", crate::check::NonFiniteEntry::of(.name, .index, .value))]
     NonFinite {
         /// Which argument or result.
         what: &'static str,
         /// First offending entry (column-major for matrices).
         index: usize,
+        /// What that entry is, from the model's names ([`crate::SystemModel::state_name`],
+        /// [`crate::MeasurementModel::measurement_name`]), e.g. "q̇a of joint 1" or "the
+        /// variance of x[3]"; `None` where nothing names the entries.
+        name: Option<String>,
         /// Its value.
         value: f64,
     },
-    /// A covariance that must be positive (semi-)definite is not.
-    #[error("{what} is not positive {kind}definite (smallest eigenvalue or pivot {value:e})")]
+    /// A covariance has a negative variance on its diagonal (so it is not positive
+    /// semi-definite, let alone definite).
+    #[error("{what} is not positive {kind}definite: the variance of {name} (entry {index}) is {value:e}")]
+    NegativeVariance {
+        /// Which matrix.
+        what: &'static str,
+        /// "" or "semi-": what the matrix had to be.
+        kind: &'static str,
+        /// The diagonal index.
+        index: usize,
+        /// What that row is, e.g. "q̇a of joint 1".
+        name: String,
+        /// The variance.
+        value: f64,
+    },
+    /// The Cholesky factorisation of a covariance failed: the pivot at `index` (the
+    /// diagonal entry less what the rows before it explain) is not positive.
+    #[error("{what} is not positive definite: the Cholesky pivot of {name} (entry {index}) is {value:e}")]
+    CholeskyFailed {
+        /// Which matrix.
+        what: &'static str,
+        /// The row of the failed pivot.
+        index: usize,
+        /// What that row is, e.g. "q̇a of joint 1".
+        name: String,
+        /// The pivot (≤ 0 or NaN).
+        value: f64,
+    },
+    /// A covariance that must be positive (semi-)definite is not: its smallest eigenvalue
+    /// is negative (or not positive), though every variance is.
+    #[error("{what} is not positive {kind}definite (smallest eigenvalue {value:e})")]
     NotPositiveDefinite {
         /// Which matrix.
         what: &'static str,
         /// "" or "semi-".
         kind: &'static str,
-        /// The offending eigenvalue or pivot.
+        /// The smallest eigenvalue.
         value: f64,
     },
     /// A covariance is not symmetric.
@@ -80,22 +113,60 @@ impl From<crate::check::Invalid<'static>> for Error {
                 expected,
                 got,
             },
-            Invalid::NonFinite { what, index, value } => Error::NonFinite { what, index, value },
+            Invalid::NonFinite {
+                what,
+                index,
+                name,
+                value,
+            } => Error::NonFinite {
+                what,
+                index,
+                name,
+                value,
+            },
         }
     }
 }
 
 /// Check that `m` is a finite, symmetric, positive semi-definite (or, with `strict`,
-/// definite) `n × n` covariance. Allocates: for construction, not for the loop.
+/// definite) `n × n` covariance. Allocates: for construction, not for the loop. Its
+/// rows are called "row i" in errors; [`check_covariance_named`] names them.
 pub fn check_covariance(
     what: &'static str,
     m: &nalgebra::DMatrix<f64>,
     n: usize,
     strict: bool,
 ) -> Result<()> {
-    crate::check::check_shape(what, m, n, n)?;
-    crate::check::check_finite(what, m.as_slice())?;
+    check_covariance_named(what, m, n, strict, |i| format!("row {i}"))
+}
+
+/// [`check_covariance`] with `name(i)` saying what row `i` is ("q̇a of joint 1"): a
+/// NaN is [`Error::NonFinite`] naming the (co)variance, a negative variance
+/// [`Error::NegativeVariance`], and only a matrix whose variances are all admissible
+/// is decomposed, its smallest eigenvalue reported as [`Error::NotPositiveDefinite`].
+pub fn check_covariance_named(
+    what: &'static str,
+    m: &nalgebra::DMatrix<f64>,
+    n: usize,
+    strict: bool,
+    name: impl Fn(usize) -> String,
+) -> Result<()> {
+    use crate::check::{check_finite_named, check_shape, covariance_entry};
+    check_shape(what, m, n, n)?;
+    check_finite_named(what, m.as_slice(), |i| covariance_entry(&name, n, i))?;
+    let kind = if strict { "" } else { "semi-" };
     let scale = m.amax().max(f64::MIN_POSITIVE);
+    // the eigenvalue test's tolerance: what it accepts, this accepts too
+    let floor = if strict { 0.0 } else { -1e-12 * scale };
+    if let Some(index) = (0..n).find(|&i| m[(i, i)] < floor) {
+        return Err(Error::NegativeVariance {
+            what,
+            kind,
+            index,
+            name: name(index),
+            value: m[(index, index)],
+        });
+    }
     let asymmetry = (m - m.transpose()).amax();
     if asymmetry > 1e-9 * scale {
         return Err(Error::NotSymmetric { what, asymmetry });
@@ -104,18 +175,30 @@ pub fn check_covariance(
         return Ok(());
     }
     let min = m.clone().symmetric_eigenvalues().min();
-    let ok = if strict {
-        min > 0.0
-    } else {
-        min >= -1e-12 * scale
-    };
+    let ok = if strict { min > 0.0 } else { min >= floor };
     if ok {
         Ok(())
     } else {
         Err(Error::NotPositiveDefinite {
             what,
-            kind: if strict { "" } else { "semi-" },
+            kind,
             value: min,
         })
+    }
+}
+
+/// [`Error::CholeskyFailed`] for a factorisation by [`crate::linalg::cholesky_in_place`]
+/// that stopped at `pivot`, leaving the failed pivot on the diagonal of `l`.
+pub(crate) fn cholesky_failed(
+    what: &'static str,
+    l: &nalgebra::DMatrix<f64>,
+    pivot: usize,
+    name: impl FnOnce(usize) -> String,
+) -> Error {
+    Error::CholeskyFailed {
+        what,
+        index: pivot,
+        name: name(pivot),
+        value: l[(pivot, pivot)],
     }
 }

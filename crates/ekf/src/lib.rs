@@ -10,6 +10,12 @@
 //! made once, so `update` and `predict` allocate nothing (the 2 kHz loop's API).
 //! [`run::run`] filters a whole log in one call (the experimenter's API).
 //!
+//! Sizes are checked at the door and errors name what was wrong ([`check`], defined here
+//! once for the whole workspace); a model may name its entries
+//! ([`model::SystemModel::state_name`], …) so that a filter's errors say which component
+//! failed ("P0 is not positive semi-definite: the variance of q̇a of joint 1 (entry 4) is
+//! -1e-5").
+//!
 //! The robots of the `flexrobot` crate implement these traits (as any user's model
 //! would); this crate knows nothing of robots. A linear model ([`linear`]) is included
 //! for tests and examples:

@@ -8,7 +8,9 @@ use nalgebra::DMatrix;
 /// Lower Cholesky factorisation $A = L L^\top$ in place (lower triangle holds $L$,
 /// the strict upper triangle is zeroed).
 ///
-/// Returns `Err(pivot)` if $A$ is not positive definite.
+/// Returns `Err(j)` if $A$ is not positive definite: the pivot of row `j` (the
+/// diagonal entry less what the rows before it explain) is not positive, or NaN. That
+/// pivot is then left in `a[(j, j)]`, so that an error can report it.
 pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     let n = a.nrows();
     debug_assert_eq!(n, a.ncols());

@@ -3,6 +3,11 @@
 //!
 //! Vectors are slices, matrices `nalgebra::DMatrix<f64>` (column-major) sized by the
 //! caller; implementations write into them and allocate nothing.
+//!
+//! A model may name its entries ([`SystemModel::state_name`],
+//! [`MeasurementModel::measurement_name`], …) so that a filter's errors say which
+//! component failed ("x̂ after the prediction is not finite: q̇a of joint 1 (entry 12) is
+//! NaN"); the defaults are neutral (`x[12]`).
 
 use crate::error::Result;
 use nalgebra::DMatrix;
@@ -22,6 +27,18 @@ pub trait SystemModel {
     fn nu(&self) -> usize;
     /// Noise-input length $n_w$.
     fn nw(&self) -> usize;
+    /// What state entry `i` is, for error messages (default `x[i]`).
+    fn state_name(&self, i: usize) -> String {
+        format!("x[{i}]")
+    }
+    /// What input entry `i` is, for error messages (default `u[i]`).
+    fn input_name(&self, i: usize) -> String {
+        format!("u[{i}]")
+    }
+    /// What noise input `i` is, for error messages (default `w[i]`).
+    fn noise_name(&self, i: usize) -> String {
+        format!("w[{i}]")
+    }
     /// $x_{k+1} = F(x, u, w)$.
     fn transition(
         &self,
@@ -87,6 +104,10 @@ pub trait MeasurementModel {
     fn nx(&self) -> usize;
     /// Measurement length $n_z$.
     fn nz(&self) -> usize;
+    /// What measurement row `i` is, for error messages (default `z[i]`).
+    fn measurement_name(&self, i: usize) -> String {
+        format!("z[{i}]")
+    }
     /// $z = h(x, u)$.
     fn measure(&self, d: &mut Self::Data, x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()>;
     /// $h(x_j, u)$ for each column $x_j$ of `x` ($n_x × m$) into the same column of `z`

@@ -2,7 +2,7 @@
 //! per batch). Arrays are row-major, one row per sample.
 
 use crate::check::check_len;
-use crate::error::{Error, Result};
+use crate::error::{cholesky_failed, Error, Result};
 use crate::filters::{Estimator, Gaussian};
 use crate::model::OutputModel;
 use nalgebra::DMatrix;
@@ -162,7 +162,10 @@ pub fn run<E: Estimator, O: OutputModel>(
             for i in 0..nx {
                 e[i] = t[k * nx + i] - g.x[i];
             }
-            nees.push(mahalanobis(&g.p, &mut l, &mut e).map_err(|e| diverged(k, e))?);
+            nees.push(
+                mahalanobis(&g.p, &mut l, &mut e, |i| est.state_name(i))
+                    .map_err(|e| diverged(k, e))?,
+            );
         }
         if let Some(s) = out.smoother.as_mut() {
             s.p_filt.extend_from_slice(g.p.as_slice());
@@ -205,13 +208,16 @@ fn diverged(step: usize, e: Error) -> Error {
 }
 
 /// $e^\top P^{-1} e$ via the Cholesky factor of $P$ (in `l`); `e` is overwritten.
-pub(crate) fn mahalanobis(p: &DMatrix<f64>, l: &mut DMatrix<f64>, e: &mut [f64]) -> Result<f64> {
+/// `name(i)` says what state entry `i` is.
+pub(crate) fn mahalanobis(
+    p: &DMatrix<f64>,
+    l: &mut DMatrix<f64>,
+    e: &mut [f64],
+    name: impl FnOnce(usize) -> String,
+) -> Result<f64> {
     l.copy_from(p);
-    crate::linalg::cholesky_in_place(l).map_err(|pivot| Error::NotPositiveDefinite {
-        what: "P (for the NEES)",
-        kind: "",
-        value: p[(pivot, pivot)],
-    })?;
+    crate::linalg::cholesky_in_place(l)
+        .map_err(|pivot| cholesky_failed("P (for the NEES)", l, pivot, name))?;
     let n = e.len();
     let mut s2 = 0.0;
     for i in 0..n {

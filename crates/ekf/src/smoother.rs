@@ -4,7 +4,7 @@
 //! $\hat x_{k|M} = \hat x_{k|k} + G_k(\hat x_{k+1|M} - \hat x_{k+1|k})$,
 //! $P_{k|M} = P_{k|k} + G_k(P_{k+1|M} - P_{k+1|k})G_k^\top$.
 
-use crate::error::{Error, Result};
+use crate::error::{cholesky_failed, Error, Result};
 use crate::model::OutputModel;
 use crate::run::RunOutput;
 use nalgebra::DMatrix;
@@ -76,11 +76,7 @@ pub fn rts_smooth(run: &RunOutput) -> Result<Smoothed> {
         let chol = p_pred
             .clone()
             .cholesky()
-            .ok_or(Error::NotPositiveDefinite {
-                what: "P_{k+1|k} (smoother)",
-                kind: "",
-                value: f64::NAN,
-            })?;
+            .ok_or_else(|| not_positive_definite("P_{k+1|k} (smoother)", &p_pred))?;
         let g = chol.solve(&(&a * &p_f)).transpose();
         let dx: Vec<f64> = (0..n)
             .map(|i| xs[(k + 1) * n + i] - s.x_pred[k * n + i])
@@ -103,4 +99,19 @@ pub fn rts_smooth(run: &RunOutput) -> Result<Smoothed> {
         x: xs,
         p: ps,
     })
+}
+
+/// Why nalgebra's Cholesky factorisation of `p` failed: the pivot at which ours fails
+/// too ([`Error::CholeskyFailed`]), or, where rounding lets ours through, the smallest
+/// eigenvalue ([`Error::NotPositiveDefinite`]). For the error path only: it allocates.
+fn not_positive_definite(what: &'static str, p: &DMatrix<f64>) -> Error {
+    let mut l = p.clone();
+    match crate::linalg::cholesky_in_place(&mut l) {
+        Err(pivot) => cholesky_failed(what, &l, pivot, |i| format!("x[{i}]")),
+        Ok(()) => Error::NotPositiveDefinite {
+            what,
+            kind: "",
+            value: p.clone().symmetric_eigenvalues().min(),
+        },
+    }
 }

@@ -17,12 +17,15 @@ pub enum Error {
         got: String,
     },
     /// A value was NaN or infinite.
-    #[error("{what} is not finite (entry {index} is {value})")]
+    #[error("{what} is not finite{}", ekf::check::NonFiniteEntry::of(.name, .index, .value))]
     NonFinite {
         /// Which argument or result.
         what: &'static str,
-        /// Index of the first offending entry.
+        /// Index of the first offending entry (column-major for matrices).
         index: usize,
+        /// What that entry is, e.g. "q̇a of joint 1" ([`crate::Robot::state_name`]), where
+        /// the entries have names.
+        name: Option<String>,
         /// Its value.
         value: f64,
     },
@@ -97,7 +100,17 @@ impl From<ekf::check::Invalid<'static>> for Error {
                 expected,
                 got,
             },
-            Invalid::NonFinite { what, index, value } => Error::NonFinite { what, index, value },
+            Invalid::NonFinite {
+                what,
+                index,
+                name,
+                value,
+            } => Error::NonFinite {
+                what,
+                index,
+                name,
+                value,
+            },
         }
     }
 }

@@ -89,8 +89,16 @@ impl From<ekf::check::Invalid<'_>> for Error {
                 expected,
                 got,
             },
-            Invalid::NonFinite { what, index, value } => Error::NonFinite {
-                what: what.into(),
+            Invalid::NonFinite {
+                what,
+                index,
+                name,
+                value,
+            } => Error::NonFinite {
+                what: match name {
+                    None => what.into(),
+                    Some(name) => format!("{what} ({name})"),
+                },
                 index,
                 value,
             },

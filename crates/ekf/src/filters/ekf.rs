@@ -6,8 +6,11 @@
 //! Time update (3.5): $\hat x_{k+1|k} = F(\hat x_{k|k}, u_k)$,
 //! $P_{k+1|k} = A_kP_{k|k}A_k^\top + Q_k$, with $Q_k$ additive or $B(\hat x)Q_vB(\hat x)^\top$ (4.2).
 
-use super::{check_estimate, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch};
-use crate::check::check_len;
+use super::{
+    check_estimate, check_given, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch,
+    AFTER_PREDICTION,
+};
+use crate::check::{check_finite_named, check_len};
 use crate::error::Result;
 use crate::linalg::{gemm, gemm_nt, symmetrize};
 use crate::model::{LinearizedMeasurementModel, LinearizedSystemModel};
@@ -123,9 +126,8 @@ impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<
         z: &[f64],
         u: &[f64],
     ) -> Result<UpdateInfo> {
-        let (nx, nz) = (self.sys.nx(), self.meas.nz());
-        check_len("x̂", est.x.as_slice(), nx)?;
-        ws.up.mark(z, u, nz, self.sys.nu())?;
+        check_given(est, &self.sys)?;
+        ws.up.mark(z, u, &self.sys, &self.meas)?;
         self.meas.measure_jacobian(
             &mut ws.meas,
             est.x.as_slice(),
@@ -137,11 +139,13 @@ impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<
         gemm_nt(&mut ws.up.pxz, 1.0, &est.p, &ws.h, 0.0);
         gemm(&mut ws.up.s, 1.0, &ws.h, &ws.up.pxz, 0.0);
         let joseph = self.settings.joseph.then_some(&ws.h);
-        ws.up.apply(est, z, &self.r, joseph)
+        ws.up.apply(est, z, &self.r, joseph, &self.sys, &self.meas)
     }
 
     fn predict(&self, est: &mut Gaussian, ws: &mut Self::Workspace, u: &[f64]) -> Result<()> {
+        check_given(est, &self.sys)?;
         check_len("u", u, self.sys.nu())?;
+        check_finite_named("u", u, |i| self.sys.input_name(i))?;
         let want_b = matches!(self.noise, ProcessNoise::Input(_));
         self.sys.transition_jacobians(
             &mut ws.sys,
@@ -165,7 +169,7 @@ impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<
             }
         }
         symmetrize(&mut est.p);
-        check_estimate(est)
+        check_estimate(est, &self.sys, AFTER_PREDICTION)
     }
 
     fn innovation<'a>(&self, ws: &'a Self::Workspace) -> &'a [f64] {
@@ -176,5 +180,11 @@ impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<
     }
     fn transition_jacobian<'a>(&self, ws: &'a Self::Workspace) -> Option<&'a DMatrix<f64>> {
         Some(&ws.a)
+    }
+    fn state_name(&self, i: usize) -> String {
+        self.sys.state_name(i)
+    }
+    fn measurement_name(&self, i: usize) -> String {
+        self.meas.measurement_name(i)
     }
 }

@@ -4,9 +4,10 @@
 pub mod ekf;
 pub mod ukf;
 
-use crate::check::{check_finite, check_len};
-use crate::error::{Error, Result};
+use crate::check::{check_finite_named, check_len, covariance_entry};
+use crate::error::{check_covariance_named, cholesky_failed, Error, Result};
 use crate::linalg::{all_finite, cholesky_in_place, cholesky_solve_right, gemm_nt, symmetrize};
+use crate::model::{MeasurementModel, SystemModel};
 use nalgebra::{DMatrix, DVector};
 
 /// A Gaussian estimate $\mathcal N(\hat x, P)$.
@@ -19,10 +20,19 @@ pub struct Gaussian {
 }
 
 impl Gaussian {
-    /// A validated estimate: `x` finite, `p` symmetric positive semi-definite.
+    /// A validated estimate: `x` finite, `p` symmetric positive semi-definite. Errors
+    /// call the state entries `x[i]`; [`Gaussian::new_named`] and [`Estimator::prior`]
+    /// name them.
     pub fn new(x: &[f64], p: DMatrix<f64>) -> Result<Self> {
-        check_finite("x0", x)?;
-        crate::error::check_covariance("P0", &p, x.len(), false)?;
+        Self::new_named(x, p, |i| format!("x[{i}]"))
+    }
+
+    /// [`Gaussian::new`] with `name(i)` saying what state entry `i` is, e.g.
+    /// [`SystemModel::state_name`]: "P0 is not positive semi-definite: the variance of
+    /// q̇a of joint 1 (entry 12) is -1e-5".
+    pub fn new_named(x: &[f64], p: DMatrix<f64>, name: impl Fn(usize) -> String) -> Result<Self> {
+        check_finite_named("x0", x, &name)?;
+        check_covariance_named("P0", &p, x.len(), false, &name)?;
         Ok(Self {
             x: DVector::from_column_slice(x),
             p,
@@ -41,18 +51,20 @@ pub enum ProcessNoise {
 }
 
 impl ProcessNoise {
-    pub(crate) fn validate(&self, nx: usize, nw: usize) -> Result<()> {
+    pub(crate) fn validate<S: SystemModel>(&self, sys: &S) -> Result<()> {
         match self {
-            ProcessNoise::Additive(q) => crate::error::check_covariance("Q", q, nx, false),
+            ProcessNoise::Additive(q) => {
+                check_covariance_named("Q", q, sys.nx(), false, |i| sys.state_name(i))
+            }
             ProcessNoise::Input(qv) => {
-                if nw == 0 {
+                if sys.nw() == 0 {
                     return Err(Error::InvalidSetting {
                         name: "process noise",
                         reason: "input-mapped noise needs a model with noise inputs (nw > 0)"
                             .into(),
                     });
                 }
-                crate::error::check_covariance("Qv", qv, nw, false)
+                check_covariance_named("Qv", qv, sys.nw(), false, |i| sys.noise_name(i))
             }
         }
     }
@@ -60,7 +72,7 @@ impl ProcessNoise {
 
 /// The checks every filter makes at construction: the models agree on the state, the
 /// process noise fits the system, $R$ is a positive definite $n_z × n_z$ covariance.
-pub(crate) fn check_models<S: crate::model::SystemModel, M: crate::model::MeasurementModel>(
+pub(crate) fn check_models<S: SystemModel, M: MeasurementModel>(
     sys: &S,
     meas: &M,
     noise: &ProcessNoise,
@@ -73,8 +85,8 @@ pub(crate) fn check_models<S: crate::model::SystemModel, M: crate::model::Measur
             got: format!("length {}", meas.nx()),
         });
     }
-    noise.validate(sys.nx(), sys.nw())?;
-    crate::error::check_covariance("R", r, meas.nz(), true)
+    noise.validate(sys)?;
+    check_covariance_named("R", r, meas.nz(), true, |i| meas.measurement_name(i))
 }
 
 /// What one measurement update did.
@@ -116,6 +128,23 @@ pub trait Estimator {
     fn innovation_covariance<'a>(&self, ws: &'a Self::Workspace) -> &'a DMatrix<f64>;
     /// $A_k = \partial F/\partial x$ at the last prediction, if the estimator linearises.
     fn transition_jacobian<'a>(&self, ws: &'a Self::Workspace) -> Option<&'a DMatrix<f64>>;
+    /// What state entry `i` is, for error messages (the system model's
+    /// [`SystemModel::state_name`]; default `x[i]`).
+    fn state_name(&self, i: usize) -> String {
+        format!("x[{i}]")
+    }
+    /// What measurement row `i` is, for error messages (the measurement model's
+    /// [`MeasurementModel::measurement_name`]; default `z[i]`).
+    fn measurement_name(&self, i: usize) -> String {
+        format!("z[{i}]")
+    }
+    /// A validated prior $\mathcal N(x_0, P_0)$ for this estimator: `x` of length
+    /// [`Estimator::nx`] and finite, `p` symmetric positive semi-definite, errors naming
+    /// the state entries with [`Estimator::state_name`].
+    fn prior(&self, x: &[f64], p: DMatrix<f64>) -> Result<Gaussian> {
+        check_len("x0", x, self.nx())?;
+        Gaussian::new_named(x, p, |i| self.state_name(i))
+    }
 }
 
 /// Scratch of the shared measurement update.
@@ -154,15 +183,22 @@ impl UpdateScratch {
     }
 
     /// Check `z` and mark its measured rows; `NaN` means "not measured".
-    pub fn mark(&mut self, z: &[f64], u: &[f64], nz: usize, nu: usize) -> Result<()> {
-        check_len("z", z, nz)?;
-        check_len("u", u, nu)?;
-        check_finite("u", u)?;
+    pub fn mark<S: SystemModel, M: MeasurementModel>(
+        &mut self,
+        z: &[f64],
+        u: &[f64],
+        sys: &S,
+        meas: &M,
+    ) -> Result<()> {
+        check_len("z", z, meas.nz())?;
+        check_len("u", u, sys.nu())?;
+        check_finite_named("u", u, |i| sys.input_name(i))?;
         for (i, &v) in z.iter().enumerate() {
             if v.is_infinite() {
                 return Err(Error::NonFinite {
                     what: "z",
                     index: i,
+                    name: Some(meas.measurement_name(i)),
                     value: v,
                 });
             }
@@ -176,13 +212,15 @@ impl UpdateScratch {
     /// $P \mathrel{-}= K P_{xz}^\top$ — or, with `joseph = Some(H)`, the Joseph form
     /// $P = (I-KH)P(I-KH)^\top + KRK^\top$, which stays symmetric positive semi-definite
     /// under rounding. Rows not measured get $y_i = 0$, $S_{ii} = 1$ and no coupling, so
-    /// they change nothing.
-    pub fn apply(
+    /// they change nothing. Errors name the rows with `sys`'s and `meas`'s names.
+    pub fn apply<S: SystemModel, M: MeasurementModel>(
         &mut self,
         est: &mut Gaussian,
         z: &[f64],
         r: &DMatrix<f64>,
         joseph: Option<&DMatrix<f64>>,
+        sys: &S,
+        meas: &M,
     ) -> Result<UpdateInfo> {
         let (nx, nz) = (est.x.len(), z.len());
         let mut m = 0;
@@ -207,12 +245,16 @@ impl UpdateScratch {
                 }
             }
         }
+        // a prediction ẑ that is not finite on a measured row (rows not measured are 0)
+        check_finite_named("innovation y = z − ẑ", &self.y, |i| {
+            meas.measurement_name(i)
+        })?;
         symmetrize(&mut self.s);
         self.l.copy_from(&self.s);
-        cholesky_in_place(&mut self.l).map_err(|pivot| Error::NotPositiveDefinite {
-            what: "innovation covariance S",
-            kind: "",
-            value: self.s[(pivot, pivot)],
+        cholesky_in_place(&mut self.l).map_err(|pivot| {
+            cholesky_failed("innovation covariance S", &self.l, pivot, |i| {
+                meas.measurement_name(i)
+            })
         })?;
         // NIS and log det S from the factor
         self.w.copy_from_slice(&self.y);
@@ -259,7 +301,7 @@ impl UpdateScratch {
             }
         }
         symmetrize(&mut est.p);
-        check_estimate(est)?;
+        check_estimate(est, sys, AFTER_UPDATE)?;
         let log_likelihood = -0.5 * (nis + logdet + m as f64 * (2.0 * std::f64::consts::PI).ln());
         Ok(UpdateInfo {
             nis,
@@ -269,21 +311,54 @@ impl UpdateScratch {
     }
 }
 
-/// A finite mean and a covariance with a positive diagonal, or the reason why not.
-pub(crate) fn check_estimate(est: &Gaussian) -> Result<()> {
-    if !(all_finite(est.x.as_slice()) && all_finite(est.p.as_slice())) {
-        check_finite("x̂", est.x.as_slice())?;
-        check_finite("P", est.p.as_slice())?;
-    }
+/// The names of the estimate after the update.
+pub(crate) const AFTER_UPDATE: (&str, &str) = ("x̂ after the update", "P after the update");
+/// The names of the estimate after the prediction.
+pub(crate) const AFTER_PREDICTION: (&str, &str) =
+    ("x̂ after the prediction", "P after the prediction");
+
+/// The estimate a step is given: the system's length, finite (its fields are public, so
+/// it may not be what the last step left).
+pub(crate) fn check_given<S: SystemModel>(est: &Gaussian, sys: &S) -> Result<()> {
+    check_len("x̂", est.x.as_slice(), sys.nx())?;
+    check_finite_estimate(est, sys, ("x̂", "P"))
+}
+
+/// A finite mean and a covariance with a non-negative diagonal, or the reason why not,
+/// naming the state entries with `sys`'s names; `what` names $\hat x$ and $P$.
+pub(crate) fn check_estimate<S: SystemModel>(
+    est: &Gaussian,
+    sys: &S,
+    what: (&'static str, &'static str),
+) -> Result<()> {
+    check_finite_estimate(est, sys, what)?;
     for i in 0..est.x.len() {
         // NaN was caught above, so a failed `>= 0` is a negative variance
         if est.p[(i, i)] < 0.0 {
-            return Err(Error::NotPositiveDefinite {
-                what: "P",
+            return Err(Error::NegativeVariance {
+                what: what.1,
                 kind: "semi-",
+                index: i,
+                name: sys.state_name(i),
                 value: est.p[(i, i)],
             });
         }
+    }
+    Ok(())
+}
+
+#[inline]
+fn check_finite_estimate<S: SystemModel>(
+    est: &Gaussian,
+    sys: &S,
+    what: (&'static str, &'static str),
+) -> Result<()> {
+    if !(all_finite(est.x.as_slice()) && all_finite(est.p.as_slice())) {
+        let n = est.x.len();
+        check_finite_named(what.0, est.x.as_slice(), |i| sys.state_name(i))?;
+        check_finite_named(what.1, est.p.as_slice(), |i| {
+            covariance_entry(|k| sys.state_name(k), n, i)
+        })?;
     }
     Ok(())
 }

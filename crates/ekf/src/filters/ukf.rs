@@ -14,9 +14,12 @@
 //! augmented UKF — torques $w$ with covariance $Q_v$ that go through $F(x,u,w)$ itself:
 //! the sigma points then span $(x, w)$ with covariance $\mathrm{blockdiag}(P, Q_v)$.
 
-use super::{check_estimate, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch};
-use crate::check::check_len;
-use crate::error::{Error, Result};
+use super::{
+    check_estimate, check_given, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch,
+    AFTER_PREDICTION,
+};
+use crate::check::{check_finite_named, check_len};
+use crate::error::{cholesky_failed, Error, Result};
 use crate::linalg::{cholesky_in_place, gemm_nt, symmetrize};
 use crate::model::{MeasurementModel, SystemModel};
 use nalgebra::DMatrix;
@@ -90,7 +93,7 @@ impl SigmaWeights {
 }
 
 /// Sigma points of $\mathcal N(x, P)$ into the columns of `chi` ($n × (2n+1)$), using
-/// `l` ($n × n$) for the Cholesky factor.
+/// `l` ($n × n$) for the Cholesky factor. Errors call the state entries `x[i]`.
 pub fn sigma_points(
     x: &[f64],
     p: &DMatrix<f64>,
@@ -98,13 +101,22 @@ pub fn sigma_points(
     l: &mut DMatrix<f64>,
     chi: &mut DMatrix<f64>,
 ) -> Result<()> {
+    sigma_points_named(x, p, w, l, chi, |i| format!("x[{i}]"))
+}
+
+/// [`sigma_points`] with `name(i)` saying what state entry `i` is.
+fn sigma_points_named(
+    x: &[f64],
+    p: &DMatrix<f64>,
+    w: &SigmaWeights,
+    l: &mut DMatrix<f64>,
+    chi: &mut DMatrix<f64>,
+    name: impl FnOnce(usize) -> String,
+) -> Result<()> {
     let n = w.n;
     l.copy_from(p);
-    cholesky_in_place(l).map_err(|pivot| Error::NotPositiveDefinite {
-        what: "P (for the sigma points)",
-        kind: "",
-        value: p[(pivot, pivot)],
-    })?;
+    cholesky_in_place(l)
+        .map_err(|pivot| cholesky_failed("P (for the sigma points)", l, pivot, name))?;
     assert!(
         chi.nrows() == n && chi.ncols() == 2 * n + 1 && x.len() == n,
         "sigma_points: chi must be n × (2n + 1) and x of length n"
@@ -172,7 +184,9 @@ impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
         super::check_models(&sys, &meas, &noise, &r)?;
         if let ProcessNoise::Input(qv) = &noise {
             // the augmented sigma points factorise blockdiag(P, Qv): Qv must be definite
-            crate::error::check_covariance("Qv (augmented UKF)", qv, sys.nw(), true)?;
+            crate::error::check_covariance_named("Qv (augmented UKF)", qv, sys.nw(), true, |i| {
+                sys.noise_name(i)
+            })?;
         }
         let w = SigmaWeights::new(sys.nx(), &settings)?;
         let w_aug = match noise {
@@ -248,9 +262,16 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         u: &[f64],
     ) -> Result<UpdateInfo> {
         let (nx, nz) = (self.sys.nx(), self.meas.nz());
-        check_len("x̂", est.x.as_slice(), nx)?;
-        ws.up.mark(z, u, nz, self.sys.nu())?;
-        sigma_points(est.x.as_slice(), &est.p, &self.w, &mut ws.l, &mut ws.chi)?;
+        check_given(est, &self.sys)?;
+        ws.up.mark(z, u, &self.sys, &self.meas)?;
+        sigma_points_named(
+            est.x.as_slice(),
+            &est.p,
+            &self.w,
+            &mut ws.l,
+            &mut ws.chi,
+            |i| self.sys.state_name(i),
+        )?;
         let npts = 2 * nx + 1;
         // each point is a column of χ and its image a column of Z: no copies
         self.meas
@@ -273,12 +294,14 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         }
         gemm_nt(&mut ws.up.s, 1.0, &ws.wz, &ws.zs, 0.0);
         gemm_nt(&mut ws.up.pxz, 1.0, &ws.chi, &ws.wz, 0.0);
-        ws.up.apply(est, z, &self.r, None)
+        ws.up.apply(est, z, &self.r, None, &self.sys, &self.meas)
     }
 
     fn predict(&self, est: &mut Gaussian, ws: &mut Self::Workspace, u: &[f64]) -> Result<()> {
-        check_len("u", u, self.sys.nu())?;
         let nx = self.sys.nx();
+        check_given(est, &self.sys)?;
+        check_len("u", u, self.sys.nu())?;
+        check_finite_named("u", u, |i| self.sys.input_name(i))?;
         let (w, npts) = match (&self.noise, &self.w_aug) {
             (ProcessNoise::Input(qv), Some(wa)) => {
                 // sigma points over (x, w) ~ N((x̂, 0), blockdiag(P, Qv))
@@ -289,10 +312,16 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
                 ws.p_aug.view_mut((nx, nx), (nw, nw)).copy_from(qv);
                 // the augmented mean is (x̂, 0)
                 ws.l_aug.copy_from(&ws.p_aug);
-                cholesky_in_place(&mut ws.l_aug).map_err(|pivot| Error::NotPositiveDefinite {
-                    what: "blockdiag(P, Qv) (for the sigma points)",
-                    kind: "",
-                    value: ws.p_aug[(pivot, pivot)],
+                cholesky_in_place(&mut ws.l_aug).map_err(|pivot| {
+                    cholesky_failed(
+                        "blockdiag(P, Qv) (for the sigma points)",
+                        &ws.l_aug,
+                        pivot,
+                        |i| match i.checked_sub(nx) {
+                            None => self.sys.state_name(i),
+                            Some(k) => self.sys.noise_name(k),
+                        },
+                    )
                 })?;
                 for r in 0..na {
                     let m = if r < nx { est.x[r] } else { 0.0 };
@@ -314,7 +343,14 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
                 (wa, npts)
             }
             _ => {
-                sigma_points(est.x.as_slice(), &est.p, &self.w, &mut ws.l, &mut ws.chi)?;
+                sigma_points_named(
+                    est.x.as_slice(),
+                    &est.p,
+                    &self.w,
+                    &mut ws.l,
+                    &mut ws.chi,
+                    |i| self.sys.state_name(i),
+                )?;
                 let npts = 2 * nx + 1;
                 // without augmentation Y has the 2n + 1 columns of χ
                 self.sys
@@ -345,7 +381,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         }
         est.x.as_mut_slice().copy_from_slice(&ws.mean);
         symmetrize(&mut est.p);
-        check_estimate(est)
+        check_estimate(est, &self.sys, AFTER_PREDICTION)
     }
 
     fn innovation<'a>(&self, ws: &'a Self::Workspace) -> &'a [f64] {
@@ -356,5 +392,11 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
     }
     fn transition_jacobian<'a>(&self, _: &'a Self::Workspace) -> Option<&'a DMatrix<f64>> {
         None
+    }
+    fn state_name(&self, i: usize) -> String {
+        self.sys.state_name(i)
+    }
+    fn measurement_name(&self, i: usize) -> String {
+        self.meas.measurement_name(i)
     }
 }

@@ -20,7 +20,9 @@ pub mod rk4;
 
 use crate::error::{Error, Result};
 use crate::robot::{Robot, RobotData};
-use ekf::check::{check_finite, check_len, check_shape};
+use ekf::check::{
+    check_finite_named, check_len, check_shape, column_entry, covariance_entry, jacobian_entry,
+};
 use ekf::linalg::gemm;
 use nalgebra::{DMatrix, DVector};
 
@@ -190,12 +192,12 @@ impl DiscreteRobot {
     fn check(&self, x: &[f64], u: &[f64], w: Option<&[f64]>, x_next: &[f64]) -> Result<()> {
         let r = &self.robot;
         check_len("x", x, r.n_state())?;
-        check_finite("x", x)?;
+        check_finite_named("x", x, |i| r.state_name(i))?;
         check_len("u", u, r.n_input())?;
-        check_finite("u", u)?;
+        check_finite_named("u", u, |i| r.input_name(i))?;
         if let Some(w) = w {
             check_len("w (torque disturbance)", w, r.n_disturbance())?;
-            check_finite("w (torque disturbance)", w)?;
+            check_finite_named("w (torque disturbance)", w, |i| r.disturbance_name(i))?;
         }
         check_len("x_next", x_next, r.n_state())?;
         Ok(())
@@ -212,7 +214,7 @@ impl DiscreteRobot {
     ) -> Result<()> {
         self.check(x, u, w, x_next)?;
         self.step_unchecked(d, self.disc.h(), x, u, w, x_next)?;
-        check_finite("F(x, u)", x_next)?;
+        check_finite_named("F(x, u)", x_next, |i| self.robot.state_name(i))?;
         Ok(())
     }
 
@@ -226,12 +228,13 @@ impl DiscreteRobot {
         u: &[f64],
         x_next: &mut DMatrix<f64>,
     ) -> Result<()> {
-        let nx = self.robot.n_state();
+        let (r, nx) = (&self.robot, self.robot.n_state());
+        let in_column = |i| column_entry(|k| r.state_name(k), nx, i);
         check_shape("x", x, nx, x.ncols())?;
         check_shape("x_next", x_next, nx, x.ncols())?;
-        check_finite("x", x.as_slice())?;
-        check_len("u", u, self.robot.n_input())?;
-        check_finite("u", u)?;
+        check_finite_named("x", x.as_slice(), in_column)?;
+        check_len("u", u, r.n_input())?;
+        check_finite_named("u", u, |i| r.input_name(i))?;
         let h = self.disc.h();
         for (xc, yc) in x
             .as_slice()
@@ -240,7 +243,7 @@ impl DiscreteRobot {
         {
             self.step_unchecked(d, h, xc, u, None, yc)?;
         }
-        check_finite("F(x, u)", x_next.as_slice())?;
+        check_finite_named("F(x, u)", x_next.as_slice(), in_column)?;
         Ok(())
     }
 
@@ -322,8 +325,11 @@ impl DiscreteRobot {
         d.gam_step = gam_step;
         r?;
         x_next.copy_from_slice(d.s.as_slice());
-        check_finite("F(x, u)", x_next)?;
-        check_finite("∂F/∂x", fx.as_slice())?;
+        let r = &self.robot;
+        check_finite_named("F(x, u)", x_next, |i| r.state_name(i))?;
+        check_finite_named("∂F/∂x", fx.as_slice(), |i| {
+            jacobian_entry(|k| r.state_name(k), |k| r.state_name(k), nx, i)
+        })?;
         Ok(())
     }
 
@@ -342,7 +348,9 @@ impl DiscreteRobot {
         let nw = self.robot.n_disturbance();
         check_shape("Qv", qv, nw, nw)?;
         check_shape("Q", q, nx, nx)?;
-        check_finite("Qv", qv.as_slice())?;
+        check_finite_named("Qv", qv.as_slice(), |i| {
+            covariance_entry(|k| self.robot.disturbance_name(k), nw, i)
+        })?;
         let mut x_next = std::mem::take(&mut d.x_next);
         let mut fx = std::mem::take(&mut d.a);
         let mut b = std::mem::take(&mut d.b);

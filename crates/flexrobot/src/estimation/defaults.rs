@@ -175,7 +175,11 @@ impl PriorSettings {
                 _ => self.bias_variance,
             }),
         ));
-        Gaussian::new(&x0, p0).map_err(|e| Error::InvalidSetting {
+        let name = |i: usize| match i.checked_sub(4 * n) {
+            None => robot.state_name(i),
+            Some(k) => format!("bias state {k}"),
+        };
+        Gaussian::new_named(&x0, p0, name).map_err(|e| Error::InvalidSetting {
             name: "prior",
             reason: e.to_string(),
         })
@@ -202,7 +206,7 @@ fn initial_state_with(robot: &Robot, z0: &[f64], iterations: usize) -> Result<Ve
         });
     }
     let qm = &z0[..n];
-    ekf::check::check_finite("z0 (motor angles)", qm)?;
+    ekf::check::check_finite_named("z0 (motor angles)", qm, |i| robot.measurement_name(i))?;
     let mut d = robot.new_data();
     let (mut x, mut u) = (vec![0.0; 4 * n], vec![0.0; n]);
     let mut qa = qm.to_vec();

@@ -155,7 +155,7 @@ impl RobotFilter {
         };
         let bias = || -> Result<(BSys, BMeas)> {
             Ok((
-                BiasSystem::new(sys.clone(), nb),
+                BiasSystem::for_rows(sys.clone(), (n..nz).collect()),
                 BiasMeasurement::new(robot.clone(), (n..nz).collect())?,
             ))
         };
@@ -289,6 +289,12 @@ impl Estimator for RobotFilter {
     }
     fn transition_jacobian<'a>(&self, ws: &'a RobotFilterWorkspace) -> Option<&'a DMatrix<f64>> {
         dispatch_ws!(self, &ws.0, f, w => f.transition_jacobian(w), None)
+    }
+    fn state_name(&self, i: usize) -> String {
+        dispatch!(self, f => f.state_name(i))
+    }
+    fn measurement_name(&self, i: usize) -> String {
+        dispatch!(self, f => f.measurement_name(i))
     }
 }
 

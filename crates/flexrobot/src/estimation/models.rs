@@ -3,7 +3,10 @@
 //! output), as any user's own model would implement them.
 //!
 //! The noise inputs of the system are the torque disturbances $w = (v_a, v_m)$ (length
-//! 2N), so $B(x) = \partial F/\partial w$ gives the paper's (4.2).
+//! 2N), so $B(x) = \partial F/\partial w$ gives the paper's (4.2). The models name their
+//! entries ([`Robot::state_name`], [`Robot::measurement_name`], …), so that a filter's
+//! errors say which component failed: "P after the prediction is not positive
+//! semi-definite: the variance of q̇a of joint 1 (entry 4) is -1e-5".
 //!
 //! ```
 //! use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise};
@@ -65,6 +68,15 @@ impl SystemModel for DiscreteRobot {
     fn nw(&self) -> usize {
         self.robot().n_disturbance()
     }
+    fn state_name(&self, i: usize) -> String {
+        self.robot().state_name(i)
+    }
+    fn input_name(&self, i: usize) -> String {
+        self.robot().input_name(i)
+    }
+    fn noise_name(&self, i: usize) -> String {
+        self.robot().disturbance_name(i)
+    }
     fn transition(
         &self,
         d: &mut DiscreteData,
@@ -111,6 +123,9 @@ impl MeasurementModel for Robot {
     }
     fn nz(&self) -> usize {
         self.n_measurement()
+    }
+    fn measurement_name(&self, i: usize) -> String {
+        Robot::measurement_name(self, i)
     }
     fn measure(&self, d: &mut RobotData, x: &[f64], u: &[f64], z: &mut [f64]) -> ekf::Result<()> {
         Ok(self.measurement(d, x, u, z)?)

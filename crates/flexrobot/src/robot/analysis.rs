@@ -4,7 +4,7 @@
 
 use super::{Robot, RobotData};
 use crate::error::Result;
-use ekf::check::{check_finite, check_len};
+use ekf::check::{check_finite_named, check_len};
 use nalgebra::DMatrix;
 
 /// A mode of the linearised dynamics.
@@ -54,7 +54,7 @@ impl Robot {
         u: &mut [f64],
     ) -> Result<()> {
         check_len("qa", qa, self.n_joints())?;
-        check_finite("qa", qa)?;
+        check_finite_named("qa", qa, |i| self.state_name(i))?;
         check_len("x", x, self.n_state())?;
         check_len("u", u, self.n_input())?;
         let n = self.n_joints();

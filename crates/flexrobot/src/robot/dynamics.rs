@@ -4,7 +4,7 @@
 
 use super::{Robot, RobotData};
 use crate::error::{Error, Result};
-use ekf::check::{check_finite, check_len};
+use ekf::check::{check_finite_named, check_len};
 use ekf::linalg::{cholesky_in_place, cholesky_solve_vec};
 
 impl Robot {
@@ -151,7 +151,7 @@ impl Robot {
                 xdot[3 * n + i] = self.motor_acceleration(d, x, u, w, n, i);
             }
         }
-        check_finite("f(x, u)", xdot)?;
+        check_finite_named("f(x, u)", xdot, |i| self.state_name(i))?;
         Ok(())
     }
 

@@ -4,7 +4,7 @@
 
 use super::{Robot, RobotData};
 use crate::error::Result;
-use ekf::check::{check_finite, check_len, check_shape};
+use ekf::check::{check_finite_named, check_len, check_shape, jacobian_entry};
 use ekf::linalg::cholesky_solve_vec;
 use nalgebra::DMatrix;
 
@@ -96,7 +96,10 @@ impl Robot {
         self.check_x_u(x, u, w)?;
         check_len("xdot", xdot, self.n_state())?;
         self.dynamics_jacobians_unchecked(d, x, u, w, xdot, fx, fw)?;
-        check_finite("∂f/∂x", fx.as_slice())?;
+        let nx = self.n_state();
+        check_finite_named("∂f/∂x", fx.as_slice(), |i| {
+            jacobian_entry(|r| self.state_name(r), |c| self.state_name(c), nx, i)
+        })?;
         Ok(())
     }
 

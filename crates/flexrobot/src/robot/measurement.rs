@@ -5,7 +5,7 @@
 use super::{Robot, RobotData};
 use crate::arm::SpecificForceDerivatives;
 use crate::error::Result;
-use ekf::check::{check_finite, check_len, check_shape};
+use ekf::check::{check_finite_named, check_len, check_shape, column_entry, jacobian_entry};
 use nalgebra::{DMatrix, Vector3};
 
 impl Robot {
@@ -52,7 +52,7 @@ impl Robot {
         self.arm_acceleration(d, x, None)?;
         z[..n].copy_from_slice(&x[n..2 * n]);
         self.accelerometer(d, x, &mut z[n..], false);
-        check_finite("h(x, u)", z)?;
+        check_finite_named("h(x, u)", z, |i| self.measurement_name(i))?;
         Ok(())
     }
 
@@ -79,7 +79,9 @@ impl Robot {
             zc[..n].copy_from_slice(&xc[n..2 * n]);
             self.accelerometer(d, xc, &mut zc[n..], false);
         }
-        check_finite("h(x, u)", z.as_slice())?;
+        check_finite_named("h(x, u)", z.as_slice(), |i| {
+            column_entry(|r| self.measurement_name(r), nz, i)
+        })?;
         Ok(())
     }
 
@@ -132,8 +134,10 @@ impl Robot {
                 h[c * nz + n + k] = v;
             }
         }
-        check_finite("h(x, u)", z)?;
-        check_finite("∂h/∂x", hx.as_slice())?;
+        check_finite_named("h(x, u)", z, |i| self.measurement_name(i))?;
+        check_finite_named("∂h/∂x", hx.as_slice(), |i| {
+            jacobian_entry(|r| self.measurement_name(r), |c| self.state_name(c), nz, i)
+        })?;
         Ok(())
     }
 }

@@ -13,13 +13,15 @@
 //! The evaluations, by concern: [`dynamics`] ($f$ and the arm's acceleration),
 //! [`jacobians`] ($\partial f/\partial x$, $\partial f/\partial w$), [`state_jacobian_products`]
 //! (products with $\partial f/\partial x$ by its structure, for the RK4 stages),
-//! [`measurement`] ($h$ and $H$), [`tool`] (the tool position and its Jacobian) and
-//! [`analysis`] (energy, static equilibrium, modes).
+//! [`measurement`] ($h$ and $H$), [`tool`] (the tool position and its Jacobian),
+//! [`analysis`] (energy, static equilibrium, modes) and [`names`] (what each entry of
+//! $x$, $u$, $w$ and $z$ is called in errors).
 
 mod analysis;
 mod dynamics;
 mod jacobians;
 mod measurement;
+mod names;
 mod state_jacobian_products;
 mod tool;
 

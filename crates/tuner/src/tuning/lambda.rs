@@ -298,6 +298,7 @@ where
                     source: Box::new(ekf::Error::NonFinite {
                         what: "tool error (above the divergence threshold)",
                         index: 0,
+                        name: None,
                         value: e,
                     }),
                 }));

@@ -1,0 +1,279 @@
+//! A filter on a robot names what failed in the robot's terms — "q̇a of joint 1", "qm of
+//! joint 2", "accelerometer axis z", "vm of joint 1", "bias of measurement row 2" — both
+//! where the robot model itself fails (f(x, u) not finite) and where the filter does (an
+//! estimate, an innovation, a covariance), and a covariance that is not positive
+//! (semi-)definite is reported as what was found: a negative variance or a failed
+//! Cholesky pivot with its value.
+//!
+//! The two-axis robot: x = (qa, qm, q̇a, q̇m), two of each, so entry 4 is q̇a of joint 1;
+//! z = (qm of joints 1 and 2, accelerometer axes x and z).
+
+use ekf::{Error, Estimator, Gaussian};
+use flexrobot::estimation::{
+    model_error, DefaultNoise, FilterKind, NoiseForm, RobotFilter, RobotFilterSettings,
+};
+use flexrobot::{Discretization, Robot, Scheme};
+use nalgebra::DMatrix;
+
+const TS: f64 = 5e-4;
+
+fn robot() -> Robot {
+    Robot::two_axis_nominal()
+}
+
+fn filter(kind: FilterKind, bias: bool) -> RobotFilter {
+    let robot = robot();
+    let noise = DefaultNoise::for_robot(&robot, TS).unwrap();
+    RobotFilter::new(
+        &robot,
+        RobotFilterSettings {
+            kind,
+            discretization: Discretization::new(Scheme::Rk4, TS, 1).unwrap(),
+            noise: NoiseForm::Torque(noise.qv),
+            r: noise.r,
+            bias_walk: bias.then_some(1e-10),
+        },
+    )
+    .unwrap()
+}
+
+const EKF: FilterKind = FilterKind::Ekf { joseph: true };
+
+fn ukf() -> FilterKind {
+    FilterKind::Ukf(ekf::UkfSettings::default())
+}
+
+/// The robot at rest at (0.3, −0.2) with its holding torque, P = 1e-8 I.
+fn at_rest(f: &RobotFilter) -> (Gaussian, Vec<f64>) {
+    let robot = robot();
+    let (mut x, mut u) = (vec![0.0; 8], vec![0.0; 2]);
+    robot
+        .static_equilibrium(&mut robot.new_data(), &[0.3, -0.2], &mut x, &mut u)
+        .unwrap();
+    x.resize(f.nx(), 0.0);
+    let est = f
+        .prior(&x, DMatrix::identity(f.nx(), f.nx()) * 1e-8)
+        .unwrap();
+    (est, u)
+}
+
+/// The measurement at `est`'s mean, without noise.
+fn z_of(est: &Gaussian, u: &[f64]) -> Vec<f64> {
+    let robot = robot();
+    let mut z = vec![0.0; 4];
+    robot
+        .measurement(&mut robot.new_data(), &est.x.as_slice()[..8], u, &mut z)
+        .unwrap();
+    z
+}
+
+#[test]
+fn the_robot_names_its_entries() {
+    let r = robot();
+    let names: Vec<String> = (0..9).map(|i| r.state_name(i)).collect();
+    assert_eq!(
+        names,
+        [
+            "qa of joint 1",
+            "qa of joint 2",
+            "qm of joint 1",
+            "qm of joint 2",
+            "q̇a of joint 1",
+            "q̇a of joint 2",
+            "q̇m of joint 1",
+            "q̇m of joint 2",
+            "x[8]",
+        ]
+    );
+    let z: Vec<String> = (0..4).map(|i| r.measurement_name(i)).collect();
+    assert_eq!(
+        z,
+        [
+            "qm of joint 1",
+            "qm of joint 2",
+            "accelerometer axis x",
+            "accelerometer axis z"
+        ]
+    );
+    assert_eq!(r.disturbance_name(2), "vm of joint 1");
+    assert_eq!(r.input_name(1), "u of joint 2");
+}
+
+#[test]
+fn a_dynamics_that_is_not_finite_names_the_state_component() {
+    for kind in [EKF, ukf()] {
+        let f = filter(kind, false);
+        let (mut est, u) = at_rest(&f);
+        // a finite state whose gear deflection overflows the cubic spring: q̈a = ∞
+        est.x[2] = 1e100;
+        let e = f.predict(&mut est, &mut f.new_workspace(), &u).unwrap_err();
+        match model_error(&e) {
+            Some(flexrobot::Error::NonFinite {
+                what: "f(x, u)",
+                index: 4,
+                name: Some(name),
+                ..
+            }) => assert_eq!(name, "q̇a of joint 1"),
+            other => panic!("{kind:?}: {other:?} from {e}"),
+        }
+        assert!(
+            e.to_string()
+                .starts_with("model: f(x, u) is not finite: q̇a of joint 1 (entry 4) is "),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn bad_estimates_measurements_and_inputs_name_the_robot_component() {
+    for kind in [EKF, ukf()] {
+        let f = filter(kind, false);
+        let mut ws = f.new_workspace();
+        let (est, u) = at_rest(&f);
+        let z = z_of(&est, &u);
+
+        let mut bad = est.clone();
+        bad.x[5] = f64::NAN;
+        let e = f.update(&mut bad, &mut ws, &z, &u).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "x̂ is not finite: q̇a of joint 2 (entry 5) is NaN"
+        );
+
+        let mut zi = z.clone();
+        zi[3] = f64::INFINITY;
+        let e = f.update(&mut est.clone(), &mut ws, &zi, &u).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "z is not finite: accelerometer axis z (entry 3) is inf"
+        );
+
+        let e = f
+            .predict(&mut est.clone(), &mut ws, &[u[0], f64::NAN])
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "u is not finite: u of joint 2 (entry 1) is NaN"
+        );
+    }
+}
+
+#[test]
+fn a_negative_variance_names_the_robot_state() {
+    let f = filter(EKF, false);
+    let (est, _) = at_rest(&f);
+    let mut p0 = DMatrix::identity(8, 8) * 1e-4;
+    p0[(4, 4)] = -1e-5;
+    let e = f.prior(est.x.as_slice(), p0).unwrap_err();
+    assert!(
+        matches!(&e, Error::NegativeVariance { what: "P0", index: 4, name, .. } if name == "q̇a of joint 1"),
+        "{e:?}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "P0 is not positive semi-definite: the variance of q̇a of joint 1 (entry 4) is -1e-5"
+    );
+
+    // one left by an update (from a P given with a tiny negative variance)
+    let (mut est, u) = at_rest(&f);
+    let z = z_of(&est, &u);
+    est.p[(4, 4)] = -1e-12;
+    let e = f
+        .update(&mut est, &mut f.new_workspace(), &z, &u)
+        .unwrap_err();
+    assert!(
+        e.to_string().starts_with(
+            "P after the update is not positive semi-definite: the variance of q̇a of joint 1 (entry 4) is -"
+        ),
+        "{e}"
+    );
+
+    // the torque noise's covariance names the disturbance
+    let robot = robot();
+    let mut noise = DefaultNoise::for_robot(&robot, TS).unwrap();
+    noise.qv[(2, 2)] = -1.0;
+    let e = RobotFilter::new(
+        &robot,
+        RobotFilterSettings {
+            kind: EKF,
+            discretization: Discretization::new(Scheme::Rk4, TS, 1).unwrap(),
+            noise: NoiseForm::Torque(noise.qv),
+            r: noise.r,
+            bias_walk: None,
+        },
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "Qv is not positive semi-definite: the variance of vm of joint 1 (entry 2) is -1e0"
+    );
+}
+
+#[test]
+fn bias_states_are_named_after_their_measurement_row() {
+    let f = filter(EKF, true);
+    assert_eq!(f.n_bias(), 2);
+    assert_eq!(f.state_name(9), "bias of measurement row 3");
+    let (est, _) = at_rest(&f);
+    let mut p0 = DMatrix::identity(10, 10) * 1e-4;
+    p0[(8, 8)] = -1e-6;
+    let e = f.prior(est.x.as_slice(), p0).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "P0 is not positive semi-definite: the variance of bias of measurement row 2 (entry 8) is -1e-6"
+    );
+}
+
+/// `e` is a failed Cholesky factorisation of `what` at `index`, named `name`, with a
+/// pivot within 1e-6 (relative) of `pivot`.
+fn cholesky_failed(e: &Error, what: &str, index: usize, name: &str, pivot: f64) {
+    match e {
+        Error::CholeskyFailed {
+            what: w,
+            index: i,
+            name: n,
+            value,
+        } if *w == what && *i == index && n == name => {
+            assert!(
+                (value - pivot).abs() < 1e-6 * pivot.abs(),
+                "{value} vs {pivot}"
+            )
+        }
+        e => panic!("expected {what}'s Cholesky to fail at {name}: {e:?}"),
+    }
+    let message = format!(
+        "{what} is not positive definite: the Cholesky pivot of {name} (entry {index}) is -"
+    );
+    assert!(e.to_string().starts_with(&message), "{e}");
+}
+
+#[test]
+fn a_failed_cholesky_names_the_pivot_in_robot_terms() {
+    // P indefinite in the motor angles, though every variance is positive
+    let (v, c) = (1e-8, 2e-8);
+    let f = filter(EKF, false);
+    let (mut est, u) = at_rest(&f);
+    let z = z_of(&est, &u);
+    est.p[(2, 3)] = c;
+    est.p[(3, 2)] = c;
+    // the encoders' block of S = H P Hᵀ + R: its pivot at qm of joint 2 (≈ −3e-8), not
+    // its diagonal entry (≈ +1e-8)
+    let r = DefaultNoise::for_robot(&robot(), TS).unwrap().r;
+    let pivot = (v + r[(1, 1)]) - c * c / (v + r[(0, 0)]);
+    let e = f
+        .update(&mut est, &mut f.new_workspace(), &z, &u)
+        .unwrap_err();
+    cholesky_failed(&e, "innovation covariance S", 1, "qm of joint 2", pivot);
+
+    // the UKF factorises P itself (with Qv below it for the prediction): the pivot at
+    // qm of joint 2 of the state
+    let f = filter(ukf(), false);
+    let pivot = v - c * c / v;
+    let e = f.predict(&mut est, &mut f.new_workspace(), &u).unwrap_err();
+    let what = "blockdiag(P, Qv) (for the sigma points)";
+    cholesky_failed(&e, what, 3, "qm of joint 2", pivot);
+    let e = f
+        .update(&mut est, &mut f.new_workspace(), &z, &u)
+        .unwrap_err();
+    cholesky_failed(&e, "P (for the sigma points)", 3, "qm of joint 2", pivot);
+}
