@@ -10,6 +10,7 @@
 //! row 3") when the system knows them ([`BiasSystem::for_rows`]), the other entries by the
 //! underlying models' names.
 
+use crate::check::{check_len, check_shape};
 use crate::error::{Error, Result};
 use crate::model::{
     LinearizedMeasurementModel, LinearizedSystemModel, MeasurementModel, OutputModel, SystemModel,
@@ -153,6 +154,11 @@ impl<S: SystemModel> SystemModel for BiasSystem<S> {
         x_next: &mut [f64],
     ) -> Result<()> {
         let (n, nw) = (self.inner.nx(), self.inner.nw());
+        check_len("x", x, self.nx())?;
+        check_len("x_next", x_next, self.nx())?;
+        if let Some(w) = w {
+            check_len("w", w, self.nw())?;
+        }
         match w {
             Some(w) => {
                 d.w.copy_from_slice(&w[..nw]);
@@ -183,6 +189,12 @@ impl<S: LinearizedSystemModel> LinearizedSystemModel for BiasSystem<S> {
         b: Option<&mut DMatrix<f64>>,
     ) -> Result<()> {
         let (n, nw) = (self.inner.nx(), self.inner.nw());
+        check_len("x", x, self.nx())?;
+        check_len("x_next", x_next, self.nx())?;
+        check_shape("A = ∂F/∂x", a, self.nx(), self.nx())?;
+        if let Some(b) = b.as_deref() {
+            check_shape("B = ∂F/∂w", b, self.nx(), self.nw())?;
+        }
         let want_b = b.is_some();
         self.inner.transition_jacobians(
             &mut d.inner,
@@ -231,6 +243,8 @@ impl<M: MeasurementModel> MeasurementModel for BiasMeasurement<M> {
     }
     fn measure(&self, d: &mut Self::Data, x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()> {
         let n = self.inner.nx();
+        check_len("x", x, self.nx())?;
+        check_len("z", z, self.nz())?;
         self.inner.measure(&mut d.inner, &x[..n], u, z)?;
         for (i, &r) in self.rows.iter().enumerate() {
             z[r] += x[n + i];
@@ -249,6 +263,9 @@ impl<M: LinearizedMeasurementModel> LinearizedMeasurementModel for BiasMeasureme
         h: &mut DMatrix<f64>,
     ) -> Result<()> {
         let (n, nz) = (self.inner.nx(), self.inner.nz());
+        check_len("x", x, self.nx())?;
+        check_len("z", z, self.nz())?;
+        check_shape("H = ∂h/∂x", h, nz, self.nx())?;
         self.inner
             .measure_jacobian(&mut d.inner, &x[..n], u, z, &mut d.h)?;
         h.fill(0.0);
@@ -280,6 +297,17 @@ impl<O: OutputModel> OutputModel for BiasOutput<O> {
         jac: Option<&mut DMatrix<f64>>,
     ) -> Result<()> {
         let n = self.nx;
+        if x.len() < n {
+            return Err(Error::DimensionMismatch {
+                what: "x",
+                expected: format!("length ≥ {n} (the underlying state, then the biases)"),
+                got: format!("length {}", x.len()),
+            });
+        }
+        check_len("y", y, self.inner.ny())?;
+        if let Some(j) = jac.as_deref() {
+            check_shape("∂g/∂x", j, self.inner.ny(), x.len())?;
+        }
         match jac {
             None => self.inner.output(&mut d.0, &x[..n], y, None),
             Some(j) => {

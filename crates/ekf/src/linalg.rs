@@ -2,6 +2,11 @@
 //!
 //! nalgebra's decompositions consume their matrix; the real-time path needs the
 //! factor to live in a workspace, so the Cholesky factorisation is done here.
+//!
+//! These are the low level under the filters, for operands the caller sized once from
+//! its model: like nalgebra's operators they panic on shapes that do not agree (each
+//! says so under *Panics*). Everything in this crate that takes a user's vectors checks
+//! their sizes first and reports [`crate::Error::DimensionMismatch`].
 
 use nalgebra::DMatrix;
 
@@ -11,9 +16,12 @@ use nalgebra::DMatrix;
 /// Returns `Err(j)` if $A$ is not positive definite: the pivot of row `j` (the
 /// diagonal entry less what the rows before it explain) is not positive, or NaN. That
 /// pivot is then left in `a[(j, j)]`, so that an error can report it.
+///
+/// # Panics
+/// If `a` is not square.
 pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     let n = a.nrows();
-    debug_assert_eq!(n, a.ncols());
+    assert_eq!(n, a.ncols(), "cholesky_in_place: the matrix must be square");
     let l = a.as_mut_slice();
     // sizes up to 8 (mass matrices, innovation covariances) run the same algorithm with
     // n a constant, which the compiler unrolls: the loop overhead was most of the cost
@@ -98,6 +106,9 @@ fn cholesky_solve_dyn(l: &[f64], n: usize, b: &mut [f64]) {
 }
 
 /// Solve $L L^\top y = b$ for the column `col` of `b`, rows `row0 .. row0 + n`, in place.
+///
+/// # Panics
+/// If those rows or that column are not in `b`.
 pub fn cholesky_solve_column(l: &DMatrix<f64>, b: &mut DMatrix<f64>, row0: usize, col: usize) {
     let n = l.nrows();
     let r = b.nrows();
@@ -113,6 +124,9 @@ pub fn cholesky_solve_column(l: &DMatrix<f64>, b: &mut DMatrix<f64>, row0: usize
 }
 
 /// Solve $L L^\top y = b$ for a vector in place.
+///
+/// # Panics
+/// If `b` is shorter than `l` or `l` is not square.
 pub fn cholesky_solve_vec(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     cholesky_solve_slice(l.as_slice(), n, &mut b[..n]);
@@ -158,7 +172,8 @@ mod tests {
     }
 }
 
-/// $A \leftarrow A + \alpha B$ for matrices of equal shape.
+/// $A \leftarrow A + \alpha B$ for matrices of equal shape (checked in debug builds
+/// only: it runs once per prediction).
 #[inline]
 pub fn add_scaled(a: &mut DMatrix<f64>, alpha: f64, b: &DMatrix<f64>) {
     debug_assert_eq!(a.shape(), b.shape());
@@ -170,6 +185,9 @@ pub fn add_scaled(a: &mut DMatrix<f64>, alpha: f64, b: &DMatrix<f64>) {
 /// $C \leftarrow \alpha A B + \beta C$ without allocating (nalgebra's `gemm` packs its
 /// operands into fresh buffers through matrixmultiply; at these sizes a plain
 /// column-major loop is both allocation-free and faster).
+///
+/// # Panics
+/// If the shapes do not agree.
 pub fn gemm(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
     let (m, k, n) = (a.nrows(), a.ncols(), b.ncols());
     assert!(
@@ -189,6 +207,9 @@ pub fn gemm(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>
 }
 
 /// $C \leftarrow \alpha A B^\top + \beta C$ without allocating.
+///
+/// # Panics
+/// If the shapes do not agree.
 pub fn gemm_nt(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
     let (m, k, n) = (a.nrows(), a.ncols(), b.nrows());
     assert!(
@@ -331,6 +352,9 @@ mod gemm_tests {
 
 /// Solve $X S = B$ in place (`b` ← $X$, any number of rows), with $S = LL^\top$ given by
 /// its factor `l`: the gain $K = P_{xz}S^{-1}$. Column operations only, so contiguous.
+///
+/// # Panics
+/// If `b` does not have as many columns as `l`.
 pub fn cholesky_solve_right(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
     let n = l.nrows();
     let m = b.nrows();
@@ -385,6 +409,9 @@ fn solve_right(ls: &[f64], n: usize, bs: &mut [f64], m: usize) {
 }
 
 /// $A \leftarrow \tfrac12(A + A^\top)$.
+///
+/// # Panics
+/// If `a` is not square.
 pub fn symmetrize(a: &mut DMatrix<f64>) {
     let n = a.nrows();
     assert_eq!(n, a.ncols(), "symmetrize: the matrix must be square");

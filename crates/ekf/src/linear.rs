@@ -2,7 +2,7 @@
 //! $z_k = C x_k + D u_k + v_k$ — for tests against the exact Kalman filter and for users
 //! with linear plants.
 
-use crate::check::check_shape;
+use crate::check::{check_len, check_shape};
 use crate::error::Result;
 use crate::model::{
     LinearizedMeasurementModel, LinearizedSystemModel, MeasurementModel, OutputModel, SystemModel,
@@ -51,9 +51,12 @@ impl OutputModel for LinearOutput {
         y: &mut [f64],
         jac: Option<&mut DMatrix<f64>>,
     ) -> Result<()> {
+        check_len("x", x, self.c.ncols())?;
+        check_len("y", y, self.c.nrows())?;
         y.fill(0.0);
         affine(&self.c, x, y);
         if let Some(j) = jac {
+            check_shape("∂y/∂x", j, self.c.nrows(), self.c.ncols())?;
             j.copy_from(&self.c);
         }
         Ok(())
@@ -99,6 +102,12 @@ impl SystemModel for LinearSystem {
         w: Option<&[f64]>,
         x_next: &mut [f64],
     ) -> Result<()> {
+        check_len("x", x, self.nx())?;
+        check_len("u", u, self.nu())?;
+        check_len("x_next", x_next, self.nx())?;
+        if let Some(w) = w {
+            check_len("w", w, self.nw())?;
+        }
         x_next.fill(0.0);
         affine(&self.a, x, x_next);
         affine(&self.bu, u, x_next);
@@ -120,8 +129,10 @@ impl LinearizedSystemModel for LinearSystem {
         b: Option<&mut DMatrix<f64>>,
     ) -> Result<()> {
         self.transition(d, x, u, None, x_next)?;
+        check_shape("A = ∂F/∂x", a, self.nx(), self.nx())?;
         a.copy_from(&self.a);
         if let Some(b) = b {
+            check_shape("B = ∂F/∂w", b, self.nx(), self.nw())?;
             b.copy_from(&self.g);
         }
         Ok(())
@@ -146,6 +157,9 @@ impl MeasurementModel for LinearMeasurement {
         self.c.nrows()
     }
     fn measure(&self, _: &mut (), x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()> {
+        check_len("x", x, self.nx())?;
+        check_len("u", u, self.d.ncols())?;
+        check_len("z", z, self.nz())?;
         z.fill(0.0);
         affine(&self.c, x, z);
         affine(&self.d, u, z);
@@ -163,6 +177,7 @@ impl LinearizedMeasurementModel for LinearMeasurement {
         h: &mut DMatrix<f64>,
     ) -> Result<()> {
         self.measure(d, x, u, z)?;
+        check_shape("H = ∂h/∂x", h, self.nz(), self.nx())?;
         h.copy_from(&self.c);
         Ok(())
     }

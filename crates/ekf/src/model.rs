@@ -9,6 +9,7 @@
 //! component failed ("x̂ after the prediction is not finite: q̇a of joint 1 (entry 12) is
 //! NaN"); the defaults are neutral (`x[12]`).
 
+use crate::check::check_shape;
 use crate::error::Result;
 use nalgebra::DMatrix;
 
@@ -50,7 +51,8 @@ pub trait SystemModel {
     ) -> Result<()>;
     /// $F(x_j, u, 0)$ for each column $x_j$ of `x` ($n_x × m$) into the same column of
     /// `x_next` ($n_x × m$): a filter's sigma points in one call, so that a model can
-    /// check the batch once. The default calls [`SystemModel::transition`] per column.
+    /// check the batch once. The default checks the shapes and calls
+    /// [`SystemModel::transition`] per column.
     fn transition_columns(
         &self,
         d: &mut Self::Data,
@@ -58,20 +60,12 @@ pub trait SystemModel {
         u: &[f64],
         x_next: &mut DMatrix<f64>,
     ) -> Result<()> {
-        let nx = x.nrows();
-        assert_eq!(
-            x.shape(),
-            x_next.shape(),
-            "transition_columns: shapes differ"
-        );
-        if nx == 0 {
-            return Ok(());
-        }
-        for (xc, yc) in x
-            .as_slice()
-            .chunks_exact(nx)
-            .zip(x_next.as_mut_slice().chunks_exact_mut(nx))
-        {
+        let nx = self.nx();
+        check_shape("x (one state per column)", x, nx, x.ncols())?;
+        check_shape("x_next (one state per column)", x_next, nx, x.ncols())?;
+        for c in 0..x.ncols() {
+            let xc = &x.as_slice()[c * nx..(c + 1) * nx];
+            let yc = &mut x_next.as_mut_slice()[c * nx..(c + 1) * nx];
             self.transition(d, xc, u, None, yc)?;
         }
         Ok(())
@@ -111,7 +105,8 @@ pub trait MeasurementModel {
     /// $z = h(x, u)$.
     fn measure(&self, d: &mut Self::Data, x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()>;
     /// $h(x_j, u)$ for each column $x_j$ of `x` ($n_x × m$) into the same column of `z`
-    /// ($n_z × m$). The default calls [`MeasurementModel::measure`] per column.
+    /// ($n_z × m$). The default checks the shapes and calls [`MeasurementModel::measure`]
+    /// per column.
     fn measure_columns(
         &self,
         d: &mut Self::Data,
@@ -119,20 +114,12 @@ pub trait MeasurementModel {
         u: &[f64],
         z: &mut DMatrix<f64>,
     ) -> Result<()> {
-        let (nx, nz) = (x.nrows(), z.nrows());
-        assert_eq!(
-            x.ncols(),
-            z.ncols(),
-            "measure_columns: column counts differ"
-        );
-        if nx == 0 || nz == 0 {
-            return Ok(());
-        }
-        for (xc, zc) in x
-            .as_slice()
-            .chunks_exact(nx)
-            .zip(z.as_mut_slice().chunks_exact_mut(nz))
-        {
+        let (nx, nz) = (self.nx(), self.nz());
+        check_shape("x (one state per column)", x, nx, x.ncols())?;
+        check_shape("z (one measurement per column)", z, nz, x.ncols())?;
+        for c in 0..x.ncols() {
+            let xc = &x.as_slice()[c * nx..(c + 1) * nx];
+            let zc = &mut z.as_mut_slice()[c * nz..(c + 1) * nz];
             self.measure(d, xc, u, zc)?;
         }
         Ok(())

@@ -175,11 +175,11 @@ pub fn run<E: Estimator, O: OutputModel>(
         if let Some(s) = out.smoother.as_mut() {
             s.x_pred.extend_from_slice(g.x.as_slice());
             s.p_pred.extend_from_slice(g.p.as_slice());
-            s.a.extend_from_slice(
-                est.transition_jacobian(&ws)
-                    .expect("checked above")
-                    .as_slice(),
-            );
+            let a = est.transition_jacobian(&ws).ok_or(Error::InvalidSetting {
+                name: "store_for_smoother",
+                reason: "the estimator stopped giving its transition Jacobian".into(),
+            })?;
+            s.a.extend_from_slice(a.as_slice());
         }
     }
     Ok(out)

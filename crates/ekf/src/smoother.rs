@@ -4,6 +4,7 @@
 //! $\hat x_{k|M} = \hat x_{k|k} + G_k(\hat x_{k+1|M} - \hat x_{k+1|k})$,
 //! $P_{k|M} = P_{k|k} + G_k(P_{k+1|M} - P_{k+1|k})G_k^\top$.
 
+use crate::check::check_len;
 use crate::error::{cholesky_failed, Error, Result};
 use crate::model::OutputModel;
 use crate::run::RunOutput;
@@ -36,14 +37,16 @@ impl Smoothed {
     /// The output $y_k = g(\hat x_{k|M})$ of every smoothed state ($M × n_y$,
     /// row-major), e.g. the smoothed tool position.
     pub fn outputs<O: OutputModel>(&self, output: &O) -> Result<Vec<f64>> {
-        let ny = output.ny();
+        let (m, n, ny) = (self.len, self.nx, output.ny());
+        check_len("smoothed x (M × nx)", &self.x, m * n)?;
         let mut d = output.new_data();
-        let mut y = vec![0.0; self.len * ny];
+        let mut y = vec![0.0; m * ny];
         if ny == 0 {
             return Ok(y);
         }
-        for (x, yk) in self.x.chunks_exact(self.nx).zip(y.chunks_exact_mut(ny)) {
-            output.output(&mut d, x, yk, None)?;
+        for k in 0..m {
+            let yk = &mut y[k * ny..(k + 1) * ny];
+            output.output(&mut d, &self.x[k * n..(k + 1) * n], yk, None)?;
         }
         Ok(y)
     }
@@ -56,6 +59,12 @@ pub fn rts_smooth(run: &RunOutput) -> Result<Smoothed> {
         reason: "the run was made without store_for_smoother".into(),
     })?;
     let (m, n) = (run.len, run.nx);
+    // the fields are public: a run assembled by hand may not fit together
+    check_len("run x (M × nx)", &run.x, m * n)?;
+    check_len("p_filt (M × nx²)", &s.p_filt, m * n * n)?;
+    check_len("x_pred (M × nx)", &s.x_pred, m * n)?;
+    check_len("p_pred (M × nx²)", &s.p_pred, m * n * n)?;
+    check_len("a (M × nx²)", &s.a, m * n * n)?;
     let mut xs = run.x.clone();
     let mut ps = s.p_filt.clone();
     if m == 0 {

@@ -11,7 +11,7 @@ use super::{
     AFTER_PREDICTION,
 };
 use crate::check::{check_finite_named, check_len};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::linalg::{gemm, gemm_nt, symmetrize};
 use crate::model::{LinearizedMeasurementModel, LinearizedSystemModel};
 use nalgebra::DMatrix;
@@ -91,6 +91,27 @@ impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Ekf<S, M> {
     }
 }
 
+impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> EkfWorkspace<S, M> {
+    /// Whether this workspace has the sizes of `(nx, nw, nz)` (one of another filter
+    /// of the same type may not).
+    fn fits(&self, nx: usize, nw: usize, nz: usize) -> Result<()> {
+        if self.a.nrows() == nx && self.b.ncols() == nw && self.h.nrows() == nz {
+            Ok(())
+        } else {
+            Err(Error::InvalidSetting {
+                name: "workspace",
+                reason: format!(
+                    "made for nx = {}, nw = {}, nz = {}, this filter has nx = {nx}, nw = {nw}, \
+                     nz = {nz} (use this filter's new_workspace)",
+                    self.a.nrows(),
+                    self.b.ncols(),
+                    self.h.nrows()
+                ),
+            })
+        }
+    }
+}
+
 impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<S, M> {
     type Workspace = EkfWorkspace<S, M>;
 
@@ -126,6 +147,7 @@ impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<
         z: &[f64],
         u: &[f64],
     ) -> Result<UpdateInfo> {
+        ws.fits(self.sys.nx(), self.sys.nw(), self.meas.nz())?;
         check_given(est, &self.sys)?;
         ws.up.mark(z, u, &self.sys, &self.meas)?;
         self.meas.measure_jacobian(
@@ -143,6 +165,7 @@ impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<
     }
 
     fn predict(&self, est: &mut Gaussian, ws: &mut Self::Workspace, u: &[f64]) -> Result<()> {
+        ws.fits(self.sys.nx(), self.sys.nw(), self.meas.nz())?;
         check_given(est, &self.sys)?;
         check_len("u", u, self.sys.nu())?;
         check_finite_named("u", u, |i| self.sys.input_name(i))?;

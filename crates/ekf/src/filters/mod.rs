@@ -4,7 +4,7 @@
 pub mod ekf;
 pub mod ukf;
 
-use crate::check::{check_finite_named, check_len, covariance_entry};
+use crate::check::{check_finite_named, check_len, check_shape, covariance_entry};
 use crate::error::{check_covariance_named, cholesky_failed, Error, Result};
 use crate::linalg::{all_finite, cholesky_in_place, cholesky_solve_right, gemm_nt, symmetrize};
 use crate::model::{MeasurementModel, SystemModel};
@@ -317,10 +317,12 @@ pub(crate) const AFTER_UPDATE: (&str, &str) = ("x̂ after the update", "P after 
 pub(crate) const AFTER_PREDICTION: (&str, &str) =
     ("x̂ after the prediction", "P after the prediction");
 
-/// The estimate a step is given: the system's length, finite (its fields are public, so
+/// The estimate a step is given: sizes of the system, finite (its fields are public, so
 /// it may not be what the last step left).
 pub(crate) fn check_given<S: SystemModel>(est: &Gaussian, sys: &S) -> Result<()> {
-    check_len("x̂", est.x.as_slice(), sys.nx())?;
+    let nx = sys.nx();
+    check_len("x̂", est.x.as_slice(), nx)?;
+    check_shape("P", &est.p, nx, nx)?;
     check_finite_estimate(est, sys, ("x̂", "P"))
 }
 

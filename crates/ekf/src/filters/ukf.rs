@@ -18,7 +18,7 @@ use super::{
     check_estimate, check_given, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch,
     AFTER_PREDICTION,
 };
-use crate::check::{check_finite_named, check_len};
+use crate::check::{check_finite_named, check_len, check_shape};
 use crate::error::{cholesky_failed, Error, Result};
 use crate::linalg::{cholesky_in_place, gemm_nt, symmetrize};
 use crate::model::{MeasurementModel, SystemModel};
@@ -93,7 +93,8 @@ impl SigmaWeights {
 }
 
 /// Sigma points of $\mathcal N(x, P)$ into the columns of `chi` ($n × (2n+1)$), using
-/// `l` ($n × n$) for the Cholesky factor. Errors call the state entries `x[i]`.
+/// `l` ($n × n$) for the Cholesky factor; `x` has length $n$ = `w.n`, `p` is $n × n$.
+/// Errors call the state entries `x[i]`.
 pub fn sigma_points(
     x: &[f64],
     p: &DMatrix<f64>,
@@ -114,14 +115,20 @@ fn sigma_points_named(
     name: impl FnOnce(usize) -> String,
 ) -> Result<()> {
     let n = w.n;
+    check_len("x (the sigma points' mean)", x, n)?;
+    check_shape("P (the sigma points' covariance)", p, n, n)?;
+    check_shape("l (the Cholesky factor's storage)", l, n, n)?;
+    check_shape("chi (the sigma points)", chi, n, 2 * n + 1)?;
+    if w.wm.len() != 2 * n + 1 || w.wc.len() != 2 * n + 1 {
+        return Err(Error::DimensionMismatch {
+            what: "sigma weights",
+            expected: format!("2n + 1 = {} mean and covariance weights", 2 * n + 1),
+            got: format!("{} and {}", w.wm.len(), w.wc.len()),
+        });
+    }
     l.copy_from(p);
     cholesky_in_place(l)
         .map_err(|pivot| cholesky_failed("P (for the sigma points)", l, pivot, name))?;
-    assert!(
-        chi.nrows() == n && chi.ncols() == 2 * n + 1 && x.len() == n,
-        "sigma_points: chi must be n × (2n + 1) and x of length n"
-    );
-    let x = &x[..n];
     let (c0, rest) = chi.as_mut_slice().split_at_mut(n);
     let (plus, minus) = rest.split_at_mut(n * n);
     c0.copy_from_slice(x);
@@ -220,6 +227,38 @@ impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
     }
 }
 
+impl<S: SystemModel, M: MeasurementModel> UkfWorkspace<S, M> {
+    /// Whether this workspace has the sizes of `(nx, na, nz)` (one of another filter
+    /// of the same type may not).
+    fn fits(&self, nx: usize, na: usize, nz: usize) -> Result<()> {
+        if self.l.nrows() == nx && self.p_aug.nrows() == na && self.zs.nrows() == nz {
+            Ok(())
+        } else {
+            Err(Error::InvalidSetting {
+                name: "workspace",
+                reason: format!(
+                    "made for nx = {}, {} augmented states, nz = {}, this filter has nx = \
+                     {nx}, {na} augmented states, nz = {nz} (use this filter's new_workspace)",
+                    self.l.nrows(),
+                    self.p_aug.nrows(),
+                    self.zs.nrows()
+                ),
+            })
+        }
+    }
+}
+
+impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
+    /// The augmented length: $n_x + n_w$ with input noise, 0 without.
+    fn n_augmented(&self) -> usize {
+        if self.w_aug.is_some() {
+            self.sys.nx() + self.sys.nw()
+        } else {
+            0
+        }
+    }
+}
+
 impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
     type Workspace = UkfWorkspace<S, M>;
 
@@ -234,8 +273,8 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
     }
 
     fn new_workspace(&self) -> Self::Workspace {
-        let (nx, nw, nz) = (self.sys.nx(), self.sys.nw(), self.meas.nz());
-        let na = if self.w_aug.is_some() { nx + nw } else { 0 };
+        let (nx, nz) = (self.sys.nx(), self.meas.nz());
+        let na = self.n_augmented();
         let npts = 2 * nx.max(na) + 1;
         UkfWorkspace {
             sys: self.sys.new_data(),
@@ -262,6 +301,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         u: &[f64],
     ) -> Result<UpdateInfo> {
         let (nx, nz) = (self.sys.nx(), self.meas.nz());
+        ws.fits(nx, self.n_augmented(), nz)?;
         check_given(est, &self.sys)?;
         ws.up.mark(z, u, &self.sys, &self.meas)?;
         sigma_points_named(
@@ -299,6 +339,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
 
     fn predict(&self, est: &mut Gaussian, ws: &mut Self::Workspace, u: &[f64]) -> Result<()> {
         let nx = self.sys.nx();
+        ws.fits(nx, self.n_augmented(), self.meas.nz())?;
         check_given(est, &self.sys)?;
         check_len("u", u, self.sys.nu())?;
         check_finite_named("u", u, |i| self.sys.input_name(i))?;
