@@ -80,7 +80,10 @@ pub(crate) fn ek(e: ekf::Error) -> PyErr {
     match e {
         E::DimensionMismatch { .. } => ShapeError(msg),
         E::NonFinite { .. } => NonFiniteError(msg),
-        E::NotPositiveDefinite { .. } | E::NotSymmetric { .. } => ParameterError(msg),
+        E::NotPositiveDefinite { .. }
+        | E::NegativeVariance { .. }
+        | E::CholeskyFailed { .. }
+        | E::NotSymmetric { .. } => ParameterError(msg),
         E::InvalidSetting { .. } => ParameterError(msg),
         E::Diverged { .. } => DivergenceError(msg),
         E::Model(inner) => match inner.downcast::<flexrobot::Error>() {

@@ -40,7 +40,9 @@ impl PyFilter {
     /// The prior N(x0, P0) of this filter's state, checked.
     fn prior(&self, x0: &Arr<'_>, p0: &Arr<'_>) -> PyResult<Gaussian> {
         let nx = self.filter.nx();
-        Gaussian::new(&vector_of("x0", x0, nx)?, matrix_from("P0", p0, nx, nx)?).map_err(ek)
+        self.filter
+            .prior(&vector_of("x0", x0, nx)?, matrix_from("P0", p0, nx, nx)?)
+            .map_err(ek)
     }
 
     /// Only the EKF linearises: the smoother and the bound need it.

@@ -5,7 +5,12 @@
 //! $z = h(x,u) + E b$ where $E$ puts bias $i$ on measurement row `rows[i]`. The
 //! augmented noise input is $(w, w_b)$, so $B_{aug} = \mathrm{blockdiag}(B, I)$ and a
 //! random-walk variance per bias enters through the same $Q_v$ mechanism.
+//!
+//! In errors the bias states are named after the rows they add to ("bias of measurement
+//! row 3") when the system knows them ([`BiasSystem::for_rows`]), the other entries by the
+//! underlying models' names.
 
+use crate::check::{check_len, check_shape};
 use crate::error::{Error, Result};
 use crate::model::{
     LinearizedMeasurementModel, LinearizedSystemModel, MeasurementModel, OutputModel, SystemModel,
@@ -18,6 +23,8 @@ pub struct BiasSystem<S> {
     /// The underlying system.
     pub inner: S,
     nb: usize,
+    /// The measurement row of each bias, if known (for the names of the bias states).
+    rows: Option<Vec<usize>>,
 }
 
 /// A measurement with biases added to some rows.
@@ -47,9 +54,33 @@ pub struct BiasData<D> {
 }
 
 impl<S: SystemModel> BiasSystem<S> {
-    /// Augment `inner` with `nb` bias states.
+    /// Augment `inner` with `nb` bias states (named "bias state i" in errors).
     pub fn new(inner: S, nb: usize) -> Self {
-        Self { inner, nb }
+        Self {
+            inner,
+            nb,
+            rows: None,
+        }
+    }
+
+    /// Augment `inner` with one bias state per entry of `rows`, the measurement rows the
+    /// biases add to (those of the [`BiasMeasurement`]): the same filter as
+    /// [`BiasSystem::new`] with `rows.len()` states, whose errors name bias `i` "bias of
+    /// measurement row `rows[i]`".
+    pub fn for_rows(inner: S, rows: Vec<usize>) -> Self {
+        Self {
+            inner,
+            nb: rows.len(),
+            rows: Some(rows),
+        }
+    }
+
+    /// What bias state `i` (counted from the first bias) is.
+    fn bias_name(&self, i: usize) -> String {
+        match self.rows.as_ref().and_then(|r| r.get(i)) {
+            Some(r) => format!("bias of measurement row {r}"),
+            None => format!("bias state {i}"),
+        }
     }
 }
 
@@ -63,6 +94,11 @@ impl<M: MeasurementModel> BiasMeasurement<M> {
             });
         }
         Ok(Self { inner, rows })
+    }
+
+    /// The measurement row of each bias.
+    pub fn rows(&self) -> &[usize] {
+        &self.rows
     }
 }
 
@@ -94,6 +130,21 @@ impl<S: SystemModel> SystemModel for BiasSystem<S> {
     fn nw(&self) -> usize {
         self.inner.nw() + self.nb
     }
+    fn state_name(&self, i: usize) -> String {
+        match i.checked_sub(self.inner.nx()) {
+            None => self.inner.state_name(i),
+            Some(k) => self.bias_name(k),
+        }
+    }
+    fn input_name(&self, i: usize) -> String {
+        self.inner.input_name(i)
+    }
+    fn noise_name(&self, i: usize) -> String {
+        match i.checked_sub(self.inner.nw()) {
+            None => self.inner.noise_name(i),
+            Some(k) => format!("random walk of the {}", self.bias_name(k)),
+        }
+    }
     fn transition(
         &self,
         d: &mut Self::Data,
@@ -103,6 +154,11 @@ impl<S: SystemModel> SystemModel for BiasSystem<S> {
         x_next: &mut [f64],
     ) -> Result<()> {
         let (n, nw) = (self.inner.nx(), self.inner.nw());
+        check_len("x", x, self.nx())?;
+        check_len("x_next", x_next, self.nx())?;
+        if let Some(w) = w {
+            check_len("w", w, self.nw())?;
+        }
         match w {
             Some(w) => {
                 d.w.copy_from_slice(&w[..nw]);
@@ -133,6 +189,12 @@ impl<S: LinearizedSystemModel> LinearizedSystemModel for BiasSystem<S> {
         b: Option<&mut DMatrix<f64>>,
     ) -> Result<()> {
         let (n, nw) = (self.inner.nx(), self.inner.nw());
+        check_len("x", x, self.nx())?;
+        check_len("x_next", x_next, self.nx())?;
+        check_shape("A = ∂F/∂x", a, self.nx(), self.nx())?;
+        if let Some(b) = b.as_deref() {
+            check_shape("B = ∂F/∂w", b, self.nx(), self.nw())?;
+        }
         let want_b = b.is_some();
         self.inner.transition_jacobians(
             &mut d.inner,
@@ -176,8 +238,13 @@ impl<M: MeasurementModel> MeasurementModel for BiasMeasurement<M> {
     fn nz(&self) -> usize {
         self.inner.nz()
     }
+    fn measurement_name(&self, i: usize) -> String {
+        self.inner.measurement_name(i)
+    }
     fn measure(&self, d: &mut Self::Data, x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()> {
         let n = self.inner.nx();
+        check_len("x", x, self.nx())?;
+        check_len("z", z, self.nz())?;
         self.inner.measure(&mut d.inner, &x[..n], u, z)?;
         for (i, &r) in self.rows.iter().enumerate() {
             z[r] += x[n + i];
@@ -196,6 +263,9 @@ impl<M: LinearizedMeasurementModel> LinearizedMeasurementModel for BiasMeasureme
         h: &mut DMatrix<f64>,
     ) -> Result<()> {
         let (n, nz) = (self.inner.nx(), self.inner.nz());
+        check_len("x", x, self.nx())?;
+        check_len("z", z, self.nz())?;
+        check_shape("H = ∂h/∂x", h, nz, self.nx())?;
         self.inner
             .measure_jacobian(&mut d.inner, &x[..n], u, z, &mut d.h)?;
         h.fill(0.0);
@@ -227,6 +297,17 @@ impl<O: OutputModel> OutputModel for BiasOutput<O> {
         jac: Option<&mut DMatrix<f64>>,
     ) -> Result<()> {
         let n = self.nx;
+        if x.len() < n {
+            return Err(Error::DimensionMismatch {
+                what: "x",
+                expected: format!("length ≥ {n} (the underlying state, then the biases)"),
+                got: format!("length {}", x.len()),
+            });
+        }
+        check_len("y", y, self.inner.ny())?;
+        if let Some(j) = jac.as_deref() {
+            check_shape("∂g/∂x", j, self.inner.ny(), x.len())?;
+        }
         match jac {
             None => self.inner.output(&mut d.0, &x[..n], y, None),
             Some(j) => {

@@ -3,7 +3,13 @@
 //!
 //! Vectors are slices, matrices `nalgebra::DMatrix<f64>` (column-major) sized by the
 //! caller; implementations write into them and allocate nothing.
+//!
+//! A model may name its entries ([`SystemModel::state_name`],
+//! [`MeasurementModel::measurement_name`], …) so that a filter's errors say which
+//! component failed ("x̂ after the prediction is not finite: q̇a of joint 1 (entry 12) is
+//! NaN"); the defaults are neutral (`x[12]`).
 
+use crate::check::check_shape;
 use crate::error::Result;
 use nalgebra::DMatrix;
 
@@ -22,6 +28,18 @@ pub trait SystemModel {
     fn nu(&self) -> usize;
     /// Noise-input length $n_w$.
     fn nw(&self) -> usize;
+    /// What state entry `i` is, for error messages (default `x[i]`).
+    fn state_name(&self, i: usize) -> String {
+        format!("x[{i}]")
+    }
+    /// What input entry `i` is, for error messages (default `u[i]`).
+    fn input_name(&self, i: usize) -> String {
+        format!("u[{i}]")
+    }
+    /// What noise input `i` is, for error messages (default `w[i]`).
+    fn noise_name(&self, i: usize) -> String {
+        format!("w[{i}]")
+    }
     /// $x_{k+1} = F(x, u, w)$.
     fn transition(
         &self,
@@ -33,7 +51,8 @@ pub trait SystemModel {
     ) -> Result<()>;
     /// $F(x_j, u, 0)$ for each column $x_j$ of `x` ($n_x × m$) into the same column of
     /// `x_next` ($n_x × m$): a filter's sigma points in one call, so that a model can
-    /// check the batch once. The default calls [`SystemModel::transition`] per column.
+    /// check the batch once. The default checks the shapes and calls
+    /// [`SystemModel::transition`] per column.
     fn transition_columns(
         &self,
         d: &mut Self::Data,
@@ -41,20 +60,12 @@ pub trait SystemModel {
         u: &[f64],
         x_next: &mut DMatrix<f64>,
     ) -> Result<()> {
-        let nx = x.nrows();
-        assert_eq!(
-            x.shape(),
-            x_next.shape(),
-            "transition_columns: shapes differ"
-        );
-        if nx == 0 {
-            return Ok(());
-        }
-        for (xc, yc) in x
-            .as_slice()
-            .chunks_exact(nx)
-            .zip(x_next.as_mut_slice().chunks_exact_mut(nx))
-        {
+        let nx = self.nx();
+        check_shape("x (one state per column)", x, nx, x.ncols())?;
+        check_shape("x_next (one state per column)", x_next, nx, x.ncols())?;
+        for c in 0..x.ncols() {
+            let xc = &x.as_slice()[c * nx..(c + 1) * nx];
+            let yc = &mut x_next.as_mut_slice()[c * nx..(c + 1) * nx];
             self.transition(d, xc, u, None, yc)?;
         }
         Ok(())
@@ -87,10 +98,15 @@ pub trait MeasurementModel {
     fn nx(&self) -> usize;
     /// Measurement length $n_z$.
     fn nz(&self) -> usize;
+    /// What measurement row `i` is, for error messages (default `z[i]`).
+    fn measurement_name(&self, i: usize) -> String {
+        format!("z[{i}]")
+    }
     /// $z = h(x, u)$.
     fn measure(&self, d: &mut Self::Data, x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()>;
     /// $h(x_j, u)$ for each column $x_j$ of `x` ($n_x × m$) into the same column of `z`
-    /// ($n_z × m$). The default calls [`MeasurementModel::measure`] per column.
+    /// ($n_z × m$). The default checks the shapes and calls [`MeasurementModel::measure`]
+    /// per column.
     fn measure_columns(
         &self,
         d: &mut Self::Data,
@@ -98,20 +114,12 @@ pub trait MeasurementModel {
         u: &[f64],
         z: &mut DMatrix<f64>,
     ) -> Result<()> {
-        let (nx, nz) = (x.nrows(), z.nrows());
-        assert_eq!(
-            x.ncols(),
-            z.ncols(),
-            "measure_columns: column counts differ"
-        );
-        if nx == 0 || nz == 0 {
-            return Ok(());
-        }
-        for (xc, zc) in x
-            .as_slice()
-            .chunks_exact(nx)
-            .zip(z.as_mut_slice().chunks_exact_mut(nz))
-        {
+        let (nx, nz) = (self.nx(), self.nz());
+        check_shape("x (one state per column)", x, nx, x.ncols())?;
+        check_shape("z (one measurement per column)", z, nz, x.ncols())?;
+        for c in 0..x.ncols() {
+            let xc = &x.as_slice()[c * nx..(c + 1) * nx];
+            let zc = &mut z.as_mut_slice()[c * nz..(c + 1) * nz];
             self.measure(d, xc, u, zc)?;
         }
         Ok(())

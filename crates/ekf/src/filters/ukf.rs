@@ -14,8 +14,12 @@
 //! augmented UKF — torques $w$ with covariance $Q_v$ that go through $F(x,u,w)$ itself:
 //! the sigma points then span $(x, w)$ with covariance $\mathrm{blockdiag}(P, Q_v)$.
 
-use super::{check_estimate, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch};
-use crate::error::{check_len, Error, Result};
+use super::{
+    check_estimate, check_given, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch,
+    AFTER_PREDICTION,
+};
+use crate::check::{check_finite_named, check_len, check_shape};
+use crate::error::{cholesky_failed, Error, Result};
 use crate::linalg::{cholesky_in_place, gemm_nt, symmetrize};
 use crate::model::{MeasurementModel, SystemModel};
 use nalgebra::DMatrix;
@@ -89,7 +93,8 @@ impl SigmaWeights {
 }
 
 /// Sigma points of $\mathcal N(x, P)$ into the columns of `chi` ($n × (2n+1)$), using
-/// `l` ($n × n$) for the Cholesky factor.
+/// `l` ($n × n$) for the Cholesky factor; `x` has length $n$ = `w.n`, `p` is $n × n$.
+/// Errors call the state entries `x[i]`.
 pub fn sigma_points(
     x: &[f64],
     p: &DMatrix<f64>,
@@ -97,18 +102,33 @@ pub fn sigma_points(
     l: &mut DMatrix<f64>,
     chi: &mut DMatrix<f64>,
 ) -> Result<()> {
+    sigma_points_named(x, p, w, l, chi, |i| format!("x[{i}]"))
+}
+
+/// [`sigma_points`] with `name(i)` saying what state entry `i` is.
+fn sigma_points_named(
+    x: &[f64],
+    p: &DMatrix<f64>,
+    w: &SigmaWeights,
+    l: &mut DMatrix<f64>,
+    chi: &mut DMatrix<f64>,
+    name: impl FnOnce(usize) -> String,
+) -> Result<()> {
     let n = w.n;
+    check_len("x (the sigma points' mean)", x, n)?;
+    check_shape("P (the sigma points' covariance)", p, n, n)?;
+    check_shape("l (the Cholesky factor's storage)", l, n, n)?;
+    check_shape("chi (the sigma points)", chi, n, 2 * n + 1)?;
+    if w.wm.len() != 2 * n + 1 || w.wc.len() != 2 * n + 1 {
+        return Err(Error::DimensionMismatch {
+            what: "sigma weights",
+            expected: format!("2n + 1 = {} mean and covariance weights", 2 * n + 1),
+            got: format!("{} and {}", w.wm.len(), w.wc.len()),
+        });
+    }
     l.copy_from(p);
-    cholesky_in_place(l).map_err(|pivot| Error::NotPositiveDefinite {
-        what: "P (for the sigma points)",
-        kind: "",
-        value: p[(pivot, pivot)],
-    })?;
-    assert!(
-        chi.nrows() == n && chi.ncols() == 2 * n + 1 && x.len() == n,
-        "sigma_points: chi must be n × (2n + 1) and x of length n"
-    );
-    let x = &x[..n];
+    cholesky_in_place(l)
+        .map_err(|pivot| cholesky_failed("P (for the sigma points)", l, pivot, name))?;
     let (c0, rest) = chi.as_mut_slice().split_at_mut(n);
     let (plus, minus) = rest.split_at_mut(n * n);
     c0.copy_from_slice(x);
@@ -171,7 +191,9 @@ impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
         super::check_models(&sys, &meas, &noise, &r)?;
         if let ProcessNoise::Input(qv) = &noise {
             // the augmented sigma points factorise blockdiag(P, Qv): Qv must be definite
-            crate::error::check_covariance("Qv (augmented UKF)", qv, sys.nw(), true)?;
+            crate::error::check_covariance_named("Qv (augmented UKF)", qv, sys.nw(), true, |i| {
+                sys.noise_name(i)
+            })?;
         }
         let w = SigmaWeights::new(sys.nx(), &settings)?;
         let w_aug = match noise {
@@ -205,6 +227,38 @@ impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
     }
 }
 
+impl<S: SystemModel, M: MeasurementModel> UkfWorkspace<S, M> {
+    /// Whether this workspace has the sizes of `(nx, na, nz)` (one of another filter
+    /// of the same type may not).
+    fn fits(&self, nx: usize, na: usize, nz: usize) -> Result<()> {
+        if self.l.nrows() == nx && self.p_aug.nrows() == na && self.zs.nrows() == nz {
+            Ok(())
+        } else {
+            Err(Error::InvalidSetting {
+                name: "workspace",
+                reason: format!(
+                    "made for nx = {}, {} augmented states, nz = {}, this filter has nx = \
+                     {nx}, {na} augmented states, nz = {nz} (use this filter's new_workspace)",
+                    self.l.nrows(),
+                    self.p_aug.nrows(),
+                    self.zs.nrows()
+                ),
+            })
+        }
+    }
+}
+
+impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
+    /// The augmented length: $n_x + n_w$ with input noise, 0 without.
+    fn n_augmented(&self) -> usize {
+        if self.w_aug.is_some() {
+            self.sys.nx() + self.sys.nw()
+        } else {
+            0
+        }
+    }
+}
+
 impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
     type Workspace = UkfWorkspace<S, M>;
 
@@ -219,8 +273,8 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
     }
 
     fn new_workspace(&self) -> Self::Workspace {
-        let (nx, nw, nz) = (self.sys.nx(), self.sys.nw(), self.meas.nz());
-        let na = if self.w_aug.is_some() { nx + nw } else { 0 };
+        let (nx, nz) = (self.sys.nx(), self.meas.nz());
+        let na = self.n_augmented();
         let npts = 2 * nx.max(na) + 1;
         UkfWorkspace {
             sys: self.sys.new_data(),
@@ -247,9 +301,17 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         u: &[f64],
     ) -> Result<UpdateInfo> {
         let (nx, nz) = (self.sys.nx(), self.meas.nz());
-        check_len("x̂", est.x.as_slice(), nx)?;
-        ws.up.mark(z, u, nz, self.sys.nu())?;
-        sigma_points(est.x.as_slice(), &est.p, &self.w, &mut ws.l, &mut ws.chi)?;
+        ws.fits(nx, self.n_augmented(), nz)?;
+        check_given(est, &self.sys)?;
+        ws.up.mark(z, u, &self.sys, &self.meas)?;
+        sigma_points_named(
+            est.x.as_slice(),
+            &est.p,
+            &self.w,
+            &mut ws.l,
+            &mut ws.chi,
+            |i| self.sys.state_name(i),
+        )?;
         let npts = 2 * nx + 1;
         // each point is a column of χ and its image a column of Z: no copies
         self.meas
@@ -272,12 +334,15 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         }
         gemm_nt(&mut ws.up.s, 1.0, &ws.wz, &ws.zs, 0.0);
         gemm_nt(&mut ws.up.pxz, 1.0, &ws.chi, &ws.wz, 0.0);
-        ws.up.apply(est, z, &self.r, None)
+        ws.up.apply(est, z, &self.r, None, &self.sys, &self.meas)
     }
 
     fn predict(&self, est: &mut Gaussian, ws: &mut Self::Workspace, u: &[f64]) -> Result<()> {
-        check_len("u", u, self.sys.nu())?;
         let nx = self.sys.nx();
+        ws.fits(nx, self.n_augmented(), self.meas.nz())?;
+        check_given(est, &self.sys)?;
+        check_len("u", u, self.sys.nu())?;
+        check_finite_named("u", u, |i| self.sys.input_name(i))?;
         let (w, npts) = match (&self.noise, &self.w_aug) {
             (ProcessNoise::Input(qv), Some(wa)) => {
                 // sigma points over (x, w) ~ N((x̂, 0), blockdiag(P, Qv))
@@ -288,10 +353,16 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
                 ws.p_aug.view_mut((nx, nx), (nw, nw)).copy_from(qv);
                 // the augmented mean is (x̂, 0)
                 ws.l_aug.copy_from(&ws.p_aug);
-                cholesky_in_place(&mut ws.l_aug).map_err(|pivot| Error::NotPositiveDefinite {
-                    what: "blockdiag(P, Qv) (for the sigma points)",
-                    kind: "",
-                    value: ws.p_aug[(pivot, pivot)],
+                cholesky_in_place(&mut ws.l_aug).map_err(|pivot| {
+                    cholesky_failed(
+                        "blockdiag(P, Qv) (for the sigma points)",
+                        &ws.l_aug,
+                        pivot,
+                        |i| match i.checked_sub(nx) {
+                            None => self.sys.state_name(i),
+                            Some(k) => self.sys.noise_name(k),
+                        },
+                    )
                 })?;
                 for r in 0..na {
                     let m = if r < nx { est.x[r] } else { 0.0 };
@@ -313,7 +384,14 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
                 (wa, npts)
             }
             _ => {
-                sigma_points(est.x.as_slice(), &est.p, &self.w, &mut ws.l, &mut ws.chi)?;
+                sigma_points_named(
+                    est.x.as_slice(),
+                    &est.p,
+                    &self.w,
+                    &mut ws.l,
+                    &mut ws.chi,
+                    |i| self.sys.state_name(i),
+                )?;
                 let npts = 2 * nx + 1;
                 // without augmentation Y has the 2n + 1 columns of χ
                 self.sys
@@ -344,7 +422,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         }
         est.x.as_mut_slice().copy_from_slice(&ws.mean);
         symmetrize(&mut est.p);
-        check_estimate(est)
+        check_estimate(est, &self.sys, AFTER_PREDICTION)
     }
 
     fn innovation<'a>(&self, ws: &'a Self::Workspace) -> &'a [f64] {
@@ -355,5 +433,11 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
     }
     fn transition_jacobian<'a>(&self, _: &'a Self::Workspace) -> Option<&'a DMatrix<f64>> {
         None
+    }
+    fn state_name(&self, i: usize) -> String {
+        self.sys.state_name(i)
+    }
+    fn measurement_name(&self, i: usize) -> String {
+        self.meas.measurement_name(i)
     }
 }

@@ -167,9 +167,15 @@ impl PriorSettings {
             })?;
         let mut x0 = initial_state_with(robot, row, self.iterations)?;
         x0.resize(4 * n + n_bias, 0.0);
-        Gaussian::new(&x0, self.covariance(robot, n_bias)).map_err(|e| Error::InvalidSetting {
-            name: "prior",
-            reason: e.to_string(),
+        let name = |i: usize| match i.checked_sub(4 * n) {
+            None => robot.state_name(i),
+            Some(k) => format!("bias state {k}"),
+        };
+        Gaussian::new_named(&x0, self.covariance(robot, n_bias), name).map_err(|e| {
+            Error::InvalidSetting {
+                name: "prior",
+                reason: e.to_string(),
+            }
         })
     }
 
@@ -208,7 +214,7 @@ fn initial_state_with(robot: &Robot, z0: &[f64], iterations: usize) -> Result<Ve
         });
     }
     let qm = &z0[..n];
-    crate::error::check_finite("z0 (motor angles)", qm)?;
+    ekf::check::check_finite_named("z0 (motor angles)", qm, |i| robot.measurement_name(i))?;
     let mut d = robot.new_data();
     let (mut x, mut u) = (vec![0.0; 4 * n], vec![0.0; n]);
     let mut qa = qm.to_vec();

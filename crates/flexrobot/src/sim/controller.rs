@@ -65,9 +65,10 @@
 //! [`sampled_loop_spectral_radius`] evaluates $\rho(A_{cl})$ for any gains and pose.
 
 use super::joint_path::JointTrajectory;
-use crate::error::{check_finite, check_len, Error, Result};
+use crate::error::{Error, Result};
 use crate::params::JointParams;
 use crate::robot::{solve_stiffness, Robot};
+use ekf::check::{check_finite, check_len};
 use nalgebra::{Complex, DMatrix, DVector};
 
 /// Controller settings, validated by [`ControllerSettings::validate`].
