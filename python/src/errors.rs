@@ -103,6 +103,7 @@ pub(crate) fn tk(e: tuner::Error) -> PyErr {
         E::NonFinite { .. } => NonFiniteError(msg),
         E::InvalidBounds { .. } | E::InvalidSetting { .. } => ParameterError(msg),
         E::NotIdentifiable { .. } => NotIdentifiableError(msg),
+        E::OutputDiverged { .. } => DivergenceError(msg),
         E::Ekf(e) => ek(e),
         E::Model(e) => to_py(e, None),
         _ => FlexrobotError(msg),

@@ -85,6 +85,17 @@ pub enum Error {
         /// Clarabel's status or error.
         reason: String,
     },
+    /// A run's output error grew past the problem's divergence threshold (or became NaN):
+    /// the covariances being tried make the filter diverge.
+    #[error("the filter diverged at sample {step}: its output error {error:e} exceeds the divergence threshold {threshold:e}")]
+    OutputDiverged {
+        /// The sample index.
+        step: usize,
+        /// $\lVert y_k - g(\hat x_{k|k})\rVert$ there (the output's units).
+        error: f64,
+        /// The threshold.
+        threshold: f64,
+    },
     /// A filter error outside the optimisation (e.g. building a filter at the result).
     #[error(transparent)]
     Ekf(#[from] ekf::Error),

@@ -293,15 +293,11 @@ where
                     .sum::<f64>()
                     .sqrt();
             if e.is_nan() || e > self.divergence_threshold {
-                return Err(Error::Ekf(ekf::Error::Diverged {
+                return Err(Error::OutputDiverged {
                     step: k,
-                    source: Box::new(ekf::Error::NonFinite {
-                        what: "tool error (above the divergence threshold)",
-                        index: 0,
-                        name: None,
-                        value: e,
-                    }),
-                }));
+                    error: e,
+                    threshold: self.divergence_threshold,
+                });
             }
             let e = e * self.error_scale;
             s2 += e * e;
