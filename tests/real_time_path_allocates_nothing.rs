@@ -4,10 +4,14 @@
 //! measurements); P stays symmetric positive definite over a long run.
 
 #![allow(unsafe_code)] // a counting global allocator needs it; nothing else here is unsafe
+mod common;
+
+use common::filter_set::{diag, FilterSet, Noise};
 use ekf::bias::{BiasMeasurement, BiasSystem};
-use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise, Ukf, UkfSettings};
+use ekf::ProcessNoise::{Additive, Input};
+use ekf::{Ekf, EkfSettings, Estimator, Gaussian, Ukf, UkfSettings};
 use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -131,13 +135,10 @@ fn model_and_discrete_steps_allocate_nothing() {
     }
 }
 
-fn diag(v: &[f64]) -> DMatrix<f64> {
-    DMatrix::from_diagonal(&DVector::from_column_slice(v))
-}
-
 /// Run `steps` update+predict cycles on a robot at rest (holding torque), with one
 /// accelerometer row missing every third sample; count allocations; check P.
-fn exercise<E: Estimator>(name: &str, est: &E, x0: &[f64], u: &[f64], z: &[f64], steps: usize) {
+fn exercise<E: Estimator>(name: &str, est: &E, x0: &[f64], set: &FilterSet, steps: usize) {
+    let (u, z) = (&set.u, &set.z);
     let nx = est.nx();
     let mut g = Gaussian::new(x0, DMatrix::identity(nx, nx) * 1e-8).unwrap();
     let mut ws = est.new_workspace();
@@ -163,120 +164,48 @@ fn exercise<E: Estimator>(name: &str, est: &E, x0: &[f64], u: &[f64], z: &[f64],
 
 #[test]
 fn filters_allocate_nothing_per_step_and_keep_p_positive_definite() {
-    let robot = Robot::two_axis_nominal();
-    let mut d = robot.new_data();
-    let (mut x0, mut u) = (vec![0.0; 8], vec![0.0; 2]);
-    robot
-        .static_equilibrium(&mut d, &[0.3, -0.2], &mut x0, &mut u)
-        .unwrap();
-    let mut z = vec![0.0; 4];
-    robot.measurement(&mut d, &x0, &u, &mut z).unwrap();
-    let r = diag(&[1e-12, 1e-12, 2.5e-3, 2.5e-3]);
-    let qv = diag(&[4.0, 4.0, 25.0, 25.0]);
-    let q = diag(&[1e-14, 1e-14, 1e-14, 1e-14, 1e-8, 1e-8, 1e-8, 1e-8]);
-    let long = 1_000_000;
+    let set = FilterSet::new(0.0);
+    let x0 = &set.x0;
     for scheme in [Scheme::Euler, Scheme::Rk4] {
-        let sys = DiscreteRobot::new(
-            robot.clone(),
-            Discretization::new(scheme, 0.5e-3, 1).unwrap(),
-        )
-        .unwrap();
-        let meas = robot.clone();
-        let e = Ekf::new(
-            sys.clone(),
-            meas.clone(),
-            ProcessNoise::Input(qv.clone()),
-            r.clone(),
-            EkfSettings::default(),
-        )
-        .unwrap();
-        exercise(&format!("EKF-{scheme:?} B(x)"), &e, &x0, &u, &z, 200);
-        let e = Ekf::new(
-            sys.clone(),
-            meas.clone(),
-            ProcessNoise::Additive(q.clone()),
-            r.clone(),
-            EkfSettings { joseph: false },
-        )
-        .unwrap();
-        exercise(&format!("EKF-{scheme:?} additive"), &e, &x0, &u, &z, 200);
-        let k = Ukf::new(
-            sys.clone(),
-            meas.clone(),
-            ProcessNoise::Additive(q.clone()),
-            r.clone(),
-            UkfSettings::default(),
-        )
-        .unwrap();
-        exercise(&format!("UKF-{scheme:?}"), &k, &x0, &u, &z, 200);
-        let k = Ukf::new(
-            sys.clone(),
-            meas.clone(),
-            ProcessNoise::Input(qv.clone()),
-            r.clone(),
-            UkfSettings::default(),
-        )
-        .unwrap();
-        exercise(&format!("augmented UKF-{scheme:?}"), &k, &x0, &u, &z, 200);
-        let bsys = BiasSystem::new(sys.clone(), 2);
-        let bmeas = BiasMeasurement::new(meas.clone(), vec![2, 3]).unwrap();
-        let qvb = diag(&[4.0, 4.0, 25.0, 25.0, 1e-10, 1e-10]);
-        let e = Ekf::new(
-            bsys,
-            bmeas,
-            ProcessNoise::Input(qvb),
-            r.clone(),
-            EkfSettings::default(),
-        )
-        .unwrap();
+        let e = set.ekf(scheme, Noise::Input, EkfSettings::default());
+        exercise(&format!("EKF-{scheme:?} B(x)"), &e, x0, &set, 200);
+        let e = set.ekf(scheme, Noise::Additive, EkfSettings { joseph: false });
+        exercise(&format!("EKF-{scheme:?} additive"), &e, x0, &set, 200);
+        let k = set.ukf(scheme, Noise::Additive);
+        exercise(&format!("UKF-{scheme:?}"), &k, x0, &set, 200);
+        let k = set.ukf(scheme, Noise::Input);
+        exercise(&format!("augmented UKF-{scheme:?}"), &k, x0, &set, 200);
+
+        // two bias states on the accelerometer rows; the UKF over them goes through the
+        // traits' default batch methods
+        let bsys = BiasSystem::new(set.system(scheme), 2);
+        let bmeas = BiasMeasurement::new(set.robot.clone(), vec![2, 3]).unwrap();
         let mut xb = x0.clone();
         xb.extend_from_slice(&[0.0, 0.0]);
-        // the UKF over bias states goes through the traits' default batch methods
-        let bsys = BiasSystem::new(sys.clone(), 2);
-        let bmeas = BiasMeasurement::new(meas.clone(), vec![2, 3]).unwrap();
         let qb = diag(&[
             1e-14, 1e-14, 1e-14, 1e-14, 1e-8, 1e-8, 1e-8, 1e-8, 1e-10, 1e-10,
         ]);
-        let k = Ukf::new(
-            bsys,
-            bmeas,
-            ProcessNoise::Additive(qb),
-            r.clone(),
-            UkfSettings::default(),
-        )
-        .unwrap();
-        let mut xb2 = x0.clone();
-        xb2.extend_from_slice(&[0.0, 0.0]);
+        let s = UkfSettings::default();
+        let k = Ukf::new(bsys.clone(), bmeas.clone(), Additive(qb), set.r.clone(), s).unwrap();
         exercise(
             &format!("UKF-{scheme:?} with bias states"),
             &k,
-            &xb2,
-            &u,
-            &z,
+            &xb,
+            &set,
             200,
         );
+        let qvb = diag(&[4.0, 4.0, 25.0, 25.0, 1e-10, 1e-10]);
+        let s = EkfSettings::default();
+        let e = Ekf::new(bsys, bmeas, Input(qvb), set.r.clone(), s).unwrap();
         exercise(
             &format!("EKF-{scheme:?} with bias states"),
             &e,
             &xb,
-            &u,
-            &z,
+            &set,
             200,
         );
     }
     // the long run of the claim: 10⁶ steps
-    let sys = DiscreteRobot::new(
-        robot.clone(),
-        Discretization::new(Scheme::Rk4, 0.5e-3, 1).unwrap(),
-    )
-    .unwrap();
-    let e = Ekf::new(
-        sys,
-        robot,
-        ProcessNoise::Input(qv),
-        r,
-        EkfSettings::default(),
-    )
-    .unwrap();
-    exercise("EKF-RK4 long run", &e, &x0, &u, &z, long);
+    let e = set.ekf(Scheme::Rk4, Noise::Input, EkfSettings::default());
+    exercise("EKF-RK4 long run", &e, x0, &set, 1_000_000);
 }

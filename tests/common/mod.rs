@@ -1,5 +1,8 @@
-//! Shared helpers of the integration tests: seeded random states and finite differences.
+//! Shared helpers of the integration tests: seeded random states and finite differences,
+//! and the filter set of the real-time claim.
 #![allow(dead_code)]
+
+pub mod filter_set;
 
 use flexrobot::{Robot, RobotData};
 use nalgebra::DMatrix;

@@ -1,0 +1,100 @@
+//! The filter set of the real-time claim, built once for both the test that it allocates
+//! nothing per step (`tests/real_time_path_allocates_nothing.rs`) and the bench that
+//! times it (`benches/filters.rs`): the two-axis robot at Ts = 0.5 ms near a static
+//! equilibrium, its noise covariances, and the EKF and UKF on it.
+
+use ekf::{Ekf, EkfSettings, ProcessNoise, Ukf, UkfSettings};
+use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
+use nalgebra::{DMatrix, DVector};
+
+/// Sample time of the real-time loop, s.
+pub const TS: f64 = 0.5e-3;
+
+/// A diagonal matrix.
+pub fn diag(v: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_diagonal(&DVector::from_column_slice(v))
+}
+
+/// Which process noise a filter assumes.
+#[derive(Clone, Copy, Debug)]
+pub enum Noise {
+    /// (3.3a): a constant Q on the state.
+    Additive,
+    /// (4.2): torque noise Q_v through B(x).
+    Input,
+}
+
+/// The nominal two-axis robot at one operating point, with the covariances of the filters.
+pub struct FilterSet {
+    /// The nominal two-axis robot (also the measurement model).
+    pub robot: Robot,
+    /// The state the filters start from, length 8.
+    pub x0: Vec<f64>,
+    /// The holding torque at `x0`, length 2.
+    pub u: Vec<f64>,
+    /// The noise-free measurement h(x0, u), length 4.
+    pub z: Vec<f64>,
+    /// Additive process noise Q, 8 × 8.
+    pub q: DMatrix<f64>,
+    /// Torque noise Q_v, 4 × 4.
+    pub qv: DMatrix<f64>,
+    /// Measurement noise R, 4 × 4.
+    pub r: DMatrix<f64>,
+}
+
+impl FilterSet {
+    /// At the static equilibrium at qa = (0.3, −0.2) under its holding torque, with axis
+    /// 1 (arm and motor side) turning at `speed` rad/s.
+    pub fn new(speed: f64) -> Self {
+        let robot = Robot::two_axis_nominal();
+        let mut d = robot.new_data();
+        let (mut x0, mut u) = (vec![0.0; 8], vec![0.0; 2]);
+        robot
+            .static_equilibrium(&mut d, &[0.3, -0.2], &mut x0, &mut u)
+            .unwrap();
+        x0[4] = speed;
+        x0[6] = speed;
+        let mut z = vec![0.0; 4];
+        robot.measurement(&mut d, &x0, &u, &mut z).unwrap();
+        Self {
+            robot,
+            x0,
+            u,
+            z,
+            q: diag(&[1e-14, 1e-14, 1e-14, 1e-14, 1e-8, 1e-8, 1e-8, 1e-8]),
+            qv: diag(&[4.0, 4.0, 25.0, 25.0]),
+            r: diag(&[1e-12, 1e-12, 2.5e-3, 2.5e-3]),
+        }
+    }
+
+    /// The robot discretised by `scheme` at `TS`, one step per sample.
+    pub fn system(&self, scheme: Scheme) -> DiscreteRobot {
+        DiscreteRobot::new(
+            self.robot.clone(),
+            Discretization::new(scheme, TS, 1).unwrap(),
+        )
+        .unwrap()
+    }
+
+    /// Q or Q_v as the filters take it.
+    pub fn noise(&self, noise: Noise) -> ProcessNoise {
+        match noise {
+            Noise::Additive => ProcessNoise::Additive(self.q.clone()),
+            Noise::Input => ProcessNoise::Input(self.qv.clone()),
+        }
+    }
+
+    /// The EKF on the robot discretised by `scheme`.
+    pub fn ekf(&self, scheme: Scheme, noise: Noise, s: EkfSettings) -> Ekf<DiscreteRobot, Robot> {
+        let (sys, meas) = (self.system(scheme), self.robot.clone());
+        Ekf::new(sys, meas, self.noise(noise), self.r.clone(), s).unwrap()
+    }
+
+    /// The UKF (augmented with the noise inputs for `Noise::Input`) on the robot
+    /// discretised by `scheme`.
+    pub fn ukf(&self, scheme: Scheme, noise: Noise) -> Ukf<DiscreteRobot, Robot> {
+        let (sys, meas) = (self.system(scheme), self.robot.clone());
+        let s = UkfSettings::default();
+        Ukf::new(sys, meas, self.noise(noise), self.r.clone(), s).unwrap()
+    }
+}
