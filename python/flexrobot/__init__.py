@@ -86,14 +86,7 @@ __all__ = [
     "chi2_interval",
     "inverse_kinematics_xz",
     "errors",
-    "FlexrobotError",
-    "ShapeError",
-    "NonFiniteError",
-    "ParameterError",
-    "DescriptionError",
-    "NumericalError",
-    "DivergenceError",
-    "DataError",
-    "NotIdentifiableError",
     "__version__",
 ]
+# and every exception, as flexrobot.errors lists them
+__all__ += errors.__all__

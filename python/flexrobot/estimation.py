@@ -118,14 +118,36 @@ def initial_state(robot: _core.Robot, z0: ArrayLike) -> NDArray[np.float64]:
     return _core.initial_state(robot, np.asarray(z0, dtype=float).tolist())
 
 
-def _tool_error(tool: NDArray[np.float64], data: DataSet) -> NDArray[np.float64]:
-    if data.p_true is None:
-        raise DataError("the data set has no true tool position")
-    return np.linalg.norm(data.p_true - tool, axis=1)
+class _ToolEstimate:
+    """An estimate of the tool position per sample (``tool``, shape (n_samples, n_task))."""
+
+    tool: NDArray[np.float64]
+
+    def tool_error(self, data: DataSet) -> NDArray[np.float64]:
+        """Tool position error ‖p_true − p(q̂a)‖ per sample: the paper's figure of merit.
+
+        Parameters
+        ----------
+        data : DataSet
+            The data set that was filtered or smoothed; it must have ``p_true``.
+
+        Returns
+        -------
+        ndarray, shape (n_samples,)
+            The Euclidean tool error (m).
+
+        Raises
+        ------
+        DataError
+            If `data` has no true tool position.
+        """
+        if data.p_true is None:
+            raise DataError("the data set has no true tool position")
+        return np.linalg.norm(data.p_true - self.tool, axis=1)
 
 
 @dataclasses.dataclass(frozen=True)
-class Estimate:
+class Estimate(_ToolEstimate):
     """What a filter run returns: the filtered estimate x̂_{k|k}, one row per sample.
 
     Attributes
@@ -164,26 +186,6 @@ class Estimate:
     nees: Optional[NDArray[np.float64]] = None
     p: Optional[NDArray[np.float64]] = None
 
-    def tool_error(self, data: DataSet) -> NDArray[np.float64]:
-        """Tool position error ‖p_true − p(q̂a)‖ per sample: the paper's figure of merit.
-
-        Parameters
-        ----------
-        data : DataSet
-            The data set that was filtered; it must have ``p_true``.
-
-        Returns
-        -------
-        ndarray, shape (n_samples,)
-            The Euclidean tool error (m).
-
-        Raises
-        ------
-        DataError
-            If `data` has no true tool position.
-        """
-        return _tool_error(self.tool, data)
-
     def bias(self, n_joints: int) -> Optional[NDArray[np.float64]]:
         """The estimated accelerometer bias per sample, if the filter had bias states.
 
@@ -202,7 +204,7 @@ class Estimate:
 
 
 @dataclasses.dataclass(frozen=True)
-class Smoothed:
+class Smoothed(_ToolEstimate):
     """What the RTS smoother returns: the smoothed estimate x̂_{k|M}, one row per sample.
 
     Each estimate uses the whole log, past and future samples, so it is for offline
@@ -221,26 +223,6 @@ class Smoothed:
     x: NDArray[np.float64]
     p_diag: NDArray[np.float64]
     tool: NDArray[np.float64]
-
-    def tool_error(self, data: DataSet) -> NDArray[np.float64]:
-        """Tool position error ‖p_true − p(q̂a)‖ per sample.
-
-        Parameters
-        ----------
-        data : DataSet
-            The data set that was smoothed; it must have ``p_true``.
-
-        Returns
-        -------
-        ndarray, shape (n_samples,)
-            The Euclidean tool error (m).
-
-        Raises
-        ------
-        DataError
-            If `data` has no true tool position.
-        """
-        return _tool_error(self.tool, data)
 
 
 @dataclasses.dataclass(frozen=True)
