@@ -186,7 +186,7 @@ fn filters_allocate_nothing_per_step_and_keep_p_positive_definite() {
             1e-14, 1e-14, 1e-14, 1e-14, 1e-8, 1e-8, 1e-8, 1e-8, 1e-10, 1e-10,
         ]);
         let s = UkfSettings::default();
-        let k = Ukf::new(bsys.clone(), bmeas.clone(), Additive(qb), set.r.clone(), s).unwrap();
+        let k = Ukf::new(bsys.clone(), bmeas.clone(), Additive(qb), set.r(), s).unwrap();
         exercise(
             &format!("UKF-{scheme:?} with bias states"),
             &k,
@@ -196,7 +196,7 @@ fn filters_allocate_nothing_per_step_and_keep_p_positive_definite() {
         );
         let qvb = diag(&[4.0, 4.0, 25.0, 25.0, 1e-10, 1e-10]);
         let s = EkfSettings::default();
-        let e = Ekf::new(bsys, bmeas, Input(qvb), set.r.clone(), s).unwrap();
+        let e = Ekf::new(bsys, bmeas, Input(qvb), set.r(), s).unwrap();
         exercise(
             &format!("EKF-{scheme:?} with bias states"),
             &e,

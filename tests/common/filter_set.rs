@@ -34,12 +34,10 @@ pub struct FilterSet {
     pub u: Vec<f64>,
     /// The noise-free measurement h(x0, u), length 4.
     pub z: Vec<f64>,
-    /// Additive process noise Q, 8 × 8.
-    pub q: DMatrix<f64>,
-    /// Torque noise Q_v, 4 × 4.
-    pub qv: DMatrix<f64>,
-    /// Measurement noise R, 4 × 4.
-    pub r: DMatrix<f64>,
+    // additive process noise Q (8 × 8), torque noise Q_v (4 × 4), measurement noise R
+    q: DMatrix<f64>,
+    qv: DMatrix<f64>,
+    r: DMatrix<f64>,
 }
 
 impl FilterSet {
@@ -76,6 +74,11 @@ impl FilterSet {
         .unwrap()
     }
 
+    /// The measurement noise R, 4 × 4.
+    pub fn r(&self) -> DMatrix<f64> {
+        self.r.clone()
+    }
+
     /// Q or Q_v as the filters take it.
     pub fn noise(&self, noise: Noise) -> ProcessNoise {
         match noise {
@@ -87,7 +90,7 @@ impl FilterSet {
     /// The EKF on the robot discretised by `scheme`.
     pub fn ekf(&self, scheme: Scheme, noise: Noise, s: EkfSettings) -> Ekf<DiscreteRobot, Robot> {
         let (sys, meas) = (self.system(scheme), self.robot.clone());
-        Ekf::new(sys, meas, self.noise(noise), self.r.clone(), s).unwrap()
+        Ekf::new(sys, meas, self.noise(noise), self.r(), s).unwrap()
     }
 
     /// The UKF (augmented with the noise inputs for `Noise::Input`) on the robot
@@ -95,6 +98,6 @@ impl FilterSet {
     pub fn ukf(&self, scheme: Scheme, noise: Noise) -> Ukf<DiscreteRobot, Robot> {
         let (sys, meas) = (self.system(scheme), self.robot.clone());
         let s = UkfSettings::default();
-        Ukf::new(sys, meas, self.noise(noise), self.r.clone(), s).unwrap()
+        Ukf::new(sys, meas, self.noise(noise), self.r(), s).unwrap()
     }
 }
