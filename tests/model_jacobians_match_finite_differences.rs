@@ -3,85 +3,83 @@
 
 mod common;
 use common::*;
-use flexrobot::{Accelerometer, Robot, Sensors};
-use nalgebra::{DMatrix, Vector3};
+use flexrobot::sim::Scenario;
+use flexrobot::{Robot, RobotData};
+use nalgebra::DMatrix;
 use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 
-fn robots() -> Vec<Robot> {
+/// `check(robot, d, x, u, rng)` at 40 random states (`random_state`) of the nominal robot
+/// and of the nominal robot with sim3's mounted, rotated, biased accelerometer (which
+/// exercises every term of (3.7)).
+fn at_random_states(
+    seed: u64,
+    mut check: impl FnMut(&Robot, &mut RobotData, &[f64], &[f64], &mut ChaCha8Rng),
+) {
     let nominal = Robot::two_axis_nominal();
-    // a mounted, rotated, biased sensor exercises every term of (3.7)
-    let mut sensors = Sensors::nominal_planar();
-    sensors.accelerometer = Accelerometer {
-        rotation: Accelerometer::rotation_about_y(0.5f64.to_radians()),
-        offset: Vector3::new(0.010, 0.0, 0.005),
-        bias: Vector3::new(0.08, 0.0, -0.05),
-        ..Accelerometer::nominal_planar()
-    };
-    let mounted = nominal.with_sensors(sensors).unwrap();
-    vec![nominal, mounted]
+    let mounted = nominal
+        .with_sensors(Scenario::sim3_sensors(nominal.sensors()))
+        .unwrap();
+    let mut rng = rng(seed);
+    for robot in [nominal, mounted] {
+        let mut d = robot.new_data();
+        for _ in 0..40 {
+            let (x, u) = random_state(&robot, &mut rng);
+            check(&robot, &mut d, &x, &u, &mut rng);
+        }
+    }
 }
 
 #[test]
 fn dynamics_jacobians_match_central_differences() {
-    let mut rng = rng(1);
-    for robot in robots() {
+    at_random_states(1, |robot, d, x, u, rng| {
         let (nx, nw) = (robot.n_state(), robot.n_disturbance());
-        let mut d = robot.new_data();
-        for _ in 0..40 {
-            let (x, u) = random_state(&robot, &mut rng);
-            let w: Vec<f64> = (0..nw).map(|_| rng.random_range(-10.0..10.0)).collect();
-            let mut xdot = vec![0.0; nx];
-            let mut fx = DMatrix::zeros(nx, nx);
-            let mut fw = DMatrix::zeros(nx, nw);
-            robot
-                .dynamics_jacobians(&mut d, &x, &u, Some(&w), &mut xdot, &mut fx, Some(&mut fw))
-                .unwrap();
-            let mut d2 = robot.new_data();
-            let fd_x = fd_jacobian(&x, nx, &state_steps(robot.n_joints()), |x, out| {
-                robot.dynamics(&mut d2, x, &u, Some(&w), out).unwrap()
-            });
-            assert_columns_close("∂f/∂x", &fx, &fd_x, 1e-6);
-            let fd_w = fd_jacobian(&w, nx, &vec![1e-3; nw], |w, out| {
-                robot.dynamics(&mut d2, &x, &u, Some(w), out).unwrap()
-            });
-            assert_columns_close("∂f/∂w", &fw, &fd_w, 1e-6);
-            let fd_u = fd_jacobian(&u, nx, &vec![1e-3; robot.n_input()], |u, out| {
-                robot.dynamics(&mut d2, &x, u, Some(&w), out).unwrap()
-            });
-            let fu = fw.columns(robot.n_joints(), robot.n_joints()).into_owned();
-            assert_columns_close("∂f/∂u", &fu, &fd_u, 1e-6);
-        }
-    }
+        let w: Vec<f64> = (0..nw).map(|_| rng.random_range(-10.0..10.0)).collect();
+        let mut xdot = vec![0.0; nx];
+        let mut fx = DMatrix::zeros(nx, nx);
+        let mut fw = DMatrix::zeros(nx, nw);
+        robot
+            .dynamics_jacobians(d, x, u, Some(&w), &mut xdot, &mut fx, Some(&mut fw))
+            .unwrap();
+        let mut d2 = robot.new_data();
+        let fd_x = fd_jacobian(x, nx, &state_steps(robot.n_joints()), |x, out| {
+            robot.dynamics(&mut d2, x, u, Some(&w), out).unwrap()
+        });
+        assert_columns_close("∂f/∂x", &fx, &fd_x, 1e-6);
+        let fd_w = fd_jacobian(&w, nx, &vec![1e-3; nw], |w, out| {
+            robot.dynamics(&mut d2, x, u, Some(w), out).unwrap()
+        });
+        assert_columns_close("∂f/∂w", &fw, &fd_w, 1e-6);
+        let fd_u = fd_jacobian(u, nx, &vec![1e-3; robot.n_input()], |u, out| {
+            robot.dynamics(&mut d2, x, u, Some(&w), out).unwrap()
+        });
+        let fu = fw.columns(robot.n_joints(), robot.n_joints()).into_owned();
+        assert_columns_close("∂f/∂u", &fu, &fd_u, 1e-6);
+    });
 }
 
 #[test]
 fn measurement_jacobian_matches_central_differences() {
-    let mut rng = rng(2);
-    for robot in robots() {
+    at_random_states(2, |robot, d, x, u, _| {
         let (nx, nz) = (robot.n_state(), robot.n_measurement());
-        let mut d = robot.new_data();
-        for _ in 0..40 {
-            let (x, u) = random_state(&robot, &mut rng);
-            let mut z = vec![0.0; nz];
-            let mut hx = DMatrix::zeros(nz, nx);
-            robot
-                .measurement_jacobian(&mut d, &x, &u, &mut z, &mut hx)
-                .unwrap();
-            let mut z2 = vec![0.0; nz];
-            robot.measurement(&mut d, &x, &u, &mut z2).unwrap();
-            assert_eq!(z, z2, "h from measurement_jacobian and measurement differ");
-            let fd = fd_jacobian(&x, nz, &state_steps(robot.n_joints()), |x, out| {
-                robot.measurement(&mut d, x, &u, out).unwrap()
-            });
-            assert_columns_close("∂h/∂x", &hx, &fd, 1e-6);
-        }
-    }
+        let mut z = vec![0.0; nz];
+        let mut hx = DMatrix::zeros(nz, nx);
+        robot
+            .measurement_jacobian(d, x, u, &mut z, &mut hx)
+            .unwrap();
+        let mut z2 = vec![0.0; nz];
+        robot.measurement(d, x, u, &mut z2).unwrap();
+        assert_eq!(z, z2, "h from measurement_jacobian and measurement differ");
+        let fd = fd_jacobian(x, nz, &state_steps(robot.n_joints()), |x, out| {
+            robot.measurement(d, x, u, out).unwrap()
+        });
+        assert_columns_close("∂h/∂x", &hx, &fd, 1e-6);
+    });
 }
 
 #[test]
 fn tool_jacobian_and_acceleration_bias_match_differentiated_kinematics() {
-    let robot = Robot::two_axis_nominal();
-    let mut d = robot.new_data();
+    let (robot, mut d) = nominal();
     let mut rng = rng(3);
     for _ in 0..50 {
         let q: Vec<f64> = (0..2).map(|_| rng.random_range(-1.5..1.5)).collect();
@@ -119,8 +117,7 @@ fn tool_jacobian_and_acceleration_bias_match_differentiated_kinematics() {
 
 #[test]
 fn closed_form_tool_position_is_that_of_model_md() {
-    let robot = Robot::two_axis_nominal();
-    let mut d = robot.new_data();
+    let (robot, mut d) = nominal();
     let mut rng = rng(4);
     for _ in 0..20 {
         let (q1, q2): (f64, f64) = (rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0));

@@ -4,19 +4,25 @@
 
 mod common;
 use common::*;
-use flexrobot::Robot;
+use flexrobot::{Arm, ArmData, Robot};
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
 
+/// The rigid arm of the nominal two-axis robot and a workspace for it.
+fn nominal_arm() -> (Arm, ArmData) {
+    let arm = Robot::two_axis_nominal().arm().clone();
+    let d = arm.new_data();
+    (arm, d)
+}
+
 #[test]
 fn mass_matrix_is_symmetric_positive_definite() {
-    let robot = Robot::two_axis_nominal();
-    let mut d = robot.arm().new_data();
+    let (arm, mut d) = nominal_arm();
     let mut rng = rng(10);
     let mut m = DMatrix::zeros(2, 2);
     for _ in 0..200 {
         let q = [rng.random_range(-3.2..3.2), rng.random_range(-3.2..3.2)];
-        robot.arm().mass_matrix(&mut d, &q, &mut m);
+        arm.mass_matrix(&mut d, &q, &mut m);
         assert_eq!(m[(0, 1)], m[(1, 0)]);
         let eig = m.clone().symmetric_eigenvalues();
         assert!(eig.min() > 0.0, "M not positive definite at {q:?}: {eig}");
@@ -25,9 +31,7 @@ fn mass_matrix_is_symmetric_positive_definite() {
 
 #[test]
 fn mass_matrix_derivative_minus_twice_coriolis_is_skew() {
-    let robot = Robot::two_axis_nominal();
-    let arm = robot.arm();
-    let mut d = arm.new_data();
+    let (arm, mut d) = nominal_arm();
     let mut rng = rng(11);
     let (mut mp, mut mm, mut c) = (
         DMatrix::zeros(2, 2),
@@ -49,9 +53,7 @@ fn mass_matrix_derivative_minus_twice_coriolis_is_skew() {
 
 #[test]
 fn gravity_is_the_gradient_of_potential_energy_and_inverse_dynamics_adds_up() {
-    let robot = Robot::two_axis_nominal();
-    let arm = robot.arm();
-    let mut d = arm.new_data();
+    let (arm, mut d) = nominal_arm();
     let mut rng = rng(12);
     for _ in 0..100 {
         let q = [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)];
@@ -88,9 +90,7 @@ fn gravity_is_the_gradient_of_potential_energy_and_inverse_dynamics_adds_up() {
 #[test]
 fn kinetic_energy_is_that_of_the_two_links() {
     // ½ Σ (m |v_com|² + I ω²) computed from the link geometry directly
-    let robot = Robot::two_axis_nominal();
-    let arm = robot.arm();
-    let mut d = arm.new_data();
+    let (arm, mut d) = nominal_arm();
     let mut m = DMatrix::zeros(2, 2);
     let mut rng = rng(13);
     let (l1, l2, m1, m2, i1, i2) = (1.10, 1.40, 90.0, 80.0, 12.0, 15.0);
@@ -115,17 +115,9 @@ fn kinetic_energy_is_that_of_the_two_links() {
 #[test]
 fn accelerometer_at_rest_reads_gravity_in_link_axes() {
     // at rest the specific force is (0, g) in the world x–z plane, rotated into link 2
-    let robot = Robot::two_axis_nominal();
-    let mut d = robot.new_data();
-    let mut rng = rng(14);
-    for _ in 0..20 {
-        let qa = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
-        let (mut x, mut u) = (vec![0.0; 8], vec![0.0; 2]);
-        robot
-            .static_equilibrium(&mut d, &qa, &mut x, &mut u)
-            .unwrap();
+    at_random_rest_poses(14, 20, 1.0, |robot, d, qa, x, u| {
         let mut z = vec![0.0; 4];
-        robot.measurement(&mut d, &x, &u, &mut z).unwrap();
+        robot.measurement(d, x, u, &mut z).unwrap();
         let phi: f64 = qa[0] + qa[1];
         let (ax, az) = (-9.81 * phi.sin(), 9.81 * phi.cos());
         assert!(
@@ -133,5 +125,5 @@ fn accelerometer_at_rest_reads_gravity_in_link_axes() {
             "{z:?} vs ({ax}, {az})"
         );
         assert_eq!(&z[..2], &x[2..4], "the encoders read qm");
-    }
+    });
 }

@@ -3,21 +3,11 @@
 
 mod common;
 use common::*;
-use flexrobot::Robot;
-use rand::Rng;
 
 #[test]
 fn holding_torque_makes_the_pose_an_equilibrium() {
-    let robot = Robot::two_axis_nominal();
-    let mut d = robot.new_data();
-    let mut rng = rng(20);
-    for _ in 0..100 {
-        let qa = [rng.random_range(-1.5..1.5), rng.random_range(-1.5..1.5)];
-        let (mut x, mut u) = (vec![0.0; 8], vec![0.0; 2]);
-        robot
-            .static_equilibrium(&mut d, &qa, &mut x, &mut u)
-            .unwrap();
-        let xdot = eval_f(&robot, &mut d, &x, &u, None);
+    at_random_rest_poses(20, 100, 1.5, |robot, d, qa, x, u| {
+        let xdot = eval_f(robot, d, x, u, None);
         // scale: gravity torques are ~1e3 Nm over inertias of ~1e2 kg m²
         assert!(
             xdot.iter().all(|v| v.abs() < 1e-9),
@@ -26,7 +16,7 @@ fn holding_torque_makes_the_pose_an_equilibrium() {
         let mut g = [0.0; 2];
         robot
             .arm()
-            .gravity_torque(&mut robot.arm().new_data(), &qa, &mut g);
+            .gravity_torque(&mut robot.arm().new_data(), qa, &mut g);
         for (i, j) in robot.joints().iter().enumerate() {
             let delta = x[i] - x[2 + i];
             let residual = j.k1 * delta + j.k3 * delta.powi(3) + g[i];
@@ -37,14 +27,13 @@ fn holding_torque_makes_the_pose_an_equilibrium() {
             // the holding torque balances gravity
             assert!((u[i] - g[i]).abs() < 1e-12 * g[i].abs().max(1.0));
         }
-    }
+    });
 }
 
 #[test]
 fn a_pose_off_equilibrium_accelerates_as_gravity_says() {
     // no deflection, no torque: the arm falls with q̈a = −Ma⁻¹ G, the motors stay
-    let robot = Robot::two_axis_nominal();
-    let mut d = robot.new_data();
+    let (robot, mut d) = nominal();
     let qa = [0.4, -0.3];
     let x = [qa[0], qa[1], qa[0], qa[1], 0.0, 0.0, 0.0, 0.0];
     let xdot = eval_f(&robot, &mut d, &x, &[0.0, 0.0], None);

@@ -4,6 +4,7 @@
 //! differences and it satisfies the invariants of Lagrangian mechanics.
 
 use flexrobot::arm::{ChainJoint, ChainLink, SpecificForceDerivatives};
+use flexrobot::sim::Scenario;
 use flexrobot::urdf::{chain_from_urdf_str, two_axis_from_urdf};
 use flexrobot::{Accelerometer, Arm, JointParams, Robot, Sensors, SerialChain};
 use nalgebra::{DMatrix, Matrix3, Matrix3xX, Rotation3, Unit, Vector3};
@@ -30,19 +31,6 @@ fn uniform(rng: &mut ChaCha8Rng, n: usize, half_width: f64) -> Vec<f64> {
     (0..n)
         .map(|_| rng.random_range(-half_width..half_width))
         .collect()
-}
-
-/// The sensors of the paper's sim3: the accelerometer 10 mm further along link 2 and 5 mm
-/// along its z, rotated 0.5° about y, with a bias.
-fn mounted_sensors() -> Sensors {
-    let mut s = Sensors::nominal_planar();
-    s.accelerometer = Accelerometer {
-        rotation: Accelerometer::rotation_about_y(0.5_f64.to_radians()),
-        offset: Vector3::new(0.01, 0.0, 0.005),
-        bias: Vector3::new(0.08, 0.0, -0.05),
-        ..Accelerometer::nominal_planar()
-    };
-    s
 }
 
 #[test]
@@ -125,30 +113,8 @@ fn urdf_arm_equals_closed_form_arm() {
             );
             assert_close("J̇_r q̇", ba.as_slice(), bb.as_slice(), TOL);
 
-            let mut fa = Vector3::zeros();
-            let mut fb = Vector3::zeros();
-            let mut parts_a = [
-                Matrix3xX::zeros(2),
-                Matrix3xX::zeros(2),
-                Matrix3xX::zeros(2),
-            ];
-            let mut parts_b = parts_a.clone();
-            {
-                let [x, y, z] = &mut parts_a;
-                let da_ = Some(SpecificForceDerivatives {
-                    dq: x,
-                    dqd: y,
-                    dqdd: z,
-                });
-                a.specific_force(&mut da, &q, &qd, &qdd, r, &mut fa, da_);
-                let [x, y, z] = &mut parts_b;
-                let db_ = Some(SpecificForceDerivatives {
-                    dq: x,
-                    dqd: y,
-                    dqdd: z,
-                });
-                b.specific_force(&mut db, &q, &qd, &qdd, r, &mut fb, db_);
-            }
+            let (fa, parts_a) = force_and_derivatives(a, &mut da, &q, &qd, &qdd, r);
+            let (fb, parts_b) = force_and_derivatives(b, &mut db, &q, &qd, &qdd, r);
             assert_close("f_t", fa.as_slice(), fb.as_slice(), TOL);
             for (k, name) in ["∂f/∂q", "∂f/∂q̇", "∂f/∂q̈"].iter().enumerate() {
                 assert_close(name, parts_a[k].as_slice(), parts_b[k].as_slice(), TOL);
@@ -159,6 +125,29 @@ fn urdf_arm_equals_closed_form_arm() {
             assert_eq!(f0, fa);
         }
     }
+}
+
+/// The specific force f_t at the point `r` of the tool frame and its exact derivatives
+/// [∂f/∂q, ∂f/∂q̇, ∂f/∂q̈] (each 3 × n).
+fn force_and_derivatives(
+    arm: &Arm,
+    d: &mut flexrobot::ArmData,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    r: &Vector3<f64>,
+) -> (Vector3<f64>, [Matrix3xX<f64>; 3]) {
+    let n = arm.dof();
+    let mut f = Vector3::zeros();
+    let mut parts = [
+        Matrix3xX::zeros(n),
+        Matrix3xX::zeros(n),
+        Matrix3xX::zeros(n),
+    ];
+    let [dq, dqd, dqdd] = &mut parts;
+    let derivs = SpecificForceDerivatives { dq, dqd, dqdd };
+    arm.specific_force(d, q, qd, qdd, r, &mut f, Some(derivs));
+    (f, parts)
 }
 
 /// A random flexible-joint state near the static deflection: arm angles, motor angles a
@@ -250,7 +239,9 @@ fn urdf_robot_equals_closed_form_robot() {
 
 #[test]
 fn urdf_robot_equals_closed_form_robot_with_mounted_accelerometer() {
-    let sensors = mounted_sensors();
+    // sim3's accelerometer: 10 mm further along link 2 and 5 mm along its z, rotated 0.5°
+    // about y, with a bias
+    let sensors = Scenario::sim3_sensors(&Sensors::nominal_planar());
     let urdf = two_axis_from_urdf()
         .unwrap()
         .with_sensors(sensors.clone())
@@ -413,22 +404,7 @@ fn chain_derivatives_match_finite_differences() {
         }
         assert_close("∂τ/∂q̈ = M", p.mass(&q).as_slice(), fd.as_slice(), FD_TOL);
 
-        let mut f = Vector3::zeros();
-        let mut parts = [
-            Matrix3xX::zeros(n),
-            Matrix3xX::zeros(n),
-            Matrix3xX::zeros(n),
-        ];
-        {
-            let [a, b, c] = &mut parts;
-            let derivs = SpecificForceDerivatives {
-                dq: a,
-                dqd: b,
-                dqdd: c,
-            };
-            p.arm
-                .specific_force(&mut p.d, &q, &qd, &qdd, &r, &mut f, Some(derivs));
-        }
+        let (f, parts) = force_and_derivatives(&p.arm, &mut p.d, &q, &qd, &qdd, &r);
         for (which, exact) in parts.iter().enumerate() {
             let mut fd = Matrix3xX::zeros(n);
             for k in 0..n {

@@ -14,17 +14,47 @@ pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
 }
 
+/// The nominal two-axis robot and a workspace for it.
+pub fn nominal() -> (Robot, RobotData) {
+    let robot = Robot::two_axis_nominal();
+    let d = robot.new_data();
+    (robot, d)
+}
+
+/// The static equilibrium at arm angles `qa`: the state at rest (length 4N) and the
+/// holding torque (length N).
+pub fn at_rest(robot: &Robot, d: &mut RobotData, qa: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let mut x = vec![0.0; robot.n_state()];
+    let mut u = vec![0.0; robot.n_input()];
+    robot.static_equilibrium(d, qa, &mut x, &mut u).unwrap();
+    (x, u)
+}
+
+/// `check(robot, d, qa, x, u)` at `n` seeded random poses `qa` of the nominal two-axis
+/// robot, each angle uniform in ±`half_width` rad, at rest there: `(x, u) = at_rest(qa)`.
+pub fn at_random_rest_poses(
+    seed: u64,
+    n: usize,
+    half_width: f64,
+    mut check: impl FnMut(&Robot, &mut RobotData, &[f64], &[f64], &[f64]),
+) {
+    let (robot, mut d) = nominal();
+    let mut rng = rng(seed);
+    for _ in 0..n {
+        let w = half_width;
+        let qa = [rng.random_range(-w..w), rng.random_range(-w..w)];
+        let (x, u) = at_rest(&robot, &mut d, &qa);
+        check(&robot, &mut d, &qa, &x, &u);
+    }
+}
+
 /// A random state near a static equilibrium of a random pose in the workspace, and an
 /// input near the holding torque: deflections of ~1e-3 rad, velocities of ~1 rad/s.
 pub fn random_state(robot: &Robot, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
     let n = robot.n_joints();
     let mut d = robot.new_data();
     let qa: Vec<f64> = (0..n).map(|_| rng.random_range(-1.2..1.2)).collect();
-    let mut x = vec![0.0; 4 * n];
-    let mut u = vec![0.0; n];
-    robot
-        .static_equilibrium(&mut d, &qa, &mut x, &mut u)
-        .unwrap();
+    let (mut x, mut u) = at_rest(robot, &mut d, &qa);
     for i in 0..n {
         x[n + i] += rng.random_range(-1e-3..1e-3);
         x[2 * n + i] = rng.random_range(-1.0..1.0);
