@@ -105,20 +105,17 @@ fn unsupported_joint_types_are_named() {
 
 #[test]
 fn a_link_without_inertial_is_named() {
-    let urdf = edit(TWO_AXIS_URDF, LINK2_INERTIAL, "");
-    expect_description(
-        robot_from_urdf_str(&urdf, TWO_AXIS_FLEX),
-        &["link 'link2' has no inertial"],
-    );
-    let urdf = edit(
-        TWO_AXIS_URDF,
-        r#"<mass value="80"/>"#,
-        r#"<mass value="0"/>"#,
-    );
-    expect_description(
-        robot_from_urdf_str(&urdf, TWO_AXIS_FLEX),
-        &["link 'link2' has no inertial"],
-    );
+    // no <inertial> at all, or one of zero mass
+    for (from, to) in [
+        (LINK2_INERTIAL, ""),
+        (r#"<mass value="80"/>"#, r#"<mass value="0"/>"#),
+    ] {
+        let urdf = edit(TWO_AXIS_URDF, from, to);
+        expect_description(
+            robot_from_urdf_str(&urdf, TWO_AXIS_FLEX),
+            &["link 'link2' has no inertial"],
+        );
+    }
     // a negative mass is a bad parameter of that link
     let urdf = edit(
         TWO_AXIS_URDF,
@@ -177,25 +174,16 @@ fn a_joint_missing_from_the_flexibility_file_is_named() {
 
 #[test]
 fn a_flexibility_entry_for_a_joint_not_in_the_chain_is_named() {
-    let extra = format!(
-        "{TWO_AXIS_FLEX}\n{}",
-        &TWO_AXIS_FLEX[TWO_AXIS_FLEX.find("[joints.joint2]").unwrap()..]
-            .replace("joint2", "joint3")
-    );
-    expect_description(
-        robot_from_urdf_str(TWO_AXIS_URDF, &extra),
-        &["joint 'joint3'"],
-    );
-    // a fixed joint of the URDF is not a chain joint either
-    let fixed = format!(
-        "{TWO_AXIS_FLEX}\n{}",
-        &TWO_AXIS_FLEX[TWO_AXIS_FLEX.find("[joints.joint2]").unwrap()..]
-            .replace("joint2", "tool_joint")
-    );
-    expect_description(
-        robot_from_urdf_str(TWO_AXIS_URDF, &fixed),
-        &["joint 'tool_joint'"],
-    );
+    // joint2's entry once more under another name: one the URDF lacks, and a fixed
+    // joint of the URDF, which is not a chain joint either
+    let joint2 = &TWO_AXIS_FLEX[TWO_AXIS_FLEX.find("[joints.joint2]").unwrap()..];
+    for name in ["joint3", "tool_joint"] {
+        let extra = format!("{TWO_AXIS_FLEX}\n{}", joint2.replace("joint2", name));
+        expect_description(
+            robot_from_urdf_str(TWO_AXIS_URDF, &extra),
+            &[&format!("joint '{name}'")],
+        );
+    }
 }
 
 #[test]
@@ -234,24 +222,23 @@ fn unknown_fields_are_named() {
 
 #[test]
 fn bad_axis_names_are_named() {
-    let bad = edit(
-        TWO_AXIS_FLEX,
-        r#"task_axes = ["x", "z"]"#,
-        r#"task_axes = ["x", "w"]"#,
-    );
-    expect_description(
-        robot_from_urdf_str(TWO_AXIS_URDF, &bad),
-        &["task_axes", "'w'"],
-    );
-    let bad = edit(
-        TWO_AXIS_FLEX,
-        r#"axes = ["x", "z"] "#,
-        r#"axes = ["x", "up"] "#,
-    );
-    expect_description(
-        robot_from_urdf_str(TWO_AXIS_URDF, &bad),
-        &["accelerometer.axes", "'up'"],
-    );
+    for (from, to, field, name) in [
+        (
+            r#"task_axes = ["x", "z"]"#,
+            r#"task_axes = ["x", "w"]"#,
+            "task_axes",
+            "'w'",
+        ),
+        (
+            r#"axes = ["x", "z"] "#,
+            r#"axes = ["x", "up"] "#,
+            "accelerometer.axes",
+            "'up'",
+        ),
+    ] {
+        let bad = edit(TWO_AXIS_FLEX, from, to);
+        expect_description(robot_from_urdf_str(TWO_AXIS_URDF, &bad), &[field, name]);
+    }
 }
 
 #[test]
