@@ -9,9 +9,11 @@
 //! $S = \mathrm{diag}(1, 1, 1, 1, T_s^{-1}, \dots)$ (angles in rad, rates in rad per
 //! sample), where every block of $\partial F/\partial x$ is of order one.
 
+mod common;
 use approx::assert_relative_eq;
+use common::joints_edited;
 use flexrobot::study::{default_variants, discretisation_study, reference_pose};
-use flexrobot::{DiscreteRobot, Discretization, Error, JointParams, Robot, Scheme};
+use flexrobot::{DiscreteRobot, Discretization, Error, Robot, Scheme};
 use nalgebra::{Complex, DMatrix};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -401,17 +403,11 @@ fn euler_makes_the_flexible_modes_grow_at_1_ms_and_rk4_does_not() {
 
 /// Dissipation of the joints set to zero.
 fn conservative(robot: &Robot) -> Robot {
-    let joints = robot
-        .joints()
-        .iter()
-        .map(|j| JointParams {
-            damping: 0.0,
-            viscous_friction: 0.0,
-            coulomb_friction: 0.0,
-            ..*j
-        })
-        .collect();
-    robot.with_joints(joints).unwrap()
+    joints_edited(robot, |j| {
+        j.damping = 0.0;
+        j.viscous_friction = 0.0;
+        j.coulomb_friction = 0.0;
+    })
 }
 
 /// From the static equilibrium of the reference pose with the holding torque removed
@@ -462,18 +458,10 @@ fn without_dissipation_fine_rk4_conserves_energy() {
 #[test]
 fn with_dissipation_energy_never_increases() {
     let nominal = Robot::two_axis_nominal();
-    let damping_only = {
-        let joints = nominal
-            .joints()
-            .iter()
-            .map(|j| JointParams {
-                viscous_friction: 0.0,
-                coulomb_friction: 0.0,
-                ..*j
-            })
-            .collect();
-        nominal.with_joints(joints).unwrap()
-    };
+    let damping_only = joints_edited(&nominal, |j| {
+        j.viscous_friction = 0.0;
+        j.coulomb_friction = 0.0;
+    });
     for robot in [nominal, damping_only] {
         let (e, _) = energies(&robot);
         for (k, pair) in e.windows(2).enumerate() {

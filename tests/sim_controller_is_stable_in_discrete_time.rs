@@ -9,10 +9,12 @@
 //! 3.19 Hz; at 5 Hz the loop is predicted to grow by 1.0765 per sample and the
 //! simulation grows by 1.0773; the two-axis robot is stable up to 89 Hz.
 
+mod common;
+use common::joints_edited;
 use flexrobot::sim::{
     simulate, Controller, ControllerSettings, JointTrajectory, NoiseLevels, Scenario, Trajectory,
 };
-use flexrobot::{DiscreteRobot, Discretization, Error, JointParams, Robot, Scheme};
+use flexrobot::{DiscreteRobot, Discretization, Error, Robot, Scheme};
 use nalgebra::DMatrix;
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -33,15 +35,7 @@ fn kr210_like() -> Robot {
 /// The robot without Coulomb friction, whose linearisation is exactly the check's (the
 /// check leaves the Coulomb slope out; at rest it would damp small motions).
 fn without_coulomb(r: &Robot) -> Robot {
-    let joints: Vec<JointParams> = r
-        .joints()
-        .iter()
-        .map(|j| JointParams {
-            coulomb_friction: 0.0,
-            ..*j
-        })
-        .collect();
-    r.with_joints(joints).unwrap()
+    joints_edited(r, |j| j.coulomb_friction = 0.0)
 }
 
 /// Hold the pose `q` for `m` samples.
@@ -218,7 +212,9 @@ fn refused_gains_grow_at_the_predicted_rate_and_accepted_ones_decay() {
     let run = |hz: f64, kick: f64, a: usize, b: usize, w: usize| {
         let mut c = Controller::new(&robot, &hold(&HOME, 10), TS, &settings(hz, false)).unwrap();
         let dev = deviation_per_sample(&robot, &HOME, &mut c, kick, b + w);
-        (c.spectral_radius(), growth(&dev, a, b, w))
+        let (rho, g) = (c.spectral_radius(), growth(&dev, a, b, w));
+        println!("{hz} Hz: ρ predicted {rho}, simulated growth {g} per sample");
+        (rho, g)
     };
     // at 5 Hz: a mode grows by ρ per sample (near 250 Hz: windows of 50 samples hold a
     // period), and the simulation grows by as much once the slower-growing one has
@@ -226,17 +222,12 @@ fn refused_gains_grow_at_the_predicted_rate_and_accepted_ones_decay() {
     let (rho, g) = run(5.0, 1e-10, 150, 280, 50);
     assert_eq!(rho, rho_5hz);
     assert!(rho > 1.05);
-    println!("5 Hz: ρ predicted {rho}, simulated growth {g} per sample");
     assert!(
         (g - rho).abs() < 0.02 * (rho - 1.0),
         "simulated {g}, predicted {rho}"
     );
     // just above the limit the loop grows as predicted
     let (rho, g) = run(1.03 * limit, 1e-10, 1000, 2900, 50);
-    println!(
-        "{} Hz: ρ predicted {rho}, simulated growth {g}",
-        1.03 * limit
-    );
     assert!(
         rho > 1.0 && (g - rho).abs() < 0.02 * (rho - 1.0),
         "ρ {rho}, simulated {g}"
@@ -245,10 +236,6 @@ fn refused_gains_grow_at_the_predicted_rate_and_accepted_ones_decay() {
     // 1.7 Hz mode of the arm, hence windows of 1200 samples; the kick excites faster
     // ones more, so the envelope falls faster at first)
     let (rho, g) = run(0.97 * limit, 1e-4, 0, 3000, 1200);
-    println!(
-        "{} Hz: ρ predicted {rho}, simulated growth {g}",
-        0.97 * limit
-    );
     assert!(
         rho < 1.0 && g < 1.0 && g <= rho + 1e-5,
         "ρ {rho}, simulated {g}"

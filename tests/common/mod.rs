@@ -4,7 +4,7 @@
 
 pub mod filter_set;
 
-use flexrobot::{Robot, RobotData};
+use flexrobot::{JointParams, Robot, RobotData};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -19,6 +19,13 @@ pub fn nominal() -> (Robot, RobotData) {
     let robot = Robot::two_axis_nominal();
     let d = robot.new_data();
     (robot, d)
+}
+
+/// `robot` with every joint's parameters edited by `edit`.
+pub fn joints_edited(robot: &Robot, edit: impl Fn(&mut JointParams)) -> Robot {
+    let mut joints = robot.joints().to_vec();
+    joints.iter_mut().for_each(edit);
+    robot.with_joints(joints).unwrap()
 }
 
 /// The static equilibrium at arm angles `qa`: the state at rest (length 4N) and the
