@@ -13,13 +13,14 @@
 //! When the truth is interior to the PSD cone the constraint is inactive near it, so the
 //! constrained estimate obeys the same bound.
 
+mod common;
+use common::mistuned;
 use nalgebra::{dmatrix, DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use tuner::tuning::als::{
-    als_diagonal, als_psd, sample_autocovariances, steady_state_gain, unvech, vech, AlsSettings,
-    AlsSystem,
+    als_diagonal, als_psd, sample_autocovariances, unvech, vech, AlsSettings, AlsSystem,
 };
 use tuner::Error;
 
@@ -103,8 +104,7 @@ fn two_by_two_system() -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
 #[test]
 fn full_matrix_extends_the_diagonal_one() {
     let (a, c, g) = two_by_two_system();
-    let l = steady_state_gain(&a, &c, &DMatrix::identity(2, 2), &DMatrix::identity(2, 2)).unwrap();
-    let sys = AlsSystem::new(a, c, g, l).unwrap();
+    let sys = mistuned(&a, &c, &g);
     let (d, f) = (sys.als_matrix(5).unwrap(), sys.als_matrix_full(5).unwrap());
     assert_eq!(f.ncols(), 6);
     // vech order: q00 q10 q11 r00 r10 r11; the diagonal columns are the diagonal ALS's
@@ -129,9 +129,7 @@ fn non_diagonal_q_and_r_are_recovered() {
     let q = dmatrix![0.5, rho_q * (0.5f64 * 0.2).sqrt(); rho_q * (0.5f64 * 0.2).sqrt(), 0.2];
     let rho_r: f64 = -0.4;
     let r = dmatrix![0.2, rho_r * (0.2f64 * 0.3).sqrt(); rho_r * (0.2f64 * 0.3).sqrt(), 0.3];
-    // a deliberately wrong gain
-    let l = steady_state_gain(&a, &c, &DMatrix::identity(2, 2), &DMatrix::identity(2, 2)).unwrap();
-    let sys = AlsSystem::new(a.clone(), c.clone(), g.clone(), l).unwrap();
+    let sys = mistuned(&a, &c, &g);
     let m = 200_000;
     let y = simulate(&a, &c, &g, &q, &r, m, 21);
     let s = AlsSettings::default();
@@ -174,8 +172,7 @@ fn non_diagonal_q_and_r_are_recovered() {
 fn diagonal_truth_agrees_with_diagonal_als() {
     let (a, c, g) = two_by_two_system();
     let (q, r) = (dmatrix![0.5, 0.0; 0.0, 0.3], dmatrix![0.2, 0.0; 0.0, 0.3]);
-    let l = steady_state_gain(&a, &c, &DMatrix::identity(2, 2), &DMatrix::identity(2, 2)).unwrap();
-    let sys = AlsSystem::new(a.clone(), c.clone(), g.clone(), l).unwrap();
+    let sys = mistuned(&a, &c, &g);
     let m = 200_000;
     let y = simulate(&a, &c, &g, &q, &r, m, 5);
     let s = AlsSettings::default();
@@ -219,8 +216,7 @@ fn result_is_psd_where_least_squares_is_not() {
     // w₁ = w₂: Q_w has a zero-variance direction (1, −1)
     let q = dmatrix![0.4, 0.4; 0.4, 0.4];
     let r = dmatrix![0.1, 0.0; 0.0, 0.3];
-    let l = steady_state_gain(&a, &c, &DMatrix::identity(2, 2), &DMatrix::identity(2, 2)).unwrap();
-    let sys = AlsSystem::new(a.clone(), c.clone(), g.clone(), l).unwrap();
+    let sys = mistuned(&a, &c, &g);
     let s = AlsSettings::default();
     let am = sys.als_matrix_full(s.lags).unwrap();
     let svd = am.clone().svd(true, true);
@@ -309,19 +305,14 @@ fn result_is_psd_where_least_squares_is_not() {
 fn indistinguishable_full_covariances_are_not_identifiable() {
     let a = dmatrix![0.9, 0.2; 0.0, 0.7];
     let c = dmatrix![1.0, 0.0];
-    let l = steady_state_gain(&a, &c, &DMatrix::identity(2, 2), &dmatrix![1.0]).unwrap();
+    let log = |g: &DMatrix<f64>, seed| {
+        let (q, r) = (dmatrix![0.5, 0.0; 0.0, 0.2], dmatrix![0.1]);
+        simulate(&a, &c, g, &q, &r, 5_000, seed)
+    };
     // two noise inputs through the same column: only q00 + 2 q10 + q11 is seen
     let g = dmatrix![1.0, 1.0; 0.0, 0.0];
-    let sys = AlsSystem::new(a.clone(), c.clone(), g.clone(), l.clone()).unwrap();
-    let y = simulate(
-        &a,
-        &c,
-        &g,
-        &dmatrix![0.5, 0.0; 0.0, 0.2],
-        &dmatrix![0.1],
-        5_000,
-        1,
-    );
+    let sys = mistuned(&a, &c, &g);
+    let y = log(&g, 1);
     match als_psd(&sys, &y, &AlsSettings::default()) {
         Err(Error::NotIdentifiable { rank, parameters }) => {
             assert_eq!(parameters, 4);
@@ -332,16 +323,8 @@ fn indistinguishable_full_covariances_are_not_identifiable() {
     // one output, G = I: the diagonal (3 unknowns) is identifiable, the full (4) is not —
     // a scalar spectrum of a second-order system has only 3 free coefficients
     let g = DMatrix::identity(2, 2);
-    let sys = AlsSystem::new(a.clone(), c.clone(), g.clone(), l).unwrap();
-    let y = simulate(
-        &a,
-        &c,
-        &g,
-        &dmatrix![0.5, 0.0; 0.0, 0.2],
-        &dmatrix![0.1],
-        5_000,
-        2,
-    );
+    let sys = mistuned(&a, &c, &g);
+    let y = log(&g, 2);
     assert!(als_diagonal(&sys, &y, &AlsSettings::default()).is_ok());
     match als_psd(&sys, &y, &AlsSettings::default()) {
         Err(Error::NotIdentifiable { rank, parameters }) => {
@@ -355,8 +338,7 @@ fn indistinguishable_full_covariances_are_not_identifiable() {
 #[test]
 fn bad_psd_settings_are_named() {
     let (a, c, g) = two_by_two_system();
-    let l = steady_state_gain(&a, &c, &DMatrix::identity(2, 2), &DMatrix::identity(2, 2)).unwrap();
-    let sys = AlsSystem::new(a.clone(), c.clone(), g.clone(), l).unwrap();
+    let sys = mistuned(&a, &c, &g);
     let y = simulate(
         &a,
         &c,

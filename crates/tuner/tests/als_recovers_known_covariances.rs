@@ -6,51 +6,11 @@
 //! \sqrt{N p^2}\,\mathcal C_0/\sqrt M$ and $|\delta\theta_i| \le \lVert(\mathcal A^+)_{i,:}\rVert
 //! \lVert\delta b\rVert$ (Cauchy–Schwarz). The test allows 3 times that bound.
 
+mod common;
+use common::{mistuned, simulate_diagonal};
 use nalgebra::{dmatrix, DMatrix};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
-use tuner::tuning::als::{als_diagonal, steady_state_gain, AlsSettings, AlsSystem};
+use tuner::tuning::als::{als_diagonal, AlsSettings};
 use tuner::Error;
-
-fn simulate(
-    a: &DMatrix<f64>,
-    c: &DMatrix<f64>,
-    g: &DMatrix<f64>,
-    q: &[f64],
-    r: &[f64],
-    m: usize,
-    seed: u64,
-) -> Vec<f64> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let n = a.nrows();
-    let mut x = nalgebra::DVector::zeros(n);
-    let mut y = Vec::with_capacity(m * c.nrows());
-    for _ in 0..m {
-        let v = nalgebra::DVector::from_iterator(
-            r.len(),
-            r.iter().map(|s| {
-                s.sqrt() * {
-                    let e: f64 = StandardNormal.sample(&mut rng);
-                    e
-                }
-            }),
-        );
-        let yk = c * &x + v;
-        y.extend_from_slice(yk.as_slice());
-        let w = nalgebra::DVector::from_iterator(
-            q.len(),
-            q.iter().map(|s| {
-                s.sqrt() * {
-                    let e: f64 = StandardNormal.sample(&mut rng);
-                    e
-                }
-            }),
-        );
-        x = a * &x + g * w;
-    }
-    y
-}
 
 #[test]
 fn diagonal_q_and_r_are_recovered() {
@@ -58,11 +18,9 @@ fn diagonal_q_and_r_are_recovered() {
     let c = dmatrix![1.0, 0.0; 0.5, 1.0];
     let g = DMatrix::identity(2, 2);
     let (q, r) = ([0.5, 0.2], [0.1, 0.3]);
-    // a deliberately wrong gain
-    let l = steady_state_gain(&a, &c, &DMatrix::identity(2, 2), &DMatrix::identity(2, 2)).unwrap();
-    let sys = AlsSystem::new(a.clone(), c.clone(), g.clone(), l).unwrap();
+    let sys = mistuned(&a, &c, &g);
     let m = 200_000;
-    let y = simulate(&a, &c, &g, &q, &r, m, 11);
+    let y = simulate_diagonal(&a, &c, &g, &q, &r, m, 11);
     let s = AlsSettings::default();
     let est = als_diagonal(&sys, &y, &s).unwrap();
     // tolerance from the sample size (module docs)
@@ -93,19 +51,14 @@ fn trace_penalty_shrinks_q() {
     let a = dmatrix![0.9, 0.2; 0.0, 0.7];
     let c = dmatrix![1.0, 0.0];
     let g = DMatrix::identity(2, 2);
-    let l = steady_state_gain(&a, &c, &DMatrix::identity(2, 2), &dmatrix![1.0]).unwrap();
-    let sys = AlsSystem::new(a.clone(), c.clone(), g.clone(), l).unwrap();
-    let y = simulate(&a, &c, &g, &[0.5, 0.2], &[0.1], 50_000, 3);
+    let sys = mistuned(&a, &c, &g);
+    let y = simulate_diagonal(&a, &c, &g, &[0.5, 0.2], &[0.1], 50_000, 3);
     let free = als_diagonal(&sys, &y, &AlsSettings::default()).unwrap();
-    let pen = als_diagonal(
-        &sys,
-        &y,
-        &AlsSettings {
-            trace_penalty: 1.0,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let penalised = AlsSettings {
+        trace_penalty: 1.0,
+        ..Default::default()
+    };
+    let pen = als_diagonal(&sys, &y, &penalised).unwrap();
     assert!(pen.q.trace() < free.q.trace());
 }
 
@@ -115,9 +68,8 @@ fn indistinguishable_noise_inputs_are_not_identifiable() {
     let c = dmatrix![1.0, 0.0];
     // two noise inputs entering through the same column
     let g = dmatrix![1.0, 1.0; 0.0, 0.0];
-    let l = steady_state_gain(&a, &c, &DMatrix::identity(2, 2), &dmatrix![1.0]).unwrap();
-    let sys = AlsSystem::new(a.clone(), c.clone(), g.clone(), l).unwrap();
-    let y = simulate(&a, &c, &g, &[0.5, 0.2], &[0.1], 5_000, 1);
+    let sys = mistuned(&a, &c, &g);
+    let y = simulate_diagonal(&a, &c, &g, &[0.5, 0.2], &[0.1], 5_000, 1);
     match als_diagonal(&sys, &y, &AlsSettings::default()) {
         Err(Error::NotIdentifiable { rank, parameters }) => {
             assert_eq!(parameters, 3);

@@ -13,12 +13,11 @@
 //! (per lag vs per sample, rows scaled by $1/\sigma$), so they differ by much less than
 //! either differs from the truth.
 
+mod common;
+use common::simulate_diagonal;
 use ekf::linear::{LinearMeasurement, LinearSystem};
 use ekf::Gaussian;
 use nalgebra::{dmatrix, DMatrix, DVector};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use tuner::tuning::als::{
     als_diagonal, als_time_varying, steady_state_gain, AlsSettings, AlsSystem,
     AlsTimeVaryingSettings,
@@ -26,30 +25,6 @@ use tuner::tuning::als::{
 
 const REPS: usize = 10;
 const M: usize = 20_000;
-
-fn simulate(
-    a: &DMatrix<f64>,
-    c: &DMatrix<f64>,
-    q: &[f64],
-    r: &[f64],
-    m: usize,
-    seed: u64,
-) -> Vec<f64> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut normal = |s: f64| -> f64 {
-        let e: f64 = StandardNormal.sample(&mut rng);
-        s.sqrt() * e
-    };
-    let mut x = DVector::zeros(a.nrows());
-    let mut y = Vec::with_capacity(m * c.nrows());
-    for _ in 0..m {
-        let v = DVector::from_iterator(r.len(), r.iter().map(|&s| normal(s)));
-        y.extend_from_slice((c * &x + v).as_slice());
-        let w = DVector::from_iterator(q.len(), q.iter().map(|&s| normal(s)));
-        x = a * &x + w; // G = I
-    }
-    y
-}
 
 struct Case {
     a: DMatrix<f64>,
@@ -71,6 +46,12 @@ impl Case {
             qv0: DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 0.5])),
             r0: DMatrix::from_diagonal(&DVector::from_vec(vec![0.2, 0.5])),
         }
+    }
+
+    /// `m` samples of the system with G = I.
+    fn simulate(&self, m: usize, seed: u64) -> Vec<f64> {
+        let g = DMatrix::identity(2, 2);
+        simulate_diagonal(&self.a, &self.c, &g, &self.q, &self.r, m, seed)
     }
 
     fn truth(&self) -> [f64; 4] {
@@ -116,16 +97,7 @@ fn known_covariances_are_recovered_within_standard_errors() {
     let truth = case.truth();
     let names = ["Q11", "Q22", "R11", "R22"];
     let runs: Vec<_> = (0..REPS)
-        .map(|i| {
-            case.estimate(&simulate(
-                &case.a,
-                &case.c,
-                &case.q,
-                &case.r,
-                M,
-                100 + i as u64,
-            ))
-        })
+        .map(|i| case.estimate(&case.simulate(M, 100 + i as u64)))
         .collect();
     let mut sd = [0.0; 4];
     for i in 0..4 {
@@ -162,7 +134,7 @@ fn known_covariances_are_recovered_within_standard_errors() {
     }
     // a 5× longer log: the error shrinks as 1/√M
     let long = 5 * M;
-    let (tv, st) = case.estimate(&simulate(&case.a, &case.c, &case.q, &case.r, long, 7));
+    let (tv, st) = case.estimate(&case.simulate(long, 7));
     for i in 0..4 {
         let se = sd[i] / 5f64.sqrt();
         println!(
