@@ -64,6 +64,7 @@
 //! motor rates below about $1/\alpha$, which a moving or a growing motor leaves at once.
 //! [`sampled_loop_spectral_radius`] evaluates $\rho(A_{cl})$ for any gains and pose.
 
+use super::check_positive;
 use super::joint_path::JointTrajectory;
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::params::JointParams;
@@ -111,19 +112,11 @@ impl Default for ControllerSettings {
 impl ControllerSettings {
     /// Check every number is finite and positive.
     pub fn validate(&self) -> Result<()> {
-        for (name, value) in [
+        check_positive(&[
             ("controller bandwidth_hz", self.bandwidth_hz),
             ("controller damping_ratio", self.damping_ratio),
             ("controller velocity_filter_hz", self.velocity_filter_hz),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(Error::InvalidParameter {
-                    name: name.into(),
-                    value,
-                    reason: "must be finite and > 0",
-                });
-            }
-        }
+        ])?;
         for (name, g) in [("kp", &self.kp), ("kd", &self.kd)] {
             if let Some(g) = g {
                 if let Some(&v) = g.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
@@ -408,15 +401,10 @@ pub fn sampled_loop_spectral_radius(
     check_len("controller kd", kd, n)?;
     check_finite("controller kp", kp)?;
     check_finite("controller kd", kd)?;
-    for (name, value) in [("velocity_filter_hz", velocity_filter_hz), ("ts", ts)] {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(Error::InvalidParameter {
-                name: format!("controller {name}"),
-                value,
-                reason: "must be finite and > 0",
-            });
-        }
-    }
+    check_positive(&[
+        ("controller velocity_filter_hz", velocity_filter_hz),
+        ("controller ts", ts),
+    ])?;
     let sampled = SampledLoop::new(
         nominal,
         qa,

@@ -14,6 +14,7 @@
 //! order (all of them even where a σ is zero), so a seed gives bit-identical data.
 //! The truth starts at its own static equilibrium at the reference's first pose.
 
+use super::check_non_negative;
 use super::controller::{Controller, ControllerSettings};
 use super::joint_path::JointTrajectory;
 use super::trajectory::Trajectory;
@@ -59,21 +60,12 @@ impl NoiseLevels {
 
     /// Check every σ is finite and ≥ 0.
     pub fn validate(&self) -> Result<()> {
-        for (name, value) in [
+        check_non_negative(&[
             ("encoder noise σ", self.encoder),
             ("accelerometer noise σ", self.accelerometer),
             ("motor torque disturbance σ", self.motor_torque),
             ("arm torque disturbance σ", self.arm_torque),
-        ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(Error::InvalidParameter {
-                    name: name.into(),
-                    value,
-                    reason: "must be finite and >= 0",
-                });
-            }
-        }
-        Ok(())
+        ])
     }
 }
 

@@ -9,6 +9,7 @@
 //! Trajectories are pure task-space objects: nothing here knows of a robot. Whether a
 //! robot can follow one, and its joint-space reference, are in [`super::joint_path`].
 
+use super::{check_non_negative, check_positive};
 use crate::error::{Error, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -34,20 +35,11 @@ impl JerkLimits {
 
     /// Check every limit is finite and > 0.
     pub fn validate(&self) -> Result<()> {
-        for (name, value) in [
-            ("v_max", self.v_max),
-            ("a_max", self.a_max),
-            ("j_max", self.j_max),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(Error::InvalidParameter {
-                    name: format!("trajectory limit {name}"),
-                    value,
-                    reason: "must be finite and > 0",
-                });
-            }
-        }
-        Ok(())
+        check_positive(&[
+            ("trajectory limit v_max", self.v_max),
+            ("trajectory limit a_max", self.a_max),
+            ("trajectory limit j_max", self.j_max),
+        ])
     }
 }
 
@@ -121,13 +113,7 @@ impl SCurve {
     /// The time-optimal jerk-limited profile over `length` ≥ 0.
     pub fn new(length: f64, limits: &JerkLimits) -> Result<Self> {
         limits.validate()?;
-        if !(length.is_finite() && length >= 0.0) {
-            return Err(Error::InvalidParameter {
-                name: "segment length".into(),
-                value: length,
-                reason: "must be finite and >= 0",
-            });
-        }
+        check_non_negative(&[("segment length", length)])?;
         let (v, a, j) = (limits.v_max, limits.a_max, limits.j_max);
         // peak acceleration and jerk time if v_max is reached
         let (mut ap, mut tj) = if a * a / j <= v {
@@ -533,15 +519,7 @@ impl Trajectory {
     ) -> Result<Self> {
         settings.validate()?;
         check_point("circle centre", center)?;
-        for (name, value) in [("circle radius", radius), ("circle turns", turns)] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(Error::InvalidParameter {
-                    name: name.into(),
-                    value,
-                    reason: "must be finite and > 0",
-                });
-            }
-        }
+        check_positive(&[("circle radius", radius), ("circle turns", turns)])?;
         let description = format!(
             "circle centre ({}, {}) radius {} m, {} turns, Ts {} s",
             center[0], center[1], radius, turns, settings.ts
@@ -567,18 +545,10 @@ impl Trajectory {
     ) -> Result<Self> {
         settings.validate()?;
         check_point("figure-eight centre", center)?;
-        for (name, value) in [
+        check_positive(&[
             ("figure-eight half width", half_width),
             ("figure-eight height", height),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(Error::InvalidParameter {
-                    name: name.into(),
-                    value,
-                    reason: "must be finite and > 0",
-                });
-            }
-        }
+        ])?;
         let scale = half_width.hypot(height);
         let l = settings.limits;
         let limits = JerkLimits {
