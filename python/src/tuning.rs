@@ -234,6 +234,21 @@ fn tune_problem<'py>(
     Ok(out)
 }
 
+/// What every ALS result has, as a dict: its process noise `$q` under `$name` (q or
+/// qv), then r, residual, singular_values and samples, fields of these names in all
+/// three result types.
+macro_rules! als_dict {
+    ($py:expr, $name:literal => $q:expr, $res:expr) => {{
+        let out = PyDict::new($py);
+        out.set_item($name, mat($py, &$q))
+            .and_then(|_| out.set_item("r", mat($py, &$res.r)))
+            .and_then(|_| out.set_item("residual", $res.residual))
+            .and_then(|_| out.set_item("singular_values", $res.singular_values.clone()))
+            .and_then(|_| out.set_item("samples", $res.samples))
+            .map(|_| out)
+    }};
+}
+
 /// ALS (Odelson–Rajamani–Rawlings) from the innovations `e` (M, p) of a stationary filter
 /// with gain `l` on the LTI model (a, c, g): diagonal Q_w, R (a nonnegative QP), or with
 /// `psd=True` full symmetric Q_w ⪰ 0, R ⪰ 0 (accelerated projected gradient). Returns q_w,
@@ -274,16 +289,11 @@ fn als_raw<'py>(
         trace_penalty,
         ..Default::default()
     };
-    let out = PyDict::new(py);
     if psd {
         let res = py
             .detach(|| tuner::als_psd_from_innovations(&sys, &ev, &settings))
             .map_err(tk)?;
-        out.set_item("q", mat(py, &res.q))?;
-        out.set_item("r", mat(py, &res.r))?;
-        out.set_item("residual", res.residual)?;
-        out.set_item("singular_values", res.singular_values.clone())?;
-        out.set_item("samples", res.samples)?;
+        let out = als_dict!(py, "q" => res.q, res)?;
         out.set_item("iterations", res.iterations)?;
         out.set_item("converged", res.converged)?;
         return Ok(out);
@@ -291,13 +301,7 @@ fn als_raw<'py>(
     let res = py
         .detach(|| als_diagonal_from_innovations(&sys, &ev, &settings))
         .map_err(tk)?;
-
-    out.set_item("q", mat(py, &res.q))?;
-    out.set_item("r", mat(py, &res.r))?;
-    out.set_item("residual", res.residual)?;
-    out.set_item("singular_values", res.singular_values.clone())?;
-    out.set_item("samples", res.samples)?;
-    Ok(out)
+    als_dict!(py, "q" => res.q, res)
 }
 
 /// The time-varying ALS on `robot` from u (M, N) and z (M, nz) sampled at `ts`: the
@@ -334,13 +338,7 @@ fn als_time_varying<'py>(
     let res = py
         .detach(|| tuner::als_time_varying_robot(r, disc, &u, &z, &settings))
         .map_err(tk)?;
-    let out = PyDict::new(py);
-    out.set_item("qv", mat(py, &res.qv))?;
-    out.set_item("r", mat(py, &res.r))?;
-    out.set_item("residual", res.residual)?;
-    out.set_item("singular_values", res.singular_values.clone())?;
-    out.set_item("samples", res.samples)?;
-    Ok(out)
+    als_dict!(py, "qv" => res.qv, res)
 }
 
 /// The steady-state Kalman gain L = P Cᵀ (C P Cᵀ + R)⁻¹ of the prediction Riccati equation.
