@@ -246,7 +246,7 @@ def chi2_interval(dof: float, samples: int, prob: float = 0.95) -> tuple[float, 
 
 def default_noise(robot: Robot, ts: float = 5e-4) -> tuple[F64, F64, F64]:
     """MODEL.md's untuned (Qv (2N, 2N), Q (4N, 4N), R (nz, nz)) at the sample time ts."""
-def initial_state(robot: Robot, z0: Sequence[float]) -> F64:
+def initial_state(robot: Robot, z0: ArrayLike) -> F64:
     """The equilibrium (4N,) at rest whose motor angles are z0[:N]."""
 def default_prior(robot: Robot, z: ArrayLike, n_bias: int) -> tuple[F64, F64]:
     """The default prior (x0 (4N + n_bias,), P0) from a log's z (M, nz)."""

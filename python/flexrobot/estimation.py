@@ -115,7 +115,7 @@ def initial_state(robot: _core.Robot, z0: ArrayLike) -> NDArray[np.float64]:
     >>> bool(np.allclose(x0, x, rtol=0, atol=1e-12))
     True
     """
-    return _core.initial_state(robot, np.asarray(z0, dtype=float).tolist())
+    return _core.initial_state(robot, np.asarray(z0, dtype=float))
 
 
 class _ToolEstimate:

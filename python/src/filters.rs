@@ -365,8 +365,18 @@ fn default_noise<'py>(
 fn initial_state<'py>(
     py: Python<'py>,
     robot: &PyRobot,
-    z0: Vec<f64>,
+    z0: Arr<'py>,
 ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    let nz = robot.robot.n_measurement();
+    let v = z0.as_array();
+    if v.shape() != [nz] {
+        return Err(ShapeError(format!(
+            "z0 has shape {}, expected ({nz},)",
+            fmt_shape(v.shape())
+        )));
+    }
+    // the motor angles must be finite (checked in Rust); the accelerometer is not used
+    let z0: Vec<f64> = v.iter().copied().collect();
     let x = flexrobot::estimation::initial_state(&robot.robot, &z0).map_err(robot_err)?;
     Ok(numpy::PyArray1::from_vec(py, x))
 }

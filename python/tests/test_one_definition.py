@@ -34,3 +34,16 @@ def test_the_untuned_filter_starts_where_the_tuner_does():
     e1 = f1.run(data).tool_error(data)
     np.testing.assert_array_equal(e0, e1)
     assert abs(np.sqrt(np.sum((1e3 * e1) ** 2)) - tuned.initial_objective) <= 1e-9 * tuned.initial_objective
+
+
+def test_initial_state_names_a_bad_measurement():
+    robot = flexrobot.Robot.nominal()
+    import pytest
+
+    with pytest.raises(flexrobot.ShapeError, match="z0 has shape"):
+        flexrobot.initial_state(robot, np.zeros((2, 4)))
+    with pytest.raises(flexrobot.NonFiniteError, match="motor angles"):
+        flexrobot.initial_state(robot, [np.nan, 0.0, 0.0, 0.0])
+    # the accelerometer is not used: a missing one is fine
+    x = flexrobot.initial_state(robot, [0.1, 0.2, np.nan, np.nan])
+    assert x.shape == (8,) and np.all(np.isfinite(x))
