@@ -54,6 +54,56 @@ pub enum Invalid<'a> {
     },
 }
 
+/// `impl From<Invalid<'static>> for $error`, for a crate error whose
+/// `DimensionMismatch { what, expected, got }` and `NonFinite { what, index, name, value }`
+/// keep the fields of [`Invalid`] as they are (`ekf`'s and `flexrobot`'s): one
+/// conversion, written once.
+///
+/// ```
+/// #[derive(Debug)]
+/// enum Error {
+///     DimensionMismatch { what: &'static str, expected: String, got: String },
+///     NonFinite { what: &'static str, index: usize, name: Option<String>, value: f64 },
+/// }
+/// ekf::impl_from_invalid!(Error);
+/// fn check(x: &[f64]) -> Result<(), Error> {
+///     Ok(ekf::check::check_len("x", x, 2)?)
+/// }
+/// assert!(matches!(check(&[1.0]), Err(Error::DimensionMismatch { what: "x", .. })));
+/// ```
+#[macro_export]
+macro_rules! impl_from_invalid {
+    ($error:ty) => {
+        impl From<$crate::check::Invalid<'static>> for $error {
+            fn from(e: $crate::check::Invalid<'static>) -> Self {
+                use $crate::check::Invalid;
+                match e {
+                    Invalid::DimensionMismatch {
+                        what,
+                        expected,
+                        got,
+                    } => Self::DimensionMismatch {
+                        what,
+                        expected,
+                        got,
+                    },
+                    Invalid::NonFinite {
+                        what,
+                        index,
+                        name,
+                        value,
+                    } => Self::NonFinite {
+                        what,
+                        index,
+                        name,
+                        value,
+                    },
+                }
+            }
+        }
+    };
+}
+
 /// The end of every crate's non-finite message: `": {name} (entry {index}) is {value}"`
 /// with a name, `" (entry {index} is {value})"` without.
 #[derive(Clone, Copy, Debug)]

@@ -100,33 +100,7 @@ pub enum Error {
 /// `Result` with the crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
-impl From<crate::check::Invalid<'static>> for Error {
-    fn from(e: crate::check::Invalid<'static>) -> Self {
-        use crate::check::Invalid;
-        match e {
-            Invalid::DimensionMismatch {
-                what,
-                expected,
-                got,
-            } => Error::DimensionMismatch {
-                what,
-                expected,
-                got,
-            },
-            Invalid::NonFinite {
-                what,
-                index,
-                name,
-                value,
-            } => Error::NonFinite {
-                what,
-                index,
-                name,
-                value,
-            },
-        }
-    }
-}
+crate::impl_from_invalid!(Error);
 
 /// Check that `m` is a finite, symmetric, positive semi-definite (or, with `strict`,
 /// definite) `n × n` covariance. Allocates: for construction, not for the loop. Its

@@ -152,31 +152,5 @@ fn fmt_at(at: &Option<String>) -> String {
 /// `Result` with the crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
-/// A failed check of [`ekf::check`] as this crate's error.
-impl From<ekf::check::Invalid<'static>> for Error {
-    fn from(e: ekf::check::Invalid<'static>) -> Self {
-        use ekf::check::Invalid;
-        match e {
-            Invalid::DimensionMismatch {
-                what,
-                expected,
-                got,
-            } => Error::DimensionMismatch {
-                what,
-                expected,
-                got,
-            },
-            Invalid::NonFinite {
-                what,
-                index,
-                name,
-                value,
-            } => Error::NonFinite {
-                what,
-                index,
-                name,
-                value,
-            },
-        }
-    }
-}
+// A failed check of [`ekf::check`] as this crate's error.
+ekf::impl_from_invalid!(Error);

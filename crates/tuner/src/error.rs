@@ -125,13 +125,20 @@ impl From<ekf::check::Invalid<'_>> for Error {
             Invalid::NonFinite {
                 what,
                 index,
-                name,
+                name: None,
                 value,
             } => Error::NonFinite {
-                what: match name {
-                    None => what.into(),
-                    Some(name) => format!("{what} ({name})"),
-                },
+                what: what.into(),
+                index,
+                value,
+            },
+            Invalid::NonFinite {
+                what,
+                index,
+                name: Some(name),
+                value,
+            } => Error::NonFinite {
+                what: format!("{what} ({name})"),
                 index,
                 value,
             },
