@@ -4,31 +4,21 @@
 #![allow(missing_docs)] // criterion_group! makes an undocumented pub fn
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use ekf::{EkfSettings, Estimator, Gaussian};
+use cycle::cycle;
+use ekf::{EkfSettings, Estimator};
 use filter_set::{FilterSet, Noise};
 use flexrobot::Scheme;
-use nalgebra::DMatrix;
-use std::hint::black_box;
 use std::time::Duration;
 
 // the filters the real-time test checks for allocations are the ones timed here
+#[path = "common/cycle.rs"]
+mod cycle;
 #[path = "../tests/common/filter_set.rs"]
 mod filter_set;
 
-fn cycle<E: Estimator>(c: &mut Criterion, name: &str, est: &E, set: &FilterSet) {
-    let (x0, u, z) = (&set.x0, &set.u, &set.z);
-    let nx = est.nx();
-    let mut g = Gaussian::new(x0, DMatrix::identity(nx, nx) * 1e-8).unwrap();
-    let mut ws = est.new_workspace();
-    c.bench_function(name, |b| {
-        b.iter(|| {
-            est.update(&mut g, &mut ws, black_box(z), black_box(u))
-                .unwrap();
-            est.predict(&mut g, &mut ws, black_box(u)).unwrap();
-            // stay near the operating point so every iteration does the same work
-            g.x.as_mut_slice().copy_from_slice(x0);
-        })
-    });
+/// [`cycle`] at the set's operating point.
+fn on_set<E: Estimator>(c: &mut Criterion, name: &str, est: &E, set: &FilterSet) {
+    cycle(c, name, est, &set.x0, &set.u, &set.z);
 }
 
 fn filters(c: &mut Criterion) {
@@ -38,14 +28,14 @@ fn filters(c: &mut Criterion) {
         for joseph in [false, true] {
             let e = set.ekf(scheme, Noise::Additive, EkfSettings { joseph });
             let form = if joseph { "joseph" } else { "standard" };
-            cycle(c, &format!("ekf-{name}/additive/{form}"), &e, &set);
+            on_set(c, &format!("ekf-{name}/additive/{form}"), &e, &set);
         }
         let e = set.ekf(scheme, Noise::Input, EkfSettings::default());
-        cycle(c, &format!("ekf-{name}/bx/joseph"), &e, &set);
+        on_set(c, &format!("ekf-{name}/bx/joseph"), &e, &set);
         let k = set.ukf(scheme, Noise::Additive);
-        cycle(c, &format!("ukf-{name}/additive"), &k, &set);
+        on_set(c, &format!("ukf-{name}/additive"), &k, &set);
         let k = set.ukf(scheme, Noise::Input);
-        cycle(c, &format!("ukf-{name}/augmented"), &k, &set);
+        on_set(c, &format!("ukf-{name}/augmented"), &k, &set);
     }
 }
 

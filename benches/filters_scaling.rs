@@ -6,26 +6,14 @@
 #![allow(missing_docs)] // criterion_group! makes an undocumented pub fn
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise, Ukf, UkfSettings};
+use cycle::cycle;
+use ekf::{Ekf, EkfSettings, ProcessNoise, Ukf, UkfSettings};
 use flexrobot::estimation::DefaultNoise;
 use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
-use nalgebra::DMatrix;
-use std::hint::black_box;
 use std::time::Duration;
 
-fn cycle<E: Estimator>(c: &mut Criterion, name: &str, est: &E, x0: &[f64], u: &[f64], z: &[f64]) {
-    let nx = est.nx();
-    let mut g = Gaussian::new(x0, DMatrix::identity(nx, nx) * 1e-8).unwrap();
-    let mut ws = est.new_workspace();
-    c.bench_function(name, |b| {
-        b.iter(|| {
-            est.update(&mut g, &mut ws, black_box(z), black_box(u))
-                .unwrap();
-            est.predict(&mut g, &mut ws, black_box(u)).unwrap();
-            g.x.as_mut_slice().copy_from_slice(x0);
-        })
-    });
-}
+#[path = "common/cycle.rs"]
+mod cycle;
 
 fn robot_filters(c: &mut Criterion, name: &str, robot: Robot) {
     let n = robot.n_joints();
