@@ -39,23 +39,15 @@ fn q_tilde_is_the_torque_noise_over_one_sample_of_the_exact_flow() {
     let robot = Robot::two_axis_nominal();
     let n = DefaultNoise::for_robot(&robot, TS).unwrap();
     let l = NoiseLevels::MODEL;
+    // two joints: each level twice, as a variance
+    let twice = |a: f64, b: f64| [a.powi(2), a.powi(2), b.powi(2), b.powi(2)];
     assert_eq!(
         n.qv.diagonal().as_slice(),
-        &[
-            l.arm_torque.powi(2),
-            l.arm_torque.powi(2),
-            l.motor_torque.powi(2),
-            l.motor_torque.powi(2)
-        ]
+        &twice(l.arm_torque, l.motor_torque)
     );
     assert_eq!(
         n.r.diagonal().as_slice(),
-        &[
-            l.encoder.powi(2),
-            l.encoder.powi(2),
-            l.accelerometer.powi(2),
-            l.accelerometer.powi(2)
-        ]
+        &twice(l.encoder, l.accelerometer)
     );
     // off-diagonals are dropped: Q̃ is diagonal
     assert_eq!(n.q, DMatrix::from_diagonal(&n.q.diagonal()));

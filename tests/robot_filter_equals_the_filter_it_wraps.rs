@@ -4,7 +4,10 @@
 //! refuses covariances of the wrong size by name.
 
 use ekf::bias::{BiasMeasurement, BiasSystem};
-use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise, Ukf, UkfSettings};
+use ekf::{
+    Ekf, EkfSettings, Estimator, Gaussian, LinearizedMeasurementModel, LinearizedSystemModel,
+    ProcessNoise, Ukf, UkfSettings,
+};
 use flexrobot::estimation::{
     DefaultNoise, FilterKind, NoiseForm, RobotFilter, RobotFilterSettings,
 };
@@ -38,6 +41,30 @@ fn steps<E: Estimator>(f: &E, x0: &[f64], u: &[f64], z: &[f64]) -> Gaussian {
     g
 }
 
+/// [`steps`] of the filter `kind` names, built by hand from the `ekf` crate with input
+/// noise `qv`.
+fn by_hand<S: LinearizedSystemModel, M: LinearizedMeasurementModel>(
+    kind: FilterKind,
+    sys: S,
+    meas: M,
+    qv: DMatrix<f64>,
+    r: DMatrix<f64>,
+    (x0, u, z): (&[f64], &[f64], &[f64]),
+) -> Gaussian {
+    let noise = ProcessNoise::Input(qv);
+    match kind {
+        FilterKind::Ekf { joseph } => steps(
+            &Ekf::new(sys, meas, noise, r, EkfSettings { joseph }).unwrap(),
+            x0,
+            u,
+            z,
+        ),
+        FilterKind::Ukf(settings) => {
+            steps(&Ukf::new(sys, meas, noise, r, settings).unwrap(), x0, u, z)
+        }
+    }
+}
+
 #[test]
 fn each_kind_equals_the_hand_built_filter() {
     let robot = Robot::two_axis_nominal();
@@ -65,99 +92,23 @@ fn each_kind_equals_the_hand_built_filter() {
     };
     let ekf = FilterKind::Ekf { joseph: true };
     let ukf = FilterKind::Ukf(UkfSettings::default());
-    let pairs: Vec<(Gaussian, Gaussian)> = vec![
-        (
-            steps(
-                &RobotFilter::new(&robot, settings(ekf, false)).unwrap(),
-                &x0,
-                &u,
-                &z,
-            ),
-            steps(
-                &Ekf::new(
-                    sys.clone(),
-                    robot.clone(),
-                    ProcessNoise::Input(noise.qv.clone()),
-                    noise.r.clone(),
-                    EkfSettings { joseph: true },
-                )
-                .unwrap(),
-                &x0,
-                &u,
-                &z,
-            ),
-        ),
-        (
-            steps(
-                &RobotFilter::new(&robot, settings(ekf, true)).unwrap(),
-                &x0,
-                &u,
-                &z,
-            ),
-            {
-                let (s, m) = bias_models();
-                steps(
-                    &Ekf::new(
-                        s,
-                        m,
-                        ProcessNoise::Input(qv_b.clone()),
-                        noise.r.clone(),
-                        EkfSettings { joseph: true },
-                    )
-                    .unwrap(),
-                    &x0,
-                    &u,
-                    &z,
-                )
-            },
-        ),
-        (
-            steps(
-                &RobotFilter::new(&robot, settings(ukf, false)).unwrap(),
-                &x0,
-                &u,
-                &z,
-            ),
-            steps(
-                &Ukf::new(
-                    sys.clone(),
-                    robot.clone(),
-                    ProcessNoise::Input(noise.qv.clone()),
-                    noise.r.clone(),
-                    UkfSettings::default(),
-                )
-                .unwrap(),
-                &x0,
-                &u,
-                &z,
-            ),
-        ),
-        (
-            steps(
-                &RobotFilter::new(&robot, settings(ukf, true)).unwrap(),
-                &x0,
-                &u,
-                &z,
-            ),
-            {
-                let (s, m) = bias_models();
-                steps(
-                    &Ukf::new(
-                        s,
-                        m,
-                        ProcessNoise::Input(qv_b.clone()),
-                        noise.r.clone(),
-                        UkfSettings::default(),
-                    )
-                    .unwrap(),
-                    &x0,
-                    &u,
-                    &z,
-                )
-            },
-        ),
-    ];
-    for (i, (a, b)) in pairs.iter().enumerate() {
+    for (i, (kind, bias)) in [(ekf, false), (ekf, true), (ukf, false), (ukf, true)]
+        .into_iter()
+        .enumerate()
+    {
+        let a = steps(
+            &RobotFilter::new(&robot, settings(kind, bias)).unwrap(),
+            &x0,
+            &u,
+            &z,
+        );
+        let b = if bias {
+            let (s, m) = bias_models();
+            by_hand(kind, s, m, qv_b.clone(), noise.r.clone(), (&x0, &u, &z))
+        } else {
+            let (s, m) = (sys.clone(), robot.clone());
+            by_hand(kind, s, m, noise.qv.clone(), noise.r.clone(), (&x0, &u, &z))
+        };
         assert_eq!(a.x, b.x, "case {i}: means differ");
         assert_eq!(a.p, b.p, "case {i}: covariances differ");
     }

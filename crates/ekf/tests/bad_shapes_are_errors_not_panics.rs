@@ -188,32 +188,24 @@ fn another_filters_workspace_is_an_error() {
         .unwrap(),
     );
     let mut est = Gaussian::new(&[0.0, 1.0], DMatrix::identity(2, 2)).unwrap();
-    let e = small
+    let update = small
         .update(&mut est, &mut big.new_workspace(), &[0.0], &[0.0])
         .unwrap_err();
-    assert!(
-        matches!(
-            e,
-            Error::InvalidSetting {
-                name: "workspace",
-                ..
-            }
-        ),
-        "{e:?}"
-    );
-    let e = small
+    let predict = small
         .predict(&mut est, &mut big.new_workspace(), &[0.0])
         .unwrap_err();
-    assert!(
-        matches!(
-            e,
-            Error::InvalidSetting {
-                name: "workspace",
-                ..
-            }
-        ),
-        "{e:?}"
-    );
+    for e in [update, predict] {
+        assert!(
+            matches!(
+                e,
+                Error::InvalidSetting {
+                    name: "workspace",
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+    }
 }
 
 #[test]
