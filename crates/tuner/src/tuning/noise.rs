@@ -37,6 +37,20 @@ pub struct NoiseModel {
     r_tilde: DMatrix<f64>,
 }
 
+/// `r_tilde` square, its first `n_joints > 0` rows the encoders' (for the
+/// parameterisations that act on the encoder rows alone).
+fn check_encoder_rows(r_tilde: &DMatrix<f64>, n_joints: usize) -> Result<()> {
+    check_square("R̃", r_tilde)?;
+    if n_joints == 0 || r_tilde.nrows() < n_joints {
+        return Err(Error::LengthMismatch {
+            what: "R̃".into(),
+            expected: format!("at least the {n_joints} encoder rows (N > 0)"),
+            got: format!("{} rows", r_tilde.nrows()),
+        });
+    }
+    Ok(())
+}
+
 fn check_square(what: &str, m: &DMatrix<f64>) -> Result<()> {
     if m.nrows() != m.ncols() || m.nrows() == 0 {
         return Err(Error::LengthMismatch {
@@ -95,14 +109,7 @@ impl NoiseModel {
     /// `r_tilde` $(N + n_a) × (N + n_a)$.
     pub fn torque(qv_tilde: DMatrix<f64>, r_tilde: DMatrix<f64>, n_joints: usize) -> Result<Self> {
         check_square("Q̃v", &qv_tilde)?;
-        check_square("R̃", &r_tilde)?;
-        if n_joints == 0 || r_tilde.nrows() < n_joints {
-            return Err(Error::LengthMismatch {
-                what: "R̃".into(),
-                expected: format!("at least the {n_joints} encoder rows (N > 0)"),
-                got: format!("{} rows", r_tilde.nrows()),
-            });
-        }
+        check_encoder_rows(&r_tilde, n_joints)?;
         Ok(Self {
             kind: Parameterisation::TorqueNoise,
             n_joints,
@@ -119,14 +126,7 @@ impl NoiseModel {
         n_joints: usize,
     ) -> Result<Self> {
         check_square("Q̃", &q_tilde)?;
-        check_square("R̃", &r_tilde)?;
-        if n_joints == 0 || r_tilde.nrows() < n_joints {
-            return Err(Error::LengthMismatch {
-                what: "R̃".into(),
-                expected: format!("at least the {n_joints} encoder rows (N > 0)"),
-                got: format!("{} rows", r_tilde.nrows()),
-            });
-        }
+        check_encoder_rows(&r_tilde, n_joints)?;
         Ok(Self {
             kind: Parameterisation::LogCholesky,
             n_joints,
