@@ -2,8 +2,8 @@
 //! a nonnegative QP (Clarabel).
 
 use super::autocovariance::checked_autocovariances;
-use super::{AlsSettings, AlsSystem};
-use crate::error::{Error, Result};
+use super::{identifiable_singular_values, residual, AlsSettings, AlsSystem};
+use crate::error::Result;
 use crate::qp::solve_box_qp;
 use nalgebra::DMatrix;
 
@@ -56,20 +56,7 @@ pub fn als_diagonal_from_innovations(
     for i in 0..np {
         as_.column_mut(i).scale_mut(scale[i]);
     }
-    let sv = as_.clone().singular_values();
-    let mut svs: Vec<f64> = sv.iter().copied().collect();
-    svs.sort_by(|x, y| y.total_cmp(x));
-    let smax = svs.first().copied().unwrap_or(0.0);
-    let rank = svs
-        .iter()
-        .filter(|&&s| s > settings.rank_tol * smax)
-        .count();
-    if rank < np {
-        return Err(Error::NotIdentifiable {
-            rank,
-            parameters: np,
-        });
-    }
+    let svs = identifiable_singular_values(&as_, np, settings.rank_tol)?;
     let bv = nalgebra::DVector::from_column_slice(&b);
     let bscale = bv.norm().max(f64::MIN_POSITIVE);
     let bn = &bv / bscale;
@@ -80,8 +67,7 @@ pub fn als_diagonal_from_innovations(
     }
     let phi = solve_box_qp(&hess, &q, &vec![0.0; np], &vec![f64::INFINITY; np])?;
     let theta: Vec<f64> = (0..np).map(|i| phi[i] * scale[i] * bscale).collect();
-    let th = nalgebra::DVector::from_column_slice(&theta);
-    let residual = (&a * &th - &bv).norm();
+    let residual = residual(&a, &theta, &bv);
     Ok(AlsResult {
         q: DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&theta[..gq])),
         r: DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&theta[gq..])),

@@ -84,3 +84,27 @@ impl Default for AlsSettings {
         }
     }
 }
+
+/// The singular values (descending) of the column-scaled ALS matrix `m`, or
+/// [`Error::NotIdentifiable`](crate::Error::NotIdentifiable) if fewer than `parameters`
+/// lie above `rank_tol` $\sigma_{max}$: the identifiability test of both stationary
+/// solvers.
+fn identifiable_singular_values(
+    m: &nalgebra::DMatrix<f64>,
+    parameters: usize,
+    rank_tol: f64,
+) -> crate::Result<Vec<f64>> {
+    let mut svs: Vec<f64> = m.clone().singular_values().iter().copied().collect();
+    svs.sort_by(|x, y| y.total_cmp(x));
+    let smax = svs.first().copied().unwrap_or(0.0);
+    let rank = svs.iter().filter(|&&s| s > rank_tol * smax).count();
+    if rank < parameters {
+        return Err(crate::Error::NotIdentifiable { rank, parameters });
+    }
+    Ok(svs)
+}
+
+/// $\lVert\mathcal A\theta - b\rVert$.
+fn residual(a: &nalgebra::DMatrix<f64>, theta: &[f64], b: &nalgebra::DVector<f64>) -> f64 {
+    (a * nalgebra::DVector::from_column_slice(theta) - b).norm()
+}

@@ -3,7 +3,7 @@
 
 use super::autocovariance::checked_autocovariances;
 use super::vech::unvech;
-use super::{AlsSettings, AlsSystem};
+use super::{identifiable_singular_values, residual, AlsSettings, AlsSystem};
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 
@@ -134,19 +134,7 @@ pub fn als_psd_from_innovations(
     for (k, s) in scale.iter().enumerate() {
         ms.column_mut(k).scale_mut(*s);
     }
-    let mut svs: Vec<f64> = ms.clone().singular_values().iter().copied().collect();
-    svs.sort_by(|x, y| y.total_cmp(x));
-    let smax = svs.first().copied().unwrap_or(0.0);
-    let rank = svs
-        .iter()
-        .filter(|&&s| s > settings.rank_tol * smax)
-        .count();
-    if rank < np {
-        return Err(Error::NotIdentifiable {
-            rank,
-            parameters: np,
-        });
-    }
+    let svs = identifiable_singular_values(&ms, np, settings.rank_tol)?;
     let bv = nalgebra::DVector::from_column_slice(&b);
     let bscale = bv.norm().max(f64::MIN_POSITIVE);
     let h = ms.transpose() * &ms;
@@ -212,8 +200,7 @@ pub fn als_psd_from_innovations(
         z = z_new;
     }
     let theta: Vec<f64> = (0..np).map(|k| z[k] * scale[k] * bscale).collect();
-    let th = nalgebra::DVector::from_column_slice(&theta);
-    let residual = (&a * &th - &bv).norm();
+    let residual = residual(&a, &theta, &bv);
     Ok(AlsPsdResult {
         q: unvech(&theta[..nq], gq)?,
         r: unvech(&theta[nq..], p)?,
