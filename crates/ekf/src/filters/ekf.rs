@@ -7,10 +7,9 @@
 //! $P_{k+1|k} = A_kP_{k|k}A_k^\top + Q_k$, with $Q_k$ additive or $B(\hat x)Q_vB(\hat x)^\top$ (4.2).
 
 use super::{
-    check_estimate, check_given, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch,
-    AFTER_PREDICTION,
+    check_estimate, check_given, check_input, estimator_from_models, Estimator, Gaussian,
+    ProcessNoise, UpdateInfo, UpdateScratch, AFTER_PREDICTION,
 };
-use crate::check::{check_finite_named, check_len};
 use crate::error::{Error, Result};
 use crate::linalg::{gemm, gemm_nt, symmetrize};
 use crate::model::{LinearizedMeasurementModel, LinearizedSystemModel};
@@ -115,15 +114,7 @@ impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> EkfWorkspace<S, M>
 impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<S, M> {
     type Workspace = EkfWorkspace<S, M>;
 
-    fn nx(&self) -> usize {
-        self.sys.nx()
-    }
-    fn nu(&self) -> usize {
-        self.sys.nu()
-    }
-    fn nz(&self) -> usize {
-        self.meas.nz()
-    }
+    estimator_from_models!();
 
     fn new_workspace(&self) -> Self::Workspace {
         let (nx, nw, nz) = (self.sys.nx(), self.sys.nw(), self.meas.nz());
@@ -167,8 +158,7 @@ impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<
     fn predict(&self, est: &mut Gaussian, ws: &mut Self::Workspace, u: &[f64]) -> Result<()> {
         ws.fits(self.sys.nx(), self.sys.nw(), self.meas.nz())?;
         check_given(est, &self.sys)?;
-        check_len("u", u, self.sys.nu())?;
-        check_finite_named("u", u, |i| self.sys.input_name(i))?;
+        check_input(u, &self.sys)?;
         let want_b = matches!(self.noise, ProcessNoise::Input(_));
         self.sys.transition_jacobians(
             &mut ws.sys,
@@ -195,19 +185,7 @@ impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<
         check_estimate(est, &self.sys, AFTER_PREDICTION)
     }
 
-    fn innovation<'a>(&self, ws: &'a Self::Workspace) -> &'a [f64] {
-        &ws.up.y
-    }
-    fn innovation_covariance<'a>(&self, ws: &'a Self::Workspace) -> &'a DMatrix<f64> {
-        &ws.up.s
-    }
     fn transition_jacobian<'a>(&self, ws: &'a Self::Workspace) -> Option<&'a DMatrix<f64>> {
         Some(&ws.a)
-    }
-    fn state_name(&self, i: usize) -> String {
-        self.sys.state_name(i)
-    }
-    fn measurement_name(&self, i: usize) -> String {
-        self.meas.measurement_name(i)
     }
 }

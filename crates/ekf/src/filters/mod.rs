@@ -191,8 +191,7 @@ impl UpdateScratch {
         meas: &M,
     ) -> Result<()> {
         check_len("z", z, meas.nz())?;
-        check_len("u", u, sys.nu())?;
-        check_finite_named("u", u, |i| sys.input_name(i))?;
+        check_input(u, sys)?;
         for (i, &v) in z.iter().enumerate() {
             if v.is_infinite() {
                 return Err(Error::NonFinite {
@@ -325,6 +324,43 @@ pub(crate) fn check_given<S: SystemModel>(est: &Gaussian, sys: &S) -> Result<()>
     check_shape("P", &est.p, nx, nx)?;
     check_finite_estimate(est, sys, ("x̂", "P"))
 }
+
+/// The input a step is given: of the system's length, finite.
+#[inline]
+pub(crate) fn check_input<S: SystemModel>(u: &[f64], sys: &S) -> Result<()> {
+    check_len("u", u, sys.nu())?;
+    Ok(check_finite_named("u", u, |i| sys.input_name(i))?)
+}
+
+/// The [`Estimator`] methods that a filter of this module answers from its models
+/// (`self.sys`, `self.meas`) and its workspace's [`UpdateScratch`] (`ws.up`), written
+/// once for the EKF and the UKF.
+macro_rules! estimator_from_models {
+    () => {
+        fn nx(&self) -> usize {
+            self.sys.nx()
+        }
+        fn nu(&self) -> usize {
+            self.sys.nu()
+        }
+        fn nz(&self) -> usize {
+            self.meas.nz()
+        }
+        fn innovation<'a>(&self, ws: &'a Self::Workspace) -> &'a [f64] {
+            &ws.up.y
+        }
+        fn innovation_covariance<'a>(&self, ws: &'a Self::Workspace) -> &'a DMatrix<f64> {
+            &ws.up.s
+        }
+        fn state_name(&self, i: usize) -> String {
+            self.sys.state_name(i)
+        }
+        fn measurement_name(&self, i: usize) -> String {
+            self.meas.measurement_name(i)
+        }
+    };
+}
+pub(crate) use estimator_from_models;
 
 /// A finite mean and a covariance with a non-negative diagonal, or the reason why not,
 /// naming the state entries with `sys`'s names; `what` names $\hat x$ and $P$.

@@ -15,10 +15,10 @@
 //! the sigma points then span $(x, w)$ with covariance $\mathrm{blockdiag}(P, Q_v)$.
 
 use super::{
-    check_estimate, check_given, Estimator, Gaussian, ProcessNoise, UpdateInfo, UpdateScratch,
-    AFTER_PREDICTION,
+    check_estimate, check_given, check_input, estimator_from_models, Estimator, Gaussian,
+    ProcessNoise, UpdateInfo, UpdateScratch, AFTER_PREDICTION,
 };
-use crate::check::{check_finite_named, check_len, check_shape};
+use crate::check::{check_len, check_shape};
 use crate::error::{cholesky_failed, Error, Result};
 use crate::linalg::{cholesky_in_place, gemm_nt, symmetrize};
 use crate::model::{MeasurementModel, SystemModel};
@@ -215,7 +215,22 @@ impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
         &self.w
     }
 
+    /// The sigma points of the estimate (over the state alone) into `chi`, errors
+    /// naming the state entries.
+    #[inline]
+    fn state_sigma_points(
+        &self,
+        est: &Gaussian,
+        l: &mut DMatrix<f64>,
+        chi: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        sigma_points_named(est.x.as_slice(), &est.p, &self.w, l, chi, |i| {
+            self.sys.state_name(i)
+        })
+    }
+
     /// Weighted mean of the columns of `pts` (rows `0..n`) into `mean`.
+    #[inline]
     fn weighted_mean(pts: &DMatrix<f64>, wm: &[f64], mean: &mut [f64]) {
         mean.fill(0.0);
         let n = pts.nrows();
@@ -262,15 +277,7 @@ impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
 impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
     type Workspace = UkfWorkspace<S, M>;
 
-    fn nx(&self) -> usize {
-        self.sys.nx()
-    }
-    fn nu(&self) -> usize {
-        self.sys.nu()
-    }
-    fn nz(&self) -> usize {
-        self.meas.nz()
-    }
+    estimator_from_models!();
 
     fn new_workspace(&self) -> Self::Workspace {
         let (nx, nz) = (self.sys.nx(), self.meas.nz());
@@ -304,14 +311,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         ws.fits(nx, self.n_augmented(), nz)?;
         check_given(est, &self.sys)?;
         ws.up.mark(z, u, &self.sys, &self.meas)?;
-        sigma_points_named(
-            est.x.as_slice(),
-            &est.p,
-            &self.w,
-            &mut ws.l,
-            &mut ws.chi,
-            |i| self.sys.state_name(i),
-        )?;
+        self.state_sigma_points(est, &mut ws.l, &mut ws.chi)?;
         let npts = 2 * nx + 1;
         // each point is a column of χ and its image a column of Z: no copies
         self.meas
@@ -341,8 +341,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         let nx = self.sys.nx();
         ws.fits(nx, self.n_augmented(), self.meas.nz())?;
         check_given(est, &self.sys)?;
-        check_len("u", u, self.sys.nu())?;
-        check_finite_named("u", u, |i| self.sys.input_name(i))?;
+        check_input(u, &self.sys)?;
         let (w, npts) = match (&self.noise, &self.w_aug) {
             (ProcessNoise::Input(qv), Some(wa)) => {
                 // sigma points over (x, w) ~ N((x̂, 0), blockdiag(P, Qv))
@@ -384,14 +383,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
                 (wa, npts)
             }
             _ => {
-                sigma_points_named(
-                    est.x.as_slice(),
-                    &est.p,
-                    &self.w,
-                    &mut ws.l,
-                    &mut ws.chi,
-                    |i| self.sys.state_name(i),
-                )?;
+                self.state_sigma_points(est, &mut ws.l, &mut ws.chi)?;
                 let npts = 2 * nx + 1;
                 // without augmentation Y has the 2n + 1 columns of χ
                 self.sys
@@ -399,12 +391,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
                 (&self.w, npts)
             }
         };
-        ws.mean.fill(0.0);
-        for (yc, &wm) in ws.y.as_slice().chunks_exact(nx).zip(&w.wm[..npts]) {
-            for (m, v) in ws.mean.iter_mut().zip(yc) {
-                *m += wm * v;
-            }
-        }
+        Self::weighted_mean(&ws.y, &w.wm[..npts], &mut ws.mean);
         // P = Σ Wᶜ_i (Y_i − ȳ)(Y_i − ȳ)ᵀ, one product with the weighted deviations
         debug_assert_eq!(ws.y.ncols(), npts);
         for c in 0..npts {
@@ -425,19 +412,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
         check_estimate(est, &self.sys, AFTER_PREDICTION)
     }
 
-    fn innovation<'a>(&self, ws: &'a Self::Workspace) -> &'a [f64] {
-        &ws.up.y
-    }
-    fn innovation_covariance<'a>(&self, ws: &'a Self::Workspace) -> &'a DMatrix<f64> {
-        &ws.up.s
-    }
     fn transition_jacobian<'a>(&self, _: &'a Self::Workspace) -> Option<&'a DMatrix<f64>> {
         None
-    }
-    fn state_name(&self, i: usize) -> String {
-        self.sys.state_name(i)
-    }
-    fn measurement_name(&self, i: usize) -> String {
-        self.meas.measurement_name(i)
     }
 }
