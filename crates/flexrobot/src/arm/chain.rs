@@ -171,6 +171,25 @@ fn check_rotation(name: String, r: &Matrix3<f64>) -> Result<()> {
     Ok(())
 }
 
+/// `Ok` if `ok`, else [`Error::InvalidParameter`] for the parameter `name()` (named only
+/// on failure) with `value`.
+fn require(
+    ok: bool,
+    name: impl FnOnce() -> String,
+    value: f64,
+    reason: &'static str,
+) -> Result<()> {
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name: name(),
+            value,
+            reason,
+        })
+    }
+}
+
 fn check_finite_vec(name: String, v: &Vector3<f64>) -> Result<()> {
     match v.iter().find(|x| !x.is_finite()) {
         None => Ok(()),
@@ -194,27 +213,24 @@ impl ChainJoint {
             &self.origin_translation,
         )?;
         let norm = self.axis.norm();
-        if !norm.is_finite() || (norm - 1.0).abs() > 1e-9 {
-            return Err(Error::InvalidParameter {
-                name: format!("joint '{j}' axis norm"),
-                value: norm,
-                reason: "the axis must be a finite unit vector",
-            });
-        }
-        Ok(())
+        require(
+            norm.is_finite() && (norm - 1.0).abs() <= 1e-9,
+            || format!("joint '{j}' axis norm"),
+            norm,
+            "the axis must be a finite unit vector",
+        )
     }
 }
 
 impl ChainLink {
     pub(crate) fn validate(&self) -> Result<()> {
         let l = &self.name;
-        if !(self.mass.is_finite() && self.mass > 0.0) {
-            return Err(Error::InvalidParameter {
-                name: format!("link '{l}' mass"),
-                value: self.mass,
-                reason: "must be finite and > 0",
-            });
-        }
+        require(
+            self.mass.is_finite() && self.mass > 0.0,
+            || format!("link '{l}' mass"),
+            self.mass,
+            "must be finite and > 0",
+        )?;
         check_finite_vec(format!("link '{l}' centre of mass"), &self.com)?;
         let i = &self.inertia;
         if let Some(&value) = i.iter().find(|x| !x.is_finite()) {
@@ -226,22 +242,20 @@ impl ChainLink {
         }
         let scale = i.norm().max(f64::MIN_POSITIVE);
         let asym = (i - i.transpose()).norm();
-        if asym > 1e-9 * scale {
-            return Err(Error::InvalidParameter {
-                name: format!("link '{l}' inertia asymmetry ‖I − Iᵀ‖"),
-                value: asym,
-                reason: "the inertia tensor must be symmetric",
-            });
-        }
+        // the entries are finite here, so these comparisons see no NaN
+        require(
+            asym <= 1e-9 * scale,
+            || format!("link '{l}' inertia asymmetry ‖I − Iᵀ‖"),
+            asym,
+            "the inertia tensor must be symmetric",
+        )?;
         let min_eig = i.symmetric_eigenvalues().min();
-        if min_eig < -1e-9 * scale {
-            return Err(Error::InvalidParameter {
-                name: format!("link '{l}' inertia smallest eigenvalue"),
-                value: min_eig,
-                reason: "the inertia tensor must be positive semi-definite",
-            });
-        }
-        Ok(())
+        require(
+            min_eig >= -1e-9 * scale,
+            || format!("link '{l}' inertia smallest eigenvalue"),
+            min_eig,
+            "the inertia tensor must be positive semi-definite",
+        )
     }
 }
 
@@ -472,6 +486,17 @@ impl SerialChain {
     }
 
     /// Load real values into the dual pass, all derivative parts zero.
+    /// The rotations and the outward pass with gravity at $(q, \dot q, \ddot q)$, loaded
+    /// into `s`.
+    #[inline]
+    fn outward_at(&self, s: &mut Pass<f64>, q: &[f64], qd: &[f64], qdd: &[f64]) {
+        s.q.copy_from_slice(q);
+        s.qd.copy_from_slice(qd);
+        s.qdd.copy_from_slice(qdd);
+        self.rotations(s);
+        self.outward(s, self.base_acc(true));
+    }
+
     fn load_dual(s: &mut Pass<Dual64>, q: &[f64], qd: &[f64], qdd: &[f64]) {
         for i in 0..q.len() {
             s.q[i] = Dual64::from_re(q[i]);
@@ -517,11 +542,7 @@ impl SerialChain {
     ) {
         self.check_sizes(q, qd, qdd);
         let s = &mut d.re;
-        s.q.copy_from_slice(q);
-        s.qd.copy_from_slice(qd);
-        s.qdd.copy_from_slice(qdd);
-        self.rotations(s);
-        self.outward(s, self.base_acc(true));
+        self.outward_at(s, q, qd, qdd);
         self.inward(s);
         tau.copy_from_slice(&s.tau);
     }
@@ -702,11 +723,7 @@ impl SerialChain {
         let rt_tool = self.tool_rotation.transpose();
         {
             let s = &mut d.re;
-            s.q.copy_from_slice(q);
-            s.qd.copy_from_slice(qd);
-            s.qdd.copy_from_slice(qdd);
-            self.rotations(s);
-            self.outward(s, self.base_acc(true));
+            self.outward_at(s, q, qd, qdd);
             *f = rt_tool * self.point_acc(s, r);
         }
         let Some(derivs) = derivs else { return };
