@@ -326,8 +326,7 @@ fn als_time_varying<'py>(
     let r = &robot.robot;
     let u = rows("u", u.as_any(), r.n_input(), false)?;
     let z = rows("z", z.as_any(), r.n_measurement(), true)?;
-    let disc =
-        flexrobot::Discretization::new(parse_scheme(scheme)?, ts, 1).map_err(|e| robot_err(e))?;
+    let disc = flexrobot::Discretization::new(parse_scheme(scheme)?, ts, 1).map_err(robot_err)?;
     let settings = tuner::AlsTimeVaryingSettings {
         lags,
         burn_in,

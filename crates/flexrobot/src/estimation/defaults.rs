@@ -147,7 +147,7 @@ impl PriorSettings {
     /// [`Error::MissingData`].
     pub fn prior(&self, robot: &Robot, z: &[f64], n_bias: usize) -> Result<Gaussian> {
         let (n, nz) = (robot.n_joints(), robot.n_measurement());
-        if z.len() % nz != 0 {
+        if !z.len().is_multiple_of(nz) {
             return Err(Error::DimensionMismatch {
                 what: "z (M × nz)",
                 expected: format!("a multiple of nz = {nz} values"),
