@@ -23,7 +23,7 @@ pub enum Error {
         index: usize,
         /// What that entry is, from the model's names ([`crate::SystemModel::state_name`],
         /// [`crate::MeasurementModel::measurement_name`]), e.g. "q̇a of joint 1" or "the
-        /// variance of x[3]"; `None` where nothing names the entries.
+        /// variance of `x[3]`"; `None` where nothing names the entries.
         name: Option<String>,
         /// Its value.
         value: f64,

@@ -44,14 +44,15 @@
 //!
 //! One measurement update and one time update, from the criterion benches
 //! (`cargo bench --bench filters`, `cargo bench --bench filters_scaling`), on the
-//! project's 2-core x86_64 machine while shared (medians of one run, 2026-12-15; expect
-//! ±20 %). The work grows with the state length $n$ roughly as $n^3$ for the covariance
-//! products and, for the UKF, as $2n+1$ model evaluations; the robot's own $f$ and
-//! Jacobians dominate for a URDF chain (the RNEA with dual numbers).
+//! project's 2-core x86_64 machine, medians of one run on 2026-12-15 (two-axis rows at a
+//! load of 1, URDF-chain rows at a load of 3; expect ±10 %). The work grows with the
+//! state length $n$ roughly as $n^3$ for the covariance products and, for the UKF, as
+//! $2n+1$ model evaluations; the robot's own $f$ and Jacobians dominate for a URDF chain
+//! (the RNEA with dual numbers).
 //!
 //! | model | $n$ | EKF-Euler, additive | EKF-RK4, B(x) (4.2) | UKF-RK4, additive | UKF-RK4, augmented |
 //! |---|---|---|---|---|---|
-//! | two-axis robot, closed form | 8 | 1.4 µs | 2.3 µs | 7.2 µs | 10.3 µs |
+//! | two-axis robot, closed form | 8 | 1.0 µs | 2.4 µs | 6.2 µs | 9.1 µs |
 //! | two-axis robot, URDF chain | 8 | | 9.5 µs | 27 µs | |
 //! | six-axis KR 210-like URDF chain | 24 | | 84 µs | 426 µs | |
 //!

@@ -113,7 +113,7 @@ pub enum Error {
     /// A robot description (URDF or flexibility file) could not be used.
     #[error("robot description {source_name}: {reason}")]
     Description {
-        /// File name or "<string>".
+        /// File name or `"<string>"`.
         source_name: String,
         /// What is wrong, naming the link, joint or field.
         reason: String,

@@ -123,7 +123,7 @@ pub struct PriorSettings {
     pub rate_variance: f64,
     /// Variance of each bias state, (m/s²)² [0.01]: a sensor bias of up to ~0.1 m/s².
     pub bias_variance: f64,
-    /// Fixed-point iterations of [`initial_state`] [8].
+    /// Fixed-point iterations of [`initial_state`] (default 8).
     pub iterations: usize,
 }
 

@@ -10,11 +10,11 @@
 //! $$\ddot q_a = M_a(q_a)^{-1}\big(-C(q_a,\dot q_a)\dot q_a - G(q_a) - A(x) + v_a\big),\qquad
 //!   \ddot q_m = M_m^{-1}\big(A(x) + \kappa(\dot q_m) + u + v_m\big).$$
 //!
-//! The evaluations, by concern: [`dynamics`] ($f$ and the arm's acceleration),
-//! [`jacobians`] ($\partial f/\partial x$, $\partial f/\partial w$), [`state_jacobian_products`]
+//! The evaluations, by concern: `dynamics` ($f$ and the arm's acceleration),
+//! `jacobians` ($\partial f/\partial x$, $\partial f/\partial w$), `state_jacobian_products`
 //! (products with $\partial f/\partial x$ by its structure, for the RK4 stages),
-//! [`measurement`] ($h$ and $H$), [`tool`] (the tool position and its Jacobian),
-//! [`analysis`] (energy, static equilibrium, modes) and [`names`] (what each entry of
+//! `measurement` ($h$ and $H$), `tool` (the tool position and its Jacobian),
+//! `analysis` (energy, static equilibrium, modes) and `names` (what each entry of
 //! $x$, $u$, $w$ and $z$ is called in errors).
 
 mod analysis;
