@@ -1,6 +1,6 @@
 //! Binding of the `tuner` crate: the paper's λ tuning (and richer forms) and ALS.
 
-use crate::convert::{fmt_shape, mat, matrix_from, parse_scheme, rows_of, Arr};
+use crate::convert::{fmt_shape, log_of, mat, matrix_from, parse_scheme, rows_of, Arr};
 use crate::errors::*;
 use crate::robot::PyRobot;
 use ekf::ProcessNoise;
@@ -307,7 +307,7 @@ fn als_raw<'py>(
 /// The time-varying ALS on `robot` from u (M, N) and z (M, nz) sampled at `ts`: the
 /// EKF with `guess` × the robot's default covariances and its default prior, linearised
 /// along the log (`tuner::als_time_varying_robot`). Returns qv, r, residual,
-/// singular_values, samples. Private (`flexrobot.als(form="time-varying")` calls it).
+/// singular_values, samples (`flexrobot.als(form="time-varying")` calls it).
 #[pyfunction]
 #[pyo3(name = "als_time_varying_raw", signature = (robot, scheme, ts, u, z, lags=15, burn_in=200, guess=10.0, trace_penalty=0.0))]
 #[allow(clippy::too_many_arguments)]
@@ -324,8 +324,7 @@ fn als_time_varying<'py>(
     trace_penalty: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r = &robot.robot;
-    let u = rows("u", u.as_any(), r.n_input(), false)?;
-    let z = rows("z", z.as_any(), r.n_measurement(), true)?;
+    let (_, u, z) = log_of(r, &u, &z)?;
     let disc = flexrobot::Discretization::new(parse_scheme(scheme)?, ts, 1).map_err(robot_err)?;
     let settings = tuner::AlsTimeVaryingSettings {
         lags,
