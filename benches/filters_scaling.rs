@@ -1,15 +1,28 @@
-//! How the time per sample (measurement update + time update) grows with the robot:
-//! the EKF-RK4 with B(x) noise and the UKF-RK4 (additive Q) on the two-axis robot as a
-//! URDF chain (8 states) and on a six-axis KR 210-like chain (24 states,
-//! `tests/data/kr210_like.*`), both evaluated by the RNEA. Workspaces are made outside
-//! the timed loop.
+//! How the time per sample (measurement update + time update) grows with the robot, in
+//! one criterion run so that the ratios mean something on a shared machine:
+//!
+//! - `two-axis`: the nominal two-axis robot (closed-form model, 8 states), the filters
+//!   of `benches/filters.rs`;
+//! - `two-axis-urdf`: the same robot as a URDF chain evaluated by the RNEA;
+//! - `six-axis`: the embedded six-axis default of MODEL6.md with its IMU (accelerometer
+//!   and gyro; 24 states, 12 measurements), evaluated by the RNEA.
+//!
+//! Each gets the EKF-RK4 with B(x) torque noise (4.2) and the UKF-RK4 with additive Q;
+//! the `model/` group times the six-axis model evaluations a filter step is made of.
+//! Workspaces are made outside the timed loop.
+//!
+//! ```text
+//! cargo bench --bench filters_scaling
+//! ```
 #![allow(missing_docs)] // criterion_group! makes an undocumented pub fn
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use cycle::cycle;
 use ekf::EkfSettings;
 use filter_set::{FilterSet, Noise};
-use flexrobot::{Robot, Scheme};
+use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
+use nalgebra::DMatrix;
+use std::hint::black_box;
 use std::time::Duration;
 
 #[path = "common/cycle.rs"]
@@ -17,12 +30,7 @@ mod cycle;
 #[path = "../tests/common/filter_set.rs"]
 mod filter_set;
 
-fn robot_filters(c: &mut Criterion, name: &str, robot: Robot) {
-    let qa: Vec<f64> = (0..robot.n_joints())
-        .map(|i| 0.2 - 0.1 * i as f64)
-        .collect();
-    // moving, so every term of the dynamics is exercised
-    let set = FilterSet::with_default_noise(robot, &qa, 0.3);
+fn set_filters(c: &mut Criterion, name: &str, set: &FilterSet) {
     let (x0, u, z) = (&set.x0, &set.u, &set.z);
     let e = set.ekf(Scheme::Rk4, Noise::Input, EkfSettings::default());
     cycle(c, &format!("ekf-rk4-bx/{name}"), &e, x0, u, z);
@@ -30,15 +38,98 @@ fn robot_filters(c: &mut Criterion, name: &str, robot: Robot) {
     cycle(c, &format!("ukf-rk4/{name}"), &k, x0, u, z);
 }
 
-fn scaling(c: &mut Criterion) {
-    robot_filters(c, "two-axis-urdf", Robot::two_axis_from_urdf().unwrap());
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
-    let six = Robot::from_urdf(
-        format!("{dir}/kr210_like.urdf"),
-        format!("{dir}/kr210_like.flex.toml"),
+/// A moving operating point of `robot` (every term of the dynamics exercised).
+fn moving(robot: Robot, qa: &[f64]) -> FilterSet {
+    FilterSet::with_default_noise(robot, qa, 0.3)
+}
+
+fn model_evaluations(c: &mut Criterion, set: &FilterSet) {
+    let robot = &set.robot;
+    let (nx, nw, nz) = (
+        robot.n_state(),
+        robot.n_disturbance(),
+        robot.n_measurement(),
+    );
+    let (x, u) = (&set.x0, &set.u);
+    let mut d = robot.new_data();
+    let (mut xdot, mut z) = (vec![0.0; nx], vec![0.0; nz]);
+    let (mut fx, mut fw, mut hx) = (
+        DMatrix::zeros(nx, nx),
+        DMatrix::zeros(nx, nw),
+        DMatrix::zeros(nz, nx),
+    );
+    let mut g = c.benchmark_group("model/six-axis");
+    g.bench_function("f", |b| {
+        b.iter(|| {
+            robot
+                .dynamics(&mut d, black_box(x), black_box(u), None, &mut xdot)
+                .unwrap();
+            black_box(&xdot);
+        })
+    });
+    g.bench_function("f+jacobians", |b| {
+        b.iter(|| {
+            robot
+                .dynamics_jacobians(
+                    &mut d,
+                    black_box(x),
+                    black_box(u),
+                    None,
+                    &mut xdot,
+                    &mut fx,
+                    Some(&mut fw),
+                )
+                .unwrap();
+            black_box((&xdot, &fx, &fw));
+        })
+    });
+    g.bench_function("h+H", |b| {
+        b.iter(|| {
+            robot
+                .measurement_jacobian(&mut d, black_box(x), black_box(u), &mut z, &mut hx)
+                .unwrap();
+            black_box((&z, &hx));
+        })
+    });
+    let model = DiscreteRobot::new(
+        robot.clone(),
+        Discretization::new(Scheme::Rk4, filter_set::TS, 1).unwrap(),
     )
     .unwrap();
-    robot_filters(c, "six-axis-urdf", six);
+    let mut dd = model.new_data();
+    let mut x_next = vec![0.0; nx];
+    g.bench_function("rk4-step+jacobians", |b| {
+        b.iter(|| {
+            model
+                .step_jacobians(
+                    &mut dd,
+                    black_box(x),
+                    black_box(u),
+                    None,
+                    &mut x_next,
+                    &mut fx,
+                    Some(&mut fw),
+                )
+                .unwrap();
+            black_box((&x_next, &fx, &fw));
+        })
+    });
+    g.finish();
+}
+
+fn scaling(c: &mut Criterion) {
+    set_filters(c, "two-axis", &FilterSet::new(0.5));
+    set_filters(
+        c,
+        "two-axis-urdf",
+        &moving(Robot::two_axis_from_urdf().unwrap(), &[0.3, -0.2]),
+    );
+    let six = moving(
+        Robot::six_axis(),
+        &flexrobot::sim::SpatialJointPath::ELBOW_UP_GUESS,
+    );
+    set_filters(c, "six-axis", &six);
+    model_evaluations(c, &six);
 }
 
 criterion_group! {

@@ -35,6 +35,7 @@
 //! Nothing allocates after [`SerialChain::new_data`]: all per-link scratch lives in
 //! [`ChainData`].
 
+use super::world::WorldPass;
 use super::SpecificForceDerivatives;
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, Matrix3, Matrix3xX, RealField, Vector3};
@@ -123,10 +124,14 @@ pub struct ChainData {
     pos_w: Vec<Vector3<f64>>,
     /// $Y = \partial(M\dot q)/\partial q$ for the Coriolis matrix (N × N).
     y: DMatrix<f64>,
+    /// The world-frame pass of the mass matrix and the analytic derivatives.
+    world: WorldPass,
+    /// Torques of that pass (length N).
+    tau_w: Vec<f64>,
 }
 
 /// The scalars the RNEA runs on: `f64`, and [`Dual64`] for exact derivatives.
-trait Scalar: RealField + Copy + From<f64> {}
+pub(super) trait Scalar: RealField + Copy + From<f64> {}
 impl<T: RealField + Copy + From<f64>> Scalar for T {}
 
 #[inline]
@@ -142,7 +147,7 @@ fn lift_m<T: Scalar>(m: &Matrix3<f64>) -> Matrix3<T> {
 /// $\mathrm{Rot}(a,\theta) = \cos\theta\,E + \sin\theta\,[a]_\times + (1-\cos\theta)\,a a^\top$
 /// (exact for the principal axes, so a planar chain reproduces the closed form).
 #[inline]
-fn axis_rotation<T: Scalar>(a: &Vector3<f64>, theta: T) -> Matrix3<T> {
+pub(super) fn axis_rotation<T: Scalar>(a: &Vector3<f64>, theta: T) -> Matrix3<T> {
     let (s, c) = theta.sin_cos();
     let v = T::one() - c;
     let (x, y, z) = (T::from(a.x), T::from(a.y), T::from(a.z));
@@ -367,6 +372,8 @@ impl SerialChain {
             rot_w: vec![Matrix3::identity(); n],
             pos_w: vec![Vector3::zeros(); n],
             y: DMatrix::zeros(n, n),
+            world: WorldPass::new(n),
+            tau_w: vec![0.0; n],
         }
     }
 
@@ -491,6 +498,7 @@ impl SerialChain {
         self.outward(s, self.base_acc(true));
     }
 
+    #[cfg(test)]
     fn load_dual(s: &mut Pass<Dual64>, q: &[f64], qd: &[f64], qdd: &[f64]) {
         for i in 0..q.len() {
             s.q[i] = Dual64::from_re(q[i]);
@@ -501,10 +509,30 @@ impl SerialChain {
 
     // ---------------------------------------------------------------- public evaluations
 
-    /// Mass matrix $M(q)$ into `m` (N × N, symmetric positive definite), by N RNEA passes
-    /// ($\dot q = 0$, $\ddot q = e_j$, no gravity).
+    /// Mass matrix $M(q)$ into `m` (N × N, symmetric positive definite) by the
+    /// composite-rigid-body algorithm ([`super::world`]).
     pub fn mass_matrix(&self, d: &mut ChainData, q: &[f64], m: &mut DMatrix<f64>) {
         self.check_sizes(q, &[], &[]);
+        self.world_kinematics(&mut d.world, q);
+        self.world_mass_matrix(&mut d.world, m);
+    }
+
+    /// $M(q)$ into `m` and the bias torque $C(q,\dot q)\dot q + G(q)$ into `tau`: one
+    /// world-frame pass for what the forward dynamics needs.
+    pub(crate) fn mass_matrix_and_bias(
+        &self, d: &mut ChainData, q: &[f64], qd: &[f64], m: &mut DMatrix<f64>, tau: &mut [f64],
+    ) {
+        self.check_sizes(q, qd, &[]);
+        let w = &mut d.world;
+        self.world_kinematics(w, q);
+        self.world_mass_matrix(w, m);
+        self.world_dynamics(w, qd, None, tau);
+    }
+
+    /// Mass matrix by N RNEA passes ($\dot q = 0$, $\ddot q = e_j$, no gravity): an
+    /// independent check of the composite-rigid-body algorithm.
+    #[cfg(test)]
+    pub(crate) fn mass_matrix_by_rnea(&self, d: &mut ChainData, q: &[f64], m: &mut DMatrix<f64>) {
         let s = &mut d.re;
         s.q.copy_from_slice(q);
         self.rotations(s);
@@ -512,14 +540,6 @@ impl SerialChain {
             self.mass_column(s, j);
             for i in 0..self.dof() {
                 m[(i, j)] = s.tau[i];
-            }
-        }
-        // symmetric by construction up to rounding; make it exact
-        for j in 0..self.dof() {
-            for i in 0..j {
-                let v = 0.5 * (m[(i, j)] + m[(j, i)]);
-                m[(i, j)] = v;
-                m[(j, i)] = v;
             }
         }
     }
@@ -591,8 +611,22 @@ impl SerialChain {
 
     /// Exact partial derivatives of the inverse dynamics at $(q,\dot q,\ddot q)$ into `dq`
     /// ($\partial\tau/\partial q$) and `dqd` ($\partial\tau/\partial\dot q$), N × N each,
-    /// from 2N dual-number RNEA passes.
+    /// analytically in one world-frame pass ([`super::world`]).
     pub fn inverse_dynamics_derivatives(
+        &self, d: &mut ChainData, q: &[f64], qd: &[f64], qdd: &[f64], dq: &mut DMatrix<f64>,
+        dqd: &mut DMatrix<f64>,
+    ) {
+        self.check_sizes(q, qd, qdd);
+        let w = &mut d.world;
+        self.world_kinematics(w, q);
+        self.world_dynamics(w, qd, Some(qdd), &mut d.tau_w);
+        self.world_dynamics_derivatives(w, dq, dqd);
+    }
+
+    /// [`Self::inverse_dynamics_derivatives`] from 2N dual-number RNEA passes: an
+    /// independent check of the analytic formulas.
+    #[cfg(test)]
+    pub(crate) fn inverse_dynamics_derivatives_by_dual_numbers(
         &self, d: &mut ChainData, q: &[f64], qd: &[f64], qdd: &[f64], dq: &mut DMatrix<f64>,
         dqd: &mut DMatrix<f64>,
     ) {
@@ -696,9 +730,30 @@ impl SerialChain {
     /// $f_t = R_{wt}^\top(J_r\ddot q + \dot J_r\dot q - g_w)$, $g_w = (0,0,-g)$; it is the
     /// outward pass with base acceleration $-g_w$, evaluated at the point.
     ///
-    /// With `derivs`, also $\partial f_t/\partial q$ and $\partial f_t/\partial\dot q$
-    /// (exact, 2N dual passes) and $\partial f_t/\partial\ddot q = R_{wt}^\top J_r$, 3 × N each.
+    /// With `derivs`, also $\partial f_t/\partial q$, $\partial f_t/\partial\dot q$ and
+    /// $\partial f_t/\partial\ddot q = R_{wt}^\top J_r$ (3 × N each), analytically in one
+    /// world-frame pass ([`super::world`]).
     pub fn specific_force(
+        &self, d: &mut ChainData, q: &[f64], qd: &[f64], qdd: &[f64], r: &Vector3<f64>,
+        f: &mut Vector3<f64>, derivs: Option<SpecificForceDerivatives<'_>>,
+    ) {
+        self.check_sizes(q, qd, qdd);
+        if derivs.is_none() {
+            let s = &mut d.re;
+            self.outward_at(s, q, qd, qdd);
+            *f = self.tool_rotation.transpose() * self.point_acc(s, r);
+            return;
+        }
+        let w = &mut d.world;
+        self.world_kinematics(w, q);
+        self.world_dynamics(w, qd, Some(qdd), &mut d.tau_w);
+        self.world_specific_force(w, r, f, derivs);
+    }
+
+    /// [`Self::specific_force`] with its derivatives from 2N dual-number passes: an
+    /// independent check of the analytic formulas.
+    #[cfg(test)]
+    pub(crate) fn specific_force_by_dual_numbers(
         &self, d: &mut ChainData, q: &[f64], qd: &[f64], qdd: &[f64], r: &Vector3<f64>,
         f: &mut Vector3<f64>, derivs: Option<SpecificForceDerivatives<'_>>,
     ) {

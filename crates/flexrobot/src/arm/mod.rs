@@ -16,6 +16,7 @@
 
 mod chain;
 mod two_axis;
+mod world;
 
 pub use chain::{ChainData, ChainJoint, ChainLink, SerialChain};
 pub use two_axis::{TwoAxisArm, TwoAxisParams};
@@ -109,18 +110,15 @@ impl Arm {
 
     /// $M_a(q)$ into `m` and the bias torque $C(q,\dot q)\dot q + G(q)$ (the inverse
     /// dynamics at $\ddot q = 0$) into `tau`: what the forward dynamics needs, in one
-    /// call (the two-axis arm shares its trigonometry and skips $M_a\cdot 0$).
+    /// call (the two-axis arm shares its trigonometry; a chain makes one world-frame pass).
     #[inline]
     pub(crate) fn mass_matrix_and_bias(
-        &self, d: &mut ArmData, q: &[f64], qd: &[f64], zeros: &[f64], m: &mut DMatrix<f64>,
-        tau: &mut [f64],
+        &self, d: &mut ArmData, q: &[f64], qd: &[f64], m: &mut DMatrix<f64>, tau: &mut [f64],
     ) {
         match self {
             Arm::TwoAxis(a) => a.mass_matrix_and_bias(&mut d.trig, q, qd, m, tau),
             Arm::Chain(c) => {
-                let d = d.chain();
-                c.mass_matrix(d, q, m);
-                c.inverse_dynamics(d, q, qd, zeros, tau);
+                c.mass_matrix_and_bias(d.chain(), q, qd, m, tau);
             }
         }
     }

@@ -34,14 +34,8 @@ impl Robot {
     ) -> Result<()> {
         let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
         self.gear_torque(d, x, n);
-        self.arm.mass_matrix_and_bias(
-            &mut d.arm,
-            q,
-            qd,
-            d.zeros.as_slice(),
-            &mut d.chol,
-            d.tau.as_mut_slice(),
-        );
+        self.arm
+            .mass_matrix_and_bias(&mut d.arm, q, qd, &mut d.chol, d.tau.as_mut_slice());
         if n == 2 {
             Self::invert_2x2(d)?;
         } else {

@@ -59,7 +59,6 @@ pub struct RobotData {
     /// $M_a^{-1}$, after a Jacobian evaluation (for N = 2, after any evaluation of
     /// $\ddot q_a$).
     minv: DMatrix<f64>,
-    zeros: DVector<f64>,
     tau: DVector<f64>,
     gear: DVector<f64>,
     stiffness: DVector<f64>,
@@ -219,7 +218,6 @@ impl Robot {
             arm: self.arm.new_data(),
             chol: DMatrix::zeros(n, n),
             minv: DMatrix::zeros(n, n),
-            zeros: DVector::zeros(n),
             tau: DVector::zeros(n),
             gear: DVector::zeros(n),
             stiffness: DVector::zeros(n),

@@ -1,0 +1,479 @@
+//! World-frame spatial algebra for a [`SerialChain`]: the composite-rigid-body mass
+//! matrix, the bias torque, and the analytic derivatives of the inverse dynamics and of
+//! the specific force — what a filter evaluates at every step.
+//!
+//! # Notation (Featherstone, *Rigid Body Dynamics Algorithms*, 2008, ch. 2, in the
+//! fixed world frame)
+//! A motion vector is $m = (\omega; v)$, $v$ the velocity of the body point at the world
+//! origin; a force vector $f = (n; f)$, $n$ the moment about the world origin. The cross
+//! products are $m\times m' = (\omega\times\omega';\ \omega\times v' + v\times\omega')$ and
+//! $m\times^* f = (\omega\times n + v\times f;\ \omega\times f)$, so
+//! $(m\times m')\cdot f = -m'\cdot(m\times^* f)$.
+//!
+//! Joint $i$ turns about the world axis $z_i$ through the world point $o_i$:
+//! $S_i = (z_i;\ o_i\times z_i)$. With $v_0 = 0$ and $a_0 = (0;\ -g_w)$ (gravity as a base
+//! acceleration),
+//! $$v_i = v_{i-1} + S_i\dot q_i,\quad a_i = a_{i-1} + S_i\ddot q_i + \dot S_i\dot q_i,
+//!   \quad \dot S_i = v_{i-1}\times S_i,$$
+//! $$f_i = I_i a_i + v_i\times^* I_i v_i,\qquad F_i = \textstyle\sum_{k\ge i} f_k,
+//!   \qquad \tau_i = S_i\cdot F_i,$$
+//! $I_i$ the link's spatial inertia about the world origin. The mass matrix is the
+//! composite-rigid-body algorithm's $M_{kj} = S_k^\top I^c_{\max(k,j)} S_j$ with
+//! $I^c_k = \sum_{i\ge k} I_i$ (Featherstone §6.2).
+//!
+//! # Derivatives of the inverse dynamics
+//! The analytic route of Carpentier & Mansard (*Analytical derivatives of rigid body
+//! dynamics algorithms*, RSS 2018), written out for a chain. Turning joint $j$ by
+//! $\delta$ moves links $i \ge j$ rigidly about $S_j$, which itself moves with link
+//! $j-1$ (write $p = j-1$):
+//! $$\partial_{q_j} v_i = S_j\times(v_i - v_p),\qquad
+//!   \partial_{q_j} a_i = \dot S_j\times(v_i - v_p) + S_j\times(a_i - a_p),$$
+//! $\partial_{q_j} I_i = S_j\times^* I_i - I_i\,S_j\times$ and
+//! $\partial_{q_j} S_k = S_j\times S_k$ for $i, k \ge j$. The rigid part of the motion
+//! changes $f_i$ by $S_j\times^* f_i$, which cancels against $\partial S_k$ in
+//! $\tau_k = S_k\cdot F_k$; what is left is linear in three motion vectors of joint $j$,
+//! $c_1 = \dot S_j$, $c_2 = -(\dot S_j\times v_p + S_j\times a_p)$,
+//! $c_3 = -S_j\times v_p$:
+//! $$\partial_{q_j} f_i = S_j\times^* f_i + I_i c_2 + B_i c_3 - I_i (v_i\times) c_1,\qquad
+//!   B_i m = m\times^*(I_i v_i) + v_i\times^* I_i m .$$
+//! With the composites $B^c_k = \sum_{i\ge k}B_i$, $Y^c_k = \sum_{i\ge k} I_i(v_i\times)$,
+//! $$\frac{\partial\tau_k}{\partial q_j} = \begin{cases}
+//!   S_k^\top\big(I^c_k c_2 + B^c_k c_3 - Y^c_k c_1\big) & k \ge j\\
+//!   S_k^\top\big(S_j\times^* F_j + I^c_j c_2 + B^c_j c_3 - Y^c_j c_1\big) & k < j,
+//! \end{cases}$$
+//! and, from $\partial_{\dot q_j} v_i = S_j$, $\partial_{\dot q_j} a_i = 2\dot S_j + S_j\times v_i$,
+//! $$\frac{\partial\tau_k}{\partial\dot q_j} = S_k^\top\big(2 I^c_m\dot S_j + (B^c_m - Y^c_m) S_j\big),
+//!   \qquad m = \max(k, j).$$
+//! Per joint pair that is three dot products of 6-vectors: $O(N^2)$ with a small constant,
+//! where differentiating the RNEA by dual numbers takes $2N$ passes of $O(N)$.
+//!
+//! # Derivatives of the specific force
+//! The tool point $x$ (world) is fixed in link $N$; with $v_N = (\omega; u)$,
+//! $a_N = (\dot\omega; \alpha)$ (gravity included), $\dot x = u + \omega\times x$ and the
+//! specific force $\phi = \alpha + \dot\omega\times x + \omega\times\dot x$ in world axes,
+//! $f_t = R_{wt}^\top\phi$. A change $(\delta v, \delta a, \delta x)$ changes $\phi$ by
+//! $\delta\phi = \delta\alpha + \delta\dot\omega\times x + \dot\omega\times\delta x +
+//! \delta\omega\times\dot x + \omega\times(\delta u + \delta\omega\times x + \omega\times\delta x)$;
+//! $q_j$ gives the $\delta v, \delta a$ above with $\delta x = z_j\times(x - o_j)$ and turns
+//! the tool frame, $\partial_{q_j} f_t = R_{wt}^\top(\delta\phi - z_j\times\phi)$;
+//! $\dot q_j$ gives $\delta v = S_j$, $\delta a = 2\dot S_j + S_j\times v_N$, $\delta x = 0$;
+//! $\partial f_t/\partial\ddot q_j = R_{wt}^\top z_j\times(x - o_j)$.
+
+use super::chain::{axis_rotation, SerialChain};
+use super::SpecificForceDerivatives;
+use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3, Vector6};
+
+/// Per-link world-frame quantities of one configuration and motion (sized once by
+/// [`WorldPass::new`]).
+#[derive(Clone, Debug)]
+pub(crate) struct WorldPass {
+    /// $R_{wi}$ and $o_i$: world rotation and origin of link frame $i$.
+    pub(crate) rot: Vec<Matrix3<f64>>,
+    pub(crate) pos: Vec<Vector3<f64>>,
+    /// $S_i$, $\dot S_i$, $v_i$, $a_i$ (gravity included).
+    s: Vec<Vector6<f64>>,
+    sd: Vec<Vector6<f64>>,
+    v: Vec<Vector6<f64>>,
+    a: Vec<Vector6<f64>>,
+    /// $I_i$ about the world origin.
+    inertia: Vec<Matrix6<f64>>,
+    /// $F_i$.
+    force: Vec<Vector6<f64>>,
+    /// $I^c_i$, $B^c_i$, $Y^c_i$.
+    ic: Vec<Matrix6<f64>>,
+    bc: Vec<Matrix6<f64>>,
+    yc: Vec<Matrix6<f64>>,
+}
+
+impl WorldPass {
+    pub(crate) fn new(n: usize) -> Self {
+        let z6 = Vector6::zeros();
+        let m6 = Matrix6::zeros();
+        Self {
+            rot: vec![Matrix3::identity(); n],
+            pos: vec![Vector3::zeros(); n],
+            s: vec![z6; n],
+            sd: vec![z6; n],
+            v: vec![z6; n],
+            a: vec![z6; n],
+            inertia: vec![m6; n],
+            force: vec![z6; n],
+            ic: vec![m6; n],
+            bc: vec![m6; n],
+            yc: vec![m6; n],
+        }
+    }
+}
+
+#[inline(always)]
+fn ang(m: &Vector6<f64>) -> Vector3<f64> {
+    m.fixed_rows::<3>(0).into_owned()
+}
+
+#[inline(always)]
+fn lin(m: &Vector6<f64>) -> Vector3<f64> {
+    m.fixed_rows::<3>(3).into_owned()
+}
+
+#[inline(always)]
+fn join(a: Vector3<f64>, b: Vector3<f64>) -> Vector6<f64> {
+    Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
+}
+
+/// $m\times m'$ of motion vectors.
+#[inline(always)]
+fn cross_motion(m: &Vector6<f64>, n: &Vector6<f64>) -> Vector6<f64> {
+    let (w, v, nw, nv) = (ang(m), lin(m), ang(n), lin(n));
+    join(w.cross(&nw), w.cross(&nv) + v.cross(&nw))
+}
+
+/// $m\times^* f$, a motion vector times a force vector.
+#[inline(always)]
+fn cross_force(m: &Vector6<f64>, f: &Vector6<f64>) -> Vector6<f64> {
+    let (w, v, n, fl) = (ang(m), lin(m), ang(f), lin(f));
+    join(w.cross(&n) + v.cross(&fl), w.cross(&fl))
+}
+
+/// The 6 × 6 matrix of $m\times$.
+fn cross_motion_matrix(m: &Vector6<f64>) -> Matrix6<f64> {
+    let (w, v) = (ang(m).cross_matrix(), lin(m).cross_matrix());
+    let mut x = Matrix6::zeros();
+    x.fixed_view_mut::<3, 3>(0, 0).copy_from(&w);
+    x.fixed_view_mut::<3, 3>(3, 3).copy_from(&w);
+    x.fixed_view_mut::<3, 3>(3, 0).copy_from(&v);
+    x
+}
+
+/// The 6 × 6 matrix of $m \mapsto m\times^* h$ for a force vector $h = (n; f)$:
+/// $\begin{pmatrix}-[n]_\times & -[f]_\times\\ -[f]_\times & 0\end{pmatrix}$.
+fn force_bar_matrix(h: &Vector6<f64>) -> Matrix6<f64> {
+    let (n, f) = (-ang(h).cross_matrix(), -lin(h).cross_matrix());
+    let mut x = Matrix6::zeros();
+    x.fixed_view_mut::<3, 3>(0, 0).copy_from(&n);
+    x.fixed_view_mut::<3, 3>(0, 3).copy_from(&f);
+    x.fixed_view_mut::<3, 3>(3, 0).copy_from(&f);
+    x
+}
+
+/// Spatial inertia about the world origin of mass `m` with centre of mass `c` (world)
+/// and rotational inertia `ic` about it (world axes):
+/// $\begin{pmatrix}I_c - m[c]_\times^2 & m[c]_\times\\ -m[c]_\times & mE\end{pmatrix}$.
+fn world_inertia(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Matrix6<f64> {
+    let cx = c.cross_matrix();
+    let mut x = Matrix6::zeros();
+    x.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(ic - cx * cx * m));
+    x.fixed_view_mut::<3, 3>(0, 3).copy_from(&(cx * m));
+    x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx * -m));
+    x.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(Matrix3::identity() * m));
+    x
+}
+
+impl SerialChain {
+    /// World poses $R_{wi}, o_i$, joint screws $S_i$ and spatial inertias $I_i$ at `q`.
+    pub(crate) fn world_kinematics(&self, w: &mut WorldPass, q: &[f64]) {
+        let (mut r, mut p) = (Matrix3::identity(), Vector3::zeros());
+        for (i, (j, l)) in self.joints().iter().zip(self.links()).enumerate() {
+            p += r * j.origin_translation;
+            r = r * j.origin_rotation * axis_rotation(&j.axis, q[i]);
+            w.rot[i] = r;
+            w.pos[i] = p;
+            let z = r * j.axis;
+            w.s[i] = join(z, p.cross(&z));
+            let c = p + r * l.com;
+            w.inertia[i] = world_inertia(l.mass, &c, &(r * l.inertia * r.transpose()));
+        }
+    }
+
+    /// After [`Self::world_kinematics`]: $\dot S_i$, $v_i$, $a_i$ (with gravity), the
+    /// composite forces $F_i$ and the torques $\tau_i = S_i\cdot F_i$ into `tau`; $\ddot q$ =
+    /// `qdd`, or 0 if `None`.
+    pub(crate) fn world_dynamics(
+        &self, w: &mut WorldPass, qd: &[f64], qdd: Option<&[f64]>, tau: &mut [f64],
+    ) {
+        let n = self.dof();
+        let (mut v, mut a) = (Vector6::zeros(), self.base_acceleration());
+        for i in 0..n {
+            let s = w.s[i];
+            let sd = cross_motion(&v, &s);
+            v += s * qd[i];
+            a += sd * qd[i];
+            if let Some(qdd) = qdd {
+                a += s * qdd[i];
+            }
+            w.sd[i] = sd;
+            w.v[i] = v;
+            w.a[i] = a;
+        }
+        let mut total = Vector6::zeros();
+        for i in (0..n).rev() {
+            let inertia = &w.inertia[i];
+            total += inertia * w.a[i] + cross_force(&w.v[i], &(inertia * w.v[i]));
+            w.force[i] = total;
+            tau[i] = w.s[i].dot(&total);
+        }
+    }
+
+    /// $a_0 = (0;\ -g_w)$, $g_w = (0, 0, -g)$.
+    fn base_acceleration(&self) -> Vector6<f64> {
+        Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, self.gravity())
+    }
+
+    /// $M_{kj} = S_k^\top I^c_{\max(k,j)} S_j$ into `m` after [`Self::world_kinematics`],
+    /// leaving the composites $I^c_k$ in `w`.
+    pub(crate) fn world_mass_matrix(&self, w: &mut WorldPass, m: &mut DMatrix<f64>) {
+        let n = self.dof();
+        let mut ic = Matrix6::zeros();
+        for j in (0..n).rev() {
+            ic += w.inertia[j];
+            w.ic[j] = ic;
+            let f = ic * w.s[j];
+            for k in 0..=j {
+                let v = w.s[k].dot(&f);
+                m[(k, j)] = v;
+                m[(j, k)] = v;
+            }
+        }
+    }
+
+    /// $\partial\tau/\partial q$ and $\partial\tau/\partial\dot q$ into `dq`, `dqd` (N × N) at
+    /// $(q, \dot q, \ddot q)$ by the analytic formulas of the module docs, after
+    /// [`Self::world_kinematics`] at $q$ and [`Self::world_dynamics`] at $(\dot q, \ddot q)$.
+    pub(crate) fn world_dynamics_derivatives(
+        &self, w: &mut WorldPass, dq: &mut DMatrix<f64>, dqd: &mut DMatrix<f64>,
+    ) {
+        let n = self.dof();
+        // composites I^c, B^c, Y^c
+        let (mut ic, mut bc, mut yc) = (Matrix6::zeros(), Matrix6::zeros(), Matrix6::zeros());
+        for i in (0..n).rev() {
+            let (inertia, v) = (&w.inertia[i], &w.v[i]);
+            let iv = inertia * v;
+            let crm_v = cross_motion_matrix(v);
+            // B m = m ×* (I v) + v ×* (I m); v ×* = −(v ×)ᵀ
+            bc += force_bar_matrix(&iv) - crm_v.transpose() * inertia;
+            yc += inertia * crm_v;
+            ic += inertia;
+            w.ic[i] = ic;
+            w.bc[i] = bc;
+            w.yc[i] = yc;
+        }
+        let base = self.base_acceleration();
+        for j in 0..n {
+            let (vp, ap) = if j == 0 {
+                (Vector6::zeros(), base)
+            } else {
+                (w.v[j - 1], w.a[j - 1])
+            };
+            let (s, sd) = (w.s[j], w.sd[j]);
+            let c1 = sd;
+            let c3 = -cross_motion(&s, &vp);
+            let c2 = -(cross_motion(&sd, &vp) + cross_motion(&s, &ap));
+            // k < j: the whole change of F_j, projected on S_k
+            let g = cross_force(&s, &w.force[j]) + w.ic[j] * c2 + w.bc[j] * c3 - w.yc[j] * c1;
+            let h = w.ic[j] * sd * 2.0 + (w.bc[j] - w.yc[j]) * s;
+            for k in 0..j {
+                dq[(k, j)] = w.s[k].dot(&g);
+                dqd[(k, j)] = w.s[k].dot(&h);
+            }
+            // k ≥ j: the change of F_k without its rigid part
+            for k in j..n {
+                let sk = &w.s[k];
+                let alpha = w.ic[k] * sk;
+                let beta = w.bc[k].tr_mul(sk);
+                let gamma = w.yc[k].tr_mul(sk);
+                dq[(k, j)] = alpha.dot(&c2) + beta.dot(&c3) - gamma.dot(&c1);
+                dqd[(k, j)] = 2.0 * alpha.dot(&sd) + (beta - gamma).dot(&s);
+            }
+        }
+    }
+
+    /// The specific force at the tool point `r` (tool frame) in tool axes into `f`, and
+    /// with `derivs` its derivatives (module docs), after [`Self::world_kinematics`] and
+    /// [`Self::world_dynamics`] at $(q, \dot q, \ddot q)$.
+    pub(crate) fn world_specific_force(
+        &self, w: &WorldPass, r: &Vector3<f64>, f: &mut Vector3<f64>,
+        derivs: Option<SpecificForceDerivatives<'_>>,
+    ) {
+        let n = self.dof();
+        let last = n - 1;
+        let (rn, on) = (w.rot[last], w.pos[last]);
+        let x = on + rn * (self.tool_translation() + self.tool_rotation() * r);
+        let r_tw = (rn * self.tool_rotation()).transpose();
+        let (vn, an) = (w.v[last], w.a[last]);
+        let (omega, u, omega_d, alpha) = (ang(&vn), lin(&vn), ang(&an), lin(&an));
+        let xd = u + omega.cross(&x);
+        let phi = alpha + omega_d.cross(&x) + omega.cross(&xd);
+        *f = r_tw * phi;
+        let Some(derivs) = derivs else { return };
+        // δφ for a change (δv, δa, δx) of link N's motion and the point
+        let dphi = |dv: &Vector6<f64>, da: &Vector6<f64>, dx: &Vector3<f64>| {
+            let (dw, du, dwd, dal) = (ang(dv), lin(dv), ang(da), lin(da));
+            let dxd = du + dw.cross(&x) + omega.cross(dx);
+            dal + dwd.cross(&x) + omega_d.cross(dx) + dw.cross(&xd) + omega.cross(&dxd)
+        };
+        let base = self.base_acceleration();
+        for j in 0..n {
+            let (vp, ap) = if j == 0 {
+                (Vector6::zeros(), base)
+            } else {
+                (w.v[j - 1], w.a[j - 1])
+            };
+            let (s, sd) = (w.s[j], w.sd[j]);
+            let z = ang(&s);
+            let lever = z.cross(&(x - w.pos[j]));
+            let dv = cross_motion(&s, &(vn - vp));
+            let da = cross_motion(&sd, &(vn - vp)) + cross_motion(&s, &(an - ap));
+            let dq = r_tw * (dphi(&dv, &da, &lever) - z.cross(&phi));
+            derivs.dq.set_column(j, &dq);
+            let da = sd * 2.0 + cross_motion(&s, &vn);
+            derivs
+                .dqd
+                .set_column(j, &(r_tw * dphi(&s, &da, &Vector3::zeros())));
+            derivs.dqdd.set_column(j, &(r_tw * lever));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The world-frame algorithms against the link-frame RNEA they replace on the hot
+    //! path: the mass matrix against N RNEA columns, and the analytic derivatives against
+    //! dual-number differentiation of the RNEA (an independent route to the same exact
+    //! derivatives), on the six-axis default and on the two-axis robot as a chain.
+    use super::super::{Arm, SpecificForceDerivatives};
+    use crate::Robot;
+    use nalgebra::{DMatrix, Matrix3xX, Vector3};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn chains() -> Vec<super::SerialChain> {
+        [Robot::six_axis(), Robot::two_axis_from_urdf().unwrap()]
+            .into_iter()
+            .map(|r| match r.arm() {
+                Arm::Chain(c) => c.clone(),
+                Arm::TwoAxis(_) => panic!("a URDF robot has a chain arm"),
+            })
+            .collect()
+    }
+
+    fn random(rng: &mut ChaCha8Rng, n: usize, scale: f64) -> Vec<f64> {
+        (0..n).map(|_| rng.random_range(-scale..scale)).collect()
+    }
+
+    fn assert_close(what: &str, a: &[f64], b: &[f64]) {
+        let scale = b.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!(
+                (x - y).abs() <= 1e-10 * scale,
+                "{what}[{i}]: {x} (world frame) vs {y} (RNEA), scale {scale}"
+            );
+        }
+    }
+
+    #[test]
+    fn composite_rigid_body_mass_matrix_equals_rnea_columns() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for chain in chains() {
+            let n = chain.dof();
+            let mut d = chain.new_data();
+            let (mut m, mut m_ref) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+            for _ in 0..20 {
+                let q = random(&mut rng, n, 3.0);
+                chain.mass_matrix(&mut d, &q, &mut m);
+                chain.mass_matrix_by_rnea(&mut d, &q, &mut m_ref);
+                assert_close("M", m.as_slice(), m_ref.as_slice());
+            }
+        }
+    }
+
+    #[test]
+    fn world_frame_bias_torque_equals_the_rnea() {
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        for chain in chains() {
+            let n = chain.dof();
+            let mut d = chain.new_data();
+            let (mut m, mut tau, mut tau_ref) = (DMatrix::zeros(n, n), vec![0.0; n], vec![0.0; n]);
+            for _ in 0..20 {
+                let (q, qd) = (random(&mut rng, n, 3.0), random(&mut rng, n, 2.0));
+                chain.mass_matrix_and_bias(&mut d, &q, &qd, &mut m, &mut tau);
+                chain.inverse_dynamics(&mut d, &q, &qd, &vec![0.0; n], &mut tau_ref);
+                assert_close("C q̇ + G", &tau, &tau_ref);
+            }
+        }
+    }
+
+    #[test]
+    fn analytic_inverse_dynamics_derivatives_equal_dual_numbers() {
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        for chain in chains() {
+            let n = chain.dof();
+            let mut d = chain.new_data();
+            let z = || DMatrix::<f64>::zeros(n, n);
+            let (mut dq, mut dqd, mut dq_ref, mut dqd_ref) = (z(), z(), z(), z());
+            for _ in 0..20 {
+                let q = random(&mut rng, n, 3.0);
+                let (qd, qdd) = (random(&mut rng, n, 2.0), random(&mut rng, n, 5.0));
+                chain.inverse_dynamics_derivatives(&mut d, &q, &qd, &qdd, &mut dq, &mut dqd);
+                chain.inverse_dynamics_derivatives_by_dual_numbers(
+                    &mut d,
+                    &q,
+                    &qd,
+                    &qdd,
+                    &mut dq_ref,
+                    &mut dqd_ref,
+                );
+                assert_close("∂τ/∂q", dq.as_slice(), dq_ref.as_slice());
+                assert_close("∂τ/∂q̇", dqd.as_slice(), dqd_ref.as_slice());
+            }
+        }
+    }
+
+    #[test]
+    fn analytic_specific_force_derivatives_equal_dual_numbers() {
+        let mut rng = ChaCha8Rng::seed_from_u64(14);
+        for chain in chains() {
+            let n = chain.dof();
+            let mut d = chain.new_data();
+            let z = || Matrix3xX::<f64>::zeros(n);
+            let (mut a, mut b, mut c) = (z(), z(), z());
+            let (mut a_ref, mut b_ref, mut c_ref) = (z(), z(), z());
+            for _ in 0..20 {
+                let q = random(&mut rng, n, 3.0);
+                let (qd, qdd) = (random(&mut rng, n, 2.0), random(&mut rng, n, 5.0));
+                let r = Vector3::new(0.05, -0.03, 0.12);
+                let (mut f, mut f_ref, mut f_plain) =
+                    (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+                let derivs = |dq, dqd, dqdd| Some(SpecificForceDerivatives { dq, dqd, dqdd });
+                chain.specific_force(
+                    &mut d,
+                    &q,
+                    &qd,
+                    &qdd,
+                    &r,
+                    &mut f,
+                    derivs(&mut a, &mut b, &mut c),
+                );
+                chain.specific_force_by_dual_numbers(
+                    &mut d,
+                    &q,
+                    &qd,
+                    &qdd,
+                    &r,
+                    &mut f_ref,
+                    derivs(&mut a_ref, &mut b_ref, &mut c_ref),
+                );
+                chain.specific_force(&mut d, &q, &qd, &qdd, &r, &mut f_plain, None);
+                assert_close("f_t", f.as_slice(), f_ref.as_slice());
+                assert_close(
+                    "f_t without derivatives",
+                    f_plain.as_slice(),
+                    f_ref.as_slice(),
+                );
+                assert_close("∂f_t/∂q", a.as_slice(), a_ref.as_slice());
+                assert_close("∂f_t/∂q̇", b.as_slice(), b_ref.as_slice());
+                assert_close("∂f_t/∂q̈", c.as_slice(), c_ref.as_slice());
+            }
+        }
+    }
+}
