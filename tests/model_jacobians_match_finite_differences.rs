@@ -1,5 +1,7 @@
-//! The analytic Jacobians ∂f/∂x, ∂f/∂w (and so ∂f/∂u) and ∂h/∂x of the two-axis robot
-//! equal central finite differences at random states, inputs and disturbances.
+//! The analytic Jacobians ∂f/∂x, ∂f/∂w (and so ∂f/∂u) and ∂h/∂x equal central finite
+//! differences at random states, inputs and disturbances: on the two-axis robot (closed
+//! form) and on the six-axis default with its IMU (a URDF chain, whose derivatives are
+//! the world-frame analytic ones of the RNEA and the specific force).
 
 mod common;
 use common::*;
@@ -9,9 +11,10 @@ use nalgebra::DMatrix;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-/// `check(robot, d, x, u, rng)` at 40 random states (`random_state`) of the nominal robot
-/// and of the nominal robot with sim3's mounted, rotated, biased accelerometer (which
-/// exercises every term of (3.7)).
+/// `check(robot, d, x, u, rng)` at random states (`random_state`): 40 of the nominal
+/// two-axis robot and 40 of it with sim3's mounted, rotated, biased accelerometer (which
+/// exercises every term of (3.7)); 10 of the six-axis default and 10 of it with six3's
+/// offset, rotated, biased accelerometer and gyro.
 fn at_random_states(
     seed: u64, mut check: impl FnMut(&Robot, &mut RobotData, &[f64], &[f64], &mut ChaCha8Rng),
 ) {
@@ -19,10 +22,16 @@ fn at_random_states(
     let mounted = nominal
         .with_sensors(Scenario::sim3_sensors(nominal.sensors()))
         .unwrap();
+    let six = Scenario::six3();
     let mut rng = rng(seed);
-    for robot in [nominal, mounted] {
+    for (robot, states) in [
+        (nominal, 40),
+        (mounted, 40),
+        (six.nominal, 10),
+        (six.truth, 10),
+    ] {
         let mut d = robot.new_data();
-        for _ in 0..40 {
+        for _ in 0..states {
             let (x, u) = random_state(&robot, &mut rng);
             check(&robot, &mut d, &x, &u, &mut rng);
         }

@@ -221,10 +221,11 @@ pub fn gemm_nt(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f
 }
 
 /// Column-major $C$ (m × n) $\leftarrow \alpha A B + \beta C$ ($A$: m × k; $B$: k × n, or
-/// n × k when `TRANS_B`), after checking those shapes. Row counts up to 16 run a kernel
-/// with the column held in a fixed-size array, which the compiler unrolls and
-/// vectorises; larger ones the loop. Both skip the columns of $A$ that a zero entry of
-/// $B$ multiplies, so for finite $A$ the result is that of the dense product.
+/// n × k when `TRANS_B`), after checking those shapes. The rows go in panels of
+/// [`GEMM_PANEL`] and one of the remaining m mod [`GEMM_PANEL`], each a kernel with the
+/// panel's column held in two fixed-size accumulators, which the compiler unrolls and
+/// vectorises. Every kernel skips the columns of $A$ that a zero entry of $B$ multiplies,
+/// so for finite $A$ the result is that of the dense product.
 fn gemm_dispatch<const TRANS_B: bool>(
     c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64,
 ) {
@@ -240,47 +241,66 @@ fn gemm_dispatch<const TRANS_B: bool>(
         if TRANS_B { "gemm_nt" } else { "gemm" }
     );
     let (c, a, b) = (c.as_mut_slice(), a.as_slice(), b.as_slice());
-    macro_rules! fixed {
+    let panel = Panel {
+        m,
+        k,
+        n,
+        alpha,
+        beta,
+    };
+    let mut row0 = 0;
+    while m - row0 >= GEMM_PANEL {
+        gemm_panel::<GEMM_PANEL, TRANS_B>(c, a, b, &panel, row0);
+        row0 += GEMM_PANEL;
+    }
+    macro_rules! rest {
         ($($mm:literal)*) => {
-            match m {
-                $($mm => return gemm_fixed::<$mm, TRANS_B>(c, alpha, a, b, beta, k, n),)*
+            match m - row0 {
+                $($mm => gemm_panel::<$mm, TRANS_B>(c, a, b, &panel, row0),)*
                 _ => {}
             }
         };
     }
-    fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
-    for j in 0..n {
-        let cj = &mut c[j * m..(j + 1) * m];
-        if beta == 0.0 {
-            cj.fill(0.0);
-        } else if beta != 1.0 {
-            cj.iter_mut().for_each(|v| *v *= beta);
-        }
-        for p in 0..k {
-            let s = alpha * if TRANS_B { b[p * n + j] } else { b[j * k + p] };
-            if s != 0.0 {
-                for (ci, ai) in cj.iter_mut().zip(&a[p * m..(p + 1) * m]) {
-                    *ci += s * ai;
-                }
-            }
-        }
-    }
+    rest!(1 2 3 4 5 6 7);
 }
 
+/// Rows per panel of [`gemm_dispatch`]: two accumulators of 8 fill half of the 16 vector
+/// registers of x86-64's SSE2 (its baseline), so nothing spills; panels of 16 did.
+const GEMM_PANEL: usize = 8;
+
+/// The shapes and scalars of one [`gemm_dispatch`].
+struct Panel {
+    m: usize,
+    k: usize,
+    n: usize,
+    alpha: f64,
+    beta: f64,
+}
+
+/// Rows `row0 .. row0 + M` of [`gemm_dispatch`]'s product.
 #[inline]
-fn gemm_fixed<const M: usize, const TRANS_B: bool>(
-    c: &mut [f64], alpha: f64, a: &[f64], b: &[f64], beta: f64, k: usize, n: usize,
+fn gemm_panel<const M: usize, const TRANS_B: bool>(
+    c: &mut [f64], a: &[f64], b: &[f64], panel: &Panel, row0: usize,
 ) {
-    let (a_cols, _) = a.as_chunks::<M>();
-    let (c_cols, _) = c.as_chunks_mut::<M>();
-    let a_cols = &a_cols[..k];
-    for (j, cj) in c_cols.iter_mut().enumerate().take(n) {
+    let Panel {
+        m,
+        k,
+        n,
+        alpha,
+        beta,
+    } = *panel;
+    let col = |p: usize| -> &[f64; M] {
+        a[p * m + row0..p * m + row0 + M]
+            .try_into()
+            .expect("a panel of M rows")
+    };
+    for j in 0..n {
         // two accumulators, even and odd p: one chain of dependent additions was the
         // bound (its latency, not the multiplier's throughput)
         let (mut even, mut odd) = ([0.0; M], [0.0; M]);
         let bj = |p: usize| if TRANS_B { b[p * n + j] } else { b[j * k + p] };
-        // as in the general loop: the Jacobians' structural zeros (half of an Euler
-        // Φ, most of the encoder rows of H) cost a predictable branch, not a column
+        // the Jacobians' structural zeros (half of an Euler Φ, most of the encoder rows
+        // of H) cost a predictable branch, not a column
         let add = |acc: &mut [f64; M], s: f64, ap: &[f64; M]| {
             if s != 0.0 {
                 for i in 0..M {
@@ -288,14 +308,14 @@ fn gemm_fixed<const M: usize, const TRANS_B: bool>(
                 }
             }
         };
-        let (pairs, last) = a_cols.as_chunks::<2>();
-        for (q, pair) in pairs.iter().enumerate() {
-            add(&mut even, bj(2 * q), &pair[0]);
-            add(&mut odd, bj(2 * q + 1), &pair[1]);
+        for q in 0..k / 2 {
+            add(&mut even, bj(2 * q), col(2 * q));
+            add(&mut odd, bj(2 * q + 1), col(2 * q + 1));
         }
-        if let [ap] = last {
-            add(&mut even, bj(k - 1), ap);
+        if k % 2 == 1 {
+            add(&mut even, bj(k - 1), col(k - 1));
         }
+        let cj = &mut c[j * m + row0..j * m + row0 + M];
         for i in 0..M {
             let v = even[i] + odd[i];
             cj[i] = alpha * v + if beta == 0.0 { 0.0 } else { beta * cj[i] };
@@ -318,8 +338,8 @@ mod gemm_tests {
             let expect = alpha * &a * &b + beta * &c0;
             assert!((c - expect).amax() < 1e-13);
         }
-        // every fixed-size kernel and the general loop, plain and transposed
-        for m in [1, 3, 8, 16, 17, 24] {
+        // every panel size, one panel and several, plain and transposed
+        for m in [1, 3, 8, 16, 17, 24, 36, 40] {
             let a = DMatrix::from_fn(m, 5, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
             let b = DMatrix::from_fn(5, 4, |i, j| ((i * 5 + j) % 7) as f64 * 0.5 - 1.0);
             let c0 = DMatrix::from_fn(m, 4, |i, j| (i + j) as f64);

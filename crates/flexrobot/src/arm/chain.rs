@@ -623,6 +623,19 @@ impl SerialChain {
         self.world_dynamics_derivatives(w, dq, dqd);
     }
 
+    /// [`Self::inverse_dynamics_derivatives`] right after [`Self::mass_matrix_and_bias`]
+    /// at the same $(q, \dot q)$: its world-frame pass continued to $\ddot q$ instead of a
+    /// new one.
+    pub(crate) fn inverse_dynamics_derivatives_after_bias(
+        &self, d: &mut ChainData, q: &[f64], qd: &[f64], qdd: &[f64], dq: &mut DMatrix<f64>,
+        dqd: &mut DMatrix<f64>,
+    ) {
+        let w = &mut d.world;
+        debug_assert!(w.is_at(q, qd), "the last world pass was not at (q, q̇)");
+        self.world_add_acceleration(w, qdd, &mut d.tau_w);
+        self.world_dynamics_derivatives(w, dq, dqd);
+    }
+
     /// [`Self::inverse_dynamics_derivatives`] from 2N dual-number RNEA passes: an
     /// independent check of the analytic formulas.
     #[cfg(test)]
@@ -747,6 +760,22 @@ impl SerialChain {
         let w = &mut d.world;
         self.world_kinematics(w, q);
         self.world_dynamics(w, qd, Some(qdd), &mut d.tau_w);
+        self.world_specific_force(w, r, f, derivs);
+    }
+
+    /// [`Self::specific_force`] (with `derivs`, its derivatives) right after
+    /// [`Self::mass_matrix_and_bias`] at the same $(q, \dot q)$ — or after
+    /// [`Self::inverse_dynamics_derivatives_after_bias`] at the same $\ddot q$ — from that
+    /// world-frame pass, continued to $\ddot q$ = `qdd` if it was not yet.
+    pub(crate) fn specific_force_after_bias(
+        &self, d: &mut ChainData, q: &[f64], qd: &[f64], qdd: &[f64], r: &Vector3<f64>,
+        f: &mut Vector3<f64>, derivs: Option<SpecificForceDerivatives<'_>>,
+    ) {
+        let w = &mut d.world;
+        debug_assert!(w.is_at(q, qd), "the last world pass was not at (q, q̇)");
+        if !w.has_acceleration() {
+            self.world_add_acceleration(w, qdd, &mut d.tau_w);
+        }
         self.world_specific_force(w, r, f, derivs);
     }
 

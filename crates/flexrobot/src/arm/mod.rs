@@ -153,6 +153,16 @@ impl Arm {
                   c => c.inverse_dynamics_derivatives(d, q, qd, qdd, dq, dqd))
     }
 
+    /// [`Self::inverse_dynamics_derivatives`] right after [`Self::mass_matrix_and_bias`] at
+    /// the same $(q, \dot q)$, which a chain continues instead of starting again.
+    pub(crate) fn inverse_dynamics_derivatives_after_bias(
+        &self, d: &mut ArmData, q: &[f64], qd: &[f64], qdd: &[f64], dq: &mut DMatrix<f64>,
+        dqd: &mut DMatrix<f64>,
+    ) {
+        dispatch!(self, d, a => a.inverse_dynamics_derivatives(d, q, qd, qdd, dq, dqd),
+                  c => c.inverse_dynamics_derivatives_after_bias(d, q, qd, qdd, dq, dqd))
+    }
+
     /// Potential energy of gravity $V(q)$ (J), with $G = \partial V/\partial q$.
     pub fn potential_energy(&self, d: &mut ArmData, q: &[f64]) -> f64 {
         dispatch!(self, d, a => a.potential_energy(d, q), c => c.potential_energy(d, q))
@@ -185,6 +195,18 @@ impl Arm {
     ) -> Vector3<f64> {
         dispatch!(self, d, a => a.point_acceleration_bias(d, q, qd, r),
                   c => c.point_acceleration_bias(d, q, qd, r))
+    }
+
+    /// [`Self::specific_force`] right after [`Self::mass_matrix_and_bias`] at the same
+    /// $(q, \dot q)$ (and, if it came between them,
+    /// [`Self::inverse_dynamics_derivatives_after_bias`] at the same $\ddot q$), which a
+    /// chain reads off its last pass.
+    pub(crate) fn specific_force_after_bias(
+        &self, d: &mut ArmData, q: &[f64], qd: &[f64], qdd: &[f64], r: &Vector3<f64>,
+        f: &mut Vector3<f64>, derivs: Option<SpecificForceDerivatives<'_>>,
+    ) {
+        dispatch!(self, d, a => a.specific_force(d, q, qd, qdd, r, f, derivs),
+                  c => c.specific_force_after_bias(d, q, qd, qdd, r, f, derivs))
     }
 
     /// Specific force at the point `r` of the tool frame, in tool-frame axes:

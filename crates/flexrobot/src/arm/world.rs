@@ -83,6 +83,15 @@ pub(crate) struct WorldPass {
     ic: Vec<Matrix6<f64>>,
     bc: Vec<Matrix6<f64>>,
     yc: Vec<Matrix6<f64>>,
+    /// $I^c_k S_k$, $B^{c\top}_k S_k$, $Y^{c\top}_k S_k$.
+    alpha: Vec<Vector6<f64>>,
+    beta: Vec<Vector6<f64>>,
+    gamma: Vec<Vector6<f64>>,
+    /// The $(q, \dot q)$ of the pass, for the debug check of the `_after_` evaluations.
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    /// Whether $a_i$ include $\ddot q$ (else the pass is at $\ddot q = 0$).
+    with_qdd: bool,
 }
 
 impl WorldPass {
@@ -101,7 +110,23 @@ impl WorldPass {
             ic: vec![m6; n],
             bc: vec![m6; n],
             yc: vec![m6; n],
+            alpha: vec![z6; n],
+            beta: vec![z6; n],
+            gamma: vec![z6; n],
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            with_qdd: false,
         }
+    }
+
+    /// Whether the pass was made at $(q, \dot q)$.
+    pub(crate) fn is_at(&self, q: &[f64], qd: &[f64]) -> bool {
+        self.q == q && self.qd == qd
+    }
+
+    /// Whether the accelerations include $\ddot q$.
+    pub(crate) fn has_acceleration(&self) -> bool {
+        self.with_qdd
     }
 }
 
@@ -173,6 +198,7 @@ fn world_inertia(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Matrix6<f64> {
 impl SerialChain {
     /// World poses $R_{wi}, o_i$, joint screws $S_i$ and spatial inertias $I_i$ at `q`.
     pub(crate) fn world_kinematics(&self, w: &mut WorldPass, q: &[f64]) {
+        w.q.copy_from_slice(q);
         let (mut r, mut p) = (Matrix3::identity(), Vector3::zeros());
         for (i, (j, l)) in self.joints().iter().zip(self.links()).enumerate() {
             p += r * j.origin_translation;
@@ -193,6 +219,8 @@ impl SerialChain {
         &self, w: &mut WorldPass, qd: &[f64], qdd: Option<&[f64]>, tau: &mut [f64],
     ) {
         let n = self.dof();
+        w.qd.copy_from_slice(qd);
+        w.with_qdd = qdd.is_some();
         let (mut v, mut a) = (Vector6::zeros(), self.base_acceleration());
         for i in 0..n {
             let s = w.s[i];
@@ -206,8 +234,26 @@ impl SerialChain {
             w.v[i] = v;
             w.a[i] = a;
         }
+        self.world_forces(w, tau);
+    }
+
+    /// After [`Self::world_dynamics`] at $\ddot q = 0$: the same pass at $\ddot q$ =
+    /// `qdd`, adding $\sum_{k\le i} S_k\ddot q_k$ to each $a_i$ and summing the forces again.
+    pub(crate) fn world_add_acceleration(&self, w: &mut WorldPass, qdd: &[f64], tau: &mut [f64]) {
+        debug_assert!(!w.with_qdd, "the pass already has its q̈");
+        w.with_qdd = true;
+        let mut da = Vector6::zeros();
+        for (i, &qdd_i) in qdd.iter().enumerate() {
+            da += w.s[i] * qdd_i;
+            w.a[i] += da;
+        }
+        self.world_forces(w, tau);
+    }
+
+    /// $F_i$ and $\tau_i$ from $I_i$, $v_i$, $a_i$.
+    fn world_forces(&self, w: &mut WorldPass, tau: &mut [f64]) {
         let mut total = Vector6::zeros();
-        for i in (0..n).rev() {
+        for i in (0..self.dof()).rev() {
             let inertia = &w.inertia[i];
             total += inertia * w.a[i] + cross_force(&w.v[i], &(inertia * w.v[i]));
             w.force[i] = total;
@@ -257,6 +303,10 @@ impl SerialChain {
             w.ic[i] = ic;
             w.bc[i] = bc;
             w.yc[i] = yc;
+            let s = &w.s[i];
+            w.alpha[i] = ic * s;
+            w.beta[i] = bc.tr_mul(s);
+            w.gamma[i] = yc.tr_mul(s);
         }
         let base = self.base_acceleration();
         for j in 0..n {
@@ -278,10 +328,7 @@ impl SerialChain {
             }
             // k ≥ j: the change of F_k without its rigid part
             for k in j..n {
-                let sk = &w.s[k];
-                let alpha = w.ic[k] * sk;
-                let beta = w.bc[k].tr_mul(sk);
-                let gamma = w.yc[k].tr_mul(sk);
+                let (alpha, beta, gamma) = (&w.alpha[k], &w.beta[k], &w.gamma[k]);
                 dq[(k, j)] = alpha.dot(&c2) + beta.dot(&c3) - gamma.dot(&c1);
                 dqd[(k, j)] = 2.0 * alpha.dot(&sd) + (beta - gamma).dot(&s);
             }

@@ -29,7 +29,7 @@ impl Robot {
     #[inline(always)]
     fn arm_acceleration_jacobian_n(&self, d: &mut RobotData, x: &[f64], n: usize) {
         let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
-        self.arm.inverse_dynamics_derivatives(
+        self.arm.inverse_dynamics_derivatives_after_bias(
             &mut d.arm,
             q,
             qd,

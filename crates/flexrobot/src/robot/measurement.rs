@@ -25,7 +25,9 @@ struct HRows<'a> {
 }
 
 impl Robot {
-    /// The accelerometer's reading without noise and its parts, after `arm_acceleration`.
+    /// The accelerometer's reading without noise and, with `jac`, its derivatives in
+    /// `d.f_dq`, `d.f_dqd`, `d.f_dqdd`: after `arm_acceleration`, and with `jac` after
+    /// `arm_acceleration_jacobian` at the same `x`.
     fn accelerometer(&self, d: &mut RobotData, x: &[f64], z_acc: &mut [f64], jac: bool) {
         let n = self.n_joints();
         let acc = &self.sensors.accelerometer;
@@ -36,7 +38,9 @@ impl Robot {
             dqd: &mut d.f_dqd,
             dqdd: &mut d.f_dqdd,
         });
-        self.arm.specific_force(
+        // a chain reads the pass that arm_acceleration (and arm_acceleration_jacobian)
+        // made at this x
+        self.arm.specific_force_after_bias(
             &mut d.arm,
             q,
             qd,

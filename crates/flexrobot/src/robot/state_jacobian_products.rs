@@ -20,14 +20,18 @@ impl Robot {
             fx.shape() == (nx, nx) && x.nrows() == nx && c.shape() == x.shape(),
             "add_state_jacobian_times: shapes do not agree"
         );
-        // the two-axis size with n a constant, which the compiler unrolls
-        if n == 2 {
-            state_jacobian_times(2, fx.as_slice(), alpha, x.as_slice(), c.as_mut_slice());
-        } else {
-            state_jacobian_times(n, fx.as_slice(), alpha, x.as_slice(), c.as_mut_slice());
+        // the two- and six-axis sizes with n a constant, which the compiler unrolls
+        let (f, x, c) = (fx.as_slice(), x.as_slice(), c.as_mut_slice());
+        match n {
+            2 => state_jacobian_times(2, f, alpha, x, c),
+            6 => state_jacobian_times(6, f, alpha, x, c),
+            n => state_jacobian_times(n, f, alpha, x, c),
         }
     }
 }
+
+/// Robots up to this many joints keep the arm rows' sums in a fixed-size array.
+const MAX_ARM_ROWS: usize = 8;
 
 /// [`Robot::add_state_jacobian_times`] on column-major slices, N joints.
 #[inline(always)]
@@ -38,13 +42,27 @@ fn state_jacobian_times(n: usize, f: &[f64], alpha: f64, x: &[f64], c: &mut [f64
         for r in 0..2 * n {
             cj[r] += alpha * xj[2 * n + r];
         }
-        // arm rows: dense
-        for r in 2 * n..3 * n {
-            let mut s = 0.0;
-            for p in 0..nx {
-                s += f[p * nx + r] * xj[p];
+        // arm rows: dense, read down the columns of ∂f/∂x (contiguous) into N sums
+        // that each add their terms in the order of the dense product
+        if n <= MAX_ARM_ROWS {
+            let mut acc = [0.0; MAX_ARM_ROWS];
+            for (p, &xp) in xj.iter().enumerate() {
+                let fp = &f[p * nx + 2 * n..p * nx + 3 * n];
+                for (a, fr) in acc.iter_mut().zip(fp) {
+                    *a += fr * xp;
+                }
             }
-            cj[r] += alpha * s;
+            for (cr, a) in cj[2 * n..3 * n].iter_mut().zip(&acc) {
+                *cr += alpha * a;
+            }
+        } else {
+            for r in 2 * n..3 * n {
+                let mut s = 0.0;
+                for p in 0..nx {
+                    s += f[p * nx + r] * xj[p];
+                }
+                cj[r] += alpha * s;
+            }
         }
         // motor rows: diagonal blocks
         for i in 0..n {
