@@ -209,7 +209,7 @@ pub fn add_scaled(a: &mut DMatrix<f64>, alpha: f64, b: &DMatrix<f64>) {
 /// # Panics
 /// If the shapes do not agree.
 pub fn gemm(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
-    gemm_dispatch::<false>(c, alpha, a, b, beta);
+    gemm_dispatch::<false>(c, alpha, a, b, beta, false);
 }
 
 /// $C \leftarrow \alpha A B^\top + \beta C$ without allocating.
@@ -217,7 +217,41 @@ pub fn gemm(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>
 /// # Panics
 /// If the shapes do not agree.
 pub fn gemm_nt(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
-    gemm_dispatch::<true>(c, alpha, a, b, beta);
+    gemm_dispatch::<true>(c, alpha, a, b, beta, false);
+}
+
+/// The lower triangle of $C \leftarrow \alpha A B^\top + \beta C$ (square $C$), for
+/// products known to be symmetric (a covariance's $A P A^\top$, $K P_{xz}^\top$): about
+/// half the work of [`gemm_nt`]. Entries above the diagonal are left in any state (some
+/// are computed, the rest untouched); [`copy_lower_to_upper`] completes $C$.
+///
+/// # Panics
+/// If the shapes do not agree or $C$ is not square.
+pub fn gemm_nt_lower(
+    c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64,
+) {
+    assert!(c.is_square(), "gemm_nt_lower: C must be square");
+    gemm_dispatch::<true>(c, alpha, a, b, beta, true);
+}
+
+/// Copy the strict lower triangle of the square `a` onto its upper triangle, after
+/// [`gemm_nt_lower`].
+///
+/// # Panics
+/// If `a` is not square.
+pub fn copy_lower_to_upper(a: &mut DMatrix<f64>) {
+    let n = a.nrows();
+    assert_eq!(
+        n,
+        a.ncols(),
+        "copy_lower_to_upper: the matrix must be square"
+    );
+    let a = &mut a.as_mut_slice()[..n * n];
+    for c in 0..n {
+        for r in (c + 1)..n {
+            a[r * n + c] = a[c * n + r];
+        }
+    }
 }
 
 /// Column-major $C$ (m × n) $\leftarrow \alpha A B + \beta C$ ($A$: m × k; $B$: k × n, or
@@ -225,9 +259,10 @@ pub fn gemm_nt(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f
 /// [`GEMM_PANEL`] and one of the remaining m mod [`GEMM_PANEL`], each a kernel with the
 /// panel's column held in two fixed-size accumulators, which the compiler unrolls and
 /// vectorises. Every kernel skips the columns of $A$ that a zero entry of $B$ multiplies,
-/// so for finite $A$ the result is that of the dense product.
+/// so for finite $A$ the result is that of the dense product. With `lower`, a panel
+/// computes only the columns that reach its rows' part of the lower triangle.
 fn gemm_dispatch<const TRANS_B: bool>(
-    c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64,
+    c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64, lower: bool,
 ) {
     let (m, k) = a.shape();
     let (kb, n) = if TRANS_B {
@@ -247,6 +282,7 @@ fn gemm_dispatch<const TRANS_B: bool>(
         n,
         alpha,
         beta,
+        lower,
     };
     let mut row0 = 0;
     while m - row0 >= GEMM_PANEL {
@@ -275,9 +311,12 @@ struct Panel {
     n: usize,
     alpha: f64,
     beta: f64,
+    lower: bool,
 }
 
-/// Rows `row0 .. row0 + M` of [`gemm_dispatch`]'s product.
+/// Rows `row0 .. row0 + M` of [`gemm_dispatch`]'s product, two columns of $C$ at a time
+/// (each load of $A$'s panel serves both; their two sums are independent chains, so
+/// neither waits on its own additions' latency).
 #[inline]
 fn gemm_panel<const M: usize, const TRANS_B: bool>(
     c: &mut [f64], a: &[f64], b: &[f64], panel: &Panel, row0: usize,
@@ -288,38 +327,54 @@ fn gemm_panel<const M: usize, const TRANS_B: bool>(
         n,
         alpha,
         beta,
+        lower,
     } = *panel;
-    let col = |p: usize| -> &[f64; M] {
-        a[p * m + row0..p * m + row0 + M]
-            .try_into()
-            .expect("a panel of M rows")
+    // B(p, j)
+    let bpj = |p: usize, j: usize| if TRANS_B { b[p * n + j] } else { b[j * k + p] };
+    let store = |c: &mut [f64], j: usize, acc: &[f64; M]| {
+        let cj = &mut c[j * m + row0..j * m + row0 + M];
+        for i in 0..M {
+            cj[i] = alpha * acc[i] + if beta == 0.0 { 0.0 } else { beta * cj[i] };
+        }
     };
-    for j in 0..n {
-        // two accumulators, even and odd p: one chain of dependent additions was the
-        // bound (its latency, not the multiplier's throughput)
+    // with `lower`, the columns up to the panel's last row (n stays B's stride)
+    let ncols = if lower { n.min(row0 + M) } else { n };
+    let mut j = 0;
+    while j + 2 <= ncols {
+        let (mut c0, mut c1) = ([0.0; M], [0.0; M]);
+        for (p, acol) in a.chunks_exact(m).take(k).enumerate() {
+            let ap: &[f64; M] = acol[row0..row0 + M].try_into().expect("M rows");
+            let (s0, s1) = (bpj(p, j), bpj(p, j + 1));
+            // the Jacobians' structural zeros (half of an Euler Φ, most of the encoder
+            // rows of H) cost a predictable branch, not a column
+            if s0 != 0.0 || s1 != 0.0 {
+                for i in 0..M {
+                    c0[i] += s0 * ap[i];
+                    c1[i] += s1 * ap[i];
+                }
+            }
+        }
+        store(c, j, &c0);
+        store(c, j + 1, &c1);
+        j += 2;
+    }
+    if j < ncols {
+        // the last column alone: even and odd p in two chains
         let (mut even, mut odd) = ([0.0; M], [0.0; M]);
-        let bj = |p: usize| if TRANS_B { b[p * n + j] } else { b[j * k + p] };
-        // the Jacobians' structural zeros (half of an Euler Φ, most of the encoder rows
-        // of H) cost a predictable branch, not a column
-        let add = |acc: &mut [f64; M], s: f64, ap: &[f64; M]| {
+        for (p, acol) in a.chunks_exact(m).take(k).enumerate() {
+            let ap: &[f64; M] = acol[row0..row0 + M].try_into().expect("M rows");
+            let s = bpj(p, j);
             if s != 0.0 {
+                let acc = if p % 2 == 0 { &mut even } else { &mut odd };
                 for i in 0..M {
                     acc[i] += s * ap[i];
                 }
             }
-        };
-        for q in 0..k / 2 {
-            add(&mut even, bj(2 * q), col(2 * q));
-            add(&mut odd, bj(2 * q + 1), col(2 * q + 1));
         }
-        if k % 2 == 1 {
-            add(&mut even, bj(k - 1), col(k - 1));
-        }
-        let cj = &mut c[j * m + row0..j * m + row0 + M];
         for i in 0..M {
-            let v = even[i] + odd[i];
-            cj[i] = alpha * v + if beta == 0.0 { 0.0 } else { beta * cj[i] };
+            even[i] += odd[i];
         }
+        store(c, j, &even);
     }
 }
 
@@ -356,6 +411,26 @@ mod gemm_tests {
                 (&c - (-1.0 * &a * &b + &c0)).amax() < 1e-12,
                 "gemm_nt m = {m}"
             );
+        }
+        // the lower triangle of a symmetric product, completed by copying
+        for m in [3, 8, 13, 24, 36] {
+            let a = DMatrix::from_fn(m, 7, |i, j| ((i * 5 + j * 3) % 13) as f64 - 6.0);
+            let p = DMatrix::from_fn(7, 7, |i, j| 1.0 / (1.0 + i as f64 + j as f64));
+            let ap = &a * &p;
+            let c0 = DMatrix::from_fn(m, m, |i, j| (i * j) as f64 + (i + j) as f64);
+            let mut c = c0.clone();
+            gemm_nt_lower(&mut c, 0.5, &ap, &a, 2.0);
+            copy_lower_to_upper(&mut c);
+            let expect = 0.5 * &ap * a.transpose() + 2.0 * &c0;
+            for j in 0..m {
+                for i in j..m {
+                    assert!(
+                        (c[(i, j)] - expect[(i, j)]).abs() < 1e-10,
+                        "gemm_nt_lower m = {m}"
+                    );
+                    assert_eq!(c[(j, i)], c[(i, j)], "copy_lower_to_upper m = {m}");
+                }
+            }
         }
     }
 }

@@ -11,7 +11,7 @@ use super::{
     ProcessNoise, UpdateInfo, UpdateScratch, AFTER_PREDICTION,
 };
 use crate::error::{Error, Result};
-use crate::linalg::{gemm, gemm_nt, symmetrize};
+use crate::linalg::{copy_lower_to_upper, gemm, gemm_nt, gemm_nt_lower};
 use crate::model::{LinearizedMeasurementModel, LinearizedSystemModel};
 use nalgebra::DMatrix;
 
@@ -162,18 +162,19 @@ impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Estimator for Ekf<
         )?;
         est.x.as_mut_slice().copy_from_slice(&ws.x_next);
         // P ← A P Aᵀ + Q as (P Aᵀ)ᵀ Aᵀ (P is symmetric): A then enters both products
-        // as the right factor, whose zeros the kernel skips (half of an Euler step's A)
+        // as the right factor, whose zeros the kernel skips (half of an Euler step's A);
+        // the symmetric results only in their lower triangles, then copied up
         gemm_nt(&mut ws.ap, 1.0, &est.p, &ws.a, 0.0);
         ws.ap.transpose_mut();
-        gemm_nt(&mut est.p, 1.0, &ws.ap, &ws.a, 0.0);
+        gemm_nt_lower(&mut est.p, 1.0, &ws.ap, &ws.a, 0.0);
         match &self.noise {
             ProcessNoise::Additive(q) => crate::linalg::add_scaled(&mut est.p, 1.0, q),
             ProcessNoise::Input(qv) => {
                 gemm(&mut ws.bq, 1.0, &ws.b, qv, 0.0);
-                gemm_nt(&mut est.p, 1.0, &ws.bq, &ws.b, 1.0);
+                gemm_nt_lower(&mut est.p, 1.0, &ws.bq, &ws.b, 1.0);
             }
         }
-        symmetrize(&mut est.p);
+        copy_lower_to_upper(&mut est.p);
         check_estimate(est, &self.sys, AFTER_PREDICTION)
     }
 

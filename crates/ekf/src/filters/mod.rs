@@ -7,7 +7,8 @@ pub mod ukf;
 use crate::check::{check_finite_named, check_len, check_shape, covariance_entry};
 use crate::error::{check_covariance_named, cholesky_failed, Error, Result};
 use crate::linalg::{
-    all_finite, cholesky_in_place, cholesky_solve_right, forward_substitute, gemm_nt, symmetrize,
+    all_finite, cholesky_in_place, cholesky_solve_right, copy_lower_to_upper, forward_substitute,
+    gemm_nt_lower, symmetrize,
 };
 use crate::model::{MeasurementModel, SystemModel};
 use nalgebra::{DMatrix, DVector};
@@ -262,7 +263,8 @@ impl UpdateScratch {
             est.x[row] += dx;
         }
         match joseph {
-            None => gemm_nt(&mut est.p, -1.0, &self.k, &self.pxz, 1.0),
+            // P − K Pxzᵀ and the Joseph form's products are symmetric: lower triangles only
+            None => gemm_nt_lower(&mut est.p, -1.0, &self.k, &self.pxz, 1.0),
             Some(h) => {
                 // I − K H
                 crate::linalg::gemm(&mut self.ikh, -1.0, &self.k, h, 0.0);
@@ -270,12 +272,12 @@ impl UpdateScratch {
                     self.ikh[(i, i)] += 1.0;
                 }
                 crate::linalg::gemm(&mut self.tmp, 1.0, &self.ikh, &est.p, 0.0);
-                gemm_nt(&mut est.p, 1.0, &self.tmp, &self.ikh, 0.0);
+                gemm_nt_lower(&mut est.p, 1.0, &self.tmp, &self.ikh, 0.0);
                 crate::linalg::gemm(&mut self.kr, 1.0, &self.k, r, 0.0);
-                gemm_nt(&mut est.p, 1.0, &self.kr, &self.k, 1.0);
+                gemm_nt_lower(&mut est.p, 1.0, &self.kr, &self.k, 1.0);
             }
         }
-        symmetrize(&mut est.p);
+        copy_lower_to_upper(&mut est.p);
         check_estimate(est, sys, AFTER_UPDATE)?;
         let log_likelihood = -0.5 * (nis + logdet + m as f64 * (2.0 * std::f64::consts::PI).ln());
         Ok(UpdateInfo {

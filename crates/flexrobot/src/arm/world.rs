@@ -76,7 +76,7 @@ pub(crate) struct WorldPass {
     v: Vec<Vector6<f64>>,
     a: Vec<Vector6<f64>>,
     /// $I_i$ about the world origin.
-    inertia: Vec<Matrix6<f64>>,
+    inertia: Vec<Inertia>,
     /// $F_i$.
     force: Vec<Vector6<f64>>,
     /// $I^c_i$, $B^c_i$, $Y^c_i$.
@@ -105,7 +105,7 @@ impl WorldPass {
             sd: vec![z6; n],
             v: vec![z6; n],
             a: vec![z6; n],
-            inertia: vec![m6; n],
+            inertia: vec![Inertia::ZERO; n],
             force: vec![z6; n],
             ic: vec![m6; n],
             bc: vec![m6; n],
@@ -180,19 +180,58 @@ fn force_bar_matrix(h: &Vector6<f64>) -> Matrix6<f64> {
     x
 }
 
-/// Spatial inertia about the world origin of mass `m` with centre of mass `c` (world)
-/// and rotational inertia `ic` about it (world axes):
-/// $\begin{pmatrix}I_c - m[c]_\times^2 & m[c]_\times\\ -m[c]_\times & mE\end{pmatrix}$.
-fn world_inertia(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Matrix6<f64> {
-    let cx = c.cross_matrix();
-    let mut x = Matrix6::zeros();
-    x.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(ic - cx * cx * m));
-    x.fixed_view_mut::<3, 3>(0, 3).copy_from(&(cx * m));
-    x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx * -m));
-    x.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(Matrix3::identity() * m));
-    x
+/// A spatial inertia about the world origin in 10 numbers: mass $m$, first moment
+/// $h = mc$ ($c$ the centre of mass) and the rotational inertia about the origin
+/// $\bar I = I_c + m(|c|^2E - cc^\top)$; as a matrix
+/// $\begin{pmatrix}\bar I & [h]_\times\\ -[h]_\times & mE\end{pmatrix}$.
+/// Its product with a motion vector and the composite sums cost a third of the 6 × 6's.
+#[derive(Clone, Copy, Debug)]
+struct Inertia {
+    m: f64,
+    h: Vector3<f64>,
+    i: Matrix3<f64>,
+}
+
+impl Inertia {
+    const ZERO: Self = Self {
+        m: 0.0,
+        h: Vector3::new(0.0, 0.0, 0.0),
+        i: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// Mass `m` at the centre of mass `c` (world) with rotational inertia `ic` about it
+    /// (world axes).
+    #[inline]
+    fn new(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Self {
+        let i = ic + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
+        Self { m, h: c * m, i }
+    }
+
+    /// $I(\omega; u) = (\bar I\omega + h\times u;\ mu - h\times\omega)$.
+    #[inline(always)]
+    fn mul(&self, v: &Vector6<f64>) -> Vector6<f64> {
+        let (w, u) = (ang(v), lin(v));
+        join(self.i * w + self.h.cross(&u), u * self.m - self.h.cross(&w))
+    }
+
+    #[inline(always)]
+    fn add(&mut self, o: &Self) {
+        self.m += o.m;
+        self.h += o.h;
+        self.i += o.i;
+    }
+
+    /// The 6 × 6 matrix.
+    fn matrix(&self) -> Matrix6<f64> {
+        let hx = self.h.cross_matrix();
+        let mut x = Matrix6::zeros();
+        x.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.i);
+        x.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
+        x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-hx));
+        x.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * self.m));
+        x
+    }
 }
 
 impl SerialChain {
@@ -208,7 +247,7 @@ impl SerialChain {
             let z = r * j.axis;
             w.s[i] = join(z, p.cross(&z));
             let c = p + r * l.com;
-            w.inertia[i] = world_inertia(l.mass, &c, &(r * l.inertia * r.transpose()));
+            w.inertia[i] = Inertia::new(l.mass, &c, &(r * l.inertia * r.transpose()));
         }
     }
 
@@ -255,7 +294,7 @@ impl SerialChain {
         let mut total = Vector6::zeros();
         for i in (0..self.dof()).rev() {
             let inertia = &w.inertia[i];
-            total += inertia * w.a[i] + cross_force(&w.v[i], &(inertia * w.v[i]));
+            total += inertia.mul(&w.a[i]) + cross_force(&w.v[i], &inertia.mul(&w.v[i]));
             w.force[i] = total;
             tau[i] = w.s[i].dot(&total);
         }
@@ -266,15 +305,13 @@ impl SerialChain {
         Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, self.gravity())
     }
 
-    /// $M_{kj} = S_k^\top I^c_{\max(k,j)} S_j$ into `m` after [`Self::world_kinematics`],
-    /// leaving the composites $I^c_k$ in `w`.
+    /// $M_{kj} = S_k^\top I^c_{\max(k,j)} S_j$ into `m` after [`Self::world_kinematics`].
     pub(crate) fn world_mass_matrix(&self, w: &mut WorldPass, m: &mut DMatrix<f64>) {
         let n = self.dof();
-        let mut ic = Matrix6::zeros();
+        let mut ic = Inertia::ZERO;
         for j in (0..n).rev() {
-            ic += w.inertia[j];
-            w.ic[j] = ic;
-            let f = ic * w.s[j];
+            ic.add(&w.inertia[j]);
+            let f = ic.mul(&w.s[j]);
             for k in 0..=j {
                 let v = w.s[k].dot(&f);
                 m[(k, j)] = v;
@@ -293,7 +330,7 @@ impl SerialChain {
         // composites I^c, B^c, Y^c
         let (mut ic, mut bc, mut yc) = (Matrix6::zeros(), Matrix6::zeros(), Matrix6::zeros());
         for i in (0..n).rev() {
-            let (inertia, v) = (&w.inertia[i], &w.v[i]);
+            let (inertia, v) = (&w.inertia[i].matrix(), &w.v[i]);
             let iv = inertia * v;
             let crm_v = cross_motion_matrix(v);
             // B m = m ×* (I v) + v ×* (I m); v ×* = −(v ×)ᵀ
