@@ -245,3 +245,32 @@ fn out_of_reach_and_wrist_singular_poses_are_refused_by_name() {
     let e = SpatialJointPath::new(&Robot::two_axis_nominal(), &path, None).unwrap_err();
     assert!(matches!(e, Error::DimensionMismatch { .. }), "{e}");
 }
+
+#[test]
+fn a_hand_edited_spatial_trajectory_gets_a_named_error_not_a_panic() {
+    let robot = Robot::six_axis();
+    // every case is refused before the inverse kinematics runs
+    let good = SpatialTrajectory::model6_path(5e-4).unwrap();
+    let mut short = good.clone();
+    short.position.truncate(short.position.len() - 3);
+    match SpatialJointPath::new(&robot, &short, None) {
+        Err(Error::DimensionMismatch { what, .. }) => assert!(what.contains("position"), "{what}"),
+        other => panic!("a truncated position: {other:?}"),
+    }
+    let mut nan = good.clone();
+    nan.velocity[4] = f64::NAN;
+    assert!(matches!(
+        SpatialJointPath::new(&robot, &nan, None),
+        Err(Error::NonFinite { .. })
+    ));
+    let mut skew = good.clone();
+    skew.orientation[(0, 1)] += 0.1;
+    assert!(matches!(
+        SpatialJointPath::new(&robot, &skew, None),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert!(matches!(
+        SpatialJointPath::new(&robot, &good, Some(&[0.0; 5])),
+        Err(Error::DimensionMismatch { .. })
+    ));
+}

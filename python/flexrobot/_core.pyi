@@ -110,6 +110,8 @@ class Robot:
         """(…, 2): tool position error (m) and orientation error ∠(R̂ᵀR) (rad) of qa_hat against qa."""
     def tool_pose_jacobian(self, qa: ArrayLike) -> F64:
         """The full tool Jacobian (…, 6, N), world frame: ∂p/∂qa, then J_ω."""
+    def tool_pose_covariance(self, qa: ArrayLike, p: ArrayLike) -> F64:
+        """(…, 6, 6): J P_qa Jᵀ, the tool pose covariance (position m², rotation rad²) from state covariances p (…, k, k)."""
     def tool_acceleration_bias(self, qa: ArrayLike, qa_dot: ArrayLike) -> F64:
         """J̇ q̇, (…, n_task)."""
     def mass_matrix(self, qa: ArrayLike) -> F64:
@@ -161,9 +163,10 @@ class SpatialTrajectory:
     def model6_path(ts: float = 5e-4) -> SpatialTrajectory:
         """MODEL6.md's tilted rectangle and circle, tool z down."""
     @staticmethod
-    def polyline(points: Sequence[tuple[float, float, float]], orientation: ArrayLike | None = None,
+    def polyline(points: ArrayLike, orientation: ArrayLike | None = None,
                  v_max: float = 1.0, a_max: float = 10.0, j_max: float = 500.0, rest: float = 0.2,
-                 ts: float = 5e-4) -> SpatialTrajectory: ...
+                 ts: float = 5e-4) -> SpatialTrajectory:
+        """Rest-to-rest moves through `points` (k, 3), any array-like; raises if not (k, 3) and finite."""
     @staticmethod
     def circle(center: tuple[float, float, float], radius: float, turns: float = 1.0, tilt: float = 0.0,
                orientation: ArrayLike | None = None, v_max: float = 1.0, a_max: float = 10.0,
@@ -199,8 +202,9 @@ class Trajectory:
     @staticmethod
     def reference_path(ts: float = 5e-4) -> Trajectory: ...
     @staticmethod
-    def polyline(waypoints: Sequence[tuple[float, float]], v_max: float = 1.0, a_max: float = 10.0,
-                 j_max: float = 500.0, rest: float = 0.2, ts: float = 5e-4) -> Trajectory: ...
+    def polyline(waypoints: ArrayLike, v_max: float = 1.0, a_max: float = 10.0,
+                 j_max: float = 500.0, rest: float = 0.2, ts: float = 5e-4) -> Trajectory:
+        """Rest-to-rest moves through `waypoints` (k, 2) of (x, z), any array-like."""
     @staticmethod
     def circle(center: tuple[float, float], radius: float, turns: float = 1.0, v_max: float = 1.0,
                a_max: float = 10.0, j_max: float = 500.0, rest: float = 0.2, ts: float = 5e-4) -> Trajectory: ...

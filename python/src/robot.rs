@@ -1,8 +1,10 @@
 //! `flexrobot._core.Robot`: a flexible-joint robot (immutable) and its model functions,
 //! each on one sample or a batch of rows.
 
-use crate::convert::{map_rows, map_rows_one, state_inputs, Arr, Input, Out, RowOut, Shape};
-use crate::errors::{robot_err, ParameterError, ShapeError};
+use crate::convert::{
+    array, fmt_shape, map_rows, map_rows_one, state_inputs, Arr, Input, Out, RowOut, Shape,
+};
+use crate::errors::{robot_err, NonFiniteError, ParameterError, ShapeError};
 use crate::fields::{
     accelerometer_dict, accelerometer_updated, dict_list, gyro_dict, gyro_updated, py_dict,
     to_dict, updated,
@@ -343,6 +345,52 @@ impl PyRobot {
         })?;
         let mut it = out.into_iter();
         Ok((it.next().unwrap(), it.next().unwrap()))
+    }
+
+    /// Covariance of the tool pose (…, 6, 6) — position (m²), then the small rotation θ
+    /// (rad², world axes) — implied by state covariances `p` (…, k, k), k ≥ N, whose
+    /// leading N × N block is that of qa: J P_qa Jᵀ with the 6 × N tool Jacobian at `qa`
+    /// (…, N). One crossing for the whole batch.
+    fn tool_pose_covariance<'py>(
+        &self, py: Python<'py>, qa: Arr<'py>, p: Arr<'py>,
+    ) -> PyResult<Out<'py>> {
+        let r = &self.robot;
+        let n = r.n_joints();
+        let (qv, pv) = (qa.as_array(), p.as_array());
+        let batched = qv.ndim() == 2;
+        let shape_err = || {
+            ShapeError(format!(
+                "qa {} and p {} must be (N,) and (k, k), or (M, N) and (M, k, k), with N = {n} ≤ k",
+                fmt_shape(qv.shape()),
+                fmt_shape(pv.shape())
+            ))
+        };
+        let (m, k) = match (qv.shape(), pv.shape()) {
+            ([a], [b, c]) if *a == n && b == c && *b >= n => (1, *b),
+            ([ma, a], [mb, b, c]) if batched && ma == mb && *a == n && b == c && *b >= n => {
+                (*ma, *b)
+            }
+            _ => return Err(shape_err()),
+        };
+        let (qs, ps): (Vec<f64>, Vec<f64>) =
+            (qv.iter().copied().collect(), pv.iter().copied().collect());
+        if let Some(x) = qs.iter().chain(&ps).find(|x| !x.is_finite()) {
+            return Err(NonFiniteError(format!("qa or p is not finite ({x})")));
+        }
+        let mut d = self.data();
+        let (mut pm, mut cov) = (DMatrix::zeros(k, k), DMatrix::zeros(6, 6));
+        let mut out = Vec::with_capacity(36 * m);
+        for i in 0..m {
+            // sample i's P, NumPy's row-major order into nalgebra's column-major
+            pm.as_mut_slice()
+                .copy_from_slice(&ps[i * k * k..(i + 1) * k * k]);
+            pm.transpose_mut();
+            r.tool_pose_covariance(&mut d, &qs[i * n..(i + 1) * n], &pm, &mut cov)
+                .map_err(robot_err)?;
+            out.extend(cov.transpose().iter());
+        }
+        let shape: Vec<usize> = if batched { vec![m, 6, 6] } else { vec![6, 6] };
+        array(py, &shape, out)
     }
 
     /// Tool pose error of estimated arm angles against true ones: (…, 2) of the position

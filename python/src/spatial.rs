@@ -1,7 +1,7 @@
 //! `flexrobot._core.SpatialTrajectory`: jerk-limited 3-D tool paths with a held tool
 //! orientation, for six-axis robots (MODEL6.md).
 
-use crate::convert::{mat, matrix_from, rows_array, Arr, Mat};
+use crate::convert::{mat, matrix_from, rows_array, rows_of, Arr, Mat};
 use crate::errors::*;
 use crate::robot::PyRobot;
 use flexrobot::sim::{JerkLimits, Plane, SpatialJointPath, SpatialTrajectory, TrajectorySettings};
@@ -61,10 +61,11 @@ impl PySpatialTrajectory {
     #[pyo3(signature = (points, orientation=None, v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
     #[allow(clippy::too_many_arguments)]
     fn polyline(
-        points: Vec<(f64, f64, f64)>, orientation: Option<Arr<'_>>, v_max: f64, a_max: f64,
-        j_max: f64, rest: f64, ts: f64,
+        points: Arr<'_>, orientation: Option<Arr<'_>>, v_max: f64, a_max: f64, j_max: f64,
+        rest: f64, ts: f64,
     ) -> PyResult<Self> {
-        let pts: Vec<[f64; 3]> = points.into_iter().map(|(x, y, z)| [x, y, z]).collect();
+        let (_, flat) = rows_of("points", &points, 3, false)?;
+        let pts: Vec<[f64; 3]> = flat.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
         let r = self::orientation(orientation)?;
         Self::made(SpatialTrajectory::polyline(
             &pts,

@@ -1,7 +1,7 @@
 //! `flexrobot._core.Trajectory`: jerk-limited tool paths in the task plane, and the
 //! inverse kinematics of task-space points.
 
-use crate::convert::{array, fmt_shape, rows_array, Arr, Out};
+use crate::convert::{array, fmt_shape, rows_array, rows_of, Arr, Out};
 use crate::errors::*;
 use crate::robot::PyRobot;
 use flexrobot::sim::{
@@ -55,9 +55,10 @@ impl PyTrajectory {
     #[staticmethod]
     #[pyo3(signature = (waypoints, v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
     fn polyline(
-        waypoints: Vec<(f64, f64)>, v_max: f64, a_max: f64, j_max: f64, rest: f64, ts: f64,
+        waypoints: Arr<'_>, v_max: f64, a_max: f64, j_max: f64, rest: f64, ts: f64,
     ) -> PyResult<Self> {
-        let points: Vec<[f64; 2]> = waypoints.into_iter().map(xz).collect();
+        let (_, flat) = rows_of("waypoints", &waypoints, 2, false)?;
+        let points: Vec<[f64; 2]> = flat.chunks_exact(2).map(|p| [p[0], p[1]]).collect();
         let s = settings(v_max, a_max, j_max, rest, ts);
         Self::made(Trajectory::polyline(&points, &s))
     }

@@ -7,6 +7,8 @@ seven-axis Franka Panda of ``example-robot-data``), at random states:
   dynamics (``rnea``);
 - the arm acceleration of the flexible model: Pinocchio's forward dynamics (``aba``)
   driven by the gear torque ``-A(x)`` that the joint model applies to the arm;
+- the arm rows of the exact ∂f/∂x and ∂f/∂w against Pinocchio's analytic forward
+  dynamics derivatives (``computeABADerivatives``);
 - the tool pose (``framesForwardKinematics``) and the full 6 x N tool Jacobian
   (``computeFrameJacobian``, ``LOCAL_WORLD_ALIGNED``);
 - the accelerometer, from Pinocchio's classical frame acceleration minus gravity in tool
@@ -177,6 +179,29 @@ def test_flexible_arm_acceleration_is_pinocchio_forward_dynamics_under_the_gear_
         gear = dmp * (qad - qmd) + k1 * delta + k3 * delta**3
         qdd_pin = pin.aba(model, data, qa, qad, -gear)
         _close(robot.dynamics(x, u)[2 * n : 3 * n], qdd_pin, "q̈a", rel=1e-8)
+
+
+def test_dynamics_jacobian_is_pinocchios_analytic_aba_derivatives(pair):
+    """∂f/∂x's arm rows against Pinocchio's computeABADerivatives (Carpentier & Mansard).
+
+    q̈a = M⁻¹(τ − b(qa, q̇a)) with the gear torque τ = −A(x), which depends on qa − qm
+    and q̇a − q̇m only: so ∂q̈a/∂qa + ∂q̈a/∂qm is the rigid arm's ∂q̈/∂q at that τ, and
+    ∂q̈a/∂q̇a + ∂q̈a/∂q̇m its ∂q̈/∂v; ∂q̈a/∂va (∂f/∂w's arm columns) is M⁻¹.
+    """
+    robot, model, data, _ = pair
+    rng = np.random.default_rng(6)
+    n = robot.n_joints
+    for _ in range(10):
+        x, u = _random_state(robot, rng)
+        qa, qad = x[:n], x[2 * n : 3 * n]
+        xdot, fx, fw = robot.dynamics_jacobians(x, u)
+        qdd = xdot[2 * n : 3 * n]
+        pin.computeABADerivatives(model, data, qa, qad, pin.rnea(model, data, qa, qad, qdd))
+        arm = fx[2 * n : 3 * n]
+        _close(arm[:, :n] + arm[:, n : 2 * n], data.ddq_dq, "∂q̈a/∂qa + ∂q̈a/∂qm", rel=1e-8)
+        _close(arm[:, 2 * n : 3 * n] + arm[:, 3 * n :], data.ddq_dv, "∂q̈a/∂q̇a + ∂q̈a/∂q̇m", rel=1e-8)
+        minv = np.triu(data.Minv) + np.triu(data.Minv, 1).T
+        _close(fw[2 * n : 3 * n, :n], minv, "∂q̈a/∂va = M⁻¹", rel=1e-8)
 
 
 def test_tool_pose_and_jacobian_match_pinocchio(pair):

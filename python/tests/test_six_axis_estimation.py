@@ -73,3 +73,31 @@ def test_six1_is_simulated_along_the_3d_path_and_tracked_to_micrometres():
     est_acc = flexrobot.Filter(robot.with_gyro(None), scheme="rk4", noise="torque").run(acc_only)
     ori_acc = robot.pose_error(est_acc.x[:, :6], part.x_true[:, :6])[:, 1]
     assert ori.mean() < 0.5 * ori_acc.mean(), f"orientation error {ori.mean():.2e} with the gyro, {ori_acc.mean():.2e} rad without"
+
+
+def test_tool_pose_covariance_maps_the_arm_covariance_through_the_pose_derivative():
+    """J P Jᵀ with J from central differences of the tool pose alone (position, and the
+    rotation vector of R(q + h e_j) R(q − h e_j)ᵀ), batched and single."""
+    robot = flexrobot.Robot.six_axis()
+    rng = np.random.default_rng(5)
+    n = robot.n_joints
+    qa = np.array([0.1, -1.2, 1.4, 0.2, 1.3, -0.3]) + rng.uniform(-0.2, 0.2, (3, n))
+    a = rng.normal(size=(3, 4 * n, 4 * n))
+    p = np.einsum("mij,mkj->mik", a, a) * 1e-6  # symmetric PSD, 24 × 24 each
+    cov = robot.tool_pose_covariance(qa, p)
+    assert cov.shape == (3, 6, 6)
+    h = 1e-6
+    for m in range(3):
+        jac = np.empty((6, n))
+        for j in range(n):
+            dq = np.zeros(n)
+            dq[j] = h
+            (rp, pp), (rm, pm) = robot.tool_pose(qa[m] + dq), robot.tool_pose(qa[m] - dq)
+            w = rp @ rm.T  # ≈ I + [2h ω]×
+            jac[:3, j] = (pp - pm) / (2 * h)
+            jac[3:, j] = np.array([w[2, 1] - w[1, 2], w[0, 2] - w[2, 0], w[1, 0] - w[0, 1]]) / (4 * h)
+        expect = jac @ p[m, :n, :n] @ jac.T
+        assert np.allclose(cov[m], expect, rtol=1e-6, atol=1e-9 * np.abs(expect).max())
+    assert np.allclose(robot.tool_pose_covariance(qa[0], p[0]), cov[0])
+    with pytest.raises(flexrobot.ShapeError, match="must be"):
+        robot.tool_pose_covariance(qa, p[:, :3, :3])

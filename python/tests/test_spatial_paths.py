@@ -10,7 +10,7 @@ import flexrobot
 
 def test_a_user_polyline_is_jerk_limited_and_simulated():
     a, b = np.array([1.7, 0.0, 0.9]), np.array([1.9, 0.1, 1.0])
-    tr = flexrobot.SpatialTrajectory.polyline([tuple(a), tuple(b)], v_max=0.5)
+    tr = flexrobot.SpatialTrajectory.polyline(np.stack([a, b]), v_max=0.5)  # any array-like
     assert np.allclose(tr.position[0], a) and np.allclose(tr.position[-1], b)
     assert np.linalg.norm(tr.velocity, axis=1).max() <= 0.5 + 1e-9
     # a straight line: every sample on the segment from a to b
@@ -52,6 +52,12 @@ def test_bad_paths_and_mismatched_data_are_named_errors():
     not_a_rotation = np.eye(3) * 2.0
     with pytest.raises(flexrobot.FlexrobotError):
         flexrobot.SpatialTrajectory.polyline([(1.7, 0, 1), (1.8, 0, 1)], orientation=not_a_rotation)
+    with pytest.raises(flexrobot.ShapeError, match=r"points has shape \(2, 2\), expected \(M, 3\)"):
+        flexrobot.SpatialTrajectory.polyline(np.zeros((2, 2)))
+    with pytest.raises(flexrobot.ShapeError, match="waypoints"):
+        flexrobot.Trajectory.polyline(np.zeros((3, 3)))
+    with pytest.raises(flexrobot.NonFiniteError, match="points"):
+        flexrobot.SpatialTrajectory.polyline([(1.7, 0, 1), (np.nan, 0, 1)])
     # a six-axis data set given to the two-axis filter
     six = flexrobot.simulate("six1", seed=1).slice(0, 50)
     with pytest.raises(flexrobot.ShapeError, match="z has shape"):

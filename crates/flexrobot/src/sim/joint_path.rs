@@ -174,6 +174,10 @@ impl SpatialJointPath {
     /// assert!(joints.sigma_min > 0.3);
     /// ```
     pub fn new(robot: &Robot, traj: &SpatialTrajectory, guess: Option<&[f64]>) -> Result<Self> {
+        traj.validate()?;
+        if let Some(g) = guess {
+            ekf::check::check_len("joint-angle guess", g, 6)?;
+        }
         if robot.task_axes() != [0, 1, 2] {
             return Err(Error::DimensionMismatch {
                 what: "robot task axes (the trajectory is in x, y, z)",

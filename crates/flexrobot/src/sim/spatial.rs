@@ -462,6 +462,48 @@ impl SpatialTrajectory {
         self.t.len()
     }
 
+    /// Check that the public fields fit together — M sample times, M × 3 positions and
+    /// derivatives, all finite, a proper rotation as the orientation — as the builders
+    /// make them; the consumers ([`super::SpatialJointPath::new`],
+    /// [`super::Reference::spatial`]) call it, so that a trajectory edited by hand gets a
+    /// named error, not an index out of bounds.
+    pub fn validate(&self) -> Result<()> {
+        let m = self.t.len();
+        if m == 0 {
+            return Err(Error::DimensionMismatch {
+                what: "spatial trajectory t",
+                expected: "at least one sample".into(),
+                got: "none".into(),
+            });
+        }
+        for (what, v) in [
+            ("spatial trajectory position", &self.position),
+            ("spatial trajectory velocity", &self.velocity),
+            ("spatial trajectory acceleration", &self.acceleration),
+            ("spatial trajectory jerk", &self.jerk),
+        ] {
+            if v.len() != 3 * m {
+                return Err(Error::DimensionMismatch {
+                    what,
+                    expected: format!("3 × {m} = {} entries (M × 3 for M = {m} samples)", 3 * m),
+                    got: format!("{} entries", v.len()),
+                });
+            }
+            ekf::check::check_finite(what, v)?;
+        }
+        ekf::check::check_finite("spatial trajectory t", &self.t)?;
+        let r = &self.orientation;
+        let err = (r.transpose() * r - Matrix3::identity()).norm();
+        if !(err <= 1e-9 && r.determinant() > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "spatial trajectory orientation ‖RᵀR − I‖".into(),
+                value: err,
+                reason: "must be a proper rotation matrix (RᵀR = I, det R = +1)",
+            });
+        }
+        Ok(())
+    }
+
     /// Whether there are no samples (never, for a built trajectory).
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
