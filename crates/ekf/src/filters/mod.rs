@@ -8,7 +8,7 @@ use crate::check::{check_finite_named, check_len, check_shape, covariance_entry}
 use crate::error::{check_covariance_named, cholesky_failed, Error, Result};
 use crate::linalg::{
     all_finite, cholesky_in_place, cholesky_solve_right, copy_lower_to_upper, forward_substitute,
-    gemm_nt_lower, symmetrize,
+    gemm_nt, gemm_nt_lower, symmetrize,
 };
 use crate::model::{MeasurementModel, SystemModel};
 use nalgebra::{DMatrix, DVector};
@@ -155,7 +155,6 @@ pub(crate) struct UpdateScratch {
     /// Cross covariance $P_{xz}$ ($= PH^\top$ for the EKF).
     pub pxz: DMatrix<f64>,
     pub k: DMatrix<f64>,
-    pub ikh: DMatrix<f64>,
     pub tmp: DMatrix<f64>,
     pub kr: DMatrix<f64>,
     pub w: Vec<f64>,
@@ -171,7 +170,6 @@ impl UpdateScratch {
             l: DMatrix::zeros(nz, nz),
             pxz: DMatrix::zeros(nx, nz),
             k: DMatrix::zeros(nx, nz),
-            ikh: DMatrix::zeros(nx, nx),
             tmp: DMatrix::zeros(nx, nx),
             kr: DMatrix::zeros(nx, nz),
             w: vec![0.0; nz],
@@ -266,13 +264,15 @@ impl UpdateScratch {
             // P − K Pxzᵀ and the Joseph form's products are symmetric: lower triangles only
             None => gemm_nt_lower(&mut est.p, -1.0, &self.k, &self.pxz, 1.0),
             Some(h) => {
-                // I − K H
-                crate::linalg::gemm(&mut self.ikh, -1.0, &self.k, h, 0.0);
-                for i in 0..nx {
-                    self.ikh[(i, i)] += 1.0;
-                }
-                crate::linalg::gemm(&mut self.tmp, 1.0, &self.ikh, &est.p, 0.0);
-                gemm_nt_lower(&mut est.p, 1.0, &self.tmp, &self.ikh, 0.0);
+                // (I − KH) P (I − KH)ᵀ + K R Kᵀ with (I − KH) P formed as P − K Pxzᵀ
+                // (Pxz = P Hᵀ) and then (I − KH)ᵀ applied as − (·) Hᵀ Kᵀ: the same
+                // congruence, a third fewer flops than forming I − KH (Pxz is free after
+                // the gain)
+                self.tmp.copy_from(&est.p);
+                gemm_nt(&mut self.tmp, -1.0, &self.k, &self.pxz, 1.0);
+                gemm_nt(&mut self.pxz, 1.0, &self.tmp, h, 0.0);
+                est.p.copy_from(&self.tmp);
+                gemm_nt_lower(&mut est.p, -1.0, &self.pxz, &self.k, 1.0);
                 crate::linalg::gemm(&mut self.kr, 1.0, &self.k, r, 0.0);
                 gemm_nt_lower(&mut est.p, 1.0, &self.kr, &self.k, 1.0);
             }
