@@ -80,7 +80,7 @@ pub(crate) struct WorldPass {
     /// $F_i$.
     force: Vec<Vector6<f64>>,
     /// $I^c_i$, $B^c_i$, $Y^c_i$.
-    ic: Vec<Matrix6<f64>>,
+    ic: Vec<Inertia>,
     bc: Vec<Matrix6<f64>>,
     yc: Vec<Matrix6<f64>>,
     /// $I^c_k S_k$, $B^{c\top}_k S_k$, $Y^{c\top}_k S_k$.
@@ -107,7 +107,7 @@ impl WorldPass {
             a: vec![z6; n],
             inertia: vec![Inertia::ZERO; n],
             force: vec![z6; n],
-            ic: vec![m6; n],
+            ic: vec![Inertia::ZERO; n],
             bc: vec![m6; n],
             yc: vec![m6; n],
             alpha: vec![z6; n],
@@ -159,7 +159,8 @@ fn cross_force(m: &Vector6<f64>, f: &Vector6<f64>) -> Vector6<f64> {
     join(w.cross(&n) + v.cross(&fl), w.cross(&fl))
 }
 
-/// The 6 × 6 matrix of $m\times$.
+/// The 6 × 6 matrix of $m\times$ (the dense reference of the block formulas).
+#[cfg(test)]
 fn cross_motion_matrix(m: &Vector6<f64>) -> Matrix6<f64> {
     let (w, v) = (ang(m).cross_matrix(), lin(m).cross_matrix());
     let mut x = Matrix6::zeros();
@@ -170,7 +171,9 @@ fn cross_motion_matrix(m: &Vector6<f64>) -> Matrix6<f64> {
 }
 
 /// The 6 × 6 matrix of $m \mapsto m\times^* h$ for a force vector $h = (n; f)$:
-/// $\begin{pmatrix}-[n]_\times & -[f]_\times\\ -[f]_\times & 0\end{pmatrix}$.
+/// $\begin{pmatrix}-[n]_\times & -[f]_\times\\ -[f]_\times & 0\end{pmatrix}$ (the dense
+/// reference of the block formulas).
+#[cfg(test)]
 fn force_bar_matrix(h: &Vector6<f64>) -> Matrix6<f64> {
     let (n, f) = (-ang(h).cross_matrix(), -lin(h).cross_matrix());
     let mut x = Matrix6::zeros();
@@ -221,7 +224,42 @@ impl Inertia {
         self.i += o.i;
     }
 
-    /// The 6 × 6 matrix.
+    /// Add $Y = I(v\times)$ to `y` and $B = \bar H(Iv) - (v\times)^\top I$ to `b` (the
+    /// terms of the derivatives in the module docs), by 3 × 3 blocks: with
+    /// $W = [\omega]_\times$, $U = [u]_\times$, $H = [h]_\times$ and $Iv = (n; f)$,
+    /// $$Y = \begin{pmatrix}\bar IW + HU & HW\\ -HW + mU & mW\end{pmatrix},\quad
+    ///   B = \begin{pmatrix}-[n]_\times - (\bar IW)^\top - UH & -[f]_\times + WH + mU\\
+    ///   -[f]_\times - WH & mW\end{pmatrix},$$
+    /// where a product of two cross-product matrices is $[a]_\times[b]_\times = ba^\top - (a\cdot b)E$.
+    #[inline]
+    fn add_derivative_terms(&self, v: &Vector6<f64>, y: &mut Matrix6<f64>, b: &mut Matrix6<f64>) {
+        let (omega, u) = (ang(v), lin(v));
+        let skew_product = |a: &Vector3<f64>, c: &Vector3<f64>| -> Matrix3<f64> {
+            c * a.transpose() - Matrix3::identity() * a.dot(c)
+        };
+        let (w, ux) = (omega.cross_matrix(), u.cross_matrix());
+        let iw = self.i * w;
+        let (hu, hw) = (skew_product(&self.h, &u), skew_product(&self.h, &omega));
+        let (uh, wh) = (skew_product(&u, &self.h), skew_product(&omega, &self.h));
+        let iv = self.mul(v);
+        let (nx, fx) = (ang(&iv).cross_matrix(), lin(&iv).cross_matrix());
+        let mw = w * self.m;
+        let add = |m: &mut Matrix6<f64>, r: usize, c: usize, blk: Matrix3<f64>| {
+            let mut view = m.fixed_view_mut::<3, 3>(r, c);
+            view += blk;
+        };
+        add(y, 0, 0, iw + hu);
+        add(y, 0, 3, hw);
+        add(y, 3, 0, ux * self.m - hw);
+        add(y, 3, 3, mw);
+        add(b, 0, 0, -nx - iw.transpose() - uh);
+        add(b, 0, 3, -fx + wh + ux * self.m);
+        add(b, 3, 0, -fx - wh);
+        add(b, 3, 3, mw);
+    }
+
+    /// The 6 × 6 matrix (the dense reference of the tests).
+    #[cfg(test)]
     fn matrix(&self) -> Matrix6<f64> {
         let hx = self.h.cross_matrix();
         let mut x = Matrix6::zeros();
@@ -328,20 +366,16 @@ impl SerialChain {
     ) {
         let n = self.dof();
         // composites I^c, B^c, Y^c
-        let (mut ic, mut bc, mut yc) = (Matrix6::zeros(), Matrix6::zeros(), Matrix6::zeros());
+        let (mut ic, mut bc, mut yc) = (Inertia::ZERO, Matrix6::zeros(), Matrix6::zeros());
         for i in (0..n).rev() {
-            let (inertia, v) = (&w.inertia[i].matrix(), &w.v[i]);
-            let iv = inertia * v;
-            let crm_v = cross_motion_matrix(v);
-            // B m = m ×* (I v) + v ×* (I m); v ×* = −(v ×)ᵀ
-            bc += force_bar_matrix(&iv) - crm_v.transpose() * inertia;
-            yc += inertia * crm_v;
-            ic += inertia;
+            let inertia = &w.inertia[i];
+            inertia.add_derivative_terms(&w.v[i], &mut yc, &mut bc);
+            ic.add(inertia);
             w.ic[i] = ic;
             w.bc[i] = bc;
             w.yc[i] = yc;
             let s = &w.s[i];
-            w.alpha[i] = ic * s;
+            w.alpha[i] = ic.mul(s);
             w.beta[i] = bc.tr_mul(s);
             w.gamma[i] = yc.tr_mul(s);
         }
@@ -357,8 +391,8 @@ impl SerialChain {
             let c3 = -cross_motion(&s, &vp);
             let c2 = -(cross_motion(&sd, &vp) + cross_motion(&s, &ap));
             // k < j: the whole change of F_j, projected on S_k
-            let g = cross_force(&s, &w.force[j]) + w.ic[j] * c2 + w.bc[j] * c3 - w.yc[j] * c1;
-            let h = w.ic[j] * sd * 2.0 + (w.bc[j] - w.yc[j]) * s;
+            let g = cross_force(&s, &w.force[j]) + w.ic[j].mul(&c2) + w.bc[j] * c3 - w.yc[j] * c1;
+            let h = w.ic[j].mul(&sd) * 2.0 + (w.bc[j] - w.yc[j]) * s;
             for k in 0..j {
                 dq[(k, j)] = w.s[k].dot(&g);
                 dqd[(k, j)] = w.s[k].dot(&h);
@@ -452,6 +486,37 @@ mod tests {
                 (x - y).abs() <= 1e-10 * scale,
                 "{what}[{i}]: {x} (world frame) vs {y} (RNEA), scale {scale}"
             );
+        }
+    }
+
+    #[test]
+    fn block_derivative_terms_equal_their_dense_6x6_definitions() {
+        let mut rng = ChaCha8Rng::seed_from_u64(10);
+        for _ in 0..20 {
+            let r = |rng: &mut ChaCha8Rng| {
+                Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+            };
+            let (c, a) = (r(&mut rng), r(&mut rng));
+            let ic =
+                nalgebra::Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0)) + a * a.transpose();
+            let inertia = super::Inertia::new(rng.random_range(1.0..50.0), &c, &ic);
+            let v = nalgebra::Vector6::from_fn(|_, _| rng.random_range(-2.0..2.0));
+            let (mut y, mut b) = (nalgebra::Matrix6::zeros(), nalgebra::Matrix6::zeros());
+            inertia.add_derivative_terms(&v, &mut y, &mut b);
+            let (im, crm) = (inertia.matrix(), super::cross_motion_matrix(&v));
+            let y_ref = im * crm;
+            // B m = m ×* (I v) + v ×* (I m), v ×* = −(v ×)ᵀ
+            let b_ref = super::force_bar_matrix(&(im * v)) - crm.transpose() * im;
+            assert_close("Y = I (v×)", y.as_slice(), y_ref.as_slice());
+            assert_close("B", b.as_slice(), b_ref.as_slice());
+            // and B is what it claims: m ↦ m ×* (I v) + v ×* (I m)
+            let m = nalgebra::Vector6::from_fn(|i, _| 0.3 * i as f64 - 0.7);
+            let bm = super::cross_force(&m, &(im * v)) + super::cross_force(&v, &(im * m));
+            assert_close("B m", (b * m).as_slice(), bm.as_slice());
         }
     }
 
