@@ -380,6 +380,7 @@ impl SerialChain {
             w.gamma[i] = yc.tr_mul(s);
         }
         let base = self.base_acceleration();
+        let (dq_all, dqd_all) = (dq.as_mut_slice(), dqd.as_mut_slice());
         for j in 0..n {
             let (vp, ap) = if j == 0 {
                 (Vector6::zeros(), base)
@@ -393,15 +394,22 @@ impl SerialChain {
             // k < j: the whole change of F_j, projected on S_k
             let g = cross_force(&s, &w.force[j]) + w.ic[j].mul(&c2) + w.bc[j] * c3 - w.yc[j] * c1;
             let h = w.ic[j].mul(&sd) * 2.0 + (w.bc[j] - w.yc[j]) * s;
-            for k in 0..j {
-                dq[(k, j)] = w.s[k].dot(&g);
-                dqd[(k, j)] = w.s[k].dot(&h);
+            // column j of both (column-major), walked with the per-joint vectors
+            let (dq_j, dqd_j) = (
+                &mut dq_all[j * n..(j + 1) * n],
+                &mut dqd_all[j * n..(j + 1) * n],
+            );
+            for ((x, y), sk) in dq_j.iter_mut().zip(dqd_j.iter_mut()).zip(&w.s).take(j) {
+                *x = sk.dot(&g);
+                *y = sk.dot(&h);
             }
             // k ≥ j: the change of F_k without its rigid part
-            for k in j..n {
-                let (alpha, beta, gamma) = (&w.alpha[k], &w.beta[k], &w.gamma[k]);
-                dq[(k, j)] = alpha.dot(&c2) + beta.dot(&c3) - gamma.dot(&c1);
-                dqd[(k, j)] = 2.0 * alpha.dot(&sd) + (beta - gamma).dot(&s);
+            let per_k = w.alpha.iter().zip(&w.beta).zip(&w.gamma).skip(j);
+            for ((x, y), ((alpha, beta), gamma)) in
+                dq_j[j..].iter_mut().zip(dqd_j[j..].iter_mut()).zip(per_k)
+            {
+                *x = alpha.dot(&c2) + beta.dot(&c3) - gamma.dot(&c1);
+                *y = 2.0 * alpha.dot(&sd) + (beta - gamma).dot(&s);
             }
         }
     }
