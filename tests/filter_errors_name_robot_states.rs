@@ -31,7 +31,7 @@ fn filter(kind: FilterKind, bias: bool) -> RobotFilter {
             discretization: Discretization::new(Scheme::Rk4, TS, 1).unwrap(),
             noise: NoiseForm::Torque(noise.qv),
             r: noise.r,
-            bias_walk: bias.then_some(1e-10),
+            bias_walk: bias.then_some(flexrobot::estimation::BiasWalk::same(1e-10)),
         },
     )
     .unwrap()

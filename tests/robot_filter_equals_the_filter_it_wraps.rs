@@ -9,7 +9,7 @@ use ekf::{
     ProcessNoise, Ukf, UkfSettings,
 };
 use flexrobot::estimation::{
-    DefaultNoise, FilterKind, NoiseForm, RobotFilter, RobotFilterSettings,
+    BiasWalk, DefaultNoise, FilterKind, NoiseForm, RobotFilter, RobotFilterSettings,
 };
 use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
 use nalgebra::DMatrix;
@@ -74,7 +74,7 @@ fn each_kind_equals_the_hand_built_filter() {
         discretization: disc,
         noise: NoiseForm::Torque(noise.qv.clone()),
         r: noise.r.clone(),
-        bias_walk: bias.then_some(walk),
+        bias_walk: bias.then_some(BiasWalk::same(walk)),
     };
     let mut qv_b = DMatrix::zeros(6, 6);
     qv_b.view_mut((0, 0), (4, 4)).copy_from(&noise.qv);
@@ -138,7 +138,7 @@ fn covariances_of_the_wrong_size_are_named() {
                 discretization: Discretization::new(Scheme::Euler, TS, 1).unwrap(),
                 noise: noise_form,
                 r: noise.r.clone(),
-                bias_walk: Some(1e-10),
+                bias_walk: Some(BiasWalk::same(1e-10)),
             },
         )
         .unwrap_err();
@@ -152,9 +152,59 @@ fn covariances_of_the_wrong_size_are_named() {
             discretization: Discretization::new(Scheme::Euler, TS, 1).unwrap(),
             noise: NoiseForm::Torque(noise.qv),
             r: noise.r,
-            bias_walk: Some(-1.0),
+            bias_walk: Some(BiasWalk {
+                accelerometer: 1e-10,
+                gyro: -1.0,
+            }),
         },
     )
     .unwrap_err();
-    assert!(e.to_string().contains("bias_walk"), "{e}");
+    assert!(e.to_string().contains("bias_walk (gyro)"), "{e}");
+}
+
+#[test]
+fn accelerometer_and_gyro_bias_states_walk_at_their_own_rates() {
+    // the six-axis default with its IMU: 24 states, then 3 accelerometer and 3 gyro biases
+    let robot = Robot::six_axis();
+    let noise = DefaultNoise::for_robot(&robot, TS).unwrap();
+    let walk = BiasWalk {
+        accelerometer: 1e-8,
+        gyro: 1e-12,
+    };
+    let f = RobotFilter::new(
+        &robot,
+        RobotFilterSettings {
+            kind: FilterKind::Ekf { joseph: true },
+            discretization: Discretization::new(Scheme::Rk4, TS, 1).unwrap(),
+            noise: NoiseForm::Torque(noise.qv),
+            r: noise.r,
+            bias_walk: Some(walk),
+        },
+    )
+    .unwrap();
+    assert_eq!((f.nx(), f.n_bias()), (30, 6));
+    let mut d = robot.new_data();
+    let qa = flexrobot::sim::SpatialJointPath::ELBOW_UP_GUESS;
+    let (mut x, mut u) = (vec![0.0; 24], vec![0.0; 6]);
+    robot
+        .static_equilibrium(&mut d, &qa, &mut x, &mut u)
+        .unwrap();
+    x.resize(30, 0.0);
+    let mut g = Gaussian::new(&x, DMatrix::identity(30, 30) * 1e-6).unwrap();
+    let mut ws = f.new_workspace();
+    f.predict(&mut g, &mut ws, &u).unwrap();
+    // nothing in the time update couples a bias to the rest: its variance grows by its walk
+    for i in 24..30 {
+        let expect = 1e-6
+            + if i < 27 {
+                walk.accelerometer
+            } else {
+                walk.gyro
+            };
+        assert!(
+            (g.p[(i, i)] - expect).abs() <= 1e-15,
+            "bias state {i}: {} vs {expect}",
+            g.p[(i, i)]
+        );
+    }
 }

@@ -282,7 +282,8 @@ class Filter:
 
     def __init__(self, robot: Robot, kind: str, scheme: str, ts: float, substeps: int, noise: str,
                  q: ArrayLike, r: ArrayLike, joseph: bool = True, bias_walk: float | None = None,
-                 alpha: float = 1.0, beta: float = 2.0, kappa: float = 0.0) -> None: ...
+                 gyro_bias_walk: float | None = None, alpha: float = 1.0, beta: float = 2.0,
+                 kappa: float = 0.0) -> None: ...
     @property
     def kind(self) -> str: ...
     @property

@@ -287,9 +287,14 @@ class Filter:
     joseph : bool, default True
         Use the Joseph form of the EKF's covariance update (numerically symmetric).
     bias : bool, default False
-        Add one random-walk bias state (m/s²) per accelerometer axis.
+        Add one random-walk bias state per IMU row: accelerometer axes (m/s²), then gyro
+        axes (rad/s).
     bias_walk : float, default 1e-10
-        Variance ((m/s²)²) of the bias random walk per sample; used with ``bias=True``.
+        Variance ((m/s²)²) of the accelerometer biases' random walk per sample; used with
+        ``bias=True``.
+    gyro_bias_walk : float, optional
+        Variance ((rad/s)²) of the gyro biases' random walk per sample; `bias_walk` if
+        None. Used with ``bias=True`` on a robot with a gyro.
     alpha, beta, kappa : float, default 1.0, 2.0, 0.0
         The UKF's sigma-point spread, prior-distribution and secondary scaling.
 
@@ -338,6 +343,7 @@ class Filter:
         joseph: bool = True,
         bias: bool = False,
         bias_walk: float = 1e-10,
+        gyro_bias_walk: Optional[float] = None,
         alpha: float = 1.0,
         beta: float = 2.0,
         kappa: float = 0.0,
@@ -355,7 +361,7 @@ class Filter:
         cov = self.Q if noise == "additive" else self.Qv
         self._f = _core.Filter(
             self.robot, kind, scheme, ts, substeps, noise, cov, self.R, joseph,
-            bias_walk if bias else None, alpha, beta, kappa,
+            bias_walk if bias else None, gyro_bias_walk if bias else None, alpha, beta, kappa,
         )
 
     def __repr__(self) -> str:

@@ -11,7 +11,7 @@ use crate::robot::PyRobot;
 use ekf::run::{run, RunOptions, RunOutput};
 use ekf::{Estimator, Gaussian, UkfSettings};
 use flexrobot::estimation::{
-    DefaultNoise, FilterKind, NoiseForm, PriorSettings, RobotFilter, RobotFilterSettings,
+    BiasWalk, DefaultNoise, FilterKind, NoiseForm, PriorSettings, RobotFilter, RobotFilterSettings,
     RobotFilterWorkspace,
 };
 use flexrobot::{Discretization, Robot};
@@ -86,12 +86,12 @@ fn run_output<'py>(py: Python<'py>, o: RunOutput) -> PyResult<Bound<'py, PyDict>
 impl PyFilter {
     /// See `flexrobot.Filter` (python/flexrobot/estimation.py) for the friendly signature.
     #[new]
-    #[pyo3(signature = (robot, kind, scheme, ts, substeps, noise, q, r, joseph=true, bias_walk=None, alpha=1.0, beta=2.0, kappa=0.0))]
+    #[pyo3(signature = (robot, kind, scheme, ts, substeps, noise, q, r, joseph=true, bias_walk=None, gyro_bias_walk=None, alpha=1.0, beta=2.0, kappa=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         robot: &PyRobot, kind: &str, scheme: &str, ts: f64, substeps: usize, noise: &str,
-        q: Arr<'_>, r: Arr<'_>, joseph: bool, bias_walk: Option<f64>, alpha: f64, beta: f64,
-        kappa: f64,
+        q: Arr<'_>, r: Arr<'_>, joseph: bool, bias_walk: Option<f64>, gyro_bias_walk: Option<f64>,
+        alpha: f64, beta: f64, kappa: f64,
     ) -> PyResult<Self> {
         let rb = robot.robot.clone();
         let discretization =
@@ -123,7 +123,11 @@ impl PyFilter {
             discretization,
             noise,
             r: matrix_from("R", &r, nz, nz)?,
-            bias_walk,
+            // the gyro rows walk at the accelerometer's rate unless told otherwise
+            bias_walk: bias_walk.map(|a| BiasWalk {
+                accelerometer: a,
+                gyro: gyro_bias_walk.unwrap_or(a),
+            }),
         };
         Ok(Self {
             filter: RobotFilter::new(&rb, settings).map_err(ek)?,

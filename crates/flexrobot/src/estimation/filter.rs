@@ -38,6 +38,27 @@ pub enum NoiseForm {
     Torque(DMatrix<f64>),
 }
 
+/// The random walks of the IMU bias states: variance per sample of each accelerometer
+/// row's bias ((m/s²)²) and of each gyro row's ((rad/s)²). The two sensors drift at
+/// rates of different units and sizes, so each has its own.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BiasWalk {
+    /// $q_{b,a}$, (m/s²)² per sample.
+    pub accelerometer: f64,
+    /// $q_{b,g}$, (rad/s)² per sample.
+    pub gyro: f64,
+}
+
+impl BiasWalk {
+    /// The same variance $q_b$ for both sensors' rows.
+    pub fn same(q_b: f64) -> Self {
+        Self {
+            accelerometer: q_b,
+            gyro: q_b,
+        }
+    }
+}
+
 /// Everything a [`RobotFilter`] is built from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RobotFilterSettings {
@@ -49,10 +70,9 @@ pub struct RobotFilterSettings {
     pub noise: NoiseForm,
     /// $R$, $n_z × n_z$ (encoders first).
     pub r: DMatrix<f64>,
-    /// `Some(q_b)`: a random-walk bias state on every IMU row (accelerometer axes, then
-    /// gyro axes), with variance $q_b$ per sample in the row's units squared ((m/s²)² or
-    /// (rad/s)²: one $q_b$ for both); `None`: no bias states.
-    pub bias_walk: Option<f64>,
+    /// `Some(walk)`: a random-walk bias state on every IMU row (accelerometer axes, then
+    /// gyro axes), with the variances per sample of [`BiasWalk`]; `None`: no bias states.
+    pub bias_walk: Option<BiasWalk>,
 }
 
 type BSys = BiasSystem<DiscreteRobot>;
@@ -100,7 +120,9 @@ impl RobotFilter {
     /// states; every covariance is checked by the filter's constructor.
     ///
     /// ```
-    /// use flexrobot::estimation::{DefaultNoise, FilterKind, NoiseForm, RobotFilter, RobotFilterSettings};
+    /// use flexrobot::estimation::{
+    ///     BiasWalk, DefaultNoise, FilterKind, NoiseForm, RobotFilter, RobotFilterSettings,
+    /// };
     /// use flexrobot::{Discretization, Robot, Scheme};
     /// use ekf::Estimator;
     /// let robot = Robot::two_axis_nominal();
@@ -111,7 +133,7 @@ impl RobotFilter {
     ///     discretization: disc,
     ///     noise: NoiseForm::Torque(noise.qv),
     ///     r: noise.r,
-    ///     bias_walk: Some(1e-10),
+    ///     bias_walk: Some(BiasWalk::same(1e-10)),
     /// })?;
     /// assert_eq!(f.nx(), 8 + 2); // two accelerometer axes get bias states
     /// # Ok::<(), Box<dyn std::error::Error>>(())
@@ -125,16 +147,26 @@ impl RobotFilter {
             bias_walk,
         } = settings;
         let (n, nz) = (robot.n_joints(), robot.n_measurement());
-        if let Some(w) = bias_walk {
-            if !(w.is_finite() && w >= 0.0) {
-                return Err(Error::InvalidSetting {
-                    name: "bias_walk",
-                    reason: format!(
-                        "the bias random walk's variance must be finite and >= 0, got {w}"
-                    ),
-                });
+        if let Some(BiasWalk {
+            accelerometer,
+            gyro,
+        }) = bias_walk
+        {
+            for (name, w) in [
+                ("bias_walk (accelerometer)", accelerometer),
+                ("bias_walk (gyro)", gyro),
+            ] {
+                if !(w.is_finite() && w >= 0.0) {
+                    return Err(Error::InvalidSetting {
+                        name,
+                        reason: format!(
+                            "the bias random walk's variance must be finite and >= 0, got {w}"
+                        ),
+                    });
+                }
             }
         }
+        let na = robot.sensors().n_accelerometer();
         let sys = DiscreteRobot::new(robot.clone(), discretization)?;
         let nb = if bias_walk.is_some() { nz - n } else { 0 };
         // Q (or Qv) over the robot's own states, extended by q_b I over the bias states;
@@ -150,10 +182,15 @@ impl RobotFilter {
             Ok(match bias_walk {
                 None => m,
                 Some(walk) => {
+                    // the bias rows follow the measurement's: accelerometer axes, then gyro
                     let mut a = DMatrix::zeros(k + nb, k + nb);
                     a.view_mut((0, 0), (k, k)).copy_from(&m);
                     for i in 0..nb {
-                        a[(k + i, k + i)] = walk;
+                        a[(k + i, k + i)] = if i < na {
+                            walk.accelerometer
+                        } else {
+                            walk.gyro
+                        };
                     }
                     a
                 }

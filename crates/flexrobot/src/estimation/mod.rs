@@ -9,7 +9,7 @@ pub mod models;
 
 pub use defaults::{initial_state, is_spatial_six_axis, DefaultNoise, PriorSettings, Q_FLOOR};
 pub use filter::{
-    FilterKind, NoiseForm, RobotFilter, RobotFilterSettings, RobotFilterWorkspace, RobotOutput,
-    RobotOutputData,
+    BiasWalk, FilterKind, NoiseForm, RobotFilter, RobotFilterSettings, RobotFilterWorkspace,
+    RobotOutput, RobotOutputData,
 };
 pub use models::{model_error, ToolPosition};
