@@ -61,6 +61,71 @@ fn torque_noise_scales_qv() {
 }
 
 #[test]
+fn lambda_and_torque_noise_are_n_generic_on_the_six_axis_imu() {
+    // N = 6 with the IMU: 6 encoder rows, then 3 accelerometer and 3 gyro rows
+    let n = 6;
+    let qt = DMatrix::from_diagonal(&DVector::from_fn(24, |i, _| 1.0 + i as f64));
+    let rd: Vec<f64> = [vec![1e-12; 6], vec![2.5e-3; 3], vec![1e-6; 3]].concat();
+    let rt = DMatrix::from_diagonal(&DVector::from_vec(rd));
+    let lam = [2.0, 3.0, 5.0, 7.0, 11.0];
+    let th: Vec<f64> = lam.iter().map(|l: &f64| l.ln()).collect();
+    let m = NoiseModel::of_kind(Parameterisation::Lambda, qt.clone(), rt.clone(), n).unwrap();
+    let (q, r) = m.noise(&th).unwrap();
+    let ProcessNoise::Additive(q) = q else {
+        panic!("λ scales an additive Q")
+    };
+    for i in 0..24 {
+        // blocks (qa, qm, q̇a, q̇m) of six states each
+        assert_relative_eq!(q[(i, i)], lam[i / 6] * qt[(i, i)], max_relative = 1e-12);
+    }
+    for i in 0..12 {
+        // λ5 on the encoders; the accelerometer and gyro rows keep R̃ and fix the scale
+        let expected = if i < 6 { 11.0 * rt[(i, i)] } else { rt[(i, i)] };
+        assert_relative_eq!(r[(i, i)], expected, max_relative = 1e-12);
+    }
+    let qv = DMatrix::from_diagonal(&DVector::from_fn(12, |i, _| 1.0 + i as f64));
+    let t = NoiseModel::of_kind(Parameterisation::TorqueNoise, qv, rt.clone(), n).unwrap();
+    assert_eq!(t.dim(), 13);
+    let names: Vec<String> = (1..=6)
+        .map(|i| format!("σ²_a{i}"))
+        .chain((1..=6).map(|i| format!("σ²_m{i}")))
+        .chain(["λ5".to_string()])
+        .collect();
+    assert_eq!(t.names(), names);
+    let mut th = vec![0.0; 13];
+    th[8] = 4.0f64.ln(); // σ²_m3
+    th[12] = 0.5f64.ln();
+    let (q, r) = t.noise(&th).unwrap();
+    let ProcessNoise::Input(q) = q else {
+        panic!("torque noise enters through B(x)")
+    };
+    assert_relative_eq!(q[(8, 8)], 4.0 * 9.0, max_relative = 1e-12);
+    assert_eq!(q[(7, 7)], 8.0);
+    assert_relative_eq!(r[(5, 5)], 0.5e-12, max_relative = 1e-12);
+    assert_eq!(r[(6, 6)], 2.5e-3);
+    assert_eq!(r[(11, 11)], 1e-6);
+    // a two-axis Q̃ for six joints is refused, naming what was expected
+    let err = NoiseModel::of_kind(Parameterisation::Lambda, DMatrix::identity(8, 8), rt, n)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("24 × 24") && err.contains("N = 6"), "{err}");
+}
+
+#[test]
+fn the_six_axis_default_guess_has_the_robots_sizes() {
+    let robot = flexrobot::Robot::six_axis();
+    for (kind, dim) in [
+        (Parameterisation::Lambda, 5),
+        (Parameterisation::TorqueNoise, 13),
+        (Parameterisation::DiagonalQR, 24 + 12),
+    ] {
+        let m = NoiseModel::robot_default(&robot, 5e-4, kind.clone()).unwrap();
+        assert_eq!(m.dim(), dim, "{kind:?}");
+        assert_eq!(m.r_tilde().nrows(), 12);
+    }
+}
+
+#[test]
 fn every_parameterisation_improves_on_its_initial_guess() {
     let sc = Scenario::sim1();
     let ds = simulate(&sc, &Trajectory::reference_path(sc.ts).unwrap(), 3).unwrap();

@@ -14,7 +14,7 @@ use ekf::{
     OutputModel, ProcessNoise,
 };
 use flexrobot::estimation::{DefaultNoise, PriorSettings};
-use flexrobot::sim::{simulate, DataSet, Scenario, Trajectory};
+use flexrobot::sim::{simulate_reference, DataSet, Reference, Scenario};
 use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme, ToolPosition};
 use nalgebra::DMatrix;
 use std::sync::atomic::AtomicBool;
@@ -308,18 +308,21 @@ where
 pub type RobotProblem = EkfProblem<DiscreteRobot, Robot, ToolPosition>;
 
 impl RobotProblem {
-    /// The problem of tuning on `scenario` simulated along the reference path with
-    /// `seed`, its first `samples` samples (all with `None`), the filter on the nominal
-    /// robot with `scheme`, $\lambda = 1$ at [`NoiseModel::robot_default`] and the default
-    /// prior: what the Python package's `tune(simulate(name, seed).slice(0, samples))`
-    /// solves, built here from the same definitions.
+    /// The problem of tuning on `scenario` simulated along its robot's reference path
+    /// ([`Reference::default_for`]: MODEL.md's for the two-axis robot, MODEL6.md's 3-D
+    /// path for the six-axis one) with `seed`, its first `samples` samples (all with
+    /// `None`), the filter on the nominal robot with `scheme`, $\lambda = 1$ at
+    /// [`NoiseModel::robot_default`] and the default prior: what the Python package's
+    /// `tune(simulate(name, seed).slice(0, samples))` solves, built here from the same
+    /// definitions.
     pub fn scenario(
         scenario: &Scenario, seed: u64, samples: Option<usize>, scheme: Scheme,
         kind: super::Parameterisation,
     ) -> Result<Self> {
         let sc = scenario;
-        let path = Trajectory::reference_path(sc.ts)?;
-        let ds = simulate(sc, &path, seed)?;
+        // the six-axis scenarios have no planar path: each robot's own reference
+        let reference = Reference::default_for(&sc.nominal, sc.ts)?;
+        let ds = simulate_reference(sc, &reference, seed)?;
         let r = &sc.nominal;
         let m = samples.unwrap_or(ds.len()).min(ds.len());
         let (nu, nz, ny) = (r.n_input(), r.n_measurement(), r.n_task());
@@ -352,13 +355,11 @@ impl NoiseModel {
     /// `TorqueNoise`), so that the tuner starts where an untuned filter is.
     pub fn robot_default(robot: &Robot, ts: f64, kind: super::Parameterisation) -> Result<Self> {
         let DefaultNoise { qv, q, r } = DefaultNoise::for_robot(robot, ts)?;
-        let n = robot.n_joints();
-        match kind {
-            super::Parameterisation::TorqueNoise => Self::torque(qv, r, n),
-            super::Parameterisation::Lambda => Self::lambda(q, r, n),
-            super::Parameterisation::LogCholesky => Self::log_cholesky(q, r, n),
-            super::Parameterisation::DiagonalQR => Self::diagonal(q, r),
-        }
+        let q_tilde = match kind {
+            super::Parameterisation::TorqueNoise => qv,
+            _ => q,
+        };
+        Self::of_kind(kind, q_tilde, r, robot.n_joints())
     }
 }
 

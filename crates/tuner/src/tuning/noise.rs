@@ -133,6 +133,21 @@ impl NoiseModel {
         })
     }
 
+    /// The parameterisation `kind` around an initial guess: `q_tilde` is $\tilde Q_v$
+    /// ($2N × 2N$) for [`Parameterisation::TorqueNoise`], else $\tilde Q$ ($4N × 4N$);
+    /// `r_tilde` is $(N + n_a) × (N + n_a)$, encoders first. The constructor of each
+    /// kind checks the sizes.
+    pub fn of_kind(
+        kind: Parameterisation, q_tilde: DMatrix<f64>, r_tilde: DMatrix<f64>, n_joints: usize,
+    ) -> Result<Self> {
+        match kind {
+            Parameterisation::TorqueNoise => Self::torque(q_tilde, r_tilde, n_joints),
+            Parameterisation::Lambda => Self::lambda(q_tilde, r_tilde, n_joints),
+            Parameterisation::LogCholesky => Self::log_cholesky(q_tilde, r_tilde, n_joints),
+            Parameterisation::DiagonalQR => Self::diagonal(q_tilde, r_tilde),
+        }
+    }
+
     /// The parameterisation.
     pub fn kind(&self) -> &Parameterisation {
         &self.kind
