@@ -19,14 +19,14 @@ import dataclasses
 from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .data import DataSet
 from .errors import DataError, NotIdentifiableError, ParameterError
 from .estimation import Filter, default_noise, initial_state
 
-__all__ = ["tune", "TuneResult", "als", "AlsResult"]
+__all__ = ["tune", "TuneResult", "als", "AlsResult", "robot_of"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,6 +67,8 @@ class TuneResult:
         Whether Ctrl-C stopped the search (the result is then the best so far).
     settings : dict
         kind, scheme, ts, noise, parameterisation, metric, budget and seed.
+    robot : Robot, optional
+        The filter's model the covariances were tuned for; :meth:`filter` uses it.
     """
 
     params: list[float]
@@ -82,6 +84,7 @@ class TuneResult:
     history: list[float]
     interrupted: bool
     settings: dict[str, Any]
+    robot: Optional[_core.Robot] = None
 
     @property
     def lambdas(self) -> list[float]:
@@ -94,7 +97,8 @@ class TuneResult:
         Parameters
         ----------
         robot : Robot, optional
-            The filter's model; the nominal robot if None.
+            The filter's model; the robot tuned for (:attr:`robot`) if None, else the
+            nominal two-axis robot.
         **overrides
             Further :class:`Filter` keyword arguments (e.g. ``substeps``), or ones that
             replace kind, scheme or ts.
@@ -115,7 +119,59 @@ class TuneResult:
         kw = {k: v for k, v in self.settings.items() if k in ("kind", "scheme", "ts")}
         kw.update(overrides)
         cov = {"Q": self.Q} if self.noise == "additive" else {"Qv": self.Q}
-        return Filter(robot, noise=self.noise, R=self.R, **cov, **kw)
+        return Filter(robot if robot is not None else self.robot, noise=self.noise, R=self.R, **cov, **kw)
+
+
+def robot_of(datasets: Union[Sequence[DataSet], DataSet]) -> _core.Robot:
+    """The embedded robot whose sizes a data set has: what :func:`tune` and :func:`als` use by default.
+
+    With N the columns of ``u`` (joints) and n_z those of ``z`` (measurement rows):
+    N = 2, n_z = 4 is the nominal two-axis robot of MODEL.md (:meth:`Robot.nominal`);
+    N = 6 the six-axis robot of MODEL6.md (:meth:`Robot.six_axis`) with its IMU
+    (n_z = 12: encoders, accelerometer, gyro) or, for n_z = 9, without its gyro
+    (``Robot.six_axis().with_gyro(None)``).
+
+    Parameters
+    ----------
+    datasets : DataSet or sequence of DataSet
+        Logs of one robot: every one with the same N and n_z.
+
+    Returns
+    -------
+    Robot
+
+    Raises
+    ------
+    DataError
+        If there is no data set.
+    ParameterError
+        If the data sets disagree in N or n_z, or no embedded robot has these sizes
+        (then give the robot explicitly).
+
+    Examples
+    --------
+    >>> import flexrobot
+    >>> from flexrobot.tuning import robot_of
+    >>> robot_of(flexrobot.simulate("sim1", seed=1).slice(0, 10)).n_joints
+    2
+    """
+    if isinstance(datasets, DataSet):
+        datasets = [datasets]
+    if not datasets:
+        raise DataError("no data sets to take the robot's sizes from")
+    sizes = {(d.u.shape[1], d.z.shape[1]) for d in datasets}
+    if len(sizes) > 1:
+        raise ParameterError(f"the data sets are of different robots: (joints, measurement rows) {sorted(sizes)}")
+    n, nz = sizes.pop()
+    if (n, nz) == (2, 4):
+        return _core.Robot.nominal()
+    if n == 6 and nz in (9, 12):
+        six = _core.Robot.six_axis()
+        return six if nz == six.n_measurement else six.with_gyro(None)
+    raise ParameterError(
+        f"no embedded robot has {n} joints and {nz} measurement rows (u has {n} columns, z {nz}): "
+        "pass robot= (the two-axis robot has 2 and 4, the six-axis 6 and 12, or 9 without its gyro)"
+    )
 
 
 def tune(
@@ -131,12 +187,15 @@ def tune(
     seed: int = 0,
     robot: Optional[_core.Robot] = None,
     progress: Optional[Callable[[dict[str, Any]], None]] = None,
+    initial: Optional[tuple[Optional[ArrayLike], Optional[ArrayLike]]] = None,
 ) -> TuneResult:
     """Tune the EKF's covariances on data sets with a true tool position (the paper's 3.2).
 
     The objective is a norm of the per-sample tool error e_k = ‖p_true,k − p(q̂a,k)‖ in
-    mm, summed over the data sets, as a function of multipliers θ of an initial guess
-    (Q̃, R̃) that the Rust core builds from the scenarios' noise levels (θ = 1). It is
+    mm (over every tool coordinate the robot reports: x and z for the two-axis robot,
+    x, y, z for the six-axis one), summed over the data sets, as a function of
+    multipliers θ of an initial guess (Q̃, R̃) — by default the one the Rust core builds
+    from the robot's noise levels (:func:`default_noise`), else `initial` (θ = 1). It is
     minimised over 1e-4 ≤ θ ≤ 1e4, in log θ, by a bounded quasi-Newton SQP (Clarabel
     QPs, finite-difference gradients in parallel) from the best well-separated of
     `n_samples` Latin-hypercube samples, `n_starts` times.
@@ -155,7 +214,10 @@ def tune(
         Its process noise form (see :class:`Filter`).
     parameterisation : {"lambda", "diagonal", "log_cholesky", "torque"}, optional
         What θ scales: "lambda", the paper's Q̃λ = blockdiag(λ1 I, λ2 I, λ3 I, λ4 I) Q̃
-        and R̃λ = blockdiag(λ5 I, I) R̃; "diagonal", every diagonal entry of Q and R;
+        over the blocks (qa, qm, q̇a, q̇m) of N states each, and R̃λ = blockdiag(λ5 I_N,
+        I) R̃: λ5 on the encoder rows, while the IMU rows (accelerometer and gyro) keep
+        R̃ and fix the scale (Q and R scaled together leave the gain unchanged);
+        "diagonal", every diagonal entry of Q and R;
         "log_cholesky", a full Q; these three need additive noise. "torque", one
         variance multiplier per torque input and λ5, needs ``noise="torque"``. Default:
         "torque" with torque noise, else "lambda".
@@ -170,11 +232,19 @@ def tune(
     seed : int, default 0
         Seed of the global sampling.
     robot : Robot, optional
-        The filter's model; the nominal robot if None.
+        The filter's model; if None, the embedded robot of the data sets' sizes
+        (:func:`robot_of`: the two-axis robot, or the six-axis one with or without its
+        gyro).
     progress : callable, optional
         Called as the search goes with a dict: ``evaluations`` (int), ``best`` (the
         best objective so far, mm) and ``phase`` (str). If it raises, the exception is
         printed and the search stops with the best so far.
+    initial : (array_like or None, array_like or None), optional
+        The initial guess (Q̃, R̃) at θ = 1: Q̃ of shape (4 * n_joints, 4 * n_joints)
+        (rad², (rad/s)²) with additive noise, Q̃v of shape (2 * n_joints, 2 * n_joints)
+        (Nm²) with torque noise; R̃ of shape (n_joints + n_acc, n_joints + n_acc). None
+        (or a None entry) takes :func:`default_noise`'s. The search box 1e-4 ≤ θ ≤ 1e4
+        is around it.
 
     Returns
     -------
@@ -184,10 +254,12 @@ def tune(
     Raises
     ------
     ParameterError
-        If `kind` is not "ekf", `parameterisation` does not fit `noise`, or a setting
-        is unknown or out of range.
+        If `kind` is not "ekf", `parameterisation` does not fit `noise`, a setting
+        is unknown or out of range, or no embedded robot fits the data (give `robot`).
     DataError
         If there is no data set, or one has no ``p_true``.
+    ShapeError
+        If a data set or an `initial` covariance does not fit the robot's sizes.
 
     Examples
     --------
@@ -206,7 +278,9 @@ def tune(
         raise ParameterError(f"tuning runs the EKF (kind='ekf'), got {kind!r}")
     if isinstance(datasets, DataSet):
         datasets = [datasets]
-    robot = robot if robot is not None else _core.Robot.nominal()
+    if not datasets:
+        raise DataError("no data sets to tune on")
+    robot = robot if robot is not None else robot_of(datasets)
     if parameterisation is None:
         parameterisation = "torque" if noise == "torque" else "lambda"
     if (parameterisation == "torque") != (noise == "torque"):
@@ -217,12 +291,18 @@ def tune(
         if d.p_true is None:
             raise DataError("tuning by the tool error needs p_true in every data set (use als() without it)")
         raw.append(dict(u=d.u, z=d.z, p_true=d.p_true))
-    out = _core.tune_raw(robot, raw, scheme, parameterisation, metric, ts, budget, n_samples, n_starts, seed, progress)
+    q_tilde, r_tilde = initial if initial is not None else (None, None)
+    out = _core.tune_raw(
+        robot, raw, scheme, parameterisation, metric, ts, budget, n_samples, n_starts, seed, progress,
+        None if q_tilde is None else np.asarray(q_tilde, dtype=float),
+        None if r_tilde is None else np.asarray(r_tilde, dtype=float),
+    )
     settings = dict(kind=kind, scheme=scheme, ts=ts, noise=out["noise"], parameterisation=parameterisation, metric=metric, budget=budget, seed=seed)
     return TuneResult(
         params=out["params"], names=out["names"], noise=out["noise"], Q=out["q"], R=out["r"],
         objective=out["objective"], initial_objective=out["initial_objective"], evaluations=out["evaluations"],
         reason=out["reason"], minima=out["minima"], history=out["history"], interrupted=out["interrupted"], settings=settings,
+        robot=robot,
     )
 
 
@@ -245,6 +325,8 @@ class AlsResult:
         Innovation samples used (after the burn-in).
     settings : dict
         scheme, ts and lags (and form for the time-varying ALS).
+    robot : Robot, optional
+        The model the covariances were estimated with; :meth:`filter` uses it.
     """
 
     Qv: NDArray[np.float64]
@@ -253,6 +335,7 @@ class AlsResult:
     singular_values: list[float]
     samples: int
     settings: dict[str, Any]
+    robot: Optional[_core.Robot] = None
 
     def filter(self, robot: Optional[_core.Robot] = None, **overrides: Any) -> Filter:
         """The EKF with B(x) torque noise and these covariances, on the ALS's scheme and ts.
@@ -260,7 +343,8 @@ class AlsResult:
         Parameters
         ----------
         robot : Robot, optional
-            The filter's model; the nominal robot if None.
+            The filter's model; the ALS's (:attr:`robot`) if None, else the nominal
+            two-axis robot.
         **overrides
             Further :class:`Filter` keyword arguments, or ones that replace the
             defaults (kind="ekf", noise="torque", the ALS's scheme and ts).
@@ -271,7 +355,7 @@ class AlsResult:
         """
         kw = dict(kind="ekf", scheme=self.settings["scheme"], ts=self.settings["ts"], noise="torque")
         kw.update(overrides)
-        return Filter(robot, Qv=self.Qv, R=self.R, **kw)
+        return Filter(robot if robot is not None else self.robot, Qv=self.Qv, R=self.R, **kw)
 
 
 def als(
@@ -311,7 +395,7 @@ def als(
     scheme : {"euler", "rk4"}, default "rk4"
         The discretisation of the filter and the linearisations.
     robot : Robot, optional
-        The model; the nominal robot if None.
+        The model; the embedded robot of the log's sizes (:func:`robot_of`) if None.
     lags : int, default 15
         Lags j = 0 … lags − 1 of the innovation autocovariances fitted.
     burn_in : int, default 200
@@ -349,7 +433,7 @@ def als(
     >>> np.sqrt(np.diag(a.Qv))[2:].round().tolist()  # motor-side torque σ (Nm), true 5
     [4.0, 4.0]
     """
-    robot = robot if robot is not None else _core.Robot.nominal()
+    robot = robot if robot is not None else robot_of(data)
     if form == "time-varying":
         return _als_time_varying(data, scheme, robot, lags, burn_in, guess, trace_penalty)
     if form != "stationary":
@@ -371,7 +455,7 @@ def als(
     s = np.sqrt(np.diag(r0))
     res = _core.als_raw(a, c / s[:, None], g, l * s[None, :], e / s[None, :], lags, burn_in, trace_penalty)
     r = np.diag(np.diag(res["r"]) * s**2)
-    return AlsResult(Qv=res["q"], R=r, residual=res["residual"], singular_values=res["singular_values"], samples=res["samples"], settings=dict(scheme=scheme, ts=data.ts, lags=lags))
+    return AlsResult(Qv=res["q"], R=r, residual=res["residual"], singular_values=res["singular_values"], samples=res["samples"], settings=dict(scheme=scheme, ts=data.ts, lags=lags), robot=robot)
 
 
 def _als_time_varying(
@@ -381,5 +465,5 @@ def _als_time_varying(
     out = _core.als_time_varying_raw(robot, scheme, data.ts, data.u, data.z, lags, burn_in, guess, trace_penalty)
     return AlsResult(
         Qv=out["qv"], R=out["r"], residual=out["residual"], singular_values=out["singular_values"],
-        samples=out["samples"], settings=dict(scheme=scheme, ts=data.ts, lags=lags, form="time-varying"),
+        samples=out["samples"], settings=dict(scheme=scheme, ts=data.ts, lags=lags, form="time-varying"), robot=robot,
     )

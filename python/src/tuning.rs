@@ -33,14 +33,16 @@ fn rows(name: &'static str, a: &Bound<'_, PyAny>, cols: usize, nan_ok: bool) -> 
 /// p_true; the prior of each is the default one, `flexrobot::estimation::PriorSettings`): the paper's λ1…λ5 (`parameterisation="lambda"`), a free diagonal
 /// ("diagonal"), torque σ's ("torque") or a log-Cholesky Q ("log_cholesky"). Runs in
 /// Rust (GIL released but for progress calls); Ctrl-C stops it and returns the best so
-/// far. Returns a dict.
+/// far. `q_tilde`, `r_tilde`: the initial guess at θ = 0 (Q̃v (2N, 2N) for "torque",
+/// else Q̃ (4N, 4N); R̃ (nz, nz)), the robot's default noise where None. Returns a dict.
 #[pyfunction]
-#[pyo3(signature = (robot, datasets, scheme="euler", parameterisation="lambda", metric="norm2", ts=5e-4, budget=600, n_samples=24, n_starts=3, seed=0, progress=None))]
+#[pyo3(signature = (robot, datasets, scheme="euler", parameterisation="lambda", metric="norm2", ts=5e-4, budget=600, n_samples=24, n_starts=3, seed=0, progress=None, q_tilde=None, r_tilde=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn tune_raw<'py>(
     py: Python<'py>, robot: &PyRobot, datasets: &Bound<'py, PyList>, scheme: &str,
     parameterisation: &str, metric: &str, ts: f64, budget: usize, n_samples: usize,
-    n_starts: usize, seed: u64, progress: Option<Py<PyAny>>,
+    n_starts: usize, seed: u64, progress: Option<Py<PyAny>>, q_tilde: Option<Arr<'py>>,
+    r_tilde: Option<Arr<'py>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r = &robot.robot;
     let (nu, nz, nt) = (r.n_input(), r.n_measurement(), r.n_task());
@@ -69,7 +71,25 @@ pub(crate) fn tune_raw<'py>(
         data.push(TuningData::from_log(r, u, z, p).map_err(tk)?);
     }
     let kind = parse_parameterisation(parameterisation)?;
-    let noise = NoiseModel::robot_default(r, ts, kind).map_err(tk)?;
+    let noise = match (q_tilde, r_tilde) {
+        (None, None) => NoiseModel::robot_default(r, ts, kind).map_err(tk)?,
+        (q, rt) => {
+            let d = flexrobot::estimation::DefaultNoise::for_robot(r, ts).map_err(robot_err)?;
+            let (what, nq, default_q) = match kind {
+                Parameterisation::TorqueNoise => ("Q̃v (the torque guess)", r.n_disturbance(), d.qv),
+                _ => ("Q̃ (the process guess)", r.n_state(), d.q),
+            };
+            let q = match q {
+                Some(a) => matrix_from(what, &a, nq, nq)?,
+                None => default_q,
+            };
+            let rt = match rt {
+                Some(a) => matrix_from("R̃ (the measurement guess)", &a, nz, nz)?,
+                None => d.r,
+            };
+            NoiseModel::of_kind(kind, q, rt, r.n_joints()).map_err(tk)?
+        }
+    };
     let problem = RobotProblem::robot(r, parse_scheme(scheme)?, ts, data, noise).map_err(tk)?;
     let opt = OptimiserArgs {
         metric,

@@ -1,4 +1,5 @@
-"""Shared fixtures: the nominal robot and seeded random states near equilibrium."""
+"""Shared fixtures: the nominal robot, seeded random states near equilibrium, and one
+six-axis simulation."""
 
 from __future__ import annotations
 
@@ -11,6 +12,13 @@ import flexrobot
 @pytest.fixture(scope="session")
 def robot() -> flexrobot.Robot:
     return flexrobot.Robot.nominal()
+
+
+@pytest.fixture(scope="session")
+def six1_seed1() -> flexrobot.DataSet:
+    """six1 on MODEL6.md's whole 3-D path with seed 1 (8690 samples, a few seconds to
+    simulate), shared by the tests that need it."""
+    return flexrobot.simulate("six1", seed=1)
 
 
 @pytest.fixture()

@@ -54,8 +54,8 @@ def test_six_axis_filter_is_consistent_and_locates_the_tool(held, kind, gyro):
     assert err_mm.max() < 0.05, f"tool error up to {err_mm.max():.4f} mm"
 
 
-def test_six1_is_simulated_along_the_3d_path_and_tracked_to_micrometres():
-    ds = flexrobot.simulate("six1", seed=1)
+def test_six1_is_simulated_along_the_3d_path_and_tracked_to_micrometres(six1_seed1):
+    ds = six1_seed1
     assert ds.z.shape == (8690, 12) and ds.p_true.shape == (8690, 3)
     # the tool follows MODEL6.md's path (0.4 × 0.3 m in a plane tilted 30°) to within
     # its deflection of a few mm
