@@ -243,11 +243,19 @@ class CramerRaoBound:
         The bound on the tool position covariance, G J_k⁻¹ Gᵀ with G = ∂p/∂x (m²).
     tool_rms : ndarray, shape (n_samples,)
         √tr(tool_cov): the floor on the RMS tool position error (m).
+    orientation_cov : ndarray, shape (n_samples, 3, 3)
+        The bound on the covariance of the tool's small rotation θ (world axes, rad²),
+        J_ω J_k⁻¹ J_ωᵀ with J_ω the angular rows of the tool Jacobian: to first order
+        the orientation error R = exp([θ]×) R̂ has θ = J_ω δqa.
+    orientation_rms : ndarray, shape (n_samples,)
+        √tr(orientation_cov): the floor on the RMS orientation error ∠(R̂ᵀR) (rad).
     """
 
     p_diag: NDArray[np.float64]
     tool_cov: NDArray[np.float64]
     tool_rms: NDArray[np.float64]
+    orientation_cov: NDArray[np.float64]
+    orientation_rms: NDArray[np.float64]
 
 
 class Filter:
@@ -539,7 +547,8 @@ class Filter:
         Returns
         -------
         CramerRaoBound
-            The state bound's diagonal, the tool position bound and its RMS (m).
+            The state bound's diagonal, the tool position bound and its RMS (m), the
+            tool orientation bound and its RMS (rad).
 
         Raises
         ------
@@ -555,8 +564,8 @@ class Filter:
         >>> import flexrobot
         >>> data = flexrobot.simulate("sim1", seed=1)
         >>> b = flexrobot.Filter(scheme="rk4", noise="torque").crb(data)
-        >>> b.tool_rms.shape, b.tool_cov.shape
-        ((4462,), (4462, 2, 2))
+        >>> b.tool_rms.shape, b.tool_cov.shape, b.orientation_cov.shape
+        ((4462,), (4462, 2, 2), (4462, 3, 3))
         >>> bool(b.tool_rms.mean() < 1e-4)   # below 0.1 mm
         True
         """
@@ -565,7 +574,7 @@ class Filter:
         self._check_ts(data)
         _, P0 = self.prior(data, data.x_true[0], P0)
         out = self._f.crb(data.x_true, data.u, P0)
-        return CramerRaoBound(p_diag=out["p_diag"], tool_cov=out["tool_cov"], tool_rms=out["tool_rms"])
+        return CramerRaoBound(**out)
 
     def reset(self, x0: ArrayLike, P0: ArrayLike) -> None:
         """Start online filtering from the prior (x0, P0); then call :meth:`step` per sample.

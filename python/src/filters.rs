@@ -221,8 +221,9 @@ impl PyFilter {
     }
 
     /// The posterior Cramér–Rao bound along the true states x_true (M, n) with inputs u
-    /// (M, N) and prior covariance P0, using this filter's noise models (EKF only).
-    /// Returns p_diag (M, n), tool_cov (M, n_task, n_task), tool_rms (M,) in m.
+    /// (M, N) and prior covariance P0, using this filter's noise models (EKF only,
+    /// `flexrobot::estimation::pose_crb`). Returns p_diag (M, n), tool_cov (M, n_task,
+    /// n_task), tool_rms (M,) in m, orientation_cov (M, 3, 3) in rad², orientation_rms (M,) in rad.
     fn crb<'py>(
         &self, py: Python<'py>, x_true: Arr<'py>, u: Arr<'py>, p0: Arr<'py>,
     ) -> PyResult<Bound<'py, PyDict>> {
@@ -232,15 +233,15 @@ impl PyFilter {
         let t = rows_like_u("x_true", &x_true, nx, false, m)?;
         let p0 = matrix_from("P0", &p0, nx, nx)?;
         let b = py
-            .detach(|| {
-                ekf::bound::posterior_crb(&self.filter, Some(&self.filter.output()), &p0, &t, &u)
-            })
+            .detach(|| flexrobot::estimation::pose_crb(&self.filter, &p0, &t, &u))
             .map_err(ek)?;
         let nt = self.robot.n_task();
         py_dict!(py, {
             "p_diag" => rows_array(py, b.p_diag, nx),
-            "tool_cov" => stack_array(py, b.y_cov, nt, nt),
-            "tool_rms" => PyArray1::from_vec(py, b.y_rms),
+            "tool_cov" => stack_array(py, b.position_cov, nt, nt),
+            "tool_rms" => PyArray1::from_vec(py, b.position_rms),
+            "orientation_cov" => stack_array(py, b.orientation_cov, 3, 3),
+            "orientation_rms" => PyArray1::from_vec(py, b.orientation_rms),
         })
     }
 
