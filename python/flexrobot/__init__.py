@@ -21,10 +21,12 @@ data set has ``n_samples`` rows at sample time ``ts`` (s).
 - Estimation: :class:`Filter` returning :class:`Estimate`, :class:`Smoothed` and
   :class:`CramerRaoBound`; :func:`default_noise`, :func:`initial_state`,
   :func:`chi2_interval`.
-- Tuning: :func:`tune` (:class:`TuneResult`), :func:`als` (:class:`AlsResult`).
+- Tuning: :func:`tune` (:class:`TuneResult`), :func:`als` (:class:`AlsResult`), for
+  the robot of the data's sizes (:func:`flexrobot.tuning.robot_of`).
 - Errors: :class:`FlexrobotError` and its subclasses (:mod:`flexrobot.errors`).
 - Also :mod:`flexrobot.plots`, :mod:`flexrobot.studies`, :mod:`flexrobot.reproduce`
-  and the ``flexrobot`` command (:mod:`flexrobot.cli`).
+  (with its six-axis section, :mod:`flexrobot.reproduce_six`) and the ``flexrobot``
+  command (:mod:`flexrobot.cli`).
 
 Examples
 --------

@@ -3,7 +3,8 @@
 Commands (``flexrobot COMMAND --help`` lists each one's options):
 
 - ``reproduce``: the paper's study (Table 3.1, Figures 3.1–3.2) and what goes beyond
-  it, into a Markdown report with figures (:func:`flexrobot.reproduce.run`).
+  it, and the six-axis robot with its IMU (MODEL6.md), into a Markdown report with
+  figures (:func:`flexrobot.reproduce.run`; `--no-six-axis` leaves the last out).
 - ``simulate``: simulate sim1–sim3 (two-axis) or six1–six3 (six-axis, MODEL6.md) on
   the robot's reference path and write the data set.
 - ``filter``: run an EKF or UKF over a data set file and write the estimates.
@@ -125,14 +126,20 @@ def _tune(args: argparse.Namespace) -> int:
 
 def _reproduce(args: argparse.Namespace) -> int:
     from .reproduce import SCENARIOS, Progress, run
+    from .reproduce_six import SIX_SCENARIOS
 
     scenarios = tuple(args.scenarios.split(",")) if args.scenarios else SCENARIOS
     for s in scenarios:
         if s not in SCENARIOS:
             raise ParameterError(f"unknown scenario {s!r}; known: {', '.join(SCENARIOS)}")
+    six = tuple(args.six_scenarios.split(",")) if args.six_scenarios else SIX_SCENARIOS
+    for s in six:
+        if s not in SIX_SCENARIOS:
+            raise ParameterError(f"unknown six-axis scenario {s!r}; known: {', '.join(SIX_SCENARIOS)}")
     res = run(out=args.out, seed=args.seed, quick=args.quick, scenarios=scenarios, beyond=not args.paper_only,
               progress=Progress(quiet=args.quiet), tune_budget=args.budget,
-              filters=tuple(args.filters.split(",")) if args.filters else None)
+              filters=tuple(args.filters.split(",")) if args.filters else None,
+              six_axis=not args.no_six_axis, six_scenarios=six, six_tune_budget=args.six_budget)
     print("Table 3.1: max and mean tool error (mm), the paper's filter; bold/italic = best of the row\n")
     print(res["table_3_1"])
     if res["table_3_1_rk4"]:
@@ -141,6 +148,10 @@ def _reproduce(args: argparse.Namespace) -> int:
     if res["beyond"]:
         print("\nBeyond the paper: max and mean tool error (mm)\n")
         print(res["beyond"])
+    if res["six_axis_table"]:
+        print("\nThe six-axis robot (MODEL6.md): tool position (mm) and orientation (mrad) errors, IMU vs accelerometer only\n")
+        print(res["six_axis_table"])
+        print("\n" + res["six_axis"].summary)
     print(f"\nreport: {res['report']} ({res['elapsed']:.1f} s)")
     return 0
 
@@ -182,6 +193,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     rep.add_argument("--filters", help="comma-separated rows of the table beyond the paper: "
                      "euler,euler4,rk4,bx,ukf,bias,smoother,bound,als,heldout,tuned-rk4 (default all)")
     rep.add_argument("--budget", type=int, help="objective evaluations per tuning")
+    rep.add_argument("--no-six-axis", action="store_true", help="leave out the six-axis section (MODEL6.md)")
+    rep.add_argument("--six-scenarios", help="comma-separated subset of six1,six2,six3 (default all)")
+    rep.add_argument("--six-budget", type=int, help="objective evaluations of the six-axis λ tuning (0: none)")
     rep.add_argument("--quiet", action="store_true", help="no progress lines")
     rep.set_defaults(run=_reproduce)
     tun = sub.add_parser("tune", help="tune the EKF's covariances on data set files with a true tool position")

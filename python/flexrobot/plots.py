@@ -1,6 +1,6 @@
 """Figures (matplotlib, PNG): the reference path (the paper's Figure 3.1), true and
-estimated paths magnified (Figure 3.2), tool deflection and tool error over time, and
-error against discretisation cost.
+estimated paths magnified (Figure 3.2) in the plane and in 3-D, tool deflection and
+tool error over time, and error against discretisation cost.
 
 matplotlib is imported on first use with the non-interactive Agg backend (unless a
 backend was chosen already), so the functions work on a headless machine. Each returns
@@ -35,7 +35,7 @@ if TYPE_CHECKING:
 
 PathLike = Union[str, "os.PathLike[str]"]
 
-__all__ = ["plot_path", "plot_deflection", "plot_tool_errors", "plot_paths_magnified", "plot_error_vs_cost"]
+__all__ = ["plot_path", "plot_deflection", "plot_tool_errors", "plot_paths_magnified", "plot_paths_3d", "plot_error_vs_cost"]
 
 
 def _plt() -> Any:
@@ -238,6 +238,81 @@ def plot_paths_magnified(
     ax.ticklabel_format(useOffset=False)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
+    return _finish(fig, path)
+
+
+def plot_paths_3d(
+    true_path: ArrayLike,
+    estimates: Mapping[str, ArrayLike],
+    window: tuple[int, int],
+    path: Optional[PathLike] = None,
+    title: str = "",
+) -> Figure:
+    """True and estimated 3-D tool paths (mplot3d), with a stretch of samples magnified.
+
+    Left: the whole paths in m, the magnified stretch drawn thick. Right: that stretch
+    in mm relative to the true position at its middle sample, where the estimates'
+    µm-scale errors become visible.
+
+    Parameters
+    ----------
+    true_path : array_like, shape (n_samples, 3)
+        True tool position (x, y, z) in world axes (m).
+    estimates : mapping of str to array_like, each of shape (n_samples, 3)
+        Estimated tool positions (m) by legend label; up to four line styles cycle.
+    window : (int, int)
+        The sample range ``(start, stop)`` magnified, e.g. around the largest error.
+    path : str or os.PathLike, optional
+        Write the figure to this PNG file.
+    title : str, default ""
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import matplotlib.pyplot as plt
+    >>> from flexrobot import plots
+    >>> s = np.linspace(0, 1, 200)[:, None]
+    >>> p = np.hstack([1.8 + 0.2 * s, 0.1 * s**2, 1.0 + 0 * s])
+    >>> fig = plots.plot_paths_3d(p, {"EKF": p + 1e-6}, (80, 120))
+    >>> [ax.name for ax in fig.axes]
+    ['3d', '3d']
+    >>> plt.close(fig)
+    """
+    plt = _plt()
+    a, b = window
+    tp = np.asarray(true_path)
+    fig = plt.figure(figsize=(11, 5))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    ax.plot(tp[:, 0], tp[:, 1], tp[:, 2], color="0.6", lw=3, label="true path")
+    ax.plot(tp[a:b, 0], tp[a:b, 1], tp[a:b, 2], color="k", lw=5, label="magnified on the right")
+    styles = ["-", "--", "-.", ":"]
+    for i, (name, e) in enumerate(estimates.items()):
+        e = np.asarray(e)
+        ax.plot(e[:, 0], e[:, 1], e[:, 2], styles[i % 4], lw=1)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title("whole path", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left")
+    zoom = fig.add_subplot(1, 2, 2, projection="3d")
+    c = tp[(a + b) // 2]
+    w = 1e3 * (tp[a:b] - c)
+    zoom.plot(w[:, 0], w[:, 1], w[:, 2], color="0.6", lw=4, label="true path")
+    for i, (name, e) in enumerate(estimates.items()):
+        e = 1e3 * (np.asarray(e)[a:b] - c)
+        zoom.plot(e[:, 0], e[:, 1], e[:, 2], styles[i % 4], lw=1.2, label=name)
+    zoom.set_xlabel("x [mm]")
+    zoom.set_ylabel("y [mm]")
+    zoom.set_zlabel("z [mm]")
+    zoom.set_title(f"samples {a}–{b}, relative to the true position at sample {(a + b) // 2} (mm)", fontsize=9)
+    zoom.legend(fontsize=7, loc="upper left")
+    if title:
+        fig.suptitle(title, fontsize=10)
     return _finish(fig, path)
 
 

@@ -7,24 +7,28 @@ beyond it, on the embedded default robot, in one command.
 3. Per scenario, what goes beyond the paper: Euler vs RK4 vs sub-steps, additive vs B(x)
    noise, EKF vs UKF, bias states, the RTS smoother, the Cramér–Rao floor, ALS vs
    supervised tuning, and held-out paths.
-4. Figures (PNG) and a Markdown report in ``--out``.
+4. The six-axis robot of MODEL6.md with its IMU (:mod:`flexrobot.reproduce_six`):
+   estimators × six1–six3, with and without the gyro, tool position and orientation
+   errors, time per sample and a 3-D figure; it runs in a thread beside steps 1–3.
+5. Figures (PNG) and a Markdown report in ``--out``.
 
-The full run takes minutes (three tunings of 600 evaluations each); ``quick=True``
-(``--quick``) runs the same steps on a shortened path with small budgets.
+``quick=True`` (``--quick``) runs the same steps on shortened paths with small budgets.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import os
 import platform
 import sys
+import threading
 import time
 from typing import Any, Callable, Optional
 
 import numpy as np
 
-from . import _core
+from . import _core, reproduce_six
 from .data import DataSet
 from .errors import ParameterError
 from .estimation import Filter
@@ -144,6 +148,9 @@ def run(
     progress: Optional[Callable[[str], None]] = None,
     tune_budget: Optional[int] = None,
     filters: Optional[tuple[str, ...]] = None,
+    six_axis: bool = True,
+    six_scenarios: tuple[str, ...] = reproduce_six.SIX_SCENARIOS,
+    six_tune_budget: Optional[int] = None,
 ) -> dict[str, Any]:
     """Run the study: simulate, tune, evaluate, and write the report and figures.
 
@@ -167,20 +174,28 @@ def run(
     filters : tuple of str, optional
         The rows beyond the paper, by the keys of :data:`BEYOND_FILTERS` and
         :data:`BEYOND_EXTRAS`; all if None.
+    six_axis : bool, default True
+        Also the six-axis section (:func:`flexrobot.reproduce_six.run`), computed in a
+        thread beside the two-axis study (the filters release the GIL) and drawn after it.
+    six_scenarios : tuple of str, default ("six1", "six2", "six3")
+        Its scenarios.
+    six_tune_budget : int, optional
+        Objective evaluations of its λ tuning (30, or 6 with `quick`, if None; 0: none).
 
     Returns
     -------
     dict
-        ``table_3_1`` and ``table_3_1_rk4`` and ``beyond`` (Markdown tables, "" when not
-        made), ``t31`` (the (max, mean) errors in m of Table 3.1, by scenario and
-        covariance set), ``tuned`` (the :class:`TuneResult` per "Cov1"…),
-        ``figures`` (figure key to file name), ``report`` (the report's path) and
-        ``elapsed`` (s).
+        ``table_3_1`` and ``table_3_1_rk4`` and ``beyond`` and ``six_axis_table``
+        (Markdown tables, "" when not made), ``t31`` (the (max, mean) errors in m of
+        Table 3.1, by scenario and covariance set), ``tuned`` (the :class:`TuneResult`
+        per "Cov1"…), ``six_axis`` (the :class:`~flexrobot.reproduce_six.SixAxisSection`
+        or None), ``figures`` (figure key to file name), ``report`` (the report's path),
+        ``elapsed`` (s) and ``elapsed_two_axis`` (s, the two-axis study alone).
 
     Raises
     ------
     ParameterError
-        If `filters` has an unknown key.
+        If `filters` has an unknown key, or a six-axis setting is invalid.
 
     Examples
     --------
@@ -188,16 +203,53 @@ def run(
     >>> res = reproduce.run(out="report", quick=True, scenarios=("sim1",))  # doctest: +SKIP
     >>> print(res["table_3_1"])                                             # doctest: +SKIP
     """
-    from . import plots
-    from .tuning import als, tune
-
     say = progress or Progress()
     chosen = set(filters) if filters else set(BEYOND_FILTERS) | set(BEYOND_EXTRAS)
     unknown = chosen - set(BEYOND_FILTERS) - set(BEYOND_EXTRAS)
     if unknown:
         raise ParameterError(f"unknown filter key(s) {', '.join(sorted(unknown))}; known: {', '.join(list(BEYOND_FILTERS) + list(BEYOND_EXTRAS))}")
+    bad = [s for s in six_scenarios if s not in reproduce_six.SIX_SCENARIOS]
+    if six_axis and (bad or not six_scenarios):
+        raise ParameterError(f"six-axis scenarios must be some of {', '.join(reproduce_six.SIX_SCENARIOS)}, got {', '.join(six_scenarios) or 'none'}")
     os.makedirs(out, exist_ok=True)
     t_start = time.perf_counter()
+    # the six-axis section computes beside the two-axis study: most of the latter's
+    # work is one filter at a time, so the second core is free for it
+    six_pool = concurrent.futures.ThreadPoolExecutor(max_workers=1) if six_axis else None
+    six_future, cancel = None, threading.Event()
+    if six_pool is not None:
+        six_future = six_pool.submit(reproduce_six._compute, seed, quick, tuple(six_scenarios), say, six_tune_budget, None, cancel)
+    try:
+        res = _two_axis(out, seed, quick, scenarios, beyond, say, tune_budget, chosen, t_start)
+        six = reproduce_six._finish(six_future.result(), out, say) if six_future is not None else None
+    except BaseException:
+        cancel.set()  # Ctrl-C or a failure: the six-axis runs not yet started are skipped
+        raise
+    finally:
+        if six_pool is not None:
+            six_pool.shutdown(wait=False, cancel_futures=True)
+    elapsed = time.perf_counter() - t_start
+    report = res.pop("report_text").replace("{elapsed}", f"{elapsed:.1f}")
+    if six is not None:
+        report = report.replace("## Figures\n", six.markdown + "\n## Figures\n")
+    with open(os.path.join(out, "report.md"), "w") as f:
+        f.write(report)
+    say(f"done in {elapsed:.1f} s")
+    return {
+        **res, "six_axis": six, "six_axis_table": six.table if six is not None else "",
+        "elapsed": elapsed, "report": os.path.join(out, "report.md"),
+        "figures": {**res["figures"], **(six.figures if six is not None else {})},
+    }
+
+
+def _two_axis(
+    out: str, seed: int, quick: bool, scenarios: tuple[str, ...], beyond: bool, say: Callable[[str], None],
+    tune_budget: Optional[int], chosen: set[str], t_start: float,
+) -> dict[str, Any]:
+    """Steps 1–3 and their figures; the report's text with an ``{elapsed}`` placeholder."""
+    from . import plots
+    from .tuning import als, tune
+
     ts = 5e-4
     path = _core.Trajectory.reference_path(ts)
     if quick:
@@ -338,6 +390,7 @@ def run(
             lines.append(f"| {label} | " + " | ".join(f"{_mm(row[c][0])} | {_mm(row[c][1])}" for c in cols) + " |")
         beyond_md = "\n".join(lines)
     elapsed = time.perf_counter() - t_start
+
     def describe(results):
         return "\n".join(
             f"- {c}: {', '.join(f'{n} = {v:.3g}' for n, v in zip(r.names, r.params))}; {r.evaluations} evaluations, "
@@ -359,7 +412,7 @@ def run(
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, flexrobot {_core.__version__}"
     report = f"""# flexrobot reproduce
 
-{time.strftime('%Y-%m-%d %H:%M')} on {machine}; seed {seed}; {'quick (a shortened path)' if quick else 'full reference path'}, {len(path)} samples at Ts = {ts * 1e3} ms; wall time {elapsed:.1f} s.
+{time.strftime('%Y-%m-%d %H:%M')} on {machine}; seed {seed}; {'quick (a shortened path)' if quick else 'full reference path'}, {len(path)} samples at Ts = {ts * 1e3} ms; wall time {{elapsed}} s, of which the two-axis study {elapsed:.1f} s; load average at its end {_load()}.
 
 ## Table 3.1: max and mean tool error (mm) of the paper's filter (EKF, Euler, additive Q)
 
@@ -378,7 +431,13 @@ Untuned filters use MODEL.md's noise levels (torque σ 2 and 5 Nm, encoder 1e-6 
 ## Figures
 
 """ + "\n".join(f"![{k}]({v})" for k, v in figs.items()) + "\n"
-    with open(os.path.join(out, "report.md"), "w") as f:
-        f.write(report)
-    say(f"done in {elapsed:.1f} s")
-    return {"table_3_1": table31, "table_3_1_rk4": table31_rk4, "beyond": beyond_md, "t31": t31, "tuned": tuned, "elapsed": elapsed, "figures": figs, "report": os.path.join(out, "report.md")}
+    say(f"two-axis study done in {elapsed:.1f} s")
+    return {"table_3_1": table31, "table_3_1_rk4": table31_rk4, "beyond": beyond_md, "t31": t31, "tuned": tuned,
+            "elapsed_two_axis": elapsed, "figures": figs, "report_text": report}
+
+
+def _load() -> str:
+    try:
+        return ", ".join(f"{v:.2f}" for v in os.getloadavg()) + " (1, 5, 15 min)"
+    except OSError:
+        return "unknown"

@@ -21,6 +21,7 @@ MODULES = [
     "flexrobot.plots",
     "flexrobot.cli",
     "flexrobot.reproduce",
+    "flexrobot.reproduce_six",
 ]
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import flexrobot
+from flexrobot import reproduce
 
 
 def test_reproduce_quick_writes_the_report_and_a_sane_table_3_1(tmp_path):
@@ -37,6 +38,74 @@ def test_reproduce_quick_writes_the_report_and_a_sane_table_3_1(tmp_path):
     assert all(a < b for a, b in zip(rows["Sim1"], rows["Sim2"]))
     # each row marks its best max (bold) and best mean (italic)
     assert r.stdout.count("**") >= 6
+    check_six_axis_section(r.stdout, report, out)
+
+
+def six_axis_rows(stdout: str) -> dict[tuple[str, str], dict[str, list[float]]]:
+    """The six-axis table of stdout: (estimator key, sensors key) → scenario → its four
+    numbers (position max, mean in mm; orientation max, mean in mrad), and "cost" → [µs]."""
+    from flexrobot.reproduce_six import ESTIMATORS, SENSORS
+
+    by_label = {label: key for key, (label, _) in ESTIMATORS.items()}
+    by_sensors = {label: key for key, label in SENSORS.items()}
+    lines = stdout.splitlines()
+    head = next(i for i, line in enumerate(lines) if line.startswith("| estimator | sensors | µs/sample"))
+    scenarios = re.findall(r"(six\d) pos max", lines[head])
+    rows = {}
+    for line in lines[head + 2 :]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        key = (by_label[cells[0]], by_sensors[cells[1]])
+        vals = [float("nan") if c == "—" else float(c) for c in cells[3:]]
+        rows[key] = {s: vals[4 * i : 4 * i + 4] for i, s in enumerate(scenarios)}
+        rows[key]["cost"] = [float(cells[2])]
+    return rows
+
+
+def check_six_axis_section(stdout: str, report: str, out) -> None:
+    rows = six_axis_rows(stdout)
+    assert "## The six-axis robot (MODEL6.md)" in report
+    for s in ("six1", "six2", "six3"):
+        png = (out / f"paths3d_{s}.png").read_bytes()
+        assert png[:4] == b"\x89PNG" and f"(paths3d_{s}.png)" in report
+    # every estimator with both sensor sets (the quick UKF: the IMU only, on six1 only)
+    expected = {(k, s) for k in ("euler", "bx", "bias", "smoother", "bound") for s in ("imu", "acc")}
+    assert expected | {("ukf", "imu"), ("tuned", "imu")} == set(rows)
+    for key, row in rows.items():
+        ran = ("six1",) if key[0] == "ukf" else ("six1", "six2", "six3")
+        for s in ran:
+            assert len(row[s]) == 4 and all(np.isfinite(row[s])) and all(v >= 0 for v in row[s]), (key, s, row[s])
+            assert row[s][0] >= row[s][1] and row[s][2] >= row[s][3]  # max ≥ mean
+        assert row["cost"][0] > 0
+    imu, acc = rows[("bx", "imu")], rows[("bx", "acc")]
+    # the gyro measures the tool's rotation rate: without it the orientation is only
+    # inferred through the joint model (measured: 3–6× larger over seeds 0–3)
+    assert imu["six1"][3] < 0.5 * acc["six1"][3]
+    # more measurements never raise the Cramér–Rao floor; the gyro lowers it clearly (4–5×)
+    for s in ("six1", "six2", "six3"):
+        assert rows[("bound", "imu")][s][3] < 0.5 * rows[("bound", "acc")][s][3]
+    # six3's gyro bias (2e-3 rad/s) corrupts the orientation unless the filter has bias states
+    assert rows[("bias", "imu")]["six3"][3] < 0.5 * imu["six3"][3]
+    # model errors (six2) dominate: far above six1, where filter and truth agree
+    assert imu["six2"][1] > 5 * imu["six1"][1]
+    # the smoother uses the future samples too; Euler's discretisation error costs accuracy
+    assert rows[("smoother", "imu")]["six1"][1] < imu["six1"][1]
+    assert rows[("euler", "imu")]["six1"][1] > 3 * imu["six1"][1]
+    # the summary is computed from the numbers: the RMS against the floor is given, and
+    # on six1 (exact model and noise) the EKF is near the floor (measured 0.88–1.18×)
+    m = re.search(r"RMS position error of EKF-RK4 B\(x\) with the IMU is ([0-9.]+)× its Cramér–Rao floor", stdout)
+    assert m and 0.6 < float(m.group(1)) < 1.6, m and m.group(0)
+
+
+def test_reproduce_refuses_unknown_six_axis_scenarios_before_any_work(tmp_path):
+    r = subprocess.run(
+        [sys.executable, "-m", "flexrobot.cli", "reproduce", "--quick", "--six-scenarios", "six9", "--out", str(tmp_path / "r")],
+        capture_output=True, text=True, timeout=60,
+    )
+    assert r.returncode == 2 and "six9" in r.stderr
+    with pytest.raises(flexrobot.ParameterError, match="six9"):
+        reproduce.run(out=str(tmp_path / "r"), six_scenarios=("six9",))
 
 
 def test_tuning_lowers_the_error_and_is_deterministic():
