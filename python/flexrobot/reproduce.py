@@ -221,7 +221,7 @@ def run(
         six_future = six_pool.submit(reproduce_six._compute, seed, quick, tuple(six_scenarios), say, six_tune_budget, None, cancel)
     try:
         res = _two_axis(out, seed, quick, scenarios, beyond, say, tune_budget, chosen, t_start)
-        six = reproduce_six._finish(six_future.result(), out, say) if six_future is not None else None
+        six = reproduce_six._finish(six_future.result(), out, say, ", beside the two-axis study") if six_future is not None else None
     except BaseException:
         cancel.set()  # Ctrl-C or a failure: the six-axis runs not yet started are skipped
         raise

@@ -186,6 +186,14 @@ def report_path(quick: bool = False, ts: float = 5e-4) -> _core.SpatialTrajector
     >>> p.position.shape[1], 500 < len(p) < 800
     (3, True)
     """
+    points, rest, orientation = _corner(quick, ts)
+    return _core.SpatialTrajectory.polyline(
+        [tuple(float(v) for v in p) for p in points], orientation=orientation, rest=rest, ts=ts
+    )
+
+
+def _corner(quick: bool, ts: float) -> tuple[list[NDArray[np.float64]], float, NDArray[np.float64]]:
+    """The three points of :func:`report_path`, its rest (s) and the tool orientation."""
     full = _core.SpatialTrajectory.model6_path(ts)
     pos, still = np.asarray(full.position), np.linalg.norm(np.asarray(full.velocity), axis=1) == 0.0
     corners: list[NDArray[np.float64]] = []
@@ -194,10 +202,7 @@ def report_path(quick: bool = False, ts: float = 5e-4) -> _core.SpatialTrajector
             corners.append(p)
     c0, c1, c2 = corners[:3]
     (f1, f2, rest) = (0.075, 0.1, 0.02) if quick else (0.25, 1.0 / 3.0, 0.05)
-    points = [c1 + f1 * (c0 - c1), c1, c1 + f2 * (c2 - c1)]
-    return _core.SpatialTrajectory.polyline(
-        [tuple(float(v) for v in p) for p in points], orientation=np.asarray(full.orientation), rest=rest, ts=ts
-    )
+    return [c1 + f1 * (c0 - c1), c1, c1 + f2 * (c2 - c1)], rest, np.asarray(full.orientation)
 
 
 def accelerometer_only(data: DataSet, robot: _core.Robot) -> DataSet:
@@ -448,8 +453,9 @@ def _compute(
     return _Runs(path=path, sims=sims, done=done, tuned=tuned, workers=workers, seed=seed, scenarios=tuple(scenarios), quick=quick, elapsed=time.perf_counter() - t0)
 
 
-def _finish(r: _Runs, out: str, say: Callable[[str], None]) -> SixAxisSection:
-    """Rows, table, summary, figures (pyplot: call it from one thread) and Markdown."""
+def _finish(r: _Runs, out: str, say: Callable[[str], None], beside: str = "") -> SixAxisSection:
+    """Rows, table, summary, figures (pyplot: call it from one thread) and Markdown;
+    `beside` names what ran at the same time, for the report."""
     from . import plots
 
     t0 = time.perf_counter()
@@ -504,9 +510,12 @@ def _finish(r: _Runs, out: str, say: Callable[[str], None]) -> SixAxisSection:
             + f"; objective {tuned.initial_objective:.4g} → {tuned.objective:.4g} mm (2-norm) in {tuned.evaluations} evaluations.\n"
         )
     failed = "".join(f"\n- {k[0]} ({k[1]}) on {k[2]} failed: {v['error']}" for k, v in done.items() if v["error"])
+    (start, corner, end), _, _ = _corner(r.quick, r.path.ts)
+    along = [float(np.linalg.norm(corner - start)), float(np.linalg.norm(end - corner))]
     markdown = f"""## The six-axis robot (MODEL6.md): tool position (mm) and orientation (mrad) errors
 
-{r.path.description}; {n} samples at Ts = {r.path.ts * 1e3} ms, seed {r.seed}; this section took {elapsed:.1f} s (wall) on {r.workers} thread(s).
+The corner ({corner[0]:.3f}, {corner[1]:.3f}, {corner[2]:.3f}) m of MODEL6.md's rectangle, {1e3 * along[0]:.0f} mm along its first side to it and {1e3 * along[1]:.0f} mm along the second
+({r.path.description}); {n} samples at Ts = {r.path.ts * 1e3} ms, seed {r.seed}; this section took {elapsed:.1f} s (wall) on {r.workers} thread(s){beside}.
 Each estimator runs with the IMU (accelerometer + gyro) and with the accelerometer alone (the robot without its gyro). Position
 error ‖p − p̂‖, orientation error ∠(R̂ᵀR), max and mean over the samples; the Cramér–Rao row gives the floors on the RMS errors
 (its max is at the first sample, where the prior sets it). µs/sample: the CPU time of the run divided by its samples (mean over the
