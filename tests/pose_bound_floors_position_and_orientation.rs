@@ -120,7 +120,7 @@ fn bias_states_are_refused_by_name() {
             discretization: Discretization::new(Scheme::Rk4, TS, 1).unwrap(),
             noise: NoiseForm::Torque(noise.qv),
             r: noise.r,
-            bias_walk: Some(1e-10),
+            bias_walk: Some(flexrobot::estimation::BiasWalk::same(1e-10)),
         },
     )
     .unwrap();
