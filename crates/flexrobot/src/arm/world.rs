@@ -467,7 +467,7 @@ mod tests {
     //! path: the mass matrix against N RNEA columns, and the analytic derivatives against
     //! dual-number differentiation of the RNEA (an independent route to the same exact
     //! derivatives), on the six-axis default and on the two-axis robot as a chain.
-    use super::super::{Arm, SpecificForceDerivatives};
+    use super::super::{Arm, ChainData, SpecificForceDerivatives};
     use crate::Robot;
     use nalgebra::{DMatrix, Matrix3xX, Vector3};
     use rand::{Rng, SeedableRng};
@@ -528,109 +528,96 @@ mod tests {
         }
     }
 
-    #[test]
-    fn composite_rigid_body_mass_matrix_equals_rnea_columns() {
-        let mut rng = ChaCha8Rng::seed_from_u64(11);
+    /// `check(chain, data, q, q̇, q̈)` at 20 random motions of each chain.
+    fn at_random_motions(
+        seed: u64,
+        mut check: impl FnMut(&super::SerialChain, &mut ChainData, &[f64], &[f64], &[f64]),
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
         for chain in chains() {
             let n = chain.dof();
             let mut d = chain.new_data();
-            let (mut m, mut m_ref) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
             for _ in 0..20 {
                 let q = random(&mut rng, n, 3.0);
-                chain.mass_matrix(&mut d, &q, &mut m);
-                chain.mass_matrix_by_rnea(&mut d, &q, &mut m_ref);
-                assert_close("M", m.as_slice(), m_ref.as_slice());
+                let (qd, qdd) = (random(&mut rng, n, 2.0), random(&mut rng, n, 5.0));
+                check(&chain, &mut d, &q, &qd, &qdd);
             }
         }
+    }
+
+    #[test]
+    fn composite_rigid_body_mass_matrix_equals_rnea_columns() {
+        at_random_motions(11, |chain, d, q, _, _| {
+            let n = chain.dof();
+            let (mut m, mut m_ref) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+            chain.mass_matrix(d, q, &mut m);
+            chain.mass_matrix_by_rnea(d, q, &mut m_ref);
+            assert_close("M", m.as_slice(), m_ref.as_slice());
+        });
     }
 
     #[test]
     fn world_frame_bias_torque_equals_the_rnea() {
-        let mut rng = ChaCha8Rng::seed_from_u64(12);
-        for chain in chains() {
+        at_random_motions(12, |chain, d, q, qd, _| {
             let n = chain.dof();
-            let mut d = chain.new_data();
             let (mut m, mut tau, mut tau_ref) = (DMatrix::zeros(n, n), vec![0.0; n], vec![0.0; n]);
-            for _ in 0..20 {
-                let (q, qd) = (random(&mut rng, n, 3.0), random(&mut rng, n, 2.0));
-                chain.mass_matrix_and_bias(&mut d, &q, &qd, &mut m, &mut tau);
-                chain.inverse_dynamics(&mut d, &q, &qd, &vec![0.0; n], &mut tau_ref);
-                assert_close("C q̇ + G", &tau, &tau_ref);
-            }
-        }
+            chain.mass_matrix_and_bias(d, q, qd, &mut m, &mut tau);
+            chain.inverse_dynamics(d, q, qd, &vec![0.0; n], &mut tau_ref);
+            assert_close("C q̇ + G", &tau, &tau_ref);
+        });
     }
 
     #[test]
     fn analytic_inverse_dynamics_derivatives_equal_dual_numbers() {
-        let mut rng = ChaCha8Rng::seed_from_u64(13);
-        for chain in chains() {
+        at_random_motions(13, |chain, d, q, qd, qdd| {
             let n = chain.dof();
-            let mut d = chain.new_data();
             let z = || DMatrix::<f64>::zeros(n, n);
             let (mut dq, mut dqd, mut dq_ref, mut dqd_ref) = (z(), z(), z(), z());
-            for _ in 0..20 {
-                let q = random(&mut rng, n, 3.0);
-                let (qd, qdd) = (random(&mut rng, n, 2.0), random(&mut rng, n, 5.0));
-                chain.inverse_dynamics_derivatives(&mut d, &q, &qd, &qdd, &mut dq, &mut dqd);
-                chain.inverse_dynamics_derivatives_by_dual_numbers(
-                    &mut d,
-                    &q,
-                    &qd,
-                    &qdd,
-                    &mut dq_ref,
-                    &mut dqd_ref,
-                );
-                assert_close("∂τ/∂q", dq.as_slice(), dq_ref.as_slice());
-                assert_close("∂τ/∂q̇", dqd.as_slice(), dqd_ref.as_slice());
-            }
-        }
+            chain.inverse_dynamics_derivatives(d, q, qd, qdd, &mut dq, &mut dqd);
+            chain.inverse_dynamics_derivatives_by_dual_numbers(
+                d,
+                q,
+                qd,
+                qdd,
+                &mut dq_ref,
+                &mut dqd_ref,
+            );
+            assert_close("∂τ/∂q", dq.as_slice(), dq_ref.as_slice());
+            assert_close("∂τ/∂q̇", dqd.as_slice(), dqd_ref.as_slice());
+        });
     }
 
     #[test]
     fn analytic_specific_force_derivatives_equal_dual_numbers() {
-        let mut rng = ChaCha8Rng::seed_from_u64(14);
-        for chain in chains() {
+        at_random_motions(14, |chain, d, q, qd, qdd| {
             let n = chain.dof();
-            let mut d = chain.new_data();
             let z = || Matrix3xX::<f64>::zeros(n);
             let (mut a, mut b, mut c) = (z(), z(), z());
             let (mut a_ref, mut b_ref, mut c_ref) = (z(), z(), z());
-            for _ in 0..20 {
-                let q = random(&mut rng, n, 3.0);
-                let (qd, qdd) = (random(&mut rng, n, 2.0), random(&mut rng, n, 5.0));
-                let r = Vector3::new(0.05, -0.03, 0.12);
-                let (mut f, mut f_ref, mut f_plain) =
-                    (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
-                let derivs = |dq, dqd, dqdd| Some(SpecificForceDerivatives { dq, dqd, dqdd });
-                chain.specific_force(
-                    &mut d,
-                    &q,
-                    &qd,
-                    &qdd,
-                    &r,
-                    &mut f,
-                    derivs(&mut a, &mut b, &mut c),
-                );
-                chain.specific_force_by_dual_numbers(
-                    &mut d,
-                    &q,
-                    &qd,
-                    &qdd,
-                    &r,
-                    &mut f_ref,
-                    derivs(&mut a_ref, &mut b_ref, &mut c_ref),
-                );
-                chain.specific_force(&mut d, &q, &qd, &qdd, &r, &mut f_plain, None);
-                assert_close("f_t", f.as_slice(), f_ref.as_slice());
-                assert_close(
-                    "f_t without derivatives",
-                    f_plain.as_slice(),
-                    f_ref.as_slice(),
-                );
-                assert_close("∂f_t/∂q", a.as_slice(), a_ref.as_slice());
-                assert_close("∂f_t/∂q̇", b.as_slice(), b_ref.as_slice());
-                assert_close("∂f_t/∂q̈", c.as_slice(), c_ref.as_slice());
-            }
-        }
+            let r = Vector3::new(0.05, -0.03, 0.12);
+            let (mut f, mut f_ref, mut f_plain) =
+                (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+            let derivs = |dq, dqd, dqdd| Some(SpecificForceDerivatives { dq, dqd, dqdd });
+            chain.specific_force(d, q, qd, qdd, &r, &mut f, derivs(&mut a, &mut b, &mut c));
+            chain.specific_force_by_dual_numbers(
+                d,
+                q,
+                qd,
+                qdd,
+                &r,
+                &mut f_ref,
+                derivs(&mut a_ref, &mut b_ref, &mut c_ref),
+            );
+            chain.specific_force(d, q, qd, qdd, &r, &mut f_plain, None);
+            assert_close("f_t", f.as_slice(), f_ref.as_slice());
+            assert_close(
+                "f_t without derivatives",
+                f_plain.as_slice(),
+                f_ref.as_slice(),
+            );
+            assert_close("∂f_t/∂q", a.as_slice(), a_ref.as_slice());
+            assert_close("∂f_t/∂q̇", b.as_slice(), b_ref.as_slice());
+            assert_close("∂f_t/∂q̈", c.as_slice(), c_ref.as_slice());
+        });
     }
 }
