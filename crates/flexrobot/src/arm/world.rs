@@ -338,6 +338,17 @@ impl SerialChain {
         }
     }
 
+    /// $(v_p, a_p)$ of joint `j`'s parent link $p = j - 1$ ($v_0 = 0$, $a_0$ the base
+    /// acceleration, for the first joint).
+    #[inline]
+    fn parent_motion(&self, w: &WorldPass, j: usize) -> (Vector6<f64>, Vector6<f64>) {
+        if j == 0 {
+            (Vector6::zeros(), self.base_acceleration())
+        } else {
+            (w.v[j - 1], w.a[j - 1])
+        }
+    }
+
     /// $a_0 = (0;\ -g_w)$, $g_w = (0, 0, -g)$.
     fn base_acceleration(&self) -> Vector6<f64> {
         Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, self.gravity())
@@ -379,14 +390,9 @@ impl SerialChain {
             w.beta[i] = bc.tr_mul(s);
             w.gamma[i] = yc.tr_mul(s);
         }
-        let base = self.base_acceleration();
         let (dq_all, dqd_all) = (dq.as_mut_slice(), dqd.as_mut_slice());
         for j in 0..n {
-            let (vp, ap) = if j == 0 {
-                (Vector6::zeros(), base)
-            } else {
-                (w.v[j - 1], w.a[j - 1])
-            };
+            let (vp, ap) = self.parent_motion(w, j);
             let (s, sd) = (w.s[j], w.sd[j]);
             let c1 = sd;
             let c3 = -cross_motion(&s, &vp);
@@ -438,13 +444,8 @@ impl SerialChain {
             let dxd = du + dw.cross(&x) + omega.cross(dx);
             dal + dwd.cross(&x) + omega_d.cross(dx) + dw.cross(&xd) + omega.cross(&dxd)
         };
-        let base = self.base_acceleration();
         for j in 0..n {
-            let (vp, ap) = if j == 0 {
-                (Vector6::zeros(), base)
-            } else {
-                (w.v[j - 1], w.a[j - 1])
-            };
+            let (vp, ap) = self.parent_motion(w, j);
             let (s, sd) = (w.s[j], w.sd[j]);
             let z = ang(&s);
             let lever = z.cross(&(x - w.pos[j]));
