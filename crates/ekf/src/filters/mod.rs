@@ -152,7 +152,8 @@ pub(crate) struct UpdateScratch {
     /// $S$ (without $R$ on entry to [`UpdateScratch::apply`], with it after).
     pub s: DMatrix<f64>,
     pub l: DMatrix<f64>,
-    /// Cross covariance $P_{xz}$ ($= PH^\top$ for the EKF).
+    /// Cross covariance $P_{xz}$ ($= PH^\top$ for the EKF); the Joseph form of
+    /// [`UpdateScratch::apply`] reuses it as scratch.
     pub pxz: DMatrix<f64>,
     pub k: DMatrix<f64>,
     pub tmp: DMatrix<f64>,
