@@ -121,10 +121,11 @@ fn urdf_arm_equals_closed_form_arm() {
             for (k, name) in ["∂f/∂q", "∂f/∂q̇", "∂f/∂q̈"].iter().enumerate() {
                 assert_close(name, parts_a[k].as_slice(), parts_b[k].as_slice(), TOL);
             }
-            // without derivatives, the same value
+            // without derivatives the same value, to rounding: the chain takes it from the
+            // link-frame outward pass then, from the world-frame pass with them
             let mut f0 = Vector3::zeros();
             a.specific_force(&mut da, &q, &qd, &qdd, r, &mut f0, None);
-            assert_eq!(f0, fa);
+            assert_close("f_t without derivatives", f0.as_slice(), fa.as_slice(), TOL);
         }
     }
 }
