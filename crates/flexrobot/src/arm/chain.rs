@@ -23,11 +23,14 @@
 //!   f_i = F_i + {}^iR_{i+1}f_{i+1},$$
 //!   $$n_i = I_i\dot\omega_i + \omega_i\times I_i\omega_i + c_i\times F_i
 //!   + {}^iR_{i+1}n_{i+1} + p_{o,i+1}\times{}^iR_{i+1}f_{i+1},\qquad \tau_i = a_i^\top n_i.$$
-//! - $G(q)$ is the RNEA at $\dot q = \ddot q = 0$; column $j$ of $M(q)$ the RNEA at
-//!   $\dot q = 0$, $\ddot q = e_j$ without gravity.
-//! - Derivatives are exact (to rounding): the same code runs on dual numbers
-//!   ([`num_dual::Dual64`]), one seeded direction at a time. The Christoffel-symbol
-//!   Coriolis matrix needs only $N + 1$ seeded passes:
+//! - $G(q)$ is the RNEA at $\dot q = \ddot q = 0$.
+//! - What a filter evaluates at every step — $M(q)$ by the composite-rigid-body
+//!   algorithm, the bias torque, and the exact derivatives of the inverse dynamics and
+//!   of the accelerometer's specific force — comes from one world-frame pass with
+//!   analytic derivatives ([`super::world`]).
+//! - The Christoffel-symbol Coriolis matrix runs this module's RNEA on dual numbers
+//!   ([`num_dual::Dual64`]), one seeded direction at a time ($N + 1$ passes); the same
+//!   dual-number RNEA checks the analytic derivatives in the tests:
 //!   $$C = \tfrac12\big(\dot M + Y - Y^\top\big),\qquad \dot M = \textstyle\sum_k \partial_k M\,\dot q_k,
 //!   \quad Y_{ij} = \partial (M\dot q)_i/\partial q_j,$$
 //!   which is $C_{ij} = \tfrac12\sum_k(\partial_k M_{ij} + \partial_j M_{ik} - \partial_i M_{jk})\dot q_k$.
