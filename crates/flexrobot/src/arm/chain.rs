@@ -27,7 +27,7 @@
 //! - What a filter evaluates at every step — $M(q)$ by the composite-rigid-body
 //!   algorithm, the bias torque, and the exact derivatives of the inverse dynamics and
 //!   of the accelerometer's specific force — comes from one world-frame pass with
-//!   analytic derivatives ([`super::world`]).
+//!   analytic derivatives (`arm/world.rs`).
 //! - The Christoffel-symbol Coriolis matrix runs this module's RNEA on dual numbers
 //!   ([`num_dual::Dual64`]), one seeded direction at a time ($N + 1$ passes); the same
 //!   dual-number RNEA checks the analytic derivatives in the tests:
@@ -513,7 +513,7 @@ impl SerialChain {
     // ---------------------------------------------------------------- public evaluations
 
     /// Mass matrix $M(q)$ into `m` (N × N, symmetric positive definite) by the
-    /// composite-rigid-body algorithm ([`super::world`]).
+    /// composite-rigid-body algorithm (`arm/world.rs`).
     pub fn mass_matrix(&self, d: &mut ChainData, q: &[f64], m: &mut DMatrix<f64>) {
         self.check_sizes(q, &[], &[]);
         self.world_kinematics(&mut d.world, q);
@@ -614,7 +614,7 @@ impl SerialChain {
 
     /// Exact partial derivatives of the inverse dynamics at $(q,\dot q,\ddot q)$ into `dq`
     /// ($\partial\tau/\partial q$) and `dqd` ($\partial\tau/\partial\dot q$), N × N each,
-    /// analytically in one world-frame pass ([`super::world`]).
+    /// analytically in one world-frame pass (`arm/world.rs`).
     pub fn inverse_dynamics_derivatives(
         &self, d: &mut ChainData, q: &[f64], qd: &[f64], qdd: &[f64], dq: &mut DMatrix<f64>,
         dqd: &mut DMatrix<f64>,
@@ -748,7 +748,7 @@ impl SerialChain {
     ///
     /// With `derivs`, also $\partial f_t/\partial q$, $\partial f_t/\partial\dot q$ and
     /// $\partial f_t/\partial\ddot q = R_{wt}^\top J_r$ (3 × N each), analytically in one
-    /// world-frame pass ([`super::world`]).
+    /// world-frame pass (`arm/world.rs`).
     pub fn specific_force(
         &self, d: &mut ChainData, q: &[f64], qd: &[f64], qdd: &[f64], r: &Vector3<f64>,
         f: &mut Vector3<f64>, derivs: Option<SpecificForceDerivatives<'_>>,
