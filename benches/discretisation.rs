@@ -23,6 +23,9 @@ use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::time::Duration;
 
+#[path = "common/model.rs"]
+mod model;
+
 const TS: [f64; 4] = [0.25e-3, 0.5e-3, 1e-3, 2e-3];
 const VARIANTS: [(Scheme, usize, &str); 4] = [
     (Scheme::Euler, 1, "Euler×1"),
@@ -53,51 +56,8 @@ fn seeded_state(robot: &Robot) -> (Vec<f64>, Vec<f64>) {
 fn continuous(c: &mut Criterion) {
     let robot = Robot::two_axis_nominal();
     let (x, u) = seeded_state(&robot);
-    let (nx, nw, nz) = (
-        robot.n_state(),
-        robot.n_disturbance(),
-        robot.n_measurement(),
-    );
-    let mut d = robot.new_data();
-    let mut xdot = vec![0.0; nx];
-    let mut fx = DMatrix::zeros(nx, nx);
-    let mut fw = DMatrix::zeros(nx, nw);
-    let mut z = vec![0.0; nz];
-    let mut hx = DMatrix::zeros(nz, nx);
-
     let mut g = c.benchmark_group("continuous");
-    g.bench_function("f", |b| {
-        b.iter(|| {
-            robot
-                .dynamics(&mut d, black_box(&x), black_box(&u), None, &mut xdot)
-                .unwrap();
-            black_box(&xdot);
-        })
-    });
-    g.bench_function("f+jacobians", |b| {
-        b.iter(|| {
-            robot
-                .dynamics_jacobians(
-                    &mut d,
-                    black_box(&x),
-                    black_box(&u),
-                    None,
-                    &mut xdot,
-                    &mut fx,
-                    Some(&mut fw),
-                )
-                .unwrap();
-            black_box((&xdot, &fx, &fw));
-        })
-    });
-    g.bench_function("h+H", |b| {
-        b.iter(|| {
-            robot
-                .measurement_jacobian(&mut d, black_box(&x), black_box(&u), &mut z, &mut hx)
-                .unwrap();
-            black_box((&z, &hx));
-        })
-    });
+    model::continuous_evaluations(&mut g, &robot, &x, &u);
     g.finish();
 }
 

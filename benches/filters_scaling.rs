@@ -29,6 +29,8 @@ use std::time::Duration;
 mod cycle;
 #[path = "../tests/common/filter_set.rs"]
 mod filter_set;
+#[path = "common/model.rs"]
+mod model;
 
 fn set_filters(c: &mut Criterion, name: &str, set: &FilterSet) {
     let (x0, u, z) = (&set.x0, &set.u, &set.z);
@@ -45,52 +47,11 @@ fn moving(robot: Robot, qa: &[f64]) -> FilterSet {
 
 fn model_evaluations(c: &mut Criterion, set: &FilterSet) {
     let robot = &set.robot;
-    let (nx, nw, nz) = (
-        robot.n_state(),
-        robot.n_disturbance(),
-        robot.n_measurement(),
-    );
+    let (nx, nw) = (robot.n_state(), robot.n_disturbance());
     let (x, u) = (&set.x0, &set.u);
-    let mut d = robot.new_data();
-    let (mut xdot, mut z) = (vec![0.0; nx], vec![0.0; nz]);
-    let (mut fx, mut fw, mut hx) = (
-        DMatrix::zeros(nx, nx),
-        DMatrix::zeros(nx, nw),
-        DMatrix::zeros(nz, nx),
-    );
     let mut g = c.benchmark_group("model/six-axis");
-    g.bench_function("f", |b| {
-        b.iter(|| {
-            robot
-                .dynamics(&mut d, black_box(x), black_box(u), None, &mut xdot)
-                .unwrap();
-            black_box(&xdot);
-        })
-    });
-    g.bench_function("f+jacobians", |b| {
-        b.iter(|| {
-            robot
-                .dynamics_jacobians(
-                    &mut d,
-                    black_box(x),
-                    black_box(u),
-                    None,
-                    &mut xdot,
-                    &mut fx,
-                    Some(&mut fw),
-                )
-                .unwrap();
-            black_box((&xdot, &fx, &fw));
-        })
-    });
-    g.bench_function("h+H", |b| {
-        b.iter(|| {
-            robot
-                .measurement_jacobian(&mut d, black_box(x), black_box(u), &mut z, &mut hx)
-                .unwrap();
-            black_box((&z, &hx));
-        })
-    });
+    model::continuous_evaluations(&mut g, robot, x, u);
+    let (mut fx, mut fw) = (DMatrix::zeros(nx, nx), DMatrix::zeros(nx, nw));
     let model = DiscreteRobot::new(
         robot.clone(),
         Discretization::new(Scheme::Rk4, filter_set::TS, 1).unwrap(),
