@@ -221,8 +221,9 @@ pub fn gemm_nt(c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f
 }
 
 /// The lower triangle of $C \leftarrow \alpha A B^\top + \beta C$ (square $C$), for
-/// products known to be symmetric (a covariance's $A P A^\top$, $K P_{xz}^\top$): about
-/// half the work of [`gemm_nt`]. Entries above the diagonal are left in any state (some
+/// products known to be symmetric (a covariance's $A P A^\top$, $K P_{xz}^\top$): the
+/// panels of rows skip the columns right of their last row, two thirds of [`gemm_nt`]'s
+/// work at 24 rows and towards half for larger ones. Entries above the diagonal are left in any state (some
 /// are computed, the rest untouched); [`copy_lower_to_upper`] completes $C$.
 ///
 /// # Panics

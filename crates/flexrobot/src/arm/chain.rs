@@ -635,7 +635,10 @@ impl SerialChain {
     ) {
         let w = &mut d.world;
         debug_assert!(w.is_at(q, qd), "the last world pass was not at (q, q̇)");
-        self.world_add_acceleration(w, qdd, &mut d.tau_w);
+        if !w.has_acceleration() {
+            self.world_add_acceleration(w, qdd);
+        }
+        self.world_forces(w, &mut d.tau_w);
         self.world_dynamics_derivatives(w, dq, dqd);
     }
 
@@ -777,7 +780,7 @@ impl SerialChain {
         let w = &mut d.world;
         debug_assert!(w.is_at(q, qd), "the last world pass was not at (q, q̇)");
         if !w.has_acceleration() {
-            self.world_add_acceleration(w, qdd, &mut d.tau_w);
+            self.world_add_acceleration(w, qdd);
         }
         self.world_specific_force(w, r, f, derivs);
     }

@@ -314,9 +314,10 @@ impl SerialChain {
         self.world_forces(w, tau);
     }
 
-    /// After [`Self::world_dynamics`] at $\ddot q = 0$: the same pass at $\ddot q$ =
-    /// `qdd`, adding $\sum_{k\le i} S_k\ddot q_k$ to each $a_i$ and summing the forces again.
-    pub(crate) fn world_add_acceleration(&self, w: &mut WorldPass, qdd: &[f64], tau: &mut [f64]) {
+    /// After [`Self::world_dynamics`] at $\ddot q = 0$: the accelerations of the same pass
+    /// at $\ddot q$ = `qdd`, adding $\sum_{k\le i} S_k\ddot q_k$ to each $a_i$ (the forces
+    /// are left for [`Self::world_forces`], which the specific force does not need).
+    pub(crate) fn world_add_acceleration(&self, w: &mut WorldPass, qdd: &[f64]) {
         debug_assert!(!w.with_qdd, "the pass already has its q̈");
         w.with_qdd = true;
         let mut da = Vector6::zeros();
@@ -324,11 +325,10 @@ impl SerialChain {
             da += w.s[i] * qdd_i;
             w.a[i] += da;
         }
-        self.world_forces(w, tau);
     }
 
     /// $F_i$ and $\tau_i$ from $I_i$, $v_i$, $a_i$.
-    fn world_forces(&self, w: &mut WorldPass, tau: &mut [f64]) {
+    pub(crate) fn world_forces(&self, w: &mut WorldPass, tau: &mut [f64]) {
         let mut total = Vector6::zeros();
         for i in (0..self.dof()).rev() {
             let inertia = &w.inertia[i];
