@@ -258,10 +258,16 @@ pub fn copy_lower_to_upper(a: &mut DMatrix<f64>) {
 /// Column-major $C$ (m × n) $\leftarrow \alpha A B + \beta C$ ($A$: m × k; $B$: k × n, or
 /// n × k when `TRANS_B`), after checking those shapes. The rows go in panels of
 /// [`GEMM_PANEL`] and one of the remaining m mod [`GEMM_PANEL`], each a kernel with the
-/// panel's column held in two fixed-size accumulators, which the compiler unrolls and
+/// panel's columns of $C$ held in fixed-size accumulators, which the compiler unrolls and
 /// vectorises. Every kernel skips the columns of $A$ that a zero entry of $B$ multiplies,
 /// so for finite $A$ the result is that of the dense product. With `lower`, a panel
 /// computes only the columns that reach its rows' part of the lower triangle.
+///
+/// On x86-64 processors with AVX2 and FMA (detected once, at run time) the same kernels
+/// are compiled for those instructions and take four columns per pass: four-wide
+/// fused multiply–adds, against SSE2's two-wide multiplies and adds of the baseline
+/// build. The results differ from the baseline's by rounding only (one rounding per
+/// multiply–add instead of two).
 fn gemm_dispatch<const TRANS_B: bool>(
     c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64, lower: bool,
 ) {
@@ -285,15 +291,62 @@ fn gemm_dispatch<const TRANS_B: bool>(
         beta,
         lower,
     };
+    #[cfg(target_arch = "x86_64")]
+    if fma::gemm_panels::<TRANS_B>(c, a, b, &panel) {
+        return;
+    }
+    gemm_panels::<2, false, TRANS_B>(c, a, b, &panel);
+}
+
+/// The AVX2 + FMA build of the kernels: the crate's only `unsafe`, the call of a
+/// function compiled for instructions that are checked to exist first.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod fma {
+    use super::Panel;
+
+    /// [`super::gemm_panels`] with AVX2 + FMA when this processor has them (the standard
+    /// library caches the answer, so asking costs a load); `false`, having done nothing,
+    /// when it has not.
+    #[inline]
+    pub(super) fn gemm_panels<const TRANS_B: bool>(
+        c: &mut [f64], a: &[f64], b: &[f64], panel: &Panel,
+    ) -> bool {
+        if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
+            return false;
+        }
+        // SAFETY: the processor has both instruction sets the function is compiled for
+        unsafe { gemm_panels_avx2::<TRANS_B>(c, a, b, panel) };
+        true
+    }
+
+    /// Four columns per pass: eight four-wide accumulators, two registers of $A$'s panel
+    /// and a broadcast of $B$ fit the sixteen vector registers.
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn gemm_panels_avx2<const TRANS_B: bool>(
+        c: &mut [f64], a: &[f64], b: &[f64], panel: &Panel,
+    ) {
+        super::gemm_panels::<4, true, TRANS_B>(c, a, b, panel);
+    }
+}
+
+/// Every panel of rows of [`gemm_dispatch`]'s product, `NC` columns of $C$ per pass,
+/// with fused multiply–adds when `FMA` (only where the target has them: elsewhere
+/// `mul_add` is a library call).
+#[inline(always)]
+fn gemm_panels<const NC: usize, const FMA: bool, const TRANS_B: bool>(
+    c: &mut [f64], a: &[f64], b: &[f64], panel: &Panel,
+) {
+    let m = panel.m;
     let mut row0 = 0;
     while m - row0 >= GEMM_PANEL {
-        gemm_panel::<GEMM_PANEL, TRANS_B>(c, a, b, &panel, row0);
+        gemm_panel::<GEMM_PANEL, NC, FMA, TRANS_B>(c, a, b, panel, row0);
         row0 += GEMM_PANEL;
     }
     macro_rules! rest {
         ($($mm:literal)*) => {
             match m - row0 {
-                $($mm => gemm_panel::<$mm, TRANS_B>(c, a, b, &panel, row0),)*
+                $($mm => gemm_panel::<$mm, NC, FMA, TRANS_B>(c, a, b, panel, row0),)*
                 _ => {}
             }
         };
@@ -301,8 +354,9 @@ fn gemm_dispatch<const TRANS_B: bool>(
     rest!(1 2 3 4 5 6 7);
 }
 
-/// Rows per panel of [`gemm_dispatch`]: two accumulators of 8 fill half of the 16 vector
-/// registers of x86-64's SSE2 (its baseline), so nothing spills; panels of 16 did.
+/// Rows per panel of [`gemm_dispatch`]: in the baseline build two accumulators of 8 fill
+/// half of the 16 vector registers of x86-64's SSE2, so nothing spills (panels of 16
+/// did); with AVX2, four of them fill eight of its sixteen.
 const GEMM_PANEL: usize = 8;
 
 /// The shapes and scalars of one [`gemm_dispatch`].
@@ -315,12 +369,37 @@ struct Panel {
     lower: bool,
 }
 
-/// Rows `row0 .. row0 + M` of [`gemm_dispatch`]'s product, two columns of $C$ at a time
-/// (each load of $A$'s panel serves both; their two sums are independent chains, so
-/// neither waits on its own additions' latency).
-#[inline]
-fn gemm_panel<const M: usize, const TRANS_B: bool>(
+/// Rows `row0 .. row0 + M` of [`gemm_dispatch`]'s product: blocks of `NC` columns of $C$
+/// (each load of $A$'s panel serves all of them; their sums are independent chains, so
+/// none waits on its own additions' latency), then pairs, then a last single column.
+#[inline(always)]
+fn gemm_panel<const M: usize, const NC: usize, const FMA: bool, const TRANS_B: bool>(
     c: &mut [f64], a: &[f64], b: &[f64], panel: &Panel, row0: usize,
+) {
+    // with `lower`, the columns up to the panel's last row
+    let ncols = if panel.lower {
+        panel.n.min(row0 + M)
+    } else {
+        panel.n
+    };
+    let mut j = 0;
+    while j + NC <= ncols {
+        gemm_columns::<M, NC, FMA, TRANS_B>(c, a, b, panel, row0, j);
+        j += NC;
+    }
+    while j + 2 <= ncols {
+        gemm_columns::<M, 2, FMA, TRANS_B>(c, a, b, panel, row0, j);
+        j += 2;
+    }
+    if j < ncols {
+        gemm_columns::<M, 1, FMA, TRANS_B>(c, a, b, panel, row0, j);
+    }
+}
+
+/// Columns `j .. j + NC` of rows `row0 .. row0 + M` of [`gemm_dispatch`]'s product.
+#[inline(always)]
+fn gemm_columns<const M: usize, const NC: usize, const FMA: bool, const TRANS_B: bool>(
+    c: &mut [f64], a: &[f64], b: &[f64], panel: &Panel, row0: usize, j: usize,
 ) {
     let Panel {
         m,
@@ -328,54 +407,33 @@ fn gemm_panel<const M: usize, const TRANS_B: bool>(
         n,
         alpha,
         beta,
-        lower,
+        ..
     } = *panel;
     // B(p, j)
     let bpj = |p: usize, j: usize| if TRANS_B { b[p * n + j] } else { b[j * k + p] };
-    let store = |c: &mut [f64], j: usize, acc: &[f64; M]| {
-        let cj = &mut c[j * m + row0..j * m + row0 + M];
+    let mut acc = [[0.0; M]; NC];
+    for (p, acol) in a.chunks_exact(m).take(k).enumerate() {
+        let ap: &[f64; M] = acol[row0..row0 + M].try_into().expect("M rows");
+        let s: [f64; NC] = std::array::from_fn(|q| bpj(p, j + q));
+        // the Jacobians' structural zeros (half of an Euler Φ, most of the encoder
+        // rows of H) cost a predictable branch, not a column
+        if s.iter().any(|&s| s != 0.0) {
+            for q in 0..NC {
+                for i in 0..M {
+                    acc[q][i] = if FMA {
+                        s[q].mul_add(ap[i], acc[q][i])
+                    } else {
+                        acc[q][i] + s[q] * ap[i]
+                    };
+                }
+            }
+        }
+    }
+    for (q, acc) in acc.iter().enumerate() {
+        let cj = &mut c[(j + q) * m + row0..(j + q) * m + row0 + M];
         for i in 0..M {
             cj[i] = alpha * acc[i] + if beta == 0.0 { 0.0 } else { beta * cj[i] };
         }
-    };
-    // with `lower`, the columns up to the panel's last row (n stays B's stride)
-    let ncols = if lower { n.min(row0 + M) } else { n };
-    let mut j = 0;
-    while j + 2 <= ncols {
-        let (mut c0, mut c1) = ([0.0; M], [0.0; M]);
-        for (p, acol) in a.chunks_exact(m).take(k).enumerate() {
-            let ap: &[f64; M] = acol[row0..row0 + M].try_into().expect("M rows");
-            let (s0, s1) = (bpj(p, j), bpj(p, j + 1));
-            // the Jacobians' structural zeros (half of an Euler Φ, most of the encoder
-            // rows of H) cost a predictable branch, not a column
-            if s0 != 0.0 || s1 != 0.0 {
-                for i in 0..M {
-                    c0[i] += s0 * ap[i];
-                    c1[i] += s1 * ap[i];
-                }
-            }
-        }
-        store(c, j, &c0);
-        store(c, j + 1, &c1);
-        j += 2;
-    }
-    if j < ncols {
-        // the last column alone: even and odd p in two chains
-        let (mut even, mut odd) = ([0.0; M], [0.0; M]);
-        for (p, acol) in a.chunks_exact(m).take(k).enumerate() {
-            let ap: &[f64; M] = acol[row0..row0 + M].try_into().expect("M rows");
-            let s = bpj(p, j);
-            if s != 0.0 {
-                let acc = if p % 2 == 0 { &mut even } else { &mut odd };
-                for i in 0..M {
-                    acc[i] += s * ap[i];
-                }
-            }
-        }
-        for i in 0..M {
-            even[i] += odd[i];
-        }
-        store(c, j, &even);
     }
 }
 
@@ -413,6 +471,15 @@ mod gemm_tests {
                 "gemm_nt m = {m}"
             );
         }
+        // every number of columns: blocks of four (AVX2), pairs and a last single one
+        for n in 1..=9 {
+            let a = DMatrix::from_fn(19, 6, |i, j| ((i * 3 + j * 5) % 7) as f64 - 2.5);
+            let b = DMatrix::from_fn(6, n, |i, j| ((i + 2 * j) % 5) as f64 * 0.25 - 0.5);
+            let c0 = DMatrix::from_fn(19, n, |i, j| (i as f64) - (j as f64));
+            let mut c = c0.clone();
+            gemm(&mut c, 1.5, &a, &b, -1.0);
+            assert!((&c - (1.5 * &a * &b - &c0)).amax() < 1e-12, "gemm n = {n}");
+        }
         // the lower triangle of a symmetric product, completed by copying
         for m in [3, 8, 13, 24, 36] {
             let a = DMatrix::from_fn(m, 7, |i, j| ((i * 5 + j * 3) % 13) as f64 - 6.0);
@@ -430,6 +497,43 @@ mod gemm_tests {
                         "gemm_nt_lower m = {m}"
                     );
                     assert_eq!(c[(j, i)], c[(i, j)], "copy_lower_to_upper m = {m}");
+                }
+            }
+        }
+    }
+
+    /// Both builds of the kernels (baseline SSE2 and, where the processor has them,
+    /// AVX2 + FMA) give the dense product, on the filters' sizes.
+    #[test]
+    fn baseline_and_fma_kernels_both_give_the_product() {
+        for (m, k, n) in [
+            (8, 8, 8),
+            (24, 24, 24),
+            (12, 24, 24),
+            (24, 24, 12),
+            (30, 6, 30),
+        ] {
+            let a = DMatrix::from_fn(m, k, |i, j| ((i * 7 + j * 3) % 11) as f64 * 0.1 - 0.5);
+            let b = DMatrix::from_fn(k, n, |i, j| ((i * 5 + j * 2) % 13) as f64 * 0.2 - 1.0);
+            let expect = &a * &b;
+            let panel = Panel {
+                m,
+                k,
+                n,
+                alpha: 1.0,
+                beta: 0.0,
+                lower: false,
+            };
+            let mut c = DMatrix::zeros(m, n);
+            gemm_panels::<2, false, false>(c.as_mut_slice(), a.as_slice(), b.as_slice(), &panel);
+            assert!((&c - &expect).amax() < 1e-12, "baseline {m}×{k}×{n}");
+            #[cfg(target_arch = "x86_64")]
+            {
+                let mut c = DMatrix::zeros(m, n);
+                let ran =
+                    fma::gemm_panels::<false>(c.as_mut_slice(), a.as_slice(), b.as_slice(), &panel);
+                if ran {
+                    assert!((&c - &expect).amax() < 1e-12, "AVX2 + FMA {m}×{k}×{n}");
                 }
             }
         }
