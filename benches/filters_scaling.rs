@@ -7,7 +7,9 @@
 //! - `six-axis`: the embedded six-axis default of MODEL6.md with its IMU (accelerometer
 //!   and gyro; 24 states, 12 measurements), evaluated by the RNEA.
 //!
-//! Each gets the EKF-RK4 with B(x) torque noise (4.2) and the UKF-RK4 with additive Q;
+//! Each gets the EKF-RK4 with B(x) torque noise (4.2) and the UKF-RK4 with additive Q
+//! (the six-axis UKF also on a worker of a two-thread rayon pool, which splits its
+//! sigma points);
 //! the `model/` group times the six-axis model evaluations a filter step is made of.
 //! Workspaces are made outside the timed loop.
 //!
@@ -18,12 +20,12 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use cycle::cycle;
-use ekf::EkfSettings;
+use ekf::{EkfSettings, Estimator, Gaussian};
 use filter_set::{FilterSet, Noise};
 use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
 use nalgebra::DMatrix;
 use std::hint::black_box;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 #[path = "common/cycle.rs"]
 mod cycle;
@@ -90,6 +92,31 @@ fn scaling(c: &mut Criterion) {
         &flexrobot::sim::SpatialJointPath::ELBOW_UP_GUESS,
     );
     set_filters(c, "six-axis", &six);
+    // the same UKF with its loop on a worker of a two-thread pool, where its sigma points
+    // split over both threads (flexrobot::parallel)
+    let k = six.ukf(Scheme::Rk4, Noise::Additive);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let nx = six.robot.n_state();
+    let mut g = Gaussian::new(&six.x0, DMatrix::identity(nx, nx) * 1e-8).unwrap();
+    let mut ws = k.new_workspace();
+    c.bench_function("ukf-rk4/six-axis-on-2-threads", |b| {
+        // one entry into the pool per batch of iterations, timed inside it
+        b.iter_custom(|iters| {
+            pool.install(|| {
+                let t = Instant::now();
+                for _ in 0..iters {
+                    k.update(&mut g, &mut ws, black_box(&six.z), black_box(&six.u))
+                        .unwrap();
+                    k.predict(&mut g, &mut ws, black_box(&six.u)).unwrap();
+                    g.x.as_mut_slice().copy_from_slice(&six.x0);
+                }
+                t.elapsed()
+            })
+        })
+    });
     model_evaluations(c, &six);
 }
 

@@ -144,8 +144,11 @@ fn model_and_discrete_steps_allocate_nothing() {
 }
 
 /// Run `steps` update+predict cycles on a robot at rest (holding torque), with one
-/// accelerometer row missing every third sample; count allocations; check P.
-fn exercise<E: Estimator>(name: &str, est: &E, x0: &[f64], set: &FilterSet, steps: usize) {
+/// accelerometer row missing every third sample; count allocations; check P; return the
+/// estimate.
+fn exercise<E: Estimator>(
+    name: &str, est: &E, x0: &[f64], set: &FilterSet, steps: usize,
+) -> Gaussian {
     let (u, z) = (&set.u, &set.z);
     let nx = est.nx();
     let mut g = Gaussian::new(x0, DMatrix::identity(nx, nx) * 1e-8).unwrap();
@@ -168,6 +171,7 @@ fn exercise<E: Estimator>(name: &str, est: &E, x0: &[f64], set: &FilterSet, step
         min > 0.0,
         "{name}: P lost definiteness (λmin = {min:e}) after {steps} steps"
     );
+    g
 }
 
 /// A pose of the six-axis robot on MODEL6.md's path (its rectangle's centre).
@@ -205,6 +209,28 @@ fn six_axis_filters_with_the_imu_allocate_nothing_per_step() {
     )
     .unwrap();
     exercise("six-axis EKF-RK4 with IMU bias states", &e, &xb, &set, 100);
+}
+
+/// On a worker of a two-thread rayon pool the six-axis UKFs split their sigma points
+/// over both threads (`flexrobot::parallel`): the stepping thread still allocates
+/// nothing (the other thread runs the same per-column code, allocation-free above, and
+/// steals its half without allocating), and every estimate equals the one-thread run's
+/// to the bit.
+#[test]
+fn six_axis_ukf_on_a_pool_allocates_nothing_and_equals_one_thread() {
+    let set = FilterSet::with_default_noise(Robot::six_axis(), &SIX_AXIS_QA, 0.2);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    for noise in [Noise::Additive, Noise::Input] {
+        let k = set.ukf(Scheme::Rk4, noise);
+        let name = format!("six-axis UKF-RK4 {noise:?}");
+        let alone = exercise(&name, &k, &set.x0, &set, 12);
+        let split = pool.install(|| exercise(&format!("{name} on a pool"), &k, &set.x0, &set, 12));
+        assert_eq!(split.x, alone.x, "{name}: x differs on two threads");
+        assert_eq!(split.p, alone.p, "{name}: P differs on two threads");
+    }
 }
 
 #[test]

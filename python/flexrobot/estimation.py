@@ -440,6 +440,7 @@ class Filter:
         x0: Optional[ArrayLike] = None,
         P0: Optional[ArrayLike] = None,
         store_covariance: bool = False,
+        parallel: bool = True,
     ) -> Estimate:
         """Filter a whole log in one call into Rust (the GIL is released meanwhile).
 
@@ -457,6 +458,12 @@ class Filter:
             Prior covariance; see :meth:`prior` for the default.
         store_covariance : bool, default False
             Also return the full P_{k|k} per sample (``Estimate.p``).
+        parallel : bool, default True
+            A UKF on a robot of 16 states or more (the six-axis robot) evaluates its
+            sigma points on two threads of the Rust pool (``RAYON_NUM_THREADS`` sizes
+            it); the estimates are the same to the bit. False keeps the run on the
+            calling thread, e.g. to time it with ``time.thread_time``. Other filters
+            always run on the calling thread.
 
         Returns
         -------
@@ -490,7 +497,7 @@ class Filter:
             truth = data.x_true
             if self.n_state > truth.shape[1]:  # bias states: the truth is not in the data
                 truth = None
-        out = self._f.run(data.u, data.z, x0, P0, truth, store_covariance)
+        out = self._f.run(data.u, data.z, x0, P0, truth, store_covariance, parallel)
         return Estimate(**out)
 
     def smooth(self, data: DataSet, x0: Optional[ArrayLike] = None, P0: Optional[ArrayLike] = None) -> Smoothed:

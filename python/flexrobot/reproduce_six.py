@@ -322,7 +322,8 @@ def _job(
             rms = _rms(b.tool_rms, b.orientation_rms)
         else:
             f = tuned.filter(robot) if key == "tuned" else Filter(robot, ts=data.ts, **kw)
-            est = f.smooth(data) if key == "smoother" else f.run(data)
+            # on this thread, so that thread_time is the filter's CPU time
+            est = f.smooth(data) if key == "smoother" else f.run(data, parallel=False)
             cells, rms = _scored(robot, est.x, est.tool, data)
             tool = est.tool
     except Exception as exc:  # a diverged filter is a result, reported as such

@@ -8,7 +8,7 @@ use crate::convert::{
 use crate::errors::*;
 use crate::fields::py_dict;
 use crate::robot::PyRobot;
-use ekf::run::{run, RunOptions, RunOutput};
+use ekf::run::{RunOptions, RunOutput};
 use ekf::{Estimator, Gaussian, UkfSettings};
 use flexrobot::estimation::{
     BiasWalk, DefaultNoise, FilterKind, NoiseForm, PriorSettings, RobotFilter, RobotFilterSettings,
@@ -164,11 +164,11 @@ impl PyFilter {
     /// Returns a dict: x (M, n) = x̂_{k|k}, p_diag, p (if store_covariance), tool (M,
     /// n_task) = p(q̂a), tool_cov (M, n_task, n_task) = J P Jᵀ, innovation, nis, n_active,
     /// log_likelihood, nees.
-    #[pyo3(signature = (u, z, x0, p0, truth=None, store_covariance=false))]
+    #[pyo3(signature = (u, z, x0, p0, truth=None, store_covariance=false, parallel=true))]
     #[allow(clippy::too_many_arguments)]
     fn run<'py>(
         &self, py: Python<'py>, u: Arr<'py>, z: Arr<'py>, x0: Arr<'py>, p0: Arr<'py>,
-        truth: Option<Arr<'py>>, store_covariance: bool,
+        truth: Option<Arr<'py>>, store_covariance: bool, parallel: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let nx = self.n_state();
         let (m, u, z) = log_of(&self.robot, &u, &z)?;
@@ -182,15 +182,8 @@ impl PyFilter {
         };
         let out = py
             .detach(|| {
-                run(
-                    &self.filter,
-                    Some(&self.filter.output()),
-                    &prior,
-                    &u,
-                    &z,
-                    truth.as_deref(),
-                    opts,
-                )
+                self.filter
+                    .run(&prior, &u, &z, truth.as_deref(), opts, parallel)
             })
             .map_err(ek)?;
         run_output(py, out)
@@ -211,7 +204,7 @@ impl PyFilter {
         let (xs, ps, tool) = py
             .detach(|| -> ekf::Result<_> {
                 let output = self.filter.output();
-                let out = run(&self.filter, Some(&output), &prior, &u, &z, None, opts)?;
+                let out = self.filter.run(&prior, &u, &z, None, opts, false)?;
                 let s = ekf::smoother::rts_smooth(&out)?;
                 let (tool, p_diag) = (s.outputs(&output)?, s.p_diag());
                 Ok((s.x, p_diag, tool))

@@ -54,6 +54,18 @@ def test_six_axis_filter_is_consistent_and_locates_the_tool(held, kind, gyro):
     assert err_mm.max() < 0.05, f"tool error up to {err_mm.max():.4f} mm"
 
 
+@pytest.mark.parametrize("noise", ["additive", "torque"])
+def test_six_axis_ukf_on_two_threads_gives_the_one_thread_estimates(held, noise):
+    # the sigma points split over the Rust pool's threads; each is computed as alone
+    robot, data = held
+    short = flexrobot.DataSet(t=data.t[:80], u=data.u[:80], z=data.z[:80], ts=TS)
+    f = flexrobot.Filter(robot, kind="ukf", scheme="rk4", noise=noise)
+    split, alone = f.run(short, parallel=True), f.run(short, parallel=False)
+    np.testing.assert_array_equal(split.x, alone.x)
+    np.testing.assert_array_equal(split.p_diag, alone.p_diag)
+    np.testing.assert_array_equal(split.tool, alone.tool)
+
+
 def test_six1_is_simulated_along_the_3d_path_and_tracked_to_micrometres(six1_seed1):
     ds = six1_seed1
     assert ds.z.shape == (8690, 12) and ds.p_true.shape == (8690, 3)

@@ -61,6 +61,23 @@ pub trait SystemModel {
         }
         Ok(())
     }
+    /// $F(x_j, u, w_j)$ for each column $(x_j; w_j)$ of `xw` ($(n_x + n_w) × m$) into
+    /// the same column of `x_next` ($n_x × m$): the augmented UKF's sigma points in one
+    /// call. The default checks the shapes and calls [`SystemModel::transition`] per
+    /// column.
+    fn transition_noise_columns(
+        &self, d: &mut Self::Data, xw: &DMatrix<f64>, u: &[f64], x_next: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let (nx, na) = (self.nx(), self.nx() + self.nw());
+        check_shape("xw (one state and noise per column)", xw, na, xw.ncols())?;
+        check_shape("x_next (one state per column)", x_next, nx, xw.ncols())?;
+        for c in 0..xw.ncols() {
+            let (xc, wc) = xw.as_slice()[c * na..(c + 1) * na].split_at(nx);
+            let yc = &mut x_next.as_mut_slice()[c * nx..(c + 1) * nx];
+            self.transition(d, xc, u, Some(wc), yc)?;
+        }
+        Ok(())
+    }
 }
 
 /// A [`SystemModel`] that also gives its Jacobians: what the EKF, the smoother and the

@@ -24,6 +24,7 @@ pub mod arm;
 pub mod discretize;
 pub mod error;
 pub mod estimation;
+pub mod parallel;
 pub mod params;
 pub mod robot;
 pub mod sim;

@@ -354,13 +354,8 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
                     }
                 }
                 let npts = 2 * na + 1;
-                for c in 0..npts {
-                    let na_rows = ws.chi_aug.nrows();
-                    let col = &ws.chi_aug.as_slice()[c * na_rows..(c + 1) * na_rows];
-                    let (xs, wsl) = col.split_at(nx);
-                    let yc = &mut ws.y.as_mut_slice()[c * nx..(c + 1) * nx];
-                    self.sys.transition(&mut ws.sys, xs, u, Some(wsl), yc)?;
-                }
+                self.sys
+                    .transition_noise_columns(&mut ws.sys, &ws.chi_aug, u, &mut ws.y)?;
                 (wa, npts)
             }
             _ => {

@@ -136,6 +136,8 @@ pub struct DiscreteData {
     b: DMatrix<f64>,
     bq: DMatrix<f64>,
     x_next: DVector<f64>,
+    /// The second thread's workspace for batches of columns ([`crate::parallel`]).
+    helper: Option<Box<DiscreteData>>,
 }
 
 impl DiscreteData {
@@ -162,13 +164,23 @@ impl DiscreteRobot {
         &self.disc
     }
 
-    /// A workspace for this model.
+    /// A workspace for this model (with a second one inside for the second thread of
+    /// [`crate::parallel`], from [`crate::parallel::MIN_STATES`] states on).
     pub fn new_data(&self) -> DiscreteData {
+        let mut d = self.new_serial_data();
+        if self.robot.n_state() >= crate::parallel::MIN_STATES {
+            d.helper = Some(Box::new(self.new_serial_data()));
+        }
+        d
+    }
+
+    /// A workspace for one thread.
+    fn new_serial_data(&self) -> DiscreteData {
         let nx = self.robot.n_state();
         let nw = self.robot.n_disturbance();
         let v = || DVector::zeros(nx);
         DiscreteData {
-            robot: self.robot.new_data(),
+            robot: self.robot.new_serial_data(),
             s: v(),
             stage: v(),
             k: [v(), v(), v(), v()],
@@ -186,6 +198,7 @@ impl DiscreteRobot {
             b: DMatrix::zeros(nx, nw),
             bq: DMatrix::zeros(nx, nw),
             x_next: v(),
+            helper: None,
         }
     }
 
@@ -215,26 +228,68 @@ impl DiscreteRobot {
 
     /// [`Self::step`] for each column of `x` (4N × m) into the same column of `x_next`
     /// (4N × m), e.g. a filter's sigma points: the sizes and `u` are checked once for the
-    /// batch rather than once per column.
+    /// batch rather than once per column. Large batches of large robots go over two
+    /// threads inside a rayon pool ([`crate::parallel`]).
     pub fn step_columns(
         &self, d: &mut DiscreteData, x: &DMatrix<f64>, u: &[f64], x_next: &mut DMatrix<f64>,
     ) -> Result<()> {
+        self.step_batch(d, x, false, u, x_next)
+    }
+
+    /// [`Self::step`] with $w_j$ for each column $(x_j; w_j)$ of `xw` ((4N + 2N) × m)
+    /// into the same column of `x_next` (4N × m): the augmented UKF's sigma points, as
+    /// [`Self::step_columns`].
+    pub fn step_noise_columns(
+        &self, d: &mut DiscreteData, xw: &DMatrix<f64>, u: &[f64], x_next: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        self.step_batch(d, xw, true, u, x_next)
+    }
+
+    /// [`Self::step_columns`] (`with_noise` false) or [`Self::step_noise_columns`].
+    fn step_batch(
+        &self, d: &mut DiscreteData, x: &DMatrix<f64>, with_noise: bool, u: &[f64],
+        x_next: &mut DMatrix<f64>,
+    ) -> Result<()> {
         let (r, nx) = (&self.robot, self.robot.n_state());
-        let in_column = |i| column_entry(|k| r.state_name(k), nx, i);
-        check_shape("x", x, nx, x.ncols())?;
+        let rows = if with_noise {
+            nx + r.n_disturbance()
+        } else {
+            nx
+        };
+        let row_name = |k: usize| match k.checked_sub(nx) {
+            None => r.state_name(k),
+            Some(j) => r.disturbance_name(j),
+        };
+        let what = if with_noise { "xw" } else { "x" };
+        check_shape(what, x, rows, x.ncols())?;
         check_shape("x_next", x_next, nx, x.ncols())?;
-        check_finite_named("x", x.as_slice(), in_column)?;
+        check_finite_named(what, x.as_slice(), |i| column_entry(row_name, rows, i))?;
         check_len("u", u, r.n_input())?;
         check_finite_named("u", u, |i| r.input_name(i))?;
         let h = self.disc.h();
-        for (xc, yc) in x
-            .as_slice()
-            .chunks_exact(nx)
-            .zip(x_next.as_mut_slice().chunks_exact_mut(nx))
-        {
-            self.step_unchecked(d, h, xc, u, None, yc)?;
-        }
-        check_finite_named("F(x, u)", x_next.as_slice(), in_column)?;
+        let mut helper = d.helper.take();
+        let done = crate::parallel::for_each_column(
+            d,
+            helper.as_deref_mut(),
+            x.as_slice(),
+            rows,
+            x_next.as_mut_slice(),
+            nx,
+            |d, xc, yc| {
+                let (xc, w) = if with_noise {
+                    let (xc, w) = xc.split_at(nx);
+                    (xc, Some(w))
+                } else {
+                    (xc, None)
+                };
+                self.step_unchecked(d, h, xc, u, w, yc)
+            },
+        );
+        d.helper = helper;
+        done?;
+        check_finite_named("F(x, u)", x_next.as_slice(), |i| {
+            column_entry(|k| r.state_name(k), nx, i)
+        })?;
         Ok(())
     }
 

@@ -10,6 +10,7 @@ use crate::discretize::{DiscreteRobot, Discretization};
 use crate::robot::Robot;
 use ekf::bias::{BiasMeasurement, BiasOutput, BiasSystem};
 use ekf::model::OutputModel;
+use ekf::run::{run, RunOptions, RunOutput};
 use ekf::{
     Ekf, EkfSettings, EkfWorkspace, Error, Estimator, Gaussian, ProcessNoise, Result, Ukf,
     UkfSettings, UkfWorkspace, UpdateInfo,
@@ -261,6 +262,27 @@ impl RobotFilter {
             RobotOutput::Tool(tool)
         } else {
             RobotOutput::BiasTool(BiasOutput::new(tool, self.robot.n_state()))
+        }
+    }
+
+    /// [`ekf::run::run`] of this filter, with the tool position as its output, over a
+    /// log (`u` M × N, `z` M × $n_z$, `truth` M × $n_x$ or `None`). With `parallel`, a
+    /// UKF without bias states on a robot of [`crate::parallel::MIN_STATES`] states or
+    /// more (the six-axis robot) runs on a worker of rayon's global pool
+    /// ([`crate::parallel::on_pool`]), where its sigma points go over two threads; every
+    /// other filter, and any without `parallel`, runs on the calling thread. The results
+    /// are the same either way, to the bit.
+    pub fn run(
+        &self, prior: &Gaussian, u: &[f64], z: &[f64], truth: Option<&[f64]>, opts: RunOptions,
+        parallel: bool,
+    ) -> Result<RunOutput> {
+        let here = || run(self, Some(&self.output()), prior, u, z, truth, opts);
+        let splits = matches!(self.inner, Inner::Ukf(_))
+            && self.robot.n_state() >= crate::parallel::MIN_STATES;
+        if parallel && splits {
+            crate::parallel::on_pool(here)
+        } else {
+            here()
         }
     }
 }

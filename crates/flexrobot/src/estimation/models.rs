@@ -87,6 +87,11 @@ impl SystemModel for DiscreteRobot {
     ) -> ekf::Result<()> {
         Ok(self.step_columns(d, x, u, x_next)?)
     }
+    fn transition_noise_columns(
+        &self, d: &mut DiscreteData, xw: &DMatrix<f64>, u: &[f64], x_next: &mut DMatrix<f64>,
+    ) -> ekf::Result<()> {
+        Ok(self.step_noise_columns(d, xw, u, x_next)?)
+    }
 }
 
 impl LinearizedSystemModel for DiscreteRobot {

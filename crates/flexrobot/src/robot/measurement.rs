@@ -116,16 +116,24 @@ impl Robot {
         check_shape("z", z, nz, x.ncols())?;
         check_len("u", u, self.n_input())?;
         let (n, na) = (self.n_joints(), self.sensors.n_accelerometer());
-        for (xc, zc) in x
-            .as_slice()
-            .chunks_exact(nx)
-            .zip(z.as_mut_slice().chunks_exact_mut(nz))
-        {
-            self.arm_acceleration(d, xc, None)?;
-            zc[..n].copy_from_slice(&xc[n..2 * n]);
-            self.accelerometer(d, xc, &mut zc[n..n + na], false);
-            self.gyro(d, xc, &mut zc[n + na..], None);
-        }
+        let mut helper = d.helper.take();
+        let done = crate::parallel::for_each_column(
+            d,
+            helper.as_deref_mut(),
+            x.as_slice(),
+            nx,
+            z.as_mut_slice(),
+            nz,
+            |d, xc, zc| {
+                self.arm_acceleration(d, xc, None)?;
+                zc[..n].copy_from_slice(&xc[n..2 * n]);
+                self.accelerometer(d, xc, &mut zc[n..n + na], false);
+                self.gyro(d, xc, &mut zc[n + na..], None);
+                Ok(())
+            },
+        );
+        d.helper = helper;
+        done?;
         check_finite_named("h(x, u)", z.as_slice(), |i| {
             column_entry(|r| self.measurement_name(r), nz, i)
         })?;

@@ -79,6 +79,8 @@ pub struct RobotData {
     axes_w: Matrix3xX<f64>,
     /// The full tool Jacobian (6 × N), for the pose covariance.
     pose_jac: DMatrix<f64>,
+    /// The second thread's workspace for batches of columns ([`crate::parallel`]).
+    pub(crate) helper: Option<Box<RobotData>>,
 }
 
 impl Robot {
@@ -211,8 +213,18 @@ impl Robot {
         self.task_axes.len()
     }
 
-    /// A workspace for this robot.
+    /// A workspace for this robot (with a second one inside for the second thread of
+    /// [`crate::parallel`], from [`crate::parallel::MIN_STATES`] states on).
     pub fn new_data(&self) -> RobotData {
+        let mut d = self.new_serial_data();
+        if self.n_state() >= crate::parallel::MIN_STATES {
+            d.helper = Some(Box::new(self.new_serial_data()));
+        }
+        d
+    }
+
+    /// A workspace for one thread.
+    pub(crate) fn new_serial_data(&self) -> RobotData {
         let n = self.n_joints();
         RobotData {
             arm: self.arm.new_data(),
@@ -233,6 +245,7 @@ impl Robot {
             jac: Matrix3xX::zeros(n),
             axes_w: Matrix3xX::zeros(n),
             pose_jac: DMatrix::zeros(6, n),
+            helper: None,
         }
     }
 
