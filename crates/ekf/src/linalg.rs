@@ -259,15 +259,15 @@ pub fn copy_lower_to_upper(a: &mut DMatrix<f64>) {
 /// n × k when `TRANS_B`), after checking those shapes. The rows go in panels of
 /// [`GEMM_PANEL`] and one of the remaining m mod [`GEMM_PANEL`], each a kernel with the
 /// panel's columns of $C$ held in fixed-size accumulators, which the compiler unrolls and
-/// vectorises. Every kernel skips the columns of $A$ that a zero entry of $B$ multiplies,
-/// so for finite $A$ the result is that of the dense product. With `lower`, a panel
-/// computes only the columns that reach its rows' part of the lower triangle.
+/// vectorises. The baseline kernels skip the columns of $A$ that a zero entry of $B$
+/// multiplies, so for finite $A$ the result is that of the dense product. With `lower`,
+/// a panel computes only the columns that reach its rows' part of the lower triangle.
 ///
-/// On x86-64 processors with AVX2 and FMA (detected once, at run time) the same kernels
-/// are compiled for those instructions and take four columns per pass: four-wide
-/// fused multiply–adds, against SSE2's two-wide multiplies and adds of the baseline
-/// build. The results differ from the baseline's by rounding only (one rounding per
-/// multiply–add instead of two).
+/// On x86-64 processors with AVX-512, or AVX2 and FMA (detected once, at run time), the
+/// same kernels are compiled for those instructions and take eight or four columns per
+/// pass: eight- or four-wide fused multiply–adds, against SSE2's two-wide multiplies
+/// and adds of the baseline build. The results differ from the baseline's by rounding
+/// only (one rounding per multiply–add instead of two).
 fn gemm_dispatch<const TRANS_B: bool>(
     c: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64, lower: bool,
 ) {
@@ -298,26 +298,40 @@ fn gemm_dispatch<const TRANS_B: bool>(
     gemm_panels::<2, false, TRANS_B>(c, a, b, &panel);
 }
 
-/// The AVX2 + FMA build of the kernels: the crate's only `unsafe`, the call of a
-/// function compiled for instructions that are checked to exist first.
+/// The AVX-512 and AVX2 + FMA builds of the kernels: the crate's only `unsafe`, the call
+/// of a function compiled for instructions that are checked to exist first.
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod fma {
     use super::Panel;
 
-    /// [`super::gemm_panels`] with AVX2 + FMA when this processor has them (the standard
-    /// library caches the answer, so asking costs a load); `false`, having done nothing,
-    /// when it has not.
+    /// [`super::gemm_panels`] with AVX-512, else AVX2 + FMA, when this processor has
+    /// them (the standard library caches the answer, so asking costs a load); `false`,
+    /// having done nothing, when it has neither.
     #[inline]
     pub(super) fn gemm_panels<const TRANS_B: bool>(
         c: &mut [f64], a: &[f64], b: &[f64], panel: &Panel,
     ) -> bool {
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has the instruction set the function is compiled for
+            unsafe { gemm_panels_avx512::<TRANS_B>(c, a, b, panel) };
+            return true;
+        }
         if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
             return false;
         }
         // SAFETY: the processor has both instruction sets the function is compiled for
         unsafe { gemm_panels_avx2::<TRANS_B>(c, a, b, panel) };
         true
+    }
+
+    /// Eight columns per pass: each column of a panel of 8 rows is one eight-wide
+    /// register, eight accumulators of the 32.
+    #[target_feature(enable = "avx512f")]
+    unsafe fn gemm_panels_avx512<const TRANS_B: bool>(
+        c: &mut [f64], a: &[f64], b: &[f64], panel: &Panel,
+    ) {
+        super::gemm_panels::<8, true, TRANS_B>(c, a, b, panel);
     }
 
     /// Four columns per pass: eight four-wide accumulators, two registers of $A$'s panel
@@ -356,7 +370,8 @@ fn gemm_panels<const NC: usize, const FMA: bool, const TRANS_B: bool>(
 
 /// Rows per panel of [`gemm_dispatch`]: in the baseline build two accumulators of 8 fill
 /// half of the 16 vector registers of x86-64's SSE2, so nothing spills (panels of 16
-/// did); with AVX2, four of them fill eight of its sixteen.
+/// did); with AVX2, four of them fill eight of its sixteen; with AVX-512 each is one
+/// register, eight of its 32.
 const GEMM_PANEL: usize = 8;
 
 /// The shapes and scalars of one [`gemm_dispatch`].
@@ -371,7 +386,8 @@ struct Panel {
 
 /// Rows `row0 .. row0 + M` of [`gemm_dispatch`]'s product: blocks of `NC` columns of $C$
 /// (each load of $A$'s panel serves all of them; their sums are independent chains, so
-/// none waits on its own additions' latency), then pairs, then a last single column.
+/// none waits on its own additions' latency), then one of four (when `NC` is 8), then
+/// pairs (baseline build), then single columns.
 #[inline(always)]
 fn gemm_panel<const M: usize, const NC: usize, const FMA: bool, const TRANS_B: bool>(
     c: &mut [f64], a: &[f64], b: &[f64], panel: &Panel, row0: usize,
@@ -387,12 +403,19 @@ fn gemm_panel<const M: usize, const NC: usize, const FMA: bool, const TRANS_B: b
         gemm_columns::<M, NC, FMA, TRANS_B>(c, a, b, panel, row0, j);
         j += NC;
     }
-    while j + 2 <= ncols {
+    if NC > 4 && j + 4 <= ncols {
+        gemm_columns::<M, 4, FMA, TRANS_B>(c, a, b, panel, row0, j);
+        j += 4;
+    }
+    // pairs in the baseline build only: the SIMD builds vectorise a pair's two
+    // accumulators across each other (with spills), and run faster column by column
+    while !FMA && j + 2 <= ncols {
         gemm_columns::<M, 2, FMA, TRANS_B>(c, a, b, panel, row0, j);
         j += 2;
     }
-    if j < ncols {
+    while j < ncols {
         gemm_columns::<M, 1, FMA, TRANS_B>(c, a, b, panel, row0, j);
+        j += 1;
     }
 }
 
@@ -409,15 +432,30 @@ fn gemm_columns<const M: usize, const NC: usize, const FMA: bool, const TRANS_B:
         beta,
         ..
     } = *panel;
-    // B(p, j)
-    let bpj = |p: usize, j: usize| if TRANS_B { b[p * n + j] } else { b[j * k + p] };
+    // B(p, j + q): row p of the n × k Bᵀ's block when `TRANS_B` (one slice), else
+    // entry p of each of the block's k-long columns of B (bounds checked once each)
+    let bcols: [&[f64]; NC] = std::array::from_fn(|q| {
+        if TRANS_B {
+            &b[..0]
+        } else {
+            &b[(j + q) * k..(j + q + 1) * k]
+        }
+    });
     let mut acc = [[0.0; M]; NC];
-    for (p, acol) in a.chunks_exact(m).take(k).enumerate() {
-        let ap: &[f64; M] = acol[row0..row0 + M].try_into().expect("M rows");
-        let s: [f64; NC] = std::array::from_fn(|q| bpj(p, j + q));
+    for p in 0..k {
+        let ap: &[f64; M] = a[p * m + row0..p * m + row0 + M]
+            .try_into()
+            .expect("M rows");
+        let s: [f64; NC] = if TRANS_B {
+            b[p * n + j..p * n + j + NC].try_into().expect("NC columns")
+        } else {
+            std::array::from_fn(|q| bcols[q][p])
+        };
         // the Jacobians' structural zeros (half of an Euler Φ, most of the encoder
-        // rows of H) cost a predictable branch, not a column
-        if s.iter().any(|&s| s != 0.0) {
+        // rows of H) cost the baseline build a predictable branch, not a column; in the
+        // SIMD builds the branch costs more than the work it skips (twice the time of
+        // a dense 24 × 24 product), so they do all of it
+        if FMA || s.iter().any(|&s| s != 0.0) {
             for q in 0..NC {
                 for i in 0..M {
                     acc[q][i] = if FMA {
