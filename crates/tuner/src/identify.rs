@@ -1,0 +1,561 @@
+//! Grey-box identification of a robot's physical parameters from its own logs, by the
+//! prediction-error method: maximum likelihood on the innovations of the EKF.
+//!
+//! For parameters $\theta$ (any subset of the joints' $k_1$, $k_3$, $d$, $f_v$, $f_c$,
+//! $J_m$, the links' masses and the accelerometer's bias, [`PhysicalParameter`]) the
+//! EKF-RK4 with the torque noise $B(x)$ of (4.2) runs over each log $(u_k, z_k)$ with the
+//! robot $\theta$ describes; its innovations $\nu_k$ and their covariances $S_k$ give the
+//! Gaussian log-likelihood
+//! $$\ell(\theta) = \sum_k \ell_k(\theta),\qquad
+//!   \ell_k = -\tfrac12\left(\log\det 2\pi S_k + \nu_k^\top S_k^{-1}\nu_k\right),$$
+//! which needs no ground truth of the tool, only what the robot logs: motor encoders,
+//! motor torques and the IMU. $\hat\theta = \arg\max \ell$ is found by the tuner's bounded
+//! SQP with a seeded multi-start ([`crate::minimize`]) over $\varphi = \log\theta$ for the
+//! positive parameters (bounds a factor [`IdentifySettings::bound_factor`] either side
+//! of the nominal value) and $\varphi = \theta$ for the biases, with finite-difference
+//! gradients evaluated in parallel.
+//!
+//! **Accuracy.** The Fisher information is estimated by the outer product of the
+//! per-sample score (the BHHH estimator, consistent when the model is right and the
+//! innovations white), $F = \sum_k g_k g_k^\top$ with $g_k = \partial\ell_k/\partial\varphi$ by
+//! central differences; $\mathrm{cov}\,\hat\varphi \approx F^{-1}$, and the standard error
+//! of each $\hat\theta_i$ follows through $d\theta/d\varphi$. A parameter whose standard error
+//! exceeds [`IdentifySettings::max_relative_std`] of its value (or whose direction the
+//! logs do not excite at all) is reported as not identifiable, by name.
+
+use crate::error::{Error, Result};
+use crate::optim::multistart::{minimize, MultiStartSettings, OptimResult};
+use crate::optim::{Bounds, ProgressFn};
+use ekf::run::RunOptions;
+use flexrobot::arm::{Arm, TwoAxisArm};
+use flexrobot::estimation::{
+    DefaultNoise, FilterKind, NoiseForm, PriorSettings, RobotFilter, RobotFilterSettings,
+};
+use flexrobot::{Discretization, Robot, Scheme};
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+use std::sync::atomic::AtomicBool;
+
+/// Which physical quantity a [`PhysicalParameter`] is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Quantity {
+    /// Linear gear stiffness $k_1$ of a joint (Nm/rad).
+    K1,
+    /// Cubic gear stiffness $k_3$ of a joint (Nm/rad³).
+    K3,
+    /// Gear damping $d$ of a joint (Nm s/rad).
+    Damping,
+    /// Viscous motor friction $f_v$ of a joint (Nm s/rad).
+    ViscousFriction,
+    /// Coulomb motor friction $f_c$ of a joint (Nm).
+    CoulombFriction,
+    /// Motor inertia $J_m$ of a joint (kg m²).
+    MotorInertia,
+    /// Mass of a link (kg); its inertia scales with it, its centre of mass stays (a
+    /// payload of the same shape).
+    LinkMass,
+    /// Accelerometer bias along a sensor axis x, y, z (m/s²).
+    AccelerometerBias,
+}
+
+impl Quantity {
+    /// The name in parameter strings (`"k1"`, `"fv"`, …).
+    pub fn key(self) -> &'static str {
+        match self {
+            Quantity::K1 => "k1",
+            Quantity::K3 => "k3",
+            Quantity::Damping => "d",
+            Quantity::ViscousFriction => "fv",
+            Quantity::CoulombFriction => "fc",
+            Quantity::MotorInertia => "jm",
+            Quantity::LinkMass => "mass",
+            Quantity::AccelerometerBias => "acc_bias",
+        }
+    }
+
+    const ALL: [Quantity; 8] = [
+        Quantity::K1,
+        Quantity::K3,
+        Quantity::Damping,
+        Quantity::ViscousFriction,
+        Quantity::CoulombFriction,
+        Quantity::MotorInertia,
+        Quantity::LinkMass,
+        Quantity::AccelerometerBias,
+    ];
+
+    /// Whether the quantity is positive (identified in $\log\theta$) rather than signed.
+    pub fn is_positive(self) -> bool {
+        self != Quantity::AccelerometerBias
+    }
+}
+
+/// One identifiable parameter: a [`Quantity`] of joint, link or sensor axis `index`
+/// (0-based). Written `k1[0]`, `fv[1]`, `mass[1]`, `acc_bias[2]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PhysicalParameter {
+    /// What it is.
+    pub quantity: Quantity,
+    /// Of which joint (joint quantities), link ([`Quantity::LinkMass`]) or sensor axis.
+    pub index: usize,
+}
+
+impl std::fmt::Display for PhysicalParameter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}[{}]", self.quantity.key(), self.index)
+    }
+}
+
+impl PhysicalParameter {
+    /// The parameters `names` of `robot`: `"k1[0]"` one, `"k1"` that quantity of every
+    /// joint (or link, or the three accelerometer axes). Errors name an unknown quantity,
+    /// an index the robot does not have, and a parameter given twice.
+    pub fn parse_all(robot: &Robot, names: &[&str]) -> Result<Vec<Self>> {
+        let mut out: Vec<Self> = Vec::new();
+        for name in names {
+            let (key, index) = match name.split_once('[') {
+                Some((k, rest)) => {
+                    let i = rest
+                        .strip_suffix(']')
+                        .and_then(|s| s.trim().parse::<usize>().ok())
+                        .ok_or_else(|| Error::InvalidSetting {
+                            name: "identification parameter",
+                            reason: format!("{name:?}: expected quantity[index], e.g. k1[0]"),
+                        })?;
+                    (k.trim(), Some(i))
+                }
+                None => (name.trim(), None),
+            };
+            let quantity = Quantity::ALL
+                .into_iter()
+                .find(|q| q.key() == key.to_ascii_lowercase())
+                .ok_or_else(|| Error::InvalidSetting {
+                    name: "identification parameter",
+                    reason: format!(
+                        "{name:?}: unknown quantity {key:?}; expected one of {}",
+                        Quantity::ALL.map(|q| q.key()).join(", ")
+                    ),
+                })?;
+            let count = Self::count(robot, quantity);
+            let indices: Vec<usize> = match index {
+                Some(i) if i < count => vec![i],
+                Some(i) => {
+                    return Err(Error::InvalidSetting {
+                        name: "identification parameter",
+                        reason: format!(
+                            "{name:?}: index {i} out of range, the robot has {count} (0-based)"
+                        ),
+                    })
+                }
+                None => (0..count).collect(),
+            };
+            for index in indices {
+                let p = Self { quantity, index };
+                if out.contains(&p) {
+                    return Err(Error::InvalidSetting {
+                        name: "identification parameter",
+                        reason: format!("{p} is given twice"),
+                    });
+                }
+                out.push(p);
+            }
+        }
+        if out.is_empty() {
+            return Err(Error::EmptyData {
+                what: "identification parameters",
+            });
+        }
+        Ok(out)
+    }
+
+    /// How many of `quantity` the robot has (joints, links or accelerometer axes).
+    fn count(robot: &Robot, quantity: Quantity) -> usize {
+        match quantity {
+            Quantity::AccelerometerBias => 3,
+            _ => robot.n_joints(),
+        }
+    }
+
+    /// Its value in `robot`.
+    pub fn value(&self, robot: &Robot) -> f64 {
+        let i = self.index;
+        let j = &robot.joints()[i.min(robot.n_joints() - 1)];
+        match self.quantity {
+            Quantity::K1 => j.k1,
+            Quantity::K3 => j.k3,
+            Quantity::Damping => j.damping,
+            Quantity::ViscousFriction => j.viscous_friction,
+            Quantity::CoulombFriction => j.coulomb_friction,
+            Quantity::MotorInertia => j.motor_inertia,
+            Quantity::LinkMass => link_mass(robot.arm(), i),
+            Quantity::AccelerometerBias => robot.sensors().accelerometer.bias[i],
+        }
+    }
+
+    /// `robot` with this parameter set to `value` (validated as the robot's constructors
+    /// validate it).
+    pub fn apply(&self, robot: &Robot, value: f64) -> Result<Robot> {
+        let i = self.index;
+        Ok(match self.quantity {
+            Quantity::LinkMass => {
+                let arm = match robot.arm() {
+                    Arm::TwoAxis(a) => {
+                        let mut p = *a.params();
+                        let (m, inertia) = if i == 0 {
+                            (&mut p.m1, &mut p.i1)
+                        } else {
+                            (&mut p.m2, &mut p.i2)
+                        };
+                        *inertia *= value / *m;
+                        *m = value;
+                        Arm::TwoAxis(TwoAxisArm::new(p)?)
+                    }
+                    Arm::Chain(c) => Arm::Chain(c.scale_link_mass(i, value / c.links()[i].mass)?),
+                };
+                robot.with_arm(arm)?
+            }
+            Quantity::AccelerometerBias => {
+                let mut s = robot.sensors().clone();
+                s.accelerometer.bias[i] = value;
+                robot.with_sensors(s)?
+            }
+            q => {
+                let mut joints = robot.joints().to_vec();
+                let j = &mut joints[i];
+                *match q {
+                    Quantity::K1 => &mut j.k1,
+                    Quantity::K3 => &mut j.k3,
+                    Quantity::Damping => &mut j.damping,
+                    Quantity::ViscousFriction => &mut j.viscous_friction,
+                    Quantity::CoulombFriction => &mut j.coulomb_friction,
+                    _ => &mut j.motor_inertia,
+                } = value;
+                robot.with_joints(joints)?
+            }
+        })
+    }
+}
+
+fn link_mass(arm: &Arm, i: usize) -> f64 {
+    match arm {
+        Arm::TwoAxis(a) => {
+            if i == 0 {
+                a.params().m1
+            } else {
+                a.params().m2
+            }
+        }
+        Arm::Chain(c) => c.links()[i].mass,
+    }
+}
+
+/// One log of the robot: inputs $u$ (M × N) and measurements $z$ (M × $n_z$, NaN where
+/// not measured), row-major, at the sample time of [`IdentifySettings::ts`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct IdentifyLog {
+    /// Motor torques, M × N.
+    pub u: Vec<f64>,
+    /// Encoders, accelerometer (and gyro), M × $n_z$.
+    pub z: Vec<f64>,
+}
+
+/// Settings of [`identify`].
+#[derive(Clone, Debug)]
+pub struct IdentifySettings {
+    /// Sample time $T_s$ of the logs (s).
+    pub ts: f64,
+    /// The filter's torque noise $Q_v$ and measurement noise $R$; `None`: the robot
+    /// description's levels ([`DefaultNoise::for_robot`] of the nominal robot).
+    pub noise: Option<(DMatrix<f64>, DMatrix<f64>)>,
+    /// Positive parameters are searched within `[θ₀ / f, θ₀ f]` of the nominal θ₀ [2].
+    pub bound_factor: f64,
+    /// Biases are searched within ± this (m/s²) [0.5].
+    pub bias_bound: f64,
+    /// Central-difference step of the score in $\varphi$ (log or bias units) [1e-4].
+    pub score_step: f64,
+    /// A parameter with a standard error above this fraction of its value (of the bias
+    /// bound, for biases) is not identifiable from these logs [0.5].
+    pub max_relative_std: f64,
+    /// The multi-start SQP (its budget, starts and seed).
+    pub optimiser: MultiStartSettings,
+}
+
+impl Default for IdentifySettings {
+    fn default() -> Self {
+        let mut optimiser = MultiStartSettings {
+            n_samples: 8,
+            n_starts: 2,
+            max_evals: 400,
+            ..MultiStartSettings::default()
+        };
+        optimiser.local.max_evals = 300;
+        Self {
+            ts: 5e-4,
+            noise: None,
+            bound_factor: 2.0,
+            bias_bound: 0.5,
+            score_step: 1e-4,
+            max_relative_std: 0.5,
+            optimiser,
+        }
+    }
+}
+
+/// What [`identify`] found.
+#[derive(Clone, Debug)]
+pub struct IdentifyResult {
+    /// The parameters, in order.
+    pub parameters: Vec<PhysicalParameter>,
+    /// Their nominal values (the robot given).
+    pub nominal: Vec<f64>,
+    /// Their estimates $\hat\theta$.
+    pub estimate: Vec<f64>,
+    /// Standard errors of $\hat\theta$ from the Fisher information (NaN where it is
+    /// singular).
+    pub std_error: Vec<f64>,
+    /// Correlations of $\hat\varphi$ (the identification coordinates), P × P.
+    pub correlation: DMatrix<f64>,
+    /// The parameters these logs do not determine (see the module docs), by name.
+    pub not_identifiable: Vec<String>,
+    /// $\ell(\hat\theta)$ and $\ell(\theta_0)$, summed over the logs.
+    pub log_likelihood: f64,
+    /// $\ell$ at the nominal parameters.
+    pub initial_log_likelihood: f64,
+    /// The optimiser's record (its `history` is of $-\ell$ per sample, best first).
+    pub optimisation: OptimResult,
+    /// The robot with the estimates.
+    pub robot: Robot,
+}
+
+/// The identification problem: the nominal robot, the logs and how they are filtered.
+struct Problem<'a> {
+    nominal: &'a Robot,
+    logs: &'a [IdentifyLog],
+    params: &'a [PhysicalParameter],
+    disc: Discretization,
+    qv: DMatrix<f64>,
+    r: DMatrix<f64>,
+    samples: usize,
+}
+
+impl Problem<'_> {
+    /// θ from the identification coordinates φ.
+    fn theta(&self, phi: &[f64]) -> Vec<f64> {
+        self.params
+            .iter()
+            .zip(phi)
+            .map(|(p, &v)| if p.quantity.is_positive() { v.exp() } else { v })
+            .collect()
+    }
+
+    fn robot(&self, phi: &[f64]) -> Result<Robot> {
+        let mut robot = self.nominal.clone();
+        for (p, v) in self.params.iter().zip(self.theta(phi)) {
+            robot = p.apply(&robot, v)?;
+        }
+        Ok(robot)
+    }
+
+    /// $\ell_k$ of every sample of every log, in order.
+    fn per_sample(&self, phi: &[f64]) -> Result<Vec<f64>> {
+        let robot = self.robot(phi)?;
+        let filter = RobotFilter::new(
+            &robot,
+            RobotFilterSettings {
+                kind: FilterKind::Ekf { joseph: true },
+                discretization: self.disc,
+                noise: NoiseForm::Torque(self.qv.clone()),
+                r: self.r.clone(),
+                bias_walk: None,
+            },
+        )?;
+        let mut out = Vec::with_capacity(self.samples);
+        for log in self.logs {
+            let prior = PriorSettings::default().prior(&robot, &log.z, 0)?;
+            let run = filter.run(&prior, &log.u, &log.z, None, RunOptions::default(), false)?;
+            out.extend_from_slice(&run.log_likelihood);
+        }
+        Ok(out)
+    }
+
+    /// $-\ell/M$ (M samples in all), $+\infty$ where the filter fails.
+    fn objective(&self, phi: &[f64]) -> f64 {
+        match self.per_sample(phi) {
+            Ok(l) => {
+                let s: f64 = -l.iter().sum::<f64>() / self.samples as f64;
+                if s.is_finite() {
+                    s
+                } else {
+                    f64::INFINITY
+                }
+            }
+            Err(_) => f64::INFINITY,
+        }
+    }
+}
+
+/// Identify `params` of `nominal` from `logs` (see the module docs). The nominal values
+/// start the search (with the multi-start's samples); `progress` is called after each
+/// evaluation; setting `cancel` stops at the best point so far, which is then analysed
+/// as a converged one would be.
+///
+/// # Errors
+/// Empty logs or parameters, logs of the wrong shape, bad settings, a nominal robot the
+/// filter fails on, and an estimate at which the filter fails.
+pub fn identify(
+    nominal: &Robot, logs: &[IdentifyLog], params: &[PhysicalParameter],
+    settings: &IdentifySettings, progress: Option<ProgressFn<'_>>, cancel: Option<&AtomicBool>,
+) -> Result<IdentifyResult> {
+    if logs.is_empty() {
+        return Err(Error::EmptyData {
+            what: "identification logs",
+        });
+    }
+    if params.is_empty() {
+        return Err(Error::EmptyData {
+            what: "identification parameters",
+        });
+    }
+    let (nu, nz) = (nominal.n_input(), nominal.n_measurement());
+    let mut samples = 0;
+    for (k, log) in logs.iter().enumerate() {
+        let m = log.u.len() / nu.max(1);
+        if m == 0 || log.u.len() != m * nu || log.z.len() != m * nz {
+            return Err(Error::LengthMismatch {
+                what: format!("log {k} (u M × {nu}, z M × {nz})"),
+                expected: format!("u of a multiple of {nu} and z of M × {nz} entries"),
+                got: format!("{} and {}", log.u.len(), log.z.len()),
+            });
+        }
+        samples += m;
+    }
+    for (name, v, ok) in [
+        (
+            "bound_factor",
+            settings.bound_factor,
+            settings.bound_factor > 1.0,
+        ),
+        ("bias_bound", settings.bias_bound, settings.bias_bound > 0.0),
+        ("score_step", settings.score_step, settings.score_step > 0.0),
+        (
+            "max_relative_std",
+            settings.max_relative_std,
+            settings.max_relative_std > 0.0,
+        ),
+    ] {
+        if !(v.is_finite() && ok) {
+            return Err(Error::InvalidSetting {
+                name,
+                reason: format!("{v} is out of range (bound_factor > 1, the others > 0)"),
+            });
+        }
+    }
+    let (qv, r) = match &settings.noise {
+        Some((qv, r)) => (qv.clone(), r.clone()),
+        None => {
+            let d = DefaultNoise::for_robot(nominal, settings.ts)?;
+            (d.qv, d.r)
+        }
+    };
+    let problem = Problem {
+        nominal,
+        logs,
+        params,
+        disc: Discretization::new(Scheme::Rk4, settings.ts, 1)?,
+        qv,
+        r,
+        samples,
+    };
+    let nominal_values: Vec<f64> = params.iter().map(|p| p.value(nominal)).collect();
+    let mut phi0 = Vec::with_capacity(params.len());
+    let (mut lo, mut hi) = (Vec::new(), Vec::new());
+    for (p, &v) in params.iter().zip(&nominal_values) {
+        if p.quantity.is_positive() {
+            if !(v > 0.0) {
+                return Err(Error::InvalidSetting {
+                    name: "identification parameter",
+                    reason: format!(
+                        "{p} is {v} in the nominal robot; a positive parameter needs a \
+                         positive nominal value to search around"
+                    ),
+                });
+            }
+            let c = v.ln();
+            phi0.push(c);
+            lo.push(c - settings.bound_factor.ln());
+            hi.push(c + settings.bound_factor.ln());
+        } else {
+            phi0.push(v);
+            lo.push(v - settings.bias_bound);
+            hi.push(v + settings.bias_bound);
+        }
+    }
+    let initial = problem.objective(&phi0);
+    if !initial.is_finite() {
+        // say why, from the filter's own error
+        problem.per_sample(&phi0)?;
+    }
+    let bounds = Bounds::new(lo, hi)?;
+    let f = |phi: &[f64]| problem.objective(phi);
+    let optimisation = minimize(&f, &bounds, &[phi0], &settings.optimiser, progress, cancel)?;
+    let phi = optimisation.x.clone();
+    let robot = problem.robot(&phi)?;
+    let estimate = problem.theta(&phi);
+    // the score by central differences, every coordinate's pair of runs in parallel
+    let h = settings.score_step;
+    let scores: Vec<Vec<f64>> = (0..params.len())
+        .into_par_iter()
+        .map(|i| -> Result<Vec<f64>> {
+            let (mut up, mut down) = (phi.clone(), phi.clone());
+            up[i] += h;
+            down[i] -= h;
+            let (a, b) = (problem.per_sample(&up)?, problem.per_sample(&down)?);
+            Ok(a.iter().zip(&b).map(|(a, b)| (a - b) / (2.0 * h)).collect())
+        })
+        .collect::<Result<_>>()?;
+    let np = params.len();
+    let fisher = DMatrix::from_fn(np, np, |i, j| {
+        scores[i].iter().zip(&scores[j]).map(|(a, b)| a * b).sum()
+    });
+    let (cov_phi, correlation) = covariance_and_correlation(&fisher);
+    let mut std_error = Vec::with_capacity(np);
+    let mut not_identifiable = Vec::new();
+    for (i, p) in params.iter().enumerate() {
+        let s_phi = cov_phi
+            .as_ref()
+            .map_or(f64::NAN, |c| c[(i, i)].max(0.0).sqrt());
+        let (s, relative) = if p.quantity.is_positive() {
+            (estimate[i] * s_phi, s_phi)
+        } else {
+            (s_phi, s_phi / settings.bias_bound)
+        };
+        std_error.push(s);
+        if !(relative <= settings.max_relative_std) {
+            not_identifiable.push(p.to_string());
+        }
+    }
+    Ok(IdentifyResult {
+        parameters: params.to_vec(),
+        nominal: nominal_values,
+        estimate,
+        std_error,
+        correlation,
+        not_identifiable,
+        log_likelihood: -optimisation.f * samples as f64,
+        initial_log_likelihood: -initial * samples as f64,
+        optimisation,
+        robot,
+    })
+}
+
+/// $F^{-1}$ (`None` if $F$ is not positive definite) and the correlation matrix, from the
+/// Fisher information `f`. The correlation of a coordinate $F$ says nothing about is NaN.
+fn covariance_and_correlation(f: &DMatrix<f64>) -> (Option<DMatrix<f64>>, DMatrix<f64>) {
+    let n = f.nrows();
+    let cov = f.clone().cholesky().map(|c| c.inverse());
+    let corr = match &cov {
+        Some(c) => DMatrix::from_fn(n, n, |i, j| c[(i, j)] / (c[(i, i)] * c[(j, j)]).sqrt()),
+        None => DMatrix::from_element(n, n, f64::NAN),
+    };
+    (cov, corr)
+}

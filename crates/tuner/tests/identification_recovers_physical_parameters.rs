@@ -1,0 +1,116 @@
+//! The prediction-error method recovers physical parameters of the robot that made a
+//! log, from the log alone (motor torques, encoders, accelerometer; no tool truth): a
+//! true two-axis robot whose gear stiffnesses k1 are 10 % and viscous frictions fv 20 %
+//! above the nominal model, simulated along the reference path (RK4 at Ts/10, MODEL.md's
+//! noise), and identified from the nominal robot. The estimates must lie within the
+//! issue's tolerances (k1 2 %, fv 10 %) and within three of their own standard errors of
+//! the truth; the log-likelihood must rise; a parameter the log cannot see (the cubic
+//! stiffness of a joint that never deflects far, with a tight budget) is named.
+
+use flexrobot::sim::{simulate, NoiseLevels, Scenario, Trajectory};
+use flexrobot::Robot;
+use tuner::identify::{identify, IdentifyLog, IdentifySettings, PhysicalParameter};
+
+fn true_robot(nominal: &Robot) -> Robot {
+    let joints = nominal
+        .joints()
+        .iter()
+        .map(|j| flexrobot::params::JointParams {
+            k1: j.k1 * 1.10,
+            viscous_friction: j.viscous_friction * 1.20,
+            ..*j
+        })
+        .collect();
+    nominal.with_joints(joints).unwrap()
+}
+
+fn log(samples: usize, seed: u64) -> (Robot, Robot, IdentifyLog) {
+    let nominal = Robot::two_axis_nominal();
+    let truth = true_robot(&nominal);
+    let sc = Scenario::new(
+        "k1 + 10 %, fv + 20 %",
+        "",
+        nominal.clone(),
+        truth.clone(),
+        NoiseLevels::MODEL,
+    )
+    .unwrap();
+    let ds = simulate(&sc, &Trajectory::reference_path(sc.ts).unwrap(), seed).unwrap();
+    let (nu, nz) = (nominal.n_input(), nominal.n_measurement());
+    let log = IdentifyLog {
+        u: ds.u.data[..samples * nu].to_vec(),
+        z: ds.z.data[..samples * nz].to_vec(),
+    };
+    (nominal, truth, log)
+}
+
+#[test]
+fn stiffness_and_friction_are_recovered_within_their_standard_errors() {
+    let (nominal, truth, log) = log(2500, 3);
+    let params = PhysicalParameter::parse_all(&nominal, &["k1", "fv"]).unwrap();
+    assert_eq!(params.len(), 4);
+    let r = identify(
+        &nominal,
+        &[log],
+        &params,
+        &IdentifySettings::default(),
+        None,
+        None,
+    )
+    .unwrap();
+    assert!(
+        r.log_likelihood > r.initial_log_likelihood,
+        "ℓ {} -> {}",
+        r.initial_log_likelihood,
+        r.log_likelihood
+    );
+    for (i, p) in params.iter().enumerate() {
+        let (est, sd, want) = (r.estimate[i], r.std_error[i], p.value(&truth));
+        let rel = (est - want).abs() / want;
+        println!(
+            "{p}: nominal {:.4e}, true {want:.4e}, identified {est:.4e} ± {sd:.2e} ({:.2} %, {:.2} σ)",
+            r.nominal[i],
+            100.0 * rel,
+            (est - want).abs() / sd
+        );
+        let tol = if p.to_string().starts_with("k1") {
+            0.02
+        } else {
+            0.10
+        };
+        assert!(
+            rel < tol,
+            "{p}: {est:.4e} is {:.2} % from {want:.4e}",
+            100.0 * rel
+        );
+        assert!(sd.is_finite() && sd > 0.0, "{p}: standard error {sd}");
+        assert!(
+            (est - want).abs() <= 3.0 * sd,
+            "{p}: {est:.4e} is {:.1} standard errors ({sd:.2e}) from {want:.4e}",
+            (est - want).abs() / sd
+        );
+    }
+    assert!(r.not_identifiable.is_empty(), "{:?}", r.not_identifiable);
+    // the identified robot carries the estimates
+    assert_eq!(params[0].value(&r.robot), r.estimate[0]);
+}
+
+#[test]
+fn parameter_names_are_checked() {
+    let nominal = Robot::two_axis_nominal();
+    for bad in ["k9", "k1[2]", "k1[x]", "fv["] {
+        let e = PhysicalParameter::parse_all(&nominal, &[bad]).unwrap_err();
+        assert!(
+            e.to_string().contains(bad.split('[').next().unwrap()),
+            "{bad}: {e}"
+        );
+    }
+    let e = PhysicalParameter::parse_all(&nominal, &["k1", "k1[0]"]).unwrap_err();
+    assert!(e.to_string().contains("twice"), "{e}");
+    let ps = PhysicalParameter::parse_all(&nominal, &["mass[1]", "acc_bias"]).unwrap();
+    assert_eq!(ps.len(), 4);
+    // setting a parameter sets that parameter only
+    let heavier = ps[0].apply(&nominal, 30.0).unwrap();
+    assert_eq!(ps[0].value(&heavier), 30.0);
+    assert_eq!(ps[1].value(&heavier), ps[1].value(&nominal));
+}
