@@ -471,7 +471,7 @@ pub fn identify(
     let (mut lo, mut hi) = (Vec::new(), Vec::new());
     for (p, &v) in params.iter().zip(&nominal_values) {
         if p.quantity.is_positive() {
-            if !(v > 0.0) {
+            if v.is_nan() || v <= 0.0 {
                 return Err(Error::InvalidSetting {
                     name: "identification parameter",
                     reason: format!(
@@ -530,7 +530,8 @@ pub fn identify(
             (s_phi, s_phi / settings.bias_bound)
         };
         std_error.push(s);
-        if !(relative <= settings.max_relative_std) {
+        // NaN (a singular F) counts as not identifiable
+        if relative.is_nan() || relative > settings.max_relative_std {
             not_identifiable.push(p.to_string());
         }
     }
