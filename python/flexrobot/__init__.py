@@ -23,6 +23,8 @@ data set has ``n_samples`` rows at sample time ``ts`` (s).
   :func:`chi2_interval`.
 - Tuning: :func:`tune` (:class:`TuneResult`), :func:`als` (:class:`AlsResult`), for
   the robot of the data's sizes (:func:`flexrobot.tuning.robot_of`).
+- Identification: :func:`identify` (:class:`IdentifyResult`), the robot's physical
+  parameters from its own logs.
 - Errors: :class:`FlexrobotError` and its subclasses (:mod:`flexrobot.errors`).
 - Also :mod:`flexrobot.plots`, :mod:`flexrobot.studies`, :mod:`flexrobot.reproduce`
   (with its six-axis section, :mod:`flexrobot.reproduce_six`) and the ``flexrobot``
@@ -64,6 +66,7 @@ from .errors import (
     ShapeError,
 )
 from .estimation import CramerRaoBound, Estimate, Filter, Smoothed, default_noise, initial_state
+from .identification import IdentifyResult, identify
 from .simulation import scenario, simulate, tool_deflection
 from .tuning import AlsResult, TuneResult, als, tune
 
@@ -83,6 +86,8 @@ __all__ = [
     "als",
     "TuneResult",
     "AlsResult",
+    "identify",
+    "IdentifyResult",
     "scenario",
     "tool_deflection",
     "default_noise",

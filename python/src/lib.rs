@@ -13,6 +13,7 @@ mod discrete;
 mod errors;
 mod fields;
 mod filters;
+mod identify;
 mod robot;
 mod scenario;
 mod spatial;
@@ -47,6 +48,9 @@ mod _core {
         chi2_interval, default_noise, default_prior, default_prior_covariance, initial_state,
         PyFilter,
     };
+
+    #[pymodule_export]
+    use crate::identify::identify_raw;
 
     #[pymodule_export]
     use crate::tuning::{

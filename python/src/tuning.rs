@@ -153,6 +153,40 @@ struct OptimiserArgs<'a> {
     seed: u64,
 }
 
+/// Run `work` with the GIL released, giving it a progress callback that forwards each
+/// [`tuner::Progress`] to `progress` (a dict of evaluations, best, phase) and a cancel
+/// flag that Ctrl-C (or an exception in `progress`, which is printed) sets; returns its
+/// result and whether Ctrl-C stopped it.
+pub(crate) fn cancellable<T: Send>(
+    py: Python<'_>, progress: Option<&Py<PyAny>>,
+    work: impl FnOnce(&(dyn Fn(&tuner::Progress) + Sync), &AtomicBool) -> T + Send,
+) -> (T, bool) {
+    let cancel = AtomicBool::new(false);
+    let interrupted = AtomicBool::new(false);
+    let cb = |p: &tuner::Progress| {
+        Python::attach(|py| {
+            if py.check_signals().is_err() {
+                interrupted.store(true, Ordering::SeqCst);
+                cancel.store(true, Ordering::SeqCst);
+                return;
+            }
+            if let Some(f) = progress {
+                let d = py_dict!(py, {
+                    "evaluations" => p.evaluations,
+                    "best" => p.best,
+                    "phase" => format!("{:?}", p.phase),
+                });
+                if let Err(e) = d.and_then(|d| f.call1(py, (d,))) {
+                    e.print(py);
+                    cancel.store(true, Ordering::SeqCst);
+                }
+            }
+        })
+    };
+    let out = py.detach(|| work(&cb, &cancel));
+    (out, interrupted.load(Ordering::SeqCst))
+}
+
 /// Run the tuner on `problem` (GIL released but for progress calls; Ctrl-C stops it and
 /// returns the best so far) and return its result as a dict.
 fn tune_problem<'py>(
@@ -180,31 +214,10 @@ fn tune_problem<'py>(
     settings.optimiser.n_samples = n_samples;
     settings.optimiser.n_starts = n_starts.max(1);
     settings.optimiser.seed = seed;
-    let cancel = AtomicBool::new(false);
-    let interrupted = AtomicBool::new(false);
-    let cb = |p: &tuner::Progress| {
-        Python::attach(|py| {
-            if py.check_signals().is_err() {
-                interrupted.store(true, Ordering::SeqCst);
-                cancel.store(true, Ordering::SeqCst);
-                return;
-            }
-            if let Some(f) = &progress {
-                let d = py_dict!(py, {
-                    "evaluations" => p.evaluations,
-                    "best" => p.best,
-                    "phase" => format!("{:?}", p.phase),
-                });
-                if let Err(e) = d.and_then(|d| f.call1(py, (d,))) {
-                    e.print(py);
-                    cancel.store(true, Ordering::SeqCst);
-                }
-            }
-        })
-    };
-    let result = py
-        .detach(|| tune(&problem, None, &settings, Some(&cb), Some(&cancel)))
-        .map_err(tk)?;
+    let (result, interrupted) = cancellable(py, progress.as_ref(), |cb, cancel| {
+        tune(&problem, None, &settings, Some(cb), Some(cancel))
+    });
+    let result = result.map_err(tk)?;
     let (qkind, q) = match &result.q {
         ProcessNoise::Additive(q) => ("additive", q),
         ProcessNoise::Input(q) => ("torque", q),
@@ -229,7 +242,7 @@ fn tune_problem<'py>(
         "evaluations" => result.result.evaluations,
         "reason" => stop_name(&result.result.stop),
         "history" => result.result.history.clone(),
-        "interrupted" => interrupted.load(Ordering::SeqCst),
+        "interrupted" => interrupted,
         "minima" => minima,
     })
 }

@@ -310,8 +310,8 @@ pub struct IdentifyResult {
     pub nominal: Vec<f64>,
     /// Their estimates $\hat\theta$.
     pub estimate: Vec<f64>,
-    /// Standard errors of $\hat\theta$ from the Fisher information (NaN where it is
-    /// singular).
+    /// Standard errors of $\hat\theta$ from the Fisher information (NaN for a parameter
+    /// the logs carry no information on).
     pub std_error: Vec<f64>,
     /// Correlations of $\hat\varphi$ (the identification coordinates), P × P.
     pub correlation: DMatrix<f64>,
@@ -521,9 +521,11 @@ pub fn identify(
     let mut std_error = Vec::with_capacity(np);
     let mut not_identifiable = Vec::new();
     for (i, p) in params.iter().enumerate() {
-        let s_phi = cov_phi
-            .as_ref()
-            .map_or(f64::NAN, |c| c[(i, i)].max(0.0).sqrt());
+        // (f64::max would turn a NaN variance into 0)
+        let s_phi = match &cov_phi {
+            Some(c) if !c[(i, i)].is_nan() => c[(i, i)].max(0.0).sqrt(),
+            _ => f64::NAN,
+        };
         let (s, relative) = if p.quantity.is_positive() {
             (estimate[i] * s_phi, s_phi)
         } else {
@@ -549,14 +551,28 @@ pub fn identify(
     })
 }
 
-/// $F^{-1}$ (`None` if $F$ is not positive definite) and the correlation matrix, from the
-/// Fisher information `f`. The correlation of a coordinate $F$ says nothing about is NaN.
+/// $F^{-1}$ and the correlation matrix from the Fisher information `f`, by its
+/// eigen-decomposition: an eigenvalue below $10^{-14}\lambda_{\max}$ (a direction the logs
+/// do not excite) is raised to that floor, so the parameters along it get huge variances
+/// and are named not identifiable, rather than an inverse failing for all. A coordinate
+/// with no information at all ($F_{ii} = 0$) gets NaN, as do its correlations.
 fn covariance_and_correlation(f: &DMatrix<f64>) -> (Option<DMatrix<f64>>, DMatrix<f64>) {
     let n = f.nrows();
-    let cov = f.clone().cholesky().map(|c| c.inverse());
-    let corr = match &cov {
-        Some(c) => DMatrix::from_fn(n, n, |i, j| c[(i, j)] / (c[(i, i)] * c[(j, j)]).sqrt()),
-        None => DMatrix::from_element(n, n, f64::NAN),
-    };
-    (cov, corr)
+    if !f.iter().all(|v| v.is_finite()) {
+        return (None, DMatrix::from_element(n, n, f64::NAN));
+    }
+    let eig = f.clone().symmetric_eigen();
+    let floor = 1e-14 * eig.eigenvalues.max().max(f64::MIN_POSITIVE);
+    let inv = eig.eigenvalues.map(|l| 1.0 / l.max(floor));
+    let mut cov = &eig.eigenvectors * DMatrix::from_diagonal(&inv) * eig.eigenvectors.transpose();
+    for i in 0..n {
+        if f[(i, i)] <= 0.0 {
+            cov.row_mut(i).fill(f64::NAN);
+            cov.column_mut(i).fill(f64::NAN);
+        }
+    }
+    let corr = DMatrix::from_fn(n, n, |i, j| {
+        cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt()
+    });
+    (Some(cov), corr)
 }

@@ -1,0 +1,188 @@
+"""Identification of the robot from its own logs: its physical parameters by maximum
+likelihood on the EKF's innovations (the prediction-error method).
+
+:func:`identify` needs only what a robot logs — motor torques ``u`` and the
+measurements ``z`` (encoders, accelerometer, gyro) — never the tool's true position.
+It returns the estimates with standard errors, names what the logs cannot determine,
+and gives the identified :class:`~flexrobot.Robot` to filter with.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Callable, Optional, Sequence, Union
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _core
+from .data import DataSet
+from .errors import DataError
+from .tuning import robot_of
+
+__all__ = ["identify", "IdentifyResult"]
+
+
+@dataclasses.dataclass(frozen=True)
+class IdentifyResult:
+    """Identified physical parameters, as :func:`identify` returns them.
+
+    Attributes
+    ----------
+    names : list of str
+        The parameters, e.g. ``"k1[0]"`` (joint 0's linear gear stiffness).
+    nominal : ndarray, shape (n_params,)
+        Their values in the robot the search started from.
+    estimate : ndarray, shape (n_params,)
+        The maximum-likelihood estimates θ̂ (SI units: Nm/rad, Nm/rad³, Nm s/rad, Nm,
+        kg m², kg, m/s²).
+    std_error : ndarray, shape (n_params,)
+        Standard errors of θ̂ from the Fisher information (NaN where it is singular).
+    correlation : ndarray, shape (n_params, n_params)
+        Correlations of the estimates (of log θ for positive parameters).
+    not_identifiable : list of str
+        The parameters these logs do not determine: a standard error above half the
+        value (or half the bias bound), or no information at all.
+    log_likelihood : float
+        ℓ(θ̂), the innovations' Gaussian log-likelihood summed over the logs.
+    initial_log_likelihood : float
+        ℓ at the nominal values.
+    evaluations : int
+        Likelihood evaluations (filter runs over all the logs) in the search.
+    reason : str
+        Why the search stopped (as :attr:`TuneResult.reason`).
+    history : list of float
+        −ℓ per sample, the best so far: after the global sampling, then per iteration.
+    interrupted : bool
+        Whether Ctrl-C stopped the search (the result is then the best so far).
+    robot : Robot
+        The nominal robot with the estimates: filter with it.
+    """
+
+    names: list[str]
+    nominal: NDArray[np.float64]
+    estimate: NDArray[np.float64]
+    std_error: NDArray[np.float64]
+    correlation: NDArray[np.float64]
+    not_identifiable: list[str]
+    log_likelihood: float
+    initial_log_likelihood: float
+    evaluations: int
+    reason: str
+    history: list[float]
+    interrupted: bool
+    robot: _core.Robot
+
+    def table(self) -> str:
+        """The estimates as a Markdown table: parameter, nominal, identified ± σ.
+
+        Returns
+        -------
+        str
+            One row per parameter; those not identifiable are marked.
+
+        Examples
+        --------
+        >>> r = IdentifyResult(["k1[0]"], np.array([7e5]), np.array([7.7e5]), np.array([350.0]),
+        ...     np.eye(1), [], 0.0, -1.0, 10, "GradientTolerance", [], False, None)
+        >>> print(r.table().splitlines()[2])
+        | k1[0] | 7e+05 | 7.7e+05 ± 350 |  |
+        """
+        rows = ["| parameter | nominal | identified ± σ | |", "|---|---|---|---|"]
+        for n, v0, v, s in zip(self.names, self.nominal, self.estimate, self.std_error):
+            mark = "not identifiable" if n in self.not_identifiable else ""
+            rows.append(f"| {n} | {v0:.4g} | {v:.4g} ± {s:.3g} | {mark} |")
+        return "\n".join(rows)
+
+
+def identify(
+    datasets: Union[Sequence[DataSet], DataSet],
+    params: Sequence[str],
+    robot: Optional[_core.Robot] = None,
+    bound_factor: float = 2.0,
+    budget: int = 400,
+    n_samples: int = 8,
+    n_starts: int = 2,
+    seed: int = 0,
+    progress: Optional[Callable[[dict[str, Any]], None]] = None,
+) -> IdentifyResult:
+    """Identify physical parameters of the robot from its logs (no tool truth needed).
+
+    The EKF-RK4 with the torque noise B(x) of (4.2) runs over every log with the robot
+    the parameters θ describe; the Gaussian log-likelihood of its innovations,
+    ℓ(θ) = −½ Σ_k (log det 2πS_k + ν_kᵀ S_k⁻¹ ν_k), is maximised by the tuner's bounded
+    SQP (finite-difference gradients in parallel) from the nominal values and a few
+    Latin-hypercube samples, in log θ within a factor `bound_factor` either side of the
+    nominal value (biases within ±0.5 m/s²). The standard errors come from the outer
+    product of the per-sample scores (the BHHH estimate of the Fisher information).
+    The filter's noise covariances are the robot description's (:func:`default_noise`).
+    Ctrl-C stops the search and returns the best so far.
+
+    Parameters
+    ----------
+    datasets : DataSet or sequence of DataSet
+        The logs, sampled at the same ts; only ``u`` and ``z`` are used.
+    params : sequence of str
+        What to identify: ``"k1"``, ``"k3"``, ``"d"``, ``"fv"``, ``"fc"``, ``"jm"``
+        (every joint's gear stiffnesses, damping, viscous and Coulomb friction, motor
+        inertia), ``"mass"`` (every link's mass, its inertia scaled with it),
+        ``"acc_bias"`` (the three accelerometer biases); ``"k1[0]"`` for one joint
+        (0-based).
+    robot : Robot, optional
+        The nominal robot to start from; if None, the embedded robot of the data's
+        sizes (:func:`flexrobot.tuning.robot_of`).
+    bound_factor : float, default 2.0
+        Positive parameters are searched within [θ₀ / f, θ₀ · f]; must exceed 1.
+    budget : int, default 400
+        Maximum likelihood evaluations.
+    n_samples : int, default 8
+        Global samples before the local searches.
+    n_starts : int, default 2
+        Local searches.
+    seed : int, default 0
+        Seed of the global sampling.
+    progress : callable, optional
+        Called with a dict (``evaluations``, ``best`` = −ℓ per sample, ``phase``) as the
+        search goes; if it raises, the search stops with the best so far.
+
+    Returns
+    -------
+    IdentifyResult
+        Estimates, standard errors, correlations, what is not identifiable, and the
+        identified robot.
+
+    Raises
+    ------
+    ParameterError
+        An unknown parameter name or index, one given twice, or a setting out of range.
+    DataError
+        No data set, or one whose ``u`` and ``z`` differ in length.
+    ShapeError
+        A data set that does not fit the robot's sizes.
+    DivergenceError
+        If the filter fails on the nominal robot.
+
+    Examples
+    --------
+    >>> import flexrobot
+    >>> data = flexrobot.simulate("sim2", seed=1).slice(0, 1500)
+    >>> r = flexrobot.identify(data, ["k1[0]"], budget=30, n_samples=2, n_starts=1)
+    >>> r.names, bool(r.log_likelihood >= r.initial_log_likelihood)
+    (['k1[0]'], True)
+    """
+    if isinstance(datasets, DataSet):
+        datasets = [datasets]
+    if not datasets:
+        raise DataError("no data sets to identify from")
+    robot = robot if robot is not None else robot_of(datasets)
+    logs = [dict(u=d.u, z=d.z) for d in datasets]
+    out = _core.identify_raw(
+        robot, logs, list(params), datasets[0].ts, bound_factor, budget, n_samples, n_starts, seed, progress,
+    )
+    arrays = {k: np.asarray(out[k], dtype=float) for k in ("nominal", "estimate", "std_error")}
+    return IdentifyResult(
+        names=out["names"], correlation=np.asarray(out["correlation"]), not_identifiable=out["not_identifiable"],
+        log_likelihood=out["log_likelihood"], initial_log_likelihood=out["initial_log_likelihood"],
+        evaluations=out["evaluations"], reason=out["reason"], history=out["history"], interrupted=out["interrupted"],
+        robot=out["robot"], **arrays,
+    )

@@ -1,0 +1,75 @@
+//! Binding of `tuner::identify`: the robot's physical parameters from its own logs.
+
+use crate::convert::{mat, rows_of, Arr};
+use crate::errors::*;
+use crate::fields::py_dict;
+use crate::robot::PyRobot;
+use crate::tuning::cancellable;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use tuner::identify::{identify, IdentifyLog, IdentifySettings, PhysicalParameter};
+
+/// Identify `params` (names such as "k1", "k1[0]", "fv", "mass[1]", "acc_bias") of
+/// `robot` from `logs` (a list of dicts with u (M, N) and z (M, nz)) by maximum
+/// likelihood on the EKF-RK4 B(x) innovations (`tuner::identify`). Runs in Rust (GIL
+/// released but for progress calls); Ctrl-C stops it with the best so far. Returns a
+/// dict.
+#[pyfunction]
+#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=400, n_samples=8, n_starts=2, seed=0, progress=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn identify_raw<'py>(
+    py: Python<'py>, robot: &PyRobot, logs: &Bound<'py, PyList>, params: Vec<String>, ts: f64,
+    bound_factor: f64, budget: usize, n_samples: usize, n_starts: usize, seed: u64,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let r = &robot.robot;
+    let (nu, nz) = (r.n_input(), r.n_measurement());
+    let mut data = Vec::with_capacity(logs.len());
+    for (i, d) in logs.iter().enumerate() {
+        let d = d
+            .downcast::<PyDict>()
+            .map_err(|_| ParameterError(format!("logs[{i}] must be a dict")))?;
+        let get = |k: &str| -> PyResult<Arr<'py>> {
+            d.get_item(k)?
+                .ok_or_else(|| DataError(format!("log {i} has no {k:?}")))?
+                .extract()
+                .map_err(|_| ShapeError(format!("log {i}: {k} must be a 2-D float array")))
+        };
+        let (m, u) = rows_of("u", &get("u")?, nu, false)?;
+        let (mz, z) = rows_of("z", &get("z")?, nz, true)?;
+        if m != mz {
+            return Err(DataError(format!("log {i}: u has {m} rows and z {mz}")));
+        }
+        data.push(IdentifyLog { u, z });
+    }
+    let names: Vec<&str> = params.iter().map(String::as_str).collect();
+    let params = PhysicalParameter::parse_all(r, &names).map_err(tk)?;
+    let mut settings = IdentifySettings {
+        ts,
+        bound_factor,
+        ..IdentifySettings::default()
+    };
+    settings.optimiser.max_evals = budget.max(1);
+    settings.optimiser.n_samples = n_samples;
+    settings.optimiser.n_starts = n_starts.max(1);
+    settings.optimiser.seed = seed;
+    let (result, interrupted) = cancellable(py, progress.as_ref(), |cb, cancel| {
+        identify(r, &data, &params, &settings, Some(cb), Some(cancel))
+    });
+    let result = result.map_err(tk)?;
+    py_dict!(py, {
+        "names" => result.parameters.iter().map(|p| p.to_string()).collect::<Vec<_>>(),
+        "nominal" => result.nominal.clone(),
+        "estimate" => result.estimate.clone(),
+        "std_error" => result.std_error.clone(),
+        "correlation" => mat(py, &result.correlation),
+        "not_identifiable" => result.not_identifiable.clone(),
+        "log_likelihood" => result.log_likelihood,
+        "initial_log_likelihood" => result.initial_log_likelihood,
+        "evaluations" => result.optimisation.evaluations,
+        "reason" => format!("{:?}", result.optimisation.stop),
+        "history" => result.optimisation.history.clone(),
+        "interrupted" => interrupted,
+        "robot" => PyRobot { robot: result.robot.clone() },
+    })
+}

@@ -1,0 +1,57 @@
+"""identify() recovers what made a log from the log alone (u and z, no tool truth).
+
+A custom scenario whose true robot differs from the nominal one only in the
+accelerometer's bias (0.08, -0.05) m/s² on its measured axes and a 10 % heavier second
+link: both come back within three of their own standard errors, the likelihood rises,
+the filter with the identified robot tracks the tool better than the nominal one, and
+the unmeasured y-axis bias is named as not identifiable. Bad names are named errors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import flexrobot
+
+
+@pytest.fixture(scope="module")
+def biased_log():
+    nominal = flexrobot.Robot.nominal()
+    arm = nominal.params()["arm"]
+    heavier = {**arm, "m2": 1.1 * arm["m2"], "i2": 1.1 * arm["i2"]}
+    truth = flexrobot.Robot.two_axis(arm=heavier, accelerometer={"bias": [0.08, 0.0, -0.05]})
+    sc = flexrobot.Scenario.custom("bias and payload", nominal, truth)
+    return nominal, truth, flexrobot.simulate(sc, seed=5).slice(0, 2500)
+
+
+def test_accelerometer_bias_and_link_mass_come_back_within_their_standard_errors(biased_log):
+    nominal, truth, data = biased_log
+    r = flexrobot.identify(data, ["acc_bias", "mass[1]"], robot=nominal, n_samples=4, n_starts=1, budget=200)
+    assert r.names == ["acc_bias[0]", "acc_bias[1]", "acc_bias[2]", "mass[1]"]
+    assert r.log_likelihood > r.initial_log_likelihood
+    want = {"acc_bias[0]": 0.08, "acc_bias[2]": -0.05, "mass[1]": 1.1 * nominal.params()["arm"]["m2"]}
+    for name, value in want.items():
+        i = r.names.index(name)
+        err = abs(r.estimate[i] - value)
+        assert err <= 3 * r.std_error[i], f"{name}: {r.estimate[i]:.5g} ± {r.std_error[i]:.2g}, true {value:.5g}"
+    # the two-axis accelerometer measures x and z of its frame: y is not in the data
+    assert r.not_identifiable == ["acc_bias[1]"]
+    assert "acc_bias[1]" in r.table() and "not identifiable" in r.table()
+    # filtering with the identified robot beats the nominal model on the tool error
+    before = flexrobot.Filter(nominal, scheme="rk4", noise="torque").run(data).tool_error(data).mean()
+    after = flexrobot.Filter(r.robot, scheme="rk4", noise="torque").run(data).tool_error(data).mean()
+    assert after < 0.5 * before, f"mean tool error {before * 1e3:.4f} -> {after * 1e3:.4f} mm"
+
+
+@pytest.mark.parametrize("bad", ["k9", "k1[5]", "k1[x]", "fv["])
+def test_unknown_parameters_are_named(biased_log, bad):
+    nominal, _, data = biased_log
+    with pytest.raises(flexrobot.ParameterError, match=r"k9|out of range|expected quantity"):
+        flexrobot.identify(data.slice(0, 50), [bad], robot=nominal)
+
+
+def test_a_parameter_given_twice_is_refused(biased_log):
+    nominal, _, data = biased_log
+    with pytest.raises(flexrobot.ParameterError, match="twice"):
+        flexrobot.identify(data.slice(0, 50), ["k1", "k1[0]"], robot=nominal)
