@@ -42,7 +42,7 @@ class IdentifyResult:
         Correlations of the estimates (of log θ for positive parameters).
     not_identifiable : list of str
         The parameters these logs do not determine: a standard error above half the
-        value (or half the bias bound), or no information at all.
+        value (or half the search range of a signed one), or no information at all.
     log_likelihood : float
         ℓ(θ̂), the innovations' Gaussian log-likelihood summed over the logs.
     initial_log_likelihood : float
@@ -111,10 +111,12 @@ def identify(
     The EKF-RK4 with the torque noise B(x) of (4.2) runs over every log with the robot
     the parameters θ describe; the Gaussian log-likelihood of its innovations,
     ℓ(θ) = −½ Σ_k (log det 2πS_k + ν_kᵀ S_k⁻¹ ν_k), is maximised by the tuner's bounded
-    SQP (finite-difference gradients in parallel) from the nominal values and a few
+    SQP with Gauss–Newton steps (the innovations' sensitivities by central differences,
+    2 runs per parameter in parallel) from the nominal values and a few
     Latin-hypercube samples, in log θ within a factor `bound_factor` either side of the
-    nominal value (biases within ±0.5 m/s²). The standard errors come from the outer
-    product of the per-sample scores (the BHHH estimate of the Fisher information).
+    nominal value (biases within ±0.5 m/s², sensor offsets ±50 mm, rotations ±0.05
+    rad). The standard errors come from the prediction-error method's Fisher
+    information Σ_k ψ_kᵀ S_k⁻¹ ψ_k, ψ_k = ∂ν_k/∂θ.
     The filter's noise covariances are the robot description's (:func:`default_noise`).
     Ctrl-C stops the search and returns the best so far.
 
@@ -126,8 +128,9 @@ def identify(
         What to identify: ``"k1"``, ``"k3"``, ``"d"``, ``"fv"``, ``"fc"``, ``"jm"``
         (every joint's gear stiffnesses, damping, viscous and Coulomb friction, motor
         inertia), ``"mass"`` (every link's mass, its inertia scaled with it),
-        ``"acc_bias"`` (the three accelerometer biases); ``"k1[0]"`` for one joint
-        (0-based).
+        ``"acc_bias"``, ``"acc_offset"``, ``"acc_rotation"`` (the accelerometer's three
+        biases, its position in the tool frame and the components of its rotation
+        vector); ``"k1[0]"`` for one joint (0-based).
     robot : Robot, optional
         The nominal robot to start from; if None, the embedded robot of the data's
         sizes (:func:`flexrobot.tuning.robot_of`).

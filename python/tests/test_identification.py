@@ -55,3 +55,42 @@ def test_a_parameter_given_twice_is_refused(biased_log):
     nominal, _, data = biased_log
     with pytest.raises(flexrobot.ParameterError, match="twice"):
         flexrobot.identify(data.slice(0, 50), ["k1", "k1[0]"], robot=nominal)
+
+
+def test_sim2_identified_from_an_excitation_log_closes_the_model_error_gap():
+    # sim2's true robot: k1, k3 +10 %, d -30 %, fv +20 %, fc -20 %, Jm +5 %, link 2 +5 %,
+    # the accelerometer rotated 0.5° about y, 10 and 5 mm off, biased; identified from a
+    # separate log (random rest-to-rest moves, another seed), then the reference path
+    # is filtered with the identified robot
+    nominal, sc = flexrobot.Robot.nominal(), flexrobot.scenario("sim2")
+    moves = flexrobot.Trajectory.random_moves(nominal, (1.15, 0.65), (1.5, 1.1), 12, seed=11, ts=sc.ts)
+    excitation = flexrobot.simulate(sc, moves, seed=7)
+    names = ["k1", "k3", "d", "fv", "fc", "jm", "mass[1]", "acc_bias", "acc_offset", "acc_rotation"]
+    r = flexrobot.identify(excitation, names, robot=nominal, budget=400, n_samples=8, n_starts=1)
+    truth = sc.truth.params()
+    acc = truth["accelerometer"]
+    true = {"mass[1]": truth["arm"]["m2"], "acc_rotation[1]": 0.5 * np.pi / 180}
+    for i, j in enumerate(truth["joints"]):
+        for key, field in [("k1", "k1"), ("k3", "k3"), ("d", "damping"), ("fv", "viscous_friction"),
+                           ("fc", "coulomb_friction"), ("jm", "motor_inertia")]:
+            true[f"{key}[{i}]"] = j[field]
+    for i in (0, 2):
+        true[f"acc_bias[{i}]"], true[f"acc_offset[{i}]"] = acc["bias"][i], acc["offset"][i]
+    # the planar robot's accelerometer sees neither y nor rotations about x and z
+    assert sorted(r.not_identifiable) == ["acc_bias[1]", "acc_offset[1]", "acc_rotation[0]", "acc_rotation[2]"]
+    for name, value in true.items():
+        i = r.names.index(name)
+        est, sd = r.estimate[i], r.std_error[i]
+        assert abs(est - value) <= 3 * sd, f"{name}: {est:.6g} ± {sd:.2g}, true {value:.6g}"
+        if name[:2] in ("k1", "k3"):
+            assert abs(est / value - 1) < 0.02, name
+        if name[:2] in ("fv", "fc"):
+            assert abs(est / value - 1) < 0.10, name
+    assert abs(r.estimate[r.names.index("mass[1]")] / true["mass[1]"] - 1) < 0.01
+    reference = flexrobot.simulate(sc, seed=1)
+    err = {label: flexrobot.Filter(robot, scheme="rk4", noise="torque").run(reference).tool_error(reference).mean()
+           for label, robot in [("nominal", nominal), ("identified", r.robot), ("true", sc.truth)]}
+    # the issue's bar: at most half the paper's filter tuned on sim2 (0.031 mm), and
+    # within 2× of the same filter with the true robot
+    assert err["identified"] < 0.016e-3, err
+    assert err["identified"] < 2 * err["true"], err

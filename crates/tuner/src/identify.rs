@@ -2,7 +2,8 @@
 //! prediction-error method: maximum likelihood on the innovations of the EKF.
 //!
 //! For parameters $\theta$ (any subset of the joints' $k_1$, $k_3$, $d$, $f_v$, $f_c$,
-//! $J_m$, the links' masses and the accelerometer's bias, [`PhysicalParameter`]) the
+//! $J_m$, the links' masses and the accelerometer's bias, position and orientation,
+//! [`PhysicalParameter`]) the
 //! EKF-RK4 with the torque noise $B(x)$ of (4.2) runs over each log $(u_k, z_k)$ with the
 //! robot $\theta$ describes; its innovations $\nu_k$ and their covariances $S_k$ give the
 //! Gaussian log-likelihood
@@ -10,23 +11,30 @@
 //!   \ell_k = -\tfrac12\left(\log\det 2\pi S_k + \nu_k^\top S_k^{-1}\nu_k\right),$$
 //! which needs no ground truth of the tool, only what the robot logs: motor encoders,
 //! motor torques and the IMU. $\hat\theta = \arg\max \ell$ is found by the tuner's bounded
-//! SQP with a seeded multi-start ([`crate::minimize`]) over $\varphi = \log\theta$ for the
-//! positive parameters (bounds a factor [`IdentifySettings::bound_factor`] either side
-//! of the nominal value) and $\varphi = \theta$ for the biases, with finite-difference
-//! gradients evaluated in parallel.
+//! SQP with a seeded multi-start ([`crate::minimize_with`]) over $\varphi = \log\theta$
+//! for the positive parameters (bounds a factor [`IdentifySettings::bound_factor`]
+//! either side of the nominal value) and $\varphi = \theta$ for the signed ones (biases,
+//! sensor offsets and rotations). Its steps are the prediction-error method's
+//! Gauss–Newton steps ([`Curvature`]): with the whitened innovations
+//! $e_k = L_k^{-1}\nu_k$ ($S_k = L_kL_k^\top$), the gradient of $-\ell/M$ and the matrix
+//! $F/M$, $F = \sum_k (\partial e_k/\partial\varphi)^\top(\partial e_k/\partial\varphi)$, by
+//! central differences, 2P filter runs in parallel per iteration. ($F$ leaves out how
+//! $\log\det S_k$ bends, which the physical parameters barely move; unlike the outer
+//! product of the scores it stays a good curvature far from the optimum.)
 //!
-//! **Accuracy.** The Fisher information is estimated by the outer product of the
-//! per-sample score (the BHHH estimator, consistent when the model is right and the
-//! innovations white), $F = \sum_k g_k g_k^\top$ with $g_k = \partial\ell_k/\partial\varphi$ by
-//! central differences; $\mathrm{cov}\,\hat\varphi \approx F^{-1}$, and the standard error
+//! **Accuracy.** $F$ is the Fisher information of the prediction-error method,
+//! $\sum_k \psi_k S_k^{-1}\psi_k^\top$ with $\psi_k = \partial\nu_k/\partial\varphi$ (to first
+//! order); $\mathrm{cov}\,\hat\varphi \approx F^{-1}$ at $\hat\varphi$, and the standard error
 //! of each $\hat\theta_i$ follows through $d\theta/d\varphi$. A parameter whose standard error
-//! exceeds [`IdentifySettings::max_relative_std`] of its value (or whose direction the
+//! exceeds [`IdentifySettings::max_relative_std`] of its value (or of its search range,
+//! for a signed one), or whose direction the
 //! logs do not excite at all) is reported as not identifiable, by name.
 
 use crate::error::{Error, Result};
-use crate::optim::multistart::{minimize, MultiStartSettings, OptimResult};
+use crate::optim::multistart::{minimize_with, MultiStartSettings, OptimResult};
+use crate::optim::sqp::Curvature;
 use crate::optim::{Bounds, ProgressFn};
-use ekf::run::RunOptions;
+use ekf::Estimator;
 use flexrobot::arm::{Arm, TwoAxisArm};
 use flexrobot::estimation::{
     DefaultNoise, FilterKind, NoiseForm, PriorSettings, RobotFilter, RobotFilterSettings,
@@ -56,6 +64,11 @@ pub enum Quantity {
     LinkMass,
     /// Accelerometer bias along a sensor axis x, y, z (m/s²).
     AccelerometerBias,
+    /// Accelerometer position in the tool frame, x, y, z (m).
+    AccelerometerOffset,
+    /// Accelerometer orientation: component x, y, z of the rotation vector of its
+    /// rotation matrix (rad; for small angles, the angle about that tool axis).
+    AccelerometerRotation,
 }
 
 impl Quantity {
@@ -70,10 +83,12 @@ impl Quantity {
             Quantity::MotorInertia => "jm",
             Quantity::LinkMass => "mass",
             Quantity::AccelerometerBias => "acc_bias",
+            Quantity::AccelerometerOffset => "acc_offset",
+            Quantity::AccelerometerRotation => "acc_rotation",
         }
     }
 
-    const ALL: [Quantity; 8] = [
+    const ALL: [Quantity; 10] = [
         Quantity::K1,
         Quantity::K3,
         Quantity::Damping,
@@ -82,11 +97,27 @@ impl Quantity {
         Quantity::MotorInertia,
         Quantity::LinkMass,
         Quantity::AccelerometerBias,
+        Quantity::AccelerometerOffset,
+        Quantity::AccelerometerRotation,
     ];
 
     /// Whether the quantity is positive (identified in $\log\theta$) rather than signed.
     pub fn is_positive(self) -> bool {
-        self != Quantity::AccelerometerBias
+        !matches!(
+            self,
+            Quantity::AccelerometerBias
+                | Quantity::AccelerometerOffset
+                | Quantity::AccelerometerRotation
+        )
+    }
+
+    /// How far a signed quantity is searched either side of its nominal value.
+    fn signed_bound(self, s: &IdentifySettings) -> f64 {
+        match self {
+            Quantity::AccelerometerOffset => s.offset_bound,
+            Quantity::AccelerometerRotation => s.rotation_bound,
+            _ => s.bias_bound,
+        }
     }
 }
 
@@ -171,7 +202,9 @@ impl PhysicalParameter {
     /// How many of `quantity` the robot has (joints, links or accelerometer axes).
     fn count(robot: &Robot, quantity: Quantity) -> usize {
         match quantity {
-            Quantity::AccelerometerBias => 3,
+            Quantity::AccelerometerBias
+            | Quantity::AccelerometerOffset
+            | Quantity::AccelerometerRotation => 3,
             _ => robot.n_joints(),
         }
     }
@@ -189,6 +222,10 @@ impl PhysicalParameter {
             Quantity::MotorInertia => j.motor_inertia,
             Quantity::LinkMass => link_mass(robot.arm(), i),
             Quantity::AccelerometerBias => robot.sensors().accelerometer.bias[i],
+            Quantity::AccelerometerOffset => robot.sensors().accelerometer.offset[i],
+            Quantity::AccelerometerRotation => {
+                rotation_vector(&robot.sensors().accelerometer.rotation)[i]
+            }
         }
     }
 
@@ -219,6 +256,18 @@ impl PhysicalParameter {
                 s.accelerometer.bias[i] = value;
                 robot.with_sensors(s)?
             }
+            Quantity::AccelerometerOffset => {
+                let mut s = robot.sensors().clone();
+                s.accelerometer.offset[i] = value;
+                robot.with_sensors(s)?
+            }
+            Quantity::AccelerometerRotation => {
+                let mut s = robot.sensors().clone();
+                let mut w = rotation_vector(&s.accelerometer.rotation);
+                w[i] = value;
+                s.accelerometer.rotation = nalgebra::Rotation3::from_scaled_axis(w).into_inner();
+                robot.with_sensors(s)?
+            }
             q => {
                 let mut joints = robot.joints().to_vec();
                 let j = &mut joints[i];
@@ -234,6 +283,11 @@ impl PhysicalParameter {
             }
         })
     }
+}
+
+/// The rotation vector (axis × angle) of a rotation matrix.
+fn rotation_vector(r: &nalgebra::Matrix3<f64>) -> nalgebra::Vector3<f64> {
+    nalgebra::Rotation3::from_matrix_unchecked(*r).scaled_axis()
 }
 
 fn link_mass(arm: &Arm, i: usize) -> f64 {
@@ -267,10 +321,14 @@ pub struct IdentifySettings {
     /// The filter's torque noise $Q_v$ and measurement noise $R$; `None`: the robot
     /// description's levels ([`DefaultNoise::for_robot`] of the nominal robot).
     pub noise: Option<(DMatrix<f64>, DMatrix<f64>)>,
-    /// Positive parameters are searched within `[θ₀ / f, θ₀ f]` of the nominal θ₀ [2].
+    /// Positive parameters are searched within `[θ₀ / f, θ₀ f]` of the nominal θ₀ [2.0].
     pub bound_factor: f64,
-    /// Biases are searched within ± this (m/s²) [0.5].
+    /// Biases are searched within ± this (m/s²) of the nominal [0.5].
     pub bias_bound: f64,
+    /// Sensor offsets are searched within ± this (m) [0.05].
+    pub offset_bound: f64,
+    /// Sensor rotation-vector components are searched within ± this (rad) [0.05].
+    pub rotation_bound: f64,
     /// Central-difference step of the score in $\varphi$ (log or bias units) [1e-4].
     pub score_step: f64,
     /// A parameter with a standard error above this fraction of its value (of the bias
@@ -294,6 +352,8 @@ impl Default for IdentifySettings {
             noise: None,
             bound_factor: 2.0,
             bias_bound: 0.5,
+            offset_bound: 0.05,
+            rotation_bound: 0.05,
             score_step: 1e-4,
             max_relative_std: 0.5,
             optimiser,
@@ -356,8 +416,10 @@ impl Problem<'_> {
         Ok(robot)
     }
 
-    /// $\ell_k$ of every sample of every log, in order.
-    fn per_sample(&self, phi: &[f64]) -> Result<Vec<f64>> {
+    /// The filter's run over every log at `phi`: $\ell_k$ of every sample in order, and
+    /// the whitened innovations $e_k = L_k^{-1}\nu_k$ ($S_k = L_kL_k^\top$ over the rows
+    /// measured; 0 on the others), M × $n_z$ row-major.
+    fn run(&self, phi: &[f64]) -> Result<Run> {
         let robot = self.robot(phi)?;
         let filter = RobotFilter::new(
             &robot,
@@ -369,20 +431,103 @@ impl Problem<'_> {
                 bias_walk: None,
             },
         )?;
-        let mut out = Vec::with_capacity(self.samples);
+        let (nu, nz) = (robot.n_input(), robot.n_measurement());
+        let mut out = Run {
+            l: Vec::with_capacity(self.samples),
+            e: Vec::with_capacity(self.samples * nz),
+        };
+        let mut ws = filter.new_workspace();
+        let mut l = DMatrix::zeros(nz, nz);
+        let mut rows = Vec::with_capacity(nz);
         for log in self.logs {
-            let prior = PriorSettings::default().prior(&robot, &log.z, 0)?;
-            let run = filter.run(&prior, &log.u, &log.z, None, RunOptions::default(), false)?;
-            out.extend_from_slice(&run.log_likelihood);
+            let mut est = PriorSettings::default().prior(&robot, &log.z, 0)?;
+            for (k, (u, z)) in log
+                .u
+                .chunks_exact(nu)
+                .zip(log.z.chunks_exact(nz))
+                .enumerate()
+            {
+                let info = filter
+                    .update(&mut est, &mut ws, z, u)
+                    .map_err(|e| diverged(e, k))?;
+                out.l.push(info.log_likelihood);
+                rows.clear();
+                rows.extend((0..nz).filter(|&i| z[i].is_finite()));
+                let (y, sk) = (filter.innovation(&ws), filter.innovation_covariance(&ws));
+                let m = rows.len();
+                let mut lm = l.view_mut((0, 0), (m, m));
+                for (a, &i) in rows.iter().enumerate() {
+                    for (b, &j) in rows.iter().enumerate() {
+                        lm[(a, b)] = sk[(i, j)];
+                    }
+                }
+                let start = out.e.len();
+                out.e.resize(start + nz, 0.0);
+                let chol = lm
+                    .clone_owned()
+                    .cholesky()
+                    .ok_or_else(|| Error::InvalidSetting {
+                        name: "identification",
+                        reason: format!(
+                            "the innovation covariance at sample {k} is not positive definite"
+                        ),
+                    })?;
+                let w = chol
+                    .l()
+                    .solve_lower_triangular(&nalgebra::DVector::from_iterator(
+                        m,
+                        rows.iter().map(|&i| y[i]),
+                    ))
+                    .expect("a Cholesky factor has a nonzero diagonal");
+                for (a, &i) in rows.iter().enumerate() {
+                    out.e[start + i] = w[a];
+                }
+                filter
+                    .predict(&mut est, &mut ws, u)
+                    .map_err(|e| diverged(e, k))?;
+            }
         }
         Ok(out)
     }
 
+    /// The scores $g_k = \partial\ell_k/\partial\varphi$ and the whitened innovations'
+    /// sensitivities $\partial e_k/\partial\varphi$ by central differences of step `h`,
+    /// one row per coordinate (of M, and of M × $n_z$), the 2P runs in parallel.
+    fn sensitivities(&self, phi: &[f64], h: f64) -> Result<Vec<(Vec<f64>, Vec<f64>)>> {
+        let diff = |a: &[f64], b: &[f64]| -> Vec<f64> {
+            a.iter().zip(b).map(|(a, b)| (a - b) / (2.0 * h)).collect()
+        };
+        (0..phi.len())
+            .into_par_iter()
+            .map(|i| -> Result<_> {
+                let (mut up, mut down) = (phi.to_vec(), phi.to_vec());
+                up[i] += h;
+                down[i] -= h;
+                let (a, b) = (self.run(&up)?, self.run(&down)?);
+                Ok((diff(&a.l, &b.l), diff(&a.e, &b.e)))
+            })
+            .collect()
+    }
+
+    /// The objective's gradient $-\sum_k g_k/M$ and its Gauss–Newton matrix
+    /// $\sum_k (\partial e_k/\partial\varphi)^\top(\partial e_k/\partial\varphi)/M$ (the
+    /// prediction-error method's, $\sum_k \psi_k S_k^{-1}\psi_k^\top$; it leaves out how
+    /// $\log\det S_k$ bends) at `phi`, for the SQP's steps (`None` where a run fails).
+    fn curvature(&self, phi: &[f64], h: f64) -> Option<(Vec<f64>, DMatrix<f64>)> {
+        let sens = self.sensitivities(phi, h).ok()?;
+        let m = self.samples as f64;
+        let grad = sens
+            .iter()
+            .map(|(g, _)| -g.iter().sum::<f64>() / m)
+            .collect();
+        Some((grad, gauss_newton(&sens) / m))
+    }
+
     /// $-\ell/M$ (M samples in all), $+\infty$ where the filter fails.
     fn objective(&self, phi: &[f64]) -> f64 {
-        match self.per_sample(phi) {
-            Ok(l) => {
-                let s: f64 = -l.iter().sum::<f64>() / self.samples as f64;
+        match self.run(phi) {
+            Ok(r) => {
+                let s: f64 = -r.l.iter().sum::<f64>() / self.samples as f64;
                 if s.is_finite() {
                     s
                 } else {
@@ -436,6 +581,16 @@ pub fn identify(
             settings.bound_factor > 1.0,
         ),
         ("bias_bound", settings.bias_bound, settings.bias_bound > 0.0),
+        (
+            "offset_bound",
+            settings.offset_bound,
+            settings.offset_bound > 0.0,
+        ),
+        (
+            "rotation_bound",
+            settings.rotation_bound,
+            settings.rotation_bound > 0.0,
+        ),
         ("score_step", settings.score_step, settings.score_step > 0.0),
         (
             "max_relative_std",
@@ -486,37 +641,38 @@ pub fn identify(
             hi.push(c + settings.bound_factor.ln());
         } else {
             phi0.push(v);
-            lo.push(v - settings.bias_bound);
-            hi.push(v + settings.bias_bound);
+            let b = p.quantity.signed_bound(settings);
+            lo.push(v - b);
+            hi.push(v + b);
         }
     }
     let initial = problem.objective(&phi0);
     if !initial.is_finite() {
         // say why, from the filter's own error
-        problem.per_sample(&phi0)?;
+        problem.run(&phi0)?;
     }
     let bounds = Bounds::new(lo, hi)?;
     let f = |phi: &[f64]| problem.objective(phi);
-    let optimisation = minimize(&f, &bounds, &[phi0], &settings.optimiser, progress, cancel)?;
+    let h = settings.score_step;
+    let model = |phi: &[f64]| problem.curvature(phi, h);
+    let curvature = Curvature {
+        model: &model,
+        cost: 2 * params.len(),
+    };
+    let optimisation = minimize_with(
+        &f,
+        Some(&curvature),
+        &bounds,
+        &[phi0],
+        &settings.optimiser,
+        progress,
+        cancel,
+    )?;
     let phi = optimisation.x.clone();
     let robot = problem.robot(&phi)?;
     let estimate = problem.theta(&phi);
-    // the score by central differences, every coordinate's pair of runs in parallel
-    let h = settings.score_step;
-    let scores: Vec<Vec<f64>> = (0..params.len())
-        .into_par_iter()
-        .map(|i| -> Result<Vec<f64>> {
-            let (mut up, mut down) = (phi.clone(), phi.clone());
-            up[i] += h;
-            down[i] -= h;
-            let (a, b) = (problem.per_sample(&up)?, problem.per_sample(&down)?);
-            Ok(a.iter().zip(&b).map(|(a, b)| (a - b) / (2.0 * h)).collect())
-        })
-        .collect::<Result<_>>()?;
     let np = params.len();
-    let fisher = DMatrix::from_fn(np, np, |i, j| {
-        scores[i].iter().zip(&scores[j]).map(|(a, b)| a * b).sum()
-    });
+    let fisher = gauss_newton(&problem.sensitivities(&phi, h)?);
     let (cov_phi, correlation) = covariance_and_correlation(&fisher);
     let mut std_error = Vec::with_capacity(np);
     let mut not_identifiable = Vec::new();
@@ -529,7 +685,7 @@ pub fn identify(
         let (s, relative) = if p.quantity.is_positive() {
             (estimate[i] * s_phi, s_phi)
         } else {
-            (s_phi, s_phi / settings.bias_bound)
+            (s_phi, s_phi / p.quantity.signed_bound(settings))
         };
         std_error.push(s);
         // NaN (a singular F) counts as not identifiable
@@ -549,6 +705,33 @@ pub fn identify(
         optimisation,
         robot,
     })
+}
+
+/// $\sum_k (\partial e_k/\partial\varphi)^\top(\partial e_k/\partial\varphi)$ from
+/// [`Problem::sensitivities`]: the Fisher information of the prediction-error method.
+fn gauss_newton(sens: &[(Vec<f64>, Vec<f64>)]) -> DMatrix<f64> {
+    let n = sens.len();
+    DMatrix::from_fn(n, n, |i, j| {
+        sens[i].1.iter().zip(&sens[j].1).map(|(a, b)| a * b).sum()
+    })
+}
+
+/// One run of the filter over the logs: per-sample log-likelihoods and whitened
+/// innovations.
+struct Run {
+    l: Vec<f64>,
+    e: Vec<f64>,
+}
+
+/// A filter error at sample `k` as the filter's own error (a divergence names k).
+fn diverged(e: ekf::Error, k: usize) -> Error {
+    match e {
+        ekf::Error::Diverged { .. } => Error::Ekf(e),
+        other => Error::Ekf(ekf::Error::Diverged {
+            step: k,
+            source: Box::new(other),
+        }),
+    }
 }
 
 /// $F^{-1}$ and the correlation matrix from the Fisher information `f`, by its

@@ -48,8 +48,12 @@ pub use error::{Error, Result};
 pub use identify::{
     identify, IdentifyLog, IdentifyResult, IdentifySettings, PhysicalParameter, Quantity,
 };
-pub use optim::multistart::{minimize, LocalMinimum, MultiStartSettings, OptimResult, Sampling};
-pub use optim::sqp::{minimize_local, FiniteDifference, LocalResult, SqpSettings};
+pub use optim::multistart::{
+    minimize, minimize_with, LocalMinimum, MultiStartSettings, OptimResult, Sampling,
+};
+pub use optim::sqp::{
+    minimize_local, minimize_local_with, Curvature, FiniteDifference, LocalResult, SqpSettings,
+};
 pub use optim::{Bounds, Phase, Progress, StopReason};
 pub use tuning::als::{
     als_diagonal, als_diagonal_from_innovations, als_psd, als_psd_from_innovations,

@@ -4,8 +4,8 @@
 //! above the nominal model, simulated along the reference path (RK4 at Ts/10, MODEL.md's
 //! noise), and identified from the nominal robot. The estimates must lie within the
 //! issue's tolerances (k1 2 %, fv 10 %) and within three of their own standard errors of
-//! the truth; the log-likelihood must rise; a parameter the log cannot see (the cubic
-//! stiffness of a joint that never deflects far, with a tight budget) is named.
+//! the truth; the log-likelihood must rise. Parameter names are checked, and setting one
+//! parameter sets that one only.
 
 use flexrobot::sim::{simulate, NoiseLevels, Scenario, Trajectory};
 use flexrobot::Robot;
@@ -58,6 +58,16 @@ fn stiffness_and_friction_are_recovered_within_their_standard_errors() {
         None,
     )
     .unwrap();
+    println!(
+        "{:?} after {} evaluations; runs (stop, iterations, -l/M) {:?}",
+        r.optimisation.stop,
+        r.optimisation.evaluations,
+        r.optimisation
+            .runs
+            .iter()
+            .map(|l| (l.stop, l.iterations, l.f))
+            .collect::<Vec<_>>()
+    );
     assert!(
         r.log_likelihood > r.initial_log_likelihood,
         "ℓ {} -> {}",
@@ -113,4 +123,17 @@ fn parameter_names_are_checked() {
     let heavier = ps[0].apply(&nominal, 30.0).unwrap();
     assert_eq!(ps[0].value(&heavier), 30.0);
     assert_eq!(ps[1].value(&heavier), ps[1].value(&nominal));
+    // a sensor rotation is set through its rotation vector, and reads back
+    let rot =
+        PhysicalParameter::parse_all(&nominal, &["acc_rotation[1]", "acc_offset[2]"]).unwrap();
+    let tilted = rot[0].apply(&nominal, 0.01).unwrap();
+    assert!((rot[0].value(&tilted) - 0.01).abs() < 1e-15);
+    let r = tilted.sensors().accelerometer.rotation;
+    assert!(
+        (r[(0, 2)] - 0.01f64.sin()).abs() < 1e-15,
+        "a rotation about y: {r}"
+    );
+    let moved = rot[1].apply(&tilted, -0.004).unwrap();
+    assert_eq!(moved.sensors().accelerometer.offset[2], -0.004);
+    assert_eq!(rot[0].value(&moved), rot[0].value(&tilted));
 }

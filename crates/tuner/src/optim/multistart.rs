@@ -3,7 +3,7 @@
 //! best `n_starts` well-separated samples, in parallel. All local minima found are
 //! reported, the best first.
 
-use super::sqp::{run, LocalResult, SqpSettings};
+use super::sqp::{run, Curvature, LocalResult, SqpSettings};
 use super::{Bounds, Context, Phase, ProgressFn, StopReason};
 use crate::error::{Error, Result};
 use rand::{Rng, SeedableRng};
@@ -135,6 +135,15 @@ pub fn minimize<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
     f: &F, bounds: &Bounds, initial: &[Vec<f64>], settings: &MultiStartSettings,
     progress: Option<ProgressFn<'_>>, cancel: Option<&AtomicBool>,
 ) -> Result<OptimResult> {
+    minimize_with(f, None, bounds, initial, settings, progress, cancel)
+}
+
+/// [`minimize`] whose local runs step by `curvature` when given (a bounded Gauss–Newton
+/// method, [`Curvature`]).
+pub fn minimize_with<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
+    f: &F, curvature: Option<&Curvature<'_>>, bounds: &Bounds, initial: &[Vec<f64>],
+    settings: &MultiStartSettings, progress: Option<ProgressFn<'_>>, cancel: Option<&AtomicBool>,
+) -> Result<OptimResult> {
     settings.validate()?;
     for (k, x) in initial.iter().enumerate() {
         bounds.check_point(&format!("initial[{k}]"), x)?;
@@ -216,7 +225,17 @@ pub fn minimize<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
     let runs: Vec<LocalResult> = starts
         .par_iter()
         .enumerate()
-        .map(|(k, &i)| run(&ctx, bounds, &points[i], &local, k, Some(values[i])))
+        .map(|(k, &i)| {
+            run(
+                &ctx,
+                bounds,
+                &points[i],
+                &local,
+                k,
+                Some(values[i]),
+                curvature,
+            )
+        })
         .collect();
     let best_run = (0..runs.len())
         .min_by(|&a, &b| runs[a].f.total_cmp(&runs[b].f).then(a.cmp(&b)))

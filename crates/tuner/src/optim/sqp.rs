@@ -10,6 +10,11 @@
 //! BFGS: with $s = x_{k+1} - x_k$, $y = g_{k+1} - g_k$, $r = \theta y + (1-\theta)Bs$ where
 //! $\theta = 1$ if $s^\top y \ge 0.2\, s^\top B s$, else $\theta = 0.8\,s^\top Bs/(s^\top Bs - s^\top y)$,
 //! so that $B$ stays positive definite on non-convex objectives.
+//!
+//! With a [`Curvature`] (an objective that is a likelihood or a sum of squares knows its
+//! gradient and a Gauss–Newton or Fisher matrix), $g_k$ and $B_k$ come from it at every
+//! iterate instead of finite differences and BFGS: a bounded Gauss–Newton (Fisher
+//! scoring) method with the same QP step and line search.
 
 use super::{Bounds, Context, Phase, ProgressFn, StopReason};
 use crate::error::{Error, Result};
@@ -102,6 +107,16 @@ impl SqpSettings {
     }
 }
 
+/// The objective's own gradient and curvature at a point (see the module docs):
+/// `model(x)` returns $\nabla f(x)$ and a positive semi-definite $B(x)$ (n × n), or
+/// `None` where it cannot; each call costs `cost` evaluations of the budget.
+pub struct Curvature<'a> {
+    /// $x \mapsto (\nabla f(x), B(x))$.
+    pub model: &'a (dyn Fn(&[f64]) -> Option<(Vec<f64>, DMatrix<f64>)> + Sync),
+    /// Objective evaluations one call is worth (for the budget and progress).
+    pub cost: usize,
+}
+
 /// The outcome of one local run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LocalResult {
@@ -136,7 +151,18 @@ pub fn minimize_local<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
     settings.validate()?;
     bounds.check_point("x0", x0)?;
     let ctx = Context::new(f, cancel, progress);
-    Ok(run(&ctx, bounds, x0, settings, 0, None))
+    Ok(run(&ctx, bounds, x0, settings, 0, None, None))
+}
+
+/// [`minimize_local`] stepping by `curvature` (a bounded Gauss–Newton method).
+pub fn minimize_local_with<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
+    f: &F, curvature: &Curvature<'_>, bounds: &Bounds, x0: &[f64], settings: &SqpSettings,
+    progress: Option<ProgressFn<'_>>, cancel: Option<&AtomicBool>,
+) -> Result<LocalResult> {
+    settings.validate()?;
+    bounds.check_point("x0", x0)?;
+    let ctx = Context::new(f, cancel, progress);
+    Ok(run(&ctx, bounds, x0, settings, 0, None, Some(curvature)))
 }
 
 struct Budget {
@@ -154,10 +180,11 @@ impl Budget {
     }
 }
 
-/// The SQP loop; `f0` is $f(x_0)$ if already known (the multi-start's samples).
+/// The SQP loop; `f0` is $f(x_0)$ if already known (the multi-start's samples);
+/// `curvature` replaces the finite differences and BFGS.
 pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
     ctx: &Context<'_, F>, bounds: &Bounds, x0: &[f64], s: &SqpSettings, start: usize,
-    f0: Option<f64>,
+    f0: Option<f64>, curvature: Option<&Curvature<'_>>,
 ) -> LocalResult {
     let n = bounds.dim();
     let free: Vec<usize> = (0..n).filter(|&i| !bounds.fixed(i)).collect();
@@ -203,16 +230,49 @@ pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
         finish!(StopReason::GradientTolerance)
     }
     let nf = free.len();
-    let mut g = match gradient(ctx, bounds, &free, &x, fx, s, &mut budget) {
-        Ok(g) => g,
-        Err(r) => finish!(r),
+    // the curvature's gradient and B on the free coordinates (a tiny ridge keeps the QP
+    // strictly convex where B is only semi-definite)
+    let modelled = |x: &[f64], budget: &mut Budget| -> std::result::Result<_, StopReason> {
+        let c = curvature.expect("a curvature");
+        if ctx.cancelled() {
+            return Err(StopReason::Cancelled);
+        }
+        if !budget.take(c.cost) {
+            return Err(StopReason::MaxEvaluations);
+        }
+        ctx.evaluations
+            .fetch_add(c.cost, std::sync::atomic::Ordering::Relaxed);
+        let (g, bm) = (c.model)(x).ok_or(StopReason::NoFiniteValue)?;
+        let mut b = DMatrix::from_fn(nf, nf, |r, k| bm[(free[r], free[k])]);
+        let ridge = 1e-12 * b.diagonal().amax().max(1e-300);
+        for k in 0..nf {
+            b[(k, k)] += ridge;
+        }
+        if !(g.iter().all(|v| v.is_finite()) && b.iter().all(|v| v.is_finite())) {
+            return Err(StopReason::NoFiniteValue);
+        }
+        Ok((g, b))
     };
     let scaled_identity = |g: &[f64]| {
         let gmax = free.iter().map(|&i| g[i].abs()).fold(0.0, f64::max);
         DMatrix::<f64>::identity(nf, nf) * (gmax / s.initial_step).max(1e-12)
     };
-    let mut b = scaled_identity(&g);
-    let mut fresh = true; // B is a scaled identity
+    let (mut g, mut b) = if curvature.is_some() {
+        match modelled(&x, &mut budget) {
+            Ok(gb) => gb,
+            Err(r) => finish!(r),
+        }
+    } else {
+        match gradient(ctx, bounds, &free, &x, fx, s, &mut budget) {
+            Ok(g) => {
+                let b = scaled_identity(&g);
+                (g, b)
+            }
+            Err(r) => finish!(r),
+        }
+    };
+    // B is a scaled identity, or the curvature's (no fallback from either)
+    let mut fresh = true;
     let mut small = 0;
     for iter in 0..s.max_iter {
         out.iterations = iter;
@@ -300,8 +360,13 @@ pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
             fresh = true;
             continue;
         };
-        let gn = match gradient(ctx, bounds, &free, &xn, fnew, s, &mut budget) {
-            Ok(gn) => gn,
+        let next = if curvature.is_some() {
+            modelled(&xn, &mut budget).map(|(gn, bn)| (gn, Some(bn)))
+        } else {
+            gradient(ctx, bounds, &free, &xn, fnew, s, &mut budget).map(|gn| (gn, None))
+        };
+        let (gn, bn) = match next {
+            Ok(v) => v,
             Err(r) => {
                 out.x = xn;
                 out.f = fnew;
@@ -310,36 +375,40 @@ pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
                 finish!(r)
             }
         };
-        // damped BFGS on the free coordinates
-        let sv: Vec<f64> = free.iter().map(|&i| xn[i] - x[i]).collect();
-        let yv: Vec<f64> = free.iter().map(|&i| gn[i] - g[i]).collect();
-        let bs: Vec<f64> = (0..nf)
-            .map(|r| (0..nf).map(|c| b[(r, c)] * sv[c]).sum())
-            .collect();
-        let sbs: f64 = sv.iter().zip(&bs).map(|(a, b)| a * b).sum();
-        let sy: f64 = sv.iter().zip(&yv).map(|(a, b)| a * b).sum();
-        if sbs > 0.0 && sbs.is_finite() && sy.is_finite() {
-            let theta = if sy >= 0.2 * sbs {
-                1.0
-            } else {
-                0.8 * sbs / (sbs - sy)
-            };
-            let rv: Vec<f64> = (0..nf)
-                .map(|k| theta * yv[k] + (1.0 - theta) * bs[k])
+        if let Some(bn) = bn {
+            b = bn;
+        } else {
+            // damped BFGS on the free coordinates
+            let sv: Vec<f64> = free.iter().map(|&i| xn[i] - x[i]).collect();
+            let yv: Vec<f64> = free.iter().map(|&i| gn[i] - g[i]).collect();
+            let bs: Vec<f64> = (0..nf)
+                .map(|r| (0..nf).map(|c| b[(r, c)] * sv[c]).sum())
                 .collect();
-            let sr: f64 = sv.iter().zip(&rv).map(|(a, b)| a * b).sum();
-            if sr > 0.0 {
-                if fresh {
-                    // Shanno–Phua scaling of the first update
-                    let rr: f64 = rv.iter().map(|v| v * v).sum();
-                    b = DMatrix::identity(nf, nf) * (rr / sr);
-                    let bs2: Vec<f64> = sv.iter().map(|v| v * rr / sr).collect();
-                    let sbs2: f64 = sv.iter().zip(&bs2).map(|(a, b)| a * b).sum();
-                    bfgs(&mut b, &bs2, sbs2, &rv, sr);
+            let sbs: f64 = sv.iter().zip(&bs).map(|(a, b)| a * b).sum();
+            let sy: f64 = sv.iter().zip(&yv).map(|(a, b)| a * b).sum();
+            if sbs > 0.0 && sbs.is_finite() && sy.is_finite() {
+                let theta = if sy >= 0.2 * sbs {
+                    1.0
                 } else {
-                    bfgs(&mut b, &bs, sbs, &rv, sr);
+                    0.8 * sbs / (sbs - sy)
+                };
+                let rv: Vec<f64> = (0..nf)
+                    .map(|k| theta * yv[k] + (1.0 - theta) * bs[k])
+                    .collect();
+                let sr: f64 = sv.iter().zip(&rv).map(|(a, b)| a * b).sum();
+                if sr > 0.0 {
+                    if fresh {
+                        // Shanno–Phua scaling of the first update
+                        let rr: f64 = rv.iter().map(|v| v * v).sum();
+                        b = DMatrix::identity(nf, nf) * (rr / sr);
+                        let bs2: Vec<f64> = sv.iter().map(|v| v * rr / sr).collect();
+                        let sbs2: f64 = sv.iter().zip(&bs2).map(|(a, b)| a * b).sum();
+                        bfgs(&mut b, &bs2, sbs2, &rv, sr);
+                    } else {
+                        bfgs(&mut b, &bs, sbs, &rv, sr);
+                    }
+                    fresh = false;
                 }
-                fresh = false;
             }
         }
         let df = (fx - fnew).abs();
