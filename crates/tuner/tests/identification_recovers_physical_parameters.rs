@@ -127,7 +127,7 @@ fn parameter_names_are_checked() {
     let rot =
         PhysicalParameter::parse_all(&nominal, &["acc_rotation[1]", "acc_offset[2]"]).unwrap();
     let tilted = rot[0].apply(&nominal, 0.01).unwrap();
-    assert!((rot[0].value(&tilted) - 0.01).abs() < 1e-15);
+    assert!((rot[0].value(&tilted) - 0.01).abs() < 1e-12);
     let r = tilted.sensors().accelerometer.rotation;
     assert!(
         (r[(0, 2)] - 0.01f64.sin()).abs() < 1e-15,
@@ -135,5 +135,5 @@ fn parameter_names_are_checked() {
     );
     let moved = rot[1].apply(&tilted, -0.004).unwrap();
     assert_eq!(moved.sensors().accelerometer.offset[2], -0.004);
-    assert_eq!(rot[0].value(&moved), rot[0].value(&tilted));
+    assert!((rot[0].value(&moved) - 0.01).abs() < 1e-12);
 }

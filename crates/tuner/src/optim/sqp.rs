@@ -107,12 +107,15 @@ impl SqpSettings {
     }
 }
 
+/// `x ↦ (∇f(x), B(x))`, or `None` where it cannot be evaluated.
+pub type CurvatureFn<'a> = dyn Fn(&[f64]) -> Option<(Vec<f64>, DMatrix<f64>)> + Sync + 'a;
+
 /// The objective's own gradient and curvature at a point (see the module docs):
 /// `model(x)` returns $\nabla f(x)$ and a positive semi-definite $B(x)$ (n × n), or
 /// `None` where it cannot; each call costs `cost` evaluations of the budget.
 pub struct Curvature<'a> {
     /// $x \mapsto (\nabla f(x), B(x))$.
-    pub model: &'a (dyn Fn(&[f64]) -> Option<(Vec<f64>, DMatrix<f64>)> + Sync),
+    pub model: &'a CurvatureFn<'a>,
     /// Objective evaluations one call is worth (for the budget and progress).
     pub cost: usize,
 }
