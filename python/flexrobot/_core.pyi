@@ -314,6 +314,8 @@ def identify_raw(robot: Robot, logs: list[dict[str, ArrayLike]], params: list[st
                  bound_factor: float = 2.0, budget: int = 400, n_samples: int = 8, n_starts: int = 2, seed: int = 0,
                  progress: Any = None) -> dict[str, Any]:
     """Identify physical parameters from logs, each a dict with u (M, N), z (M, nz); see flexrobot.identify."""
+def updated_flexibility_toml(flex: str, robot: Robot) -> str:
+    """The flexibility file `flex` with the robot's joints and sensors written into it."""
 def tune_raw(robot: Robot, datasets: list[dict[str, Any]], scheme: str = "euler", parameterisation: str = "lambda",
              metric: str = "norm2", ts: float = 5e-4, budget: int = 600, n_samples: int = 24, n_starts: int = 3,
              seed: int = 0, progress: Any = None, q_tilde: ArrayLike | None = None,

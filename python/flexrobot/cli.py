@@ -9,6 +9,10 @@ Commands (``flexrobot COMMAND --help`` lists each one's options):
   the robot's reference path and write the data set.
 - ``filter``: run an EKF or UKF over a data set file and write the estimates.
 - ``tune``: tune the EKF's covariances on data set files with a true tool position.
+- ``identify``: identify the robot's physical parameters (gear stiffness, damping,
+  friction, motor inertia, link mass, accelerometer mounting and bias) from data set
+  files — u and z only — and write the flexibility file of the identified robot
+  (:func:`flexrobot.identify`).
 - ``demo``: the robot's flexible modes and the discretisation study (one-sample error
   against a fine RK4 reference, and stability, of Euler, RK4 and sub-steps).
 
@@ -124,6 +128,42 @@ def _tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def _identify(args: argparse.Namespace) -> int:
+    from .data import DataSet
+    from .identification import identify
+
+    if bool(args.urdf) != bool(args.flex):
+        raise ValueError("--urdf and --flex go together")
+    if args.urdf:
+        robot = _core.Robot.from_urdf(args.urdf, args.flex)
+        with open(args.flex) as f:
+            flex = f.read()
+    elif args.robot == "six_axis":
+        robot, flex = _core.Robot.six_axis(), _core.Robot.six_axis_description()[1]
+    else:
+        # the embedded two-axis robot as its URDF chain, so that it has a file to write
+        robot, flex = _core.Robot.two_axis_from_urdf(), _core.Robot.two_axis_description()[1]
+    data = [DataSet.load(p) for p in args.data]
+    last = [0]
+
+    def progress(p):
+        if p["evaluations"] - last[0] >= 50:
+            last[0] = p["evaluations"]
+            print(f"  {p['evaluations']} evaluations, -log-likelihood per sample {p['best']:.4f}", file=sys.stderr, flush=True)
+
+    params = [p.strip() for p in args.params.split(",") if p.strip()]
+    r = identify(data, params, robot=robot, budget=args.budget, seed=args.seed, progress=progress)
+    print(f"identified {len(r.names)} parameters from {len(data)} log(s): {r.evaluations} evaluations, stopped: {r.reason}")
+    print(f"  log-likelihood {r.initial_log_likelihood:.1f} → {r.log_likelihood:.1f}")
+    print(r.table())
+    with open(args.out, "w") as f:
+        f.write(_core.updated_flexibility_toml(flex, r.robot))
+    print(f"  the identified joints and sensors written to {args.out}")
+    if any(n.startswith("mass") for n in r.names):
+        print("  (link masses live in the URDF and are not written to the flexibility file)")
+    return 0
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     from .reproduce import SCENARIOS, Progress, run
     from .reproduce_six import SIX_SCENARIOS
@@ -207,6 +247,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     tun.add_argument("--seed", type=int, default=0)
     tun.add_argument("--out", default="tuned.json")
     tun.set_defaults(run=_tune)
+    idn = sub.add_parser("identify", help="identify the robot's physical parameters from data set files (u and z only)")
+    idn.add_argument("data", nargs="+", help="data set files (.npz or .csv) of the robot")
+    idn.add_argument("--params", required=True, help="comma-separated: k1, k3, d, fv, fc, jm, mass, acc_bias, acc_offset, acc_rotation, or one of a joint as k1[0]")
+    idn.add_argument("--robot", default="two_axis", choices=["two_axis", "six_axis"], help="the embedded robot to start from")
+    idn.add_argument("--urdf", help="a URDF file to start from instead")
+    idn.add_argument("--flex", help="the joint flexibility file (TOML) for --urdf")
+    idn.add_argument("--budget", type=int, default=400)
+    idn.add_argument("--seed", type=int, default=0)
+    idn.add_argument("--out", default="identified.flex.toml", help="the flexibility file to write, for Robot.from_urdf")
+    idn.set_defaults(run=_identify)
     demo = sub.add_parser("demo", help="print the robot's modes and the discretisation study")
     demo.add_argument("--ts", default="0.25,0.5,1,2", help="sample times in ms, comma separated")
     demo.add_argument("--seed", type=int, default=0, help="seed of the test states")

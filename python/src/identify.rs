@@ -73,3 +73,11 @@ pub(crate) fn identify_raw<'py>(
         "robot" => PyRobot { robot: result.robot.clone() },
     })
 }
+
+/// The flexibility file `flex` with `robot`'s joint parameters, accelerometer and gyro
+/// written into it (`flexrobot::urdf::updated_flexibility_toml`): an identified robot as
+/// a file that `Robot.from_urdf` loads with the same URDF.
+#[pyfunction]
+pub(crate) fn updated_flexibility_toml(flex: &str, robot: &PyRobot) -> PyResult<String> {
+    flexrobot::urdf::updated_flexibility_toml(flex, &robot.robot).map_err(robot_err)
+}

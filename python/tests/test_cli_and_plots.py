@@ -36,6 +36,27 @@ def test_simulate_then_filter_from_the_command_line(tmp_path, capsys):
     assert est["x"].shape == (len(flexrobot.DataSet.load(data)), 10)
 
 
+def test_identify_from_the_command_line_writes_a_loadable_flexibility_file(tmp_path, capsys):
+    data = tmp_path / "d.npz"
+    assert main(["simulate", "--scenario", "sim2", "--seed", "3", "--out", str(data)]) == 0
+    out_toml = tmp_path / "identified.flex.toml"
+    assert main(["identify", str(data), "--params", "k1[0],fv[1]", "--budget", "60", "--out", str(out_toml)]) == 0
+    printed = capsys.readouterr().out
+    assert "| k1[0] |" in printed and "log-likelihood" in printed
+    urdf, _ = flexrobot.Robot.two_axis_description()
+    (tmp_path / "robot.urdf").write_text(urdf)
+    robot = flexrobot.Robot.from_urdf(tmp_path / "robot.urdf", out_toml)
+    before, after = (float(v) for v in printed.split("log-likelihood ")[1].split()[0:3:2])
+    assert after > before
+    # the file carries the two identified values (sim2's truth has both above the
+    # nominal) and leaves every other joint parameter as it was
+    nominal, joints = flexrobot.Robot.nominal().params()["joints"], robot.params()["joints"]
+    assert joints[0]["k1"] > nominal[0]["k1"] and joints[1]["viscous_friction"] > nominal[1]["viscous_friction"]
+    for i, (j, j0) in enumerate(zip(joints, nominal)):
+        changed = {k for k in j if j[k] != j0[k]}
+        assert changed == ({"k1"} if i == 0 else {"viscous_friction"}), (i, changed)
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
@@ -43,6 +64,7 @@ def test_simulate_then_filter_from_the_command_line(tmp_path, capsys):
         (["simulate", "--scenario", "sim7"], "invalid choice"),
         (["demo", "--ts", "0"], "ts"),
         (["bogus"], "invalid choice"),
+        (["identify", "missing.npz", "--params", "k1"], "no such file"),
     ],
 )
 def test_bad_files_and_flags_exit_nonzero_with_one_line(tmp_path, argv, message):

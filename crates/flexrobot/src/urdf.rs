@@ -390,6 +390,85 @@ fn robot_from_model(
     Robot::new(Arm::Chain(chain), joints, sensors, task_axes)
 }
 
+/// The flexibility file `flex` (the text `robot` was loaded from with its URDF) with
+/// `robot`'s joint parameters, accelerometer and gyro written into it: what an
+/// identification found, as a file that [`robot_from_urdf_str`] loads with the same URDF.
+/// Tables and fields the robot does not set (tool link, task axes, gravity) are kept;
+/// comments are not. A sensor's mounting is written as its `rotation` matrix (an `rpy`
+/// entry is dropped). Link inertias live in the URDF and are not written.
+///
+/// # Errors
+/// [`Error::Description`] if `robot` is not a URDF chain, if a joint of the chain has no
+/// table in `flex`, or if the text is not a flexibility file.
+pub fn updated_flexibility_toml(flex: &str, robot: &Robot) -> Result<String> {
+    let Arm::Chain(chain) = robot.arm() else {
+        return Err(description(
+            FLEX_STRING,
+            "the robot is the closed-form two-axis arm, which has no flexibility file (load it \
+             from its URDF, Robot::two_axis_from_urdf, to write one)"
+                .into(),
+        ));
+    };
+    // parsed as the loader parses it first, so that a wrong file says why
+    let _: FlexFile = toml::from_str(flex)?;
+    let mut doc: toml::Table = toml::from_str(flex)?;
+    let bad = |reason: String| description(FLEX_STRING, reason);
+    let joints = doc
+        .get_mut("joints")
+        .and_then(|v| v.as_table_mut())
+        .ok_or_else(|| bad("no [joints] tables".into()))?;
+    for (j, p) in chain.joints().iter().zip(robot.joints()) {
+        let entry = joints
+            .get_mut(&j.name)
+            .and_then(|v| v.as_table_mut())
+            .ok_or_else(|| {
+                bad(format!(
+                    "joint '{}' has no [joints.{}] table",
+                    j.name, j.name
+                ))
+            })?;
+        for (key, value) in [
+            ("gear_ratio", p.gear_ratio),
+            ("motor_inertia", p.motor_inertia),
+            ("k1", p.k1),
+            ("k3", p.k3),
+            ("damping", p.damping),
+            ("viscous_friction", p.viscous_friction),
+            ("coulomb_friction", p.coulomb_friction),
+            ("coulomb_smoothing", p.coulomb_smoothing),
+        ] {
+            entry.insert(key.into(), toml::Value::Float(value));
+        }
+    }
+    let floats = |v: &[f64]| toml::Value::Array(v.iter().map(|&x| toml::Value::Float(x)).collect());
+    let rows = |r: &Matrix3<f64>| {
+        toml::Value::Array(
+            (0..3)
+                .map(|i| floats(&[r[(i, 0)], r[(i, 1)], r[(i, 2)]]))
+                .collect(),
+        )
+    };
+    let sensors = robot.sensors();
+    let a = &sensors.accelerometer;
+    let acc = doc
+        .get_mut("accelerometer")
+        .and_then(|v| v.as_table_mut())
+        .ok_or_else(|| bad("no [accelerometer] table".into()))?;
+    acc.remove("rpy");
+    acc.insert("rotation".into(), rows(&a.rotation));
+    acc.insert("offset".into(), floats(a.offset.as_slice()));
+    acc.insert("bias".into(), floats(a.bias.as_slice()));
+    if let (Some(g), Some(table)) = (
+        &sensors.gyro,
+        doc.get_mut("gyro").and_then(|v| v.as_table_mut()),
+    ) {
+        table.remove("rpy");
+        table.insert("rotation".into(), rows(&g.rotation));
+        table.insert("bias".into(), floats(g.bias.as_slice()));
+    }
+    toml::to_string(&doc).map_err(|e| bad(format!("cannot write the file: {e}")))
+}
+
 // ------------------------------------------------------------------ the URDF tree
 
 /// $R_z(\text{yaw})\,R_y(\text{pitch})\,R_x(\text{roll})$.
