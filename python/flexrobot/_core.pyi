@@ -311,7 +311,7 @@ def default_prior(robot: Robot, z: ArrayLike, n_bias: int) -> tuple[F64, F64]:
 def default_prior_covariance(robot: Robot, n_bias: int) -> F64:
     """The default P0 (4N + n_bias, 4N + n_bias)."""
 def identify_raw(robot: Robot, logs: list[dict[str, ArrayLike]], params: list[str], ts: float = 5e-4,
-                 bound_factor: float = 2.0, budget: int = 400, n_samples: int = 8, n_starts: int = 2, seed: int = 0,
+                 bound_factor: float = 2.0, budget: int = 400, n_samples: int = 0, n_starts: int = 1, seed: int = 0,
                  progress: Any = None) -> dict[str, Any]:
     """Identify physical parameters from logs, each a dict with u (M, N), z (M, nz); see flexrobot.identify."""
 def updated_flexibility_toml(flex: str, robot: Robot) -> str:

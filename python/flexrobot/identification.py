@@ -101,8 +101,8 @@ def identify(
     robot: Optional[_core.Robot] = None,
     bound_factor: float = 2.0,
     budget: int = 400,
-    n_samples: int = 8,
-    n_starts: int = 2,
+    n_samples: int = 0,
+    n_starts: int = 1,
     seed: int = 0,
     progress: Optional[Callable[[dict[str, Any]], None]] = None,
 ) -> IdentifyResult:
@@ -112,8 +112,8 @@ def identify(
     the parameters θ describe; the Gaussian log-likelihood of its innovations,
     ℓ(θ) = −½ Σ_k (log det 2πS_k + ν_kᵀ S_k⁻¹ ν_k), is maximised by the tuner's bounded
     SQP with Gauss–Newton steps (the innovations' sensitivities by central differences,
-    2 runs per parameter in parallel) from the nominal values and a few
-    Latin-hypercube samples, in log θ within a factor `bound_factor` either side of the
+    2 runs per parameter in parallel) from the nominal values (and, if asked,
+    Latin-hypercube samples of the whole search box), in log θ within a factor `bound_factor` either side of the
     nominal value (biases within ±0.5 m/s², sensor offsets ±50 mm, rotations ±0.05
     rad). The standard errors come from the prediction-error method's Fisher
     information Σ_k ψ_kᵀ S_k⁻¹ ψ_k, ψ_k = ∂ν_k/∂θ.
@@ -138,10 +138,11 @@ def identify(
         Positive parameters are searched within [θ₀ / f, θ₀ · f]; must exceed 1.
     budget : int, default 400
         Maximum likelihood evaluations.
-    n_samples : int, default 8
-        Global samples before the local searches.
-    n_starts : int, default 2
-        Local searches.
+    n_samples : int, default 0
+        Global samples before the local searches (they scatter the parameters the logs
+        cannot determine too, which then stay where a sample put them).
+    n_starts : int, default 1
+        Local searches, from the nominal values and the best samples.
     seed : int, default 0
         Seed of the global sampling.
     progress : callable, optional
@@ -169,7 +170,7 @@ def identify(
     --------
     >>> import flexrobot
     >>> data = flexrobot.simulate("sim2", seed=1).slice(0, 1500)
-    >>> r = flexrobot.identify(data, ["k1[0]"], budget=30, n_samples=2, n_starts=1)
+    >>> r = flexrobot.identify(data, ["k1[0]"], budget=30)
     >>> r.names, bool(r.log_likelihood >= r.initial_log_likelihood)
     (['k1[0]'], True)
     """

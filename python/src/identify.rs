@@ -15,7 +15,7 @@ use tuner::identify::{identify, IdentifyLog, IdentifySettings, PhysicalParameter
 /// released but for progress calls); Ctrl-C stops it with the best so far. Returns a
 /// dict.
 #[pyfunction]
-#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=400, n_samples=8, n_starts=2, seed=0, progress=None))]
+#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=400, n_samples=0, n_starts=1, seed=0, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn identify_raw<'py>(
     py: Python<'py>, robot: &PyRobot, logs: &Bound<'py, PyList>, params: Vec<String>, ts: f64,

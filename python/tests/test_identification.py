@@ -27,7 +27,7 @@ def biased_log():
 
 def test_accelerometer_bias_and_link_mass_come_back_within_their_standard_errors(biased_log):
     nominal, truth, data = biased_log
-    r = flexrobot.identify(data, ["acc_bias", "mass[1]"], robot=nominal, n_samples=4, n_starts=1, budget=200)
+    r = flexrobot.identify(data, ["acc_bias", "mass[1]"], robot=nominal, budget=200)
     assert r.names == ["acc_bias[0]", "acc_bias[1]", "acc_bias[2]", "mass[1]"]
     assert r.log_likelihood > r.initial_log_likelihood
     want = {"acc_bias[0]": 0.08, "acc_bias[2]": -0.05, "mass[1]": 1.1 * nominal.params()["arm"]["m2"]}
@@ -66,7 +66,7 @@ def test_sim2_identified_from_an_excitation_log_closes_the_model_error_gap():
     moves = flexrobot.Trajectory.random_moves(nominal, (1.15, 0.65), (1.5, 1.1), 12, seed=11, ts=sc.ts)
     excitation = flexrobot.simulate(sc, moves, seed=7)
     names = ["k1", "k3", "d", "fv", "fc", "jm", "mass[1]", "acc_bias", "acc_offset", "acc_rotation"]
-    r = flexrobot.identify(excitation, names, robot=nominal, budget=400, n_samples=8, n_starts=1)
+    r = flexrobot.identify(excitation, names, robot=nominal, budget=400)
     truth = sc.truth.params()
     acc = truth["accelerometer"]
     true = {"mass[1]": truth["arm"]["m2"], "acc_rotation[1]": 0.5 * np.pi / 180}
@@ -94,3 +94,23 @@ def test_sim2_identified_from_an_excitation_log_closes_the_model_error_gap():
     # within 2× of the same filter with the true robot
     assert err["identified"] < 0.016e-3, err
     assert err["identified"] < 2 * err["true"], err
+
+
+def test_sim3_accelerometer_calibrated_from_an_excitation_log():
+    # sim3: the accelerometer rotated 0.5° about y, 10 mm and 5 mm off, biased (0.08,
+    # -0.05) m/s²; the issue's bar: 0.05°, 1 mm, 0.005 m/s², and the tool error after
+    # calibration at most 1.2× sim1's
+    nominal, sc = flexrobot.Robot.nominal(), flexrobot.scenario("sim3")
+    moves = flexrobot.Trajectory.random_moves(nominal, (1.15, 0.65), (1.5, 1.1), 12, seed=11, ts=sc.ts)
+    r = flexrobot.identify(flexrobot.simulate(sc, moves, seed=7), ["acc_bias", "acc_offset", "acc_rotation"], robot=nominal)
+    acc = sc.truth.params()["accelerometer"]
+    est = dict(zip(r.names, r.estimate))
+    assert abs(est["acc_rotation[1]"] - np.radians(0.5)) < np.radians(0.05)
+    for i in (0, 2):
+        assert abs(est[f"acc_offset[{i}]"] - acc["offset"][i]) < 1e-3
+        assert abs(est[f"acc_bias[{i}]"] - acc["bias"][i]) < 0.005
+    assert sorted(r.not_identifiable) == ["acc_bias[1]", "acc_offset[1]", "acc_rotation[0]", "acc_rotation[2]"]
+    ref3, ref1 = flexrobot.simulate(sc, seed=1), flexrobot.simulate("sim1", seed=1)
+    e3 = flexrobot.Filter(r.robot, scheme="rk4", noise="torque").run(ref3).tool_error(ref3).mean()
+    e1 = flexrobot.Filter(nominal, scheme="rk4", noise="torque").run(ref1).tool_error(ref1).mean()
+    assert e3 <= 1.2 * e1, f"sim3 after calibration {e3 * 1e3:.4f} mm, sim1 {e1 * 1e3:.4f} mm"

@@ -334,15 +334,19 @@ pub struct IdentifySettings {
     /// A parameter with a standard error above this fraction of its value (of the bias
     /// bound, for biases) is not identifiable from these logs [0.5].
     pub max_relative_std: f64,
-    /// The multi-start SQP (its budget, starts and seed).
+    /// The multi-start SQP (its budget, starts and seed) [no samples, one start: from
+    /// the nominal values].
     pub optimiser: MultiStartSettings,
 }
 
 impl Default for IdentifySettings {
     fn default() -> Self {
+        // from the nominal robot alone: samples of the whole box would also scatter the
+        // coordinates the logs cannot move (an unmeasured sensor axis), and the
+        // Gauss–Newton steps converge from the nominal in a few iterations
         let mut optimiser = MultiStartSettings {
-            n_samples: 8,
-            n_starts: 2,
+            n_samples: 0,
+            n_starts: 1,
             max_evals: 400,
             ..MultiStartSettings::default()
         };
@@ -516,11 +520,23 @@ impl Problem<'_> {
     fn curvature(&self, phi: &[f64], h: f64) -> Option<(Vec<f64>, DMatrix<f64>)> {
         let sens = self.sensitivities(phi, h).ok()?;
         let m = self.samples as f64;
+        let f = gauss_newton(&sens) / m;
+        // a coordinate the innovations do not depend on (an unmeasured sensor axis) has
+        // no curvature; its gradient (rounding of the log-determinant's differences)
+        // would move it without meaning, so it stays where it is
+        let fmax = f.diagonal().amax();
         let grad = sens
             .iter()
-            .map(|(g, _)| -g.iter().sum::<f64>() / m)
+            .enumerate()
+            .map(|(i, (g, _))| {
+                if f[(i, i)] <= 1e-30 * fmax {
+                    0.0
+                } else {
+                    -g.iter().sum::<f64>() / m
+                }
+            })
             .collect();
-        Some((grad, gauss_newton(&sens) / m))
+        Some((grad, f))
     }
 
     /// $-\ell/M$ (M samples in all), $+\infty$ where the filter fails.
