@@ -24,7 +24,8 @@ data set has ``n_samples`` rows at sample time ``ts`` (s).
 - Tuning: :func:`tune` (:class:`TuneResult`), :func:`als` (:class:`AlsResult`), for
   the robot of the data's sizes (:func:`flexrobot.tuning.robot_of`).
 - Identification: :func:`identify` (:class:`IdentifyResult`), the robot's physical
-  parameters from its own logs.
+  parameters from its own logs; :func:`excitation_information` and
+  :func:`plan_excitation` (:class:`ExcitationInfo`) to plan the experiment.
 - Errors: :class:`FlexrobotError` and its subclasses (:mod:`flexrobot.errors`).
 - Also :mod:`flexrobot.plots`, :mod:`flexrobot.studies`, :mod:`flexrobot.reproduce`
   (with its six-axis section, :mod:`flexrobot.reproduce_six`) and the ``flexrobot``
@@ -66,7 +67,7 @@ from .errors import (
     ShapeError,
 )
 from .estimation import CramerRaoBound, Estimate, Filter, Smoothed, default_noise, initial_state
-from .identification import IdentifyResult, identify
+from .identification import ExcitationInfo, IdentifyResult, excitation_information, identify, plan_excitation
 from .simulation import scenario, simulate, tool_deflection
 from .tuning import AlsResult, TuneResult, als, tune
 
@@ -88,6 +89,9 @@ __all__ = [
     "AlsResult",
     "identify",
     "IdentifyResult",
+    "excitation_information",
+    "plan_excitation",
+    "ExcitationInfo",
     "scenario",
     "tool_deflection",
     "default_noise",

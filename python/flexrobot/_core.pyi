@@ -310,6 +310,8 @@ def default_prior(robot: Robot, z: ArrayLike, n_bias: int) -> tuple[F64, F64]:
     """The default prior (x0 (4N + n_bias,), P0) from a log's z (M, nz)."""
 def default_prior_covariance(robot: Robot, n_bias: int) -> F64:
     """The default P0 (4N + n_bias, 4N + n_bias)."""
+def information_raw(robot: Robot, logs: list[dict[str, ArrayLike]], params: list[str], ts: float = 5e-4) -> dict[str, Any]:
+    """The Fisher information of logs about parameters at the robot; see flexrobot.excitation_information."""
 def identify_raw(robot: Robot, logs: list[dict[str, ArrayLike]], params: list[str], ts: float = 5e-4,
                  bound_factor: float = 2.0, budget: int = 400, n_samples: int = 0, n_starts: int = 1, seed: int = 0,
                  progress: Any = None) -> dict[str, Any]:

@@ -24,7 +24,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from typing import Optional, Sequence
+from typing import Any, Callable, Optional, Sequence
 
 from . import _core
 from .errors import FlexrobotError, ParameterError
@@ -103,6 +103,19 @@ def _filter(args: argparse.Namespace) -> int:
     return 0
 
 
+def _every_50_evaluations(best: str) -> Callable[[dict[str, Any]], None]:
+    """A progress callback for a search that prints a line to stderr every 50
+    evaluations, the best value so far formatted by `best`."""
+    last = [0]
+
+    def progress(p: dict[str, Any]) -> None:
+        if p["evaluations"] - last[0] >= 50:
+            last[0] = p["evaluations"]
+            print(f"  {p['evaluations']} evaluations, " + best.format(p["best"]), file=sys.stderr, flush=True)
+
+    return progress
+
+
 def _tune(args: argparse.Namespace) -> int:
     import json
 
@@ -110,13 +123,7 @@ def _tune(args: argparse.Namespace) -> int:
     from .tuning import tune
 
     data = [DataSet.load(p) for p in args.data]
-    last = [0]
-
-    def progress(p):
-        if p["evaluations"] - last[0] >= 50:
-            last[0] = p["evaluations"]
-            print(f"  {p['evaluations']} evaluations, best objective {p['best']:.5f} mm", file=sys.stderr, flush=True)
-
+    progress = _every_50_evaluations("best objective {:.5f} mm")
     r = tune(data, scheme=args.scheme, noise=args.noise, metric=args.metric, budget=args.budget, seed=args.seed, progress=progress)
     print(f"tuned {', '.join(r.names)} on {len(data)} data set(s): {r.evaluations} evaluations, stopped: {r.reason}")
     print("  " + ", ".join(f"{n} = {v:.4g}" for n, v in zip(r.names, r.params)))
@@ -144,13 +151,7 @@ def _identify(args: argparse.Namespace) -> int:
         # the embedded two-axis robot as its URDF chain, so that it has a file to write
         robot, flex = _core.Robot.two_axis_from_urdf(), _core.Robot.two_axis_description()[1]
     data = [DataSet.load(p) for p in args.data]
-    last = [0]
-
-    def progress(p):
-        if p["evaluations"] - last[0] >= 50:
-            last[0] = p["evaluations"]
-            print(f"  {p['evaluations']} evaluations, -log-likelihood per sample {p['best']:.4f}", file=sys.stderr, flush=True)
-
+    progress = _every_50_evaluations("-log-likelihood per sample {:.4f}")
     params = [p.strip() for p in args.params.split(",") if p.strip()]
     r = identify(data, params, robot=robot, budget=args.budget, seed=args.seed, progress=progress)
     print(f"identified {len(r.names)} parameters from {len(data)} log(s): {r.evaluations} evaluations, stopped: {r.reason}")

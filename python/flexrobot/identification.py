@@ -5,6 +5,9 @@ likelihood on the EKF's innovations (the prediction-error method).
 measurements ``z`` (encoders, accelerometer, gyro) — never the tool's true position.
 It returns the estimates with standard errors, names what the logs cannot determine,
 and gives the identified :class:`~flexrobot.Robot` to filter with.
+:func:`excitation_information` tells beforehand how well a log (or a planned
+experiment's simulated log) determines the parameters, and :func:`plan_excitation`
+picks the best of several random rest-to-rest experiments by it.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from .data import DataSet
 from .errors import DataError
 from .tuning import robot_of
 
-__all__ = ["identify", "IdentifyResult"]
+__all__ = ["identify", "IdentifyResult", "excitation_information", "plan_excitation", "ExcitationInfo"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -190,3 +193,164 @@ def identify(
         evaluations=out["evaluations"], reason=out["reason"], history=out["history"], interrupted=out["interrupted"],
         robot=out["robot"], **arrays,
     )
+
+
+@dataclasses.dataclass(frozen=True)
+class ExcitationInfo:
+    """How well an experiment determines a set of parameters, before identifying them.
+
+    Attributes
+    ----------
+    names : list of str
+        The parameters.
+    condition : float
+        Condition number of the Fisher information scaled to a unit diagonal (inf if a
+        parameter carries no information): large means some combination of the
+        parameters is nearly invisible in the logs.
+    std_error : ndarray, shape (n_params,)
+        The standard errors an identification would have (at the nominal values).
+    not_identifiable : list of str
+        The parameters the experiment would not determine.
+    fisher : ndarray, shape (n_params, n_params)
+        The Fisher information in the identification coordinates (log θ, or θ for the
+        signed parameters).
+    trajectory : Trajectory, optional
+        The planned experiment (:func:`plan_excitation`), else None.
+    """
+
+    names: list[str]
+    condition: float
+    std_error: NDArray[np.float64]
+    not_identifiable: list[str]
+    fisher: NDArray[np.float64]
+    trajectory: Optional[_core.Trajectory] = None
+
+
+def excitation_information(
+    datasets: Union[Sequence[DataSet], DataSet], params: Sequence[str], robot: Optional[_core.Robot] = None,
+) -> ExcitationInfo:
+    """How well logs determine `params` of the nominal robot: the Fisher information
+    of the prediction-error method at the nominal values, without a search.
+
+    Parameters
+    ----------
+    datasets : DataSet or sequence of DataSet
+        The logs (of the robot, or simulated along a candidate experiment).
+    params : sequence of str
+        The parameters, as for :func:`identify`.
+    robot : Robot, optional
+        The nominal robot; if None, the embedded robot of the data's sizes.
+
+    Returns
+    -------
+    ExcitationInfo
+
+    Raises
+    ------
+    ParameterError, DataError, ShapeError
+        As :func:`identify`.
+
+    Examples
+    --------
+    >>> import flexrobot
+    >>> info = flexrobot.excitation_information(flexrobot.simulate("sim1", seed=1).slice(0, 1000), ["k1", "acc_bias"])
+    >>> info.not_identifiable            # the planar accelerometer has no y axis
+    ['acc_bias[1]']
+    """
+    if isinstance(datasets, DataSet):
+        datasets = [datasets]
+    if not datasets:
+        raise DataError("no data sets")
+    robot = robot if robot is not None else robot_of(datasets)
+    out = _core.information_raw(robot, [dict(u=d.u, z=d.z) for d in datasets], list(params), datasets[0].ts)
+    return ExcitationInfo(
+        names=out["names"], condition=float(out["condition"]), std_error=np.asarray(out["std_error"], dtype=float),
+        not_identifiable=out["not_identifiable"], fisher=np.asarray(out["fisher"], dtype=float),
+    )
+
+
+def plan_excitation(
+    params: Sequence[str],
+    robot: Optional[_core.Robot] = None,
+    moves: int = 12,
+    candidates: int = 4,
+    seed: int = 0,
+    box: tuple[tuple[float, float], tuple[float, float]] = ((1.15, 0.65), (1.5, 1.1)),
+    ts: float = 5e-4,
+) -> ExcitationInfo:
+    """An identification experiment for the two-axis robot: of `candidates` random
+    rest-to-rest trajectories (`moves` moves each, between reachable, well-conditioned
+    points of `box`), the one whose simulated log (the nominal robot, MODEL.md's noise)
+    determines `params` best — the smallest condition number, then the smallest largest
+    relative standard error.
+
+    Parameters
+    ----------
+    params : sequence of str
+        The parameters to identify, as for :func:`identify`.
+    robot : Robot, optional
+        The nominal two-axis robot (default :meth:`Robot.nominal`).
+    moves : int, default 12
+        Moves per candidate trajectory.
+    candidates : int, default 4
+        Trajectories tried (seeds `seed`, `seed + 1`, …).
+    seed : int, default 0
+        The first seed.
+    box : ((x_lo, z_lo), (x_hi, z_hi)), default ((1.15, 0.65), (1.5, 1.1))
+        The tool's working box (m).
+    ts : float, default 5e-4
+        Sample time (s).
+
+    Returns
+    -------
+    ExcitationInfo
+        The best candidate's information, with its ``trajectory`` to run on the robot.
+
+    Raises
+    ------
+    ParameterError
+        A robot that is not two-axis, an unknown parameter, or `candidates` < 1.
+
+    Examples
+    --------
+    >>> import flexrobot
+    >>> plan = flexrobot.plan_excitation(["k1", "fv"], moves=3, candidates=2)
+    >>> plan.trajectory is not None, plan.not_identifiable
+    (True, [])
+    """
+    from .errors import ParameterError
+    from .simulation import simulate
+
+    robot = robot if robot is not None else _core.Robot.nominal()
+    if robot.n_joints != 2:
+        raise ParameterError("plan_excitation plans random moves in the plane of the two-axis robot")
+    if candidates < 1:
+        raise ParameterError(f"candidates must be >= 1, got {candidates}")
+    best: Optional[ExcitationInfo] = None
+    best_key = (np.inf, np.inf)
+    for k in range(candidates):
+        traj = _core.Trajectory.random_moves(robot, box[0], box[1], moves, seed=seed + k, ts=ts)
+        scenario = _core.Scenario.custom("excitation", robot, robot, ts=ts)
+        info = excitation_information(simulate(scenario, traj, seed=seed + k), params, robot=robot)
+        info = dataclasses.replace(info, trajectory=traj)
+        values = np.array([_value(robot, n) for n in info.names])
+        worst = float(np.nanmax(np.where(np.isin(info.names, info.not_identifiable), np.nan, info.std_error / np.maximum(np.abs(values), 1e-12)), initial=0.0))
+        key = (info.condition, worst)
+        if best is None or key < best_key:
+            best, best_key = info, key
+    assert best is not None
+    return best
+
+
+def _value(robot: _core.Robot, name: str) -> float:
+    """The nominal value of parameter `name` (e.g. "k1[0]") of a robot (0 for sensor
+    quantities, whose relative error is then taken against 1e-12)."""
+    quantity, index = name[:-1].split("[")
+    i = int(index)
+    p = robot.params()
+    fields = {"k1": "k1", "k3": "k3", "d": "damping", "fv": "viscous_friction", "fc": "coulomb_friction", "jm": "motor_inertia"}
+    if quantity in fields:
+        return float(p["joints"][i][fields[quantity]])
+    if quantity == "mass":
+        return float(p["arm"]["m1" if i == 0 else "m2"])
+    return 0.0

@@ -7,22 +7,10 @@ use crate::robot::PyRobot;
 use crate::tuning::cancellable;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use tuner::identify::{identify, IdentifyLog, IdentifySettings, PhysicalParameter};
+use tuner::identify::{identify, information, IdentifyLog, IdentifySettings, PhysicalParameter};
 
-/// Identify `params` (names such as "k1", "k1[0]", "fv", "mass[1]", "acc_bias") of
-/// `robot` from `logs` (a list of dicts with u (M, N) and z (M, nz)) by maximum
-/// likelihood on the EKF-RK4 B(x) innovations (`tuner::identify`). Runs in Rust (GIL
-/// released but for progress calls); Ctrl-C stops it with the best so far. Returns a
-/// dict.
-#[pyfunction]
-#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=400, n_samples=0, n_starts=1, seed=0, progress=None))]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn identify_raw<'py>(
-    py: Python<'py>, robot: &PyRobot, logs: &Bound<'py, PyList>, params: Vec<String>, ts: f64,
-    bound_factor: f64, budget: usize, n_samples: usize, n_starts: usize, seed: u64,
-    progress: Option<Py<PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let r = &robot.robot;
+/// The logs (a list of dicts with u (M, N) and z (M, nz)) for `robot`.
+fn logs_of<'py>(r: &flexrobot::Robot, logs: &Bound<'py, PyList>) -> PyResult<Vec<IdentifyLog>> {
     let (nu, nz) = (r.n_input(), r.n_measurement());
     let mut data = Vec::with_capacity(logs.len());
     for (i, d) in logs.iter().enumerate() {
@@ -42,6 +30,51 @@ pub(crate) fn identify_raw<'py>(
         }
         data.push(IdentifyLog { u, z });
     }
+    Ok(data)
+}
+
+/// How well `logs` (as for `identify_raw`) determine `params` at `robot`, before
+/// identifying them (`tuner::identify::information`). Returns a dict.
+#[pyfunction]
+#[pyo3(signature = (robot, logs, params, ts=5e-4))]
+pub(crate) fn information_raw<'py>(
+    py: Python<'py>, robot: &PyRobot, logs: &Bound<'py, PyList>, params: Vec<String>, ts: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let r = &robot.robot;
+    let data = logs_of(r, logs)?;
+    let names: Vec<&str> = params.iter().map(String::as_str).collect();
+    let params = PhysicalParameter::parse_all(r, &names).map_err(tk)?;
+    let settings = IdentifySettings {
+        ts,
+        ..IdentifySettings::default()
+    };
+    let info = py
+        .detach(|| information(r, &data, &params, &settings))
+        .map_err(tk)?;
+    py_dict!(py, {
+        "names" => info.parameters.iter().map(|p| p.to_string()).collect::<Vec<_>>(),
+        "fisher" => mat(py, &info.fisher),
+        "condition" => info.condition,
+        "std_error" => info.std_error.clone(),
+        "not_identifiable" => info.not_identifiable.clone(),
+    })
+}
+
+/// Identify `params` (names such as "k1", "k1[0]", "fv", "mass[1]", "acc_bias") of
+/// `robot` from `logs` (a list of dicts with u (M, N) and z (M, nz)) by maximum
+/// likelihood on the EKF-RK4 B(x) innovations (`tuner::identify`). Runs in Rust (GIL
+/// released but for progress calls); Ctrl-C stops it with the best so far. Returns a
+/// dict.
+#[pyfunction]
+#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=400, n_samples=0, n_starts=1, seed=0, progress=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn identify_raw<'py>(
+    py: Python<'py>, robot: &PyRobot, logs: &Bound<'py, PyList>, params: Vec<String>, ts: f64,
+    bound_factor: f64, budget: usize, n_samples: usize, n_starts: usize, seed: u64,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let r = &robot.robot;
+    let data = logs_of(r, logs)?;
     let names: Vec<&str> = params.iter().map(String::as_str).collect();
     let params = PhysicalParameter::parse_all(r, &names).map_err(tk)?;
     let mut settings = IdentifySettings {

@@ -50,7 +50,7 @@ mod _core {
     };
 
     #[pymodule_export]
-    use crate::identify::{identify_raw, updated_flexibility_toml};
+    use crate::identify::{identify_raw, information_raw, updated_flexibility_toml};
 
     #[pymodule_export]
     use crate::tuning::{

@@ -114,3 +114,30 @@ def test_sim3_accelerometer_calibrated_from_an_excitation_log():
     e3 = flexrobot.Filter(r.robot, scheme="rk4", noise="torque").run(ref3).tool_error(ref3).mean()
     e1 = flexrobot.Filter(nominal, scheme="rk4", noise="torque").run(ref1).tool_error(ref1).mean()
     assert e3 <= 1.2 * e1, f"sim3 after calibration {e3 * 1e3:.4f} mm, sim1 {e1 * 1e3:.4f} mm"
+
+
+def test_excitation_information_predicts_the_identification_accuracy():
+    # the Fisher information at the nominal values, computed before any search, gives
+    # the standard errors the identification then reports (within 20 %), and names the
+    # same unmeasured axis
+    nominal, sc = flexrobot.Robot.nominal(), flexrobot.scenario("sim3")
+    moves = flexrobot.Trajectory.random_moves(nominal, (1.15, 0.65), (1.5, 1.1), 6, seed=3, ts=sc.ts)
+    data = flexrobot.simulate(sc, moves, seed=2)
+    params = ["k1", "acc_bias"]
+    info = flexrobot.excitation_information(data, params, robot=nominal)
+    r = flexrobot.identify(data, params, robot=nominal)
+    assert info.names == r.names and info.not_identifiable == r.not_identifiable == ["acc_bias[1]"]
+    ok = [n not in r.not_identifiable for n in r.names]
+    np.testing.assert_allclose(info.std_error[ok], r.std_error[ok], rtol=0.2)
+    assert np.isinf(info.condition)  # a parameter with no information at all
+    assert np.isfinite(flexrobot.excitation_information(data, ["k1", "fv"], robot=nominal).condition)
+
+
+def test_a_longer_experiment_determines_the_parameters_better():
+    # planning: more moves, more information (smaller standard errors, same parameters)
+    short = flexrobot.plan_excitation(["k1", "fv"], moves=2, candidates=1)
+    long = flexrobot.plan_excitation(["k1", "fv"], moves=10, candidates=2)
+    assert long.trajectory is not None and short.trajectory is not None
+    assert np.all(long.std_error < short.std_error), (short.std_error, long.std_error)
+    with pytest.raises(flexrobot.ParameterError, match="two-axis"):
+        flexrobot.plan_excitation(["k1"], robot=flexrobot.Robot.six_axis())

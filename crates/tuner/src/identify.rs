@@ -331,8 +331,9 @@ pub struct IdentifySettings {
     pub rotation_bound: f64,
     /// Central-difference step of the score in $\varphi$ (log or bias units) [1e-4].
     pub score_step: f64,
-    /// A parameter with a standard error above this fraction of its value (of the bias
-    /// bound, for biases) is not identifiable from these logs [0.5].
+    /// A parameter with a standard error above this fraction of its value (of its
+    /// search range's half-width, for a signed one) is not identifiable from these logs
+    /// [0.5].
     pub max_relative_std: f64,
     /// The multi-start SQP (its budget, starts and seed) [no samples, one start: from
     /// the nominal values].
@@ -381,7 +382,7 @@ pub struct IdentifyResult {
     pub correlation: DMatrix<f64>,
     /// The parameters these logs do not determine (see the module docs), by name.
     pub not_identifiable: Vec<String>,
-    /// $\ell(\hat\theta)$ and $\ell(\theta_0)$, summed over the logs.
+    /// $\ell(\hat\theta)$, summed over the logs.
     pub log_likelihood: f64,
     /// $\ell$ at the nominal parameters.
     pub initial_log_likelihood: f64,
@@ -555,18 +556,12 @@ impl Problem<'_> {
     }
 }
 
-/// Identify `params` of `nominal` from `logs` (see the module docs). The nominal values
-/// start the search (with the multi-start's samples); `progress` is called after each
-/// evaluation; setting `cancel` stops at the best point so far, which is then analysed
-/// as a converged one would be.
-///
-/// # Errors
-/// Empty logs or parameters, logs of the wrong shape, bad settings, a nominal robot the
-/// filter fails on, and an estimate at which the filter fails.
-pub fn identify(
-    nominal: &Robot, logs: &[IdentifyLog], params: &[PhysicalParameter],
-    settings: &IdentifySettings, progress: Option<ProgressFn<'_>>, cancel: Option<&AtomicBool>,
-) -> Result<IdentifyResult> {
+/// The problem, its starting point φ₀ (the nominal values) and its search box, after
+/// checking the logs, parameters and settings.
+fn setup<'a>(
+    nominal: &'a Robot, logs: &'a [IdentifyLog], params: &'a [PhysicalParameter],
+    settings: &IdentifySettings,
+) -> Result<(Problem<'a>, Vec<f64>, Bounds)> {
     if logs.is_empty() {
         return Err(Error::EmptyData {
             what: "identification logs",
@@ -662,12 +657,125 @@ pub fn identify(
             hi.push(v + b);
         }
     }
+    Ok((problem, phi0, Bounds::new(lo, hi)?))
+}
+
+/// Standard errors and what is not identifiable at φ, from the Fisher information there.
+struct Accuracy {
+    fisher: DMatrix<f64>,
+    std_error: Vec<f64>,
+    correlation: DMatrix<f64>,
+    not_identifiable: Vec<String>,
+}
+
+impl Problem<'_> {
+    fn accuracy(&self, phi: &[f64], settings: &IdentifySettings) -> Result<Accuracy> {
+        let fisher = gauss_newton(&self.sensitivities(phi, settings.score_step)?);
+        let (cov_phi, correlation) = covariance_and_correlation(&fisher);
+        let theta = self.theta(phi);
+        let mut std_error = Vec::with_capacity(phi.len());
+        let mut not_identifiable = Vec::new();
+        for (i, p) in self.params.iter().enumerate() {
+            // (f64::max would turn a NaN variance into 0)
+            let s_phi = match &cov_phi {
+                Some(c) if !c[(i, i)].is_nan() => c[(i, i)].max(0.0).sqrt(),
+                _ => f64::NAN,
+            };
+            let (s, relative) = if p.quantity.is_positive() {
+                (theta[i] * s_phi, s_phi)
+            } else {
+                (s_phi, s_phi / p.quantity.signed_bound(settings))
+            };
+            std_error.push(s);
+            // NaN (a singular F) counts as not identifiable
+            if relative.is_nan() || relative > settings.max_relative_std {
+                not_identifiable.push(p.to_string());
+            }
+        }
+        Ok(Accuracy {
+            fisher,
+            std_error,
+            correlation,
+            not_identifiable,
+        })
+    }
+}
+
+/// How well `logs` determine `params` at the nominal robot, before identifying them: the
+/// experiment's design figure.
+#[derive(Clone, Debug)]
+pub struct Information {
+    /// The parameters, in order.
+    pub parameters: Vec<PhysicalParameter>,
+    /// The prediction-error Fisher information in the identification coordinates
+    /// ($\log\theta$, or $\theta$ for signed parameters), P × P.
+    pub fisher: DMatrix<f64>,
+    /// Condition number of the Fisher information scaled to a unit diagonal (its
+    /// correlation form; ∞ if a parameter carries no information): how nearly the logs
+    /// confuse some combination of the parameters.
+    pub condition: f64,
+    /// The standard errors identification would have at the nominal values (θ units).
+    pub std_error: Vec<f64>,
+    /// The parameters these logs would not determine, by name.
+    pub not_identifiable: Vec<String>,
+}
+
+/// The [`Information`] of `logs` about `params` at `nominal`: one filter run per
+/// parameter and direction, no search. A log of the nominal robot along a candidate
+/// trajectory tells how well an experiment along it would identify them.
+///
+/// # Errors
+/// As [`identify`] for the logs, parameters and settings.
+pub fn information(
+    nominal: &Robot, logs: &[IdentifyLog], params: &[PhysicalParameter],
+    settings: &IdentifySettings,
+) -> Result<Information> {
+    let (problem, phi0, _) = setup(nominal, logs, params, settings)?;
+    let a = problem.accuracy(&phi0, settings)?;
+    let d = a.fisher.diagonal();
+    let condition = if d.iter().all(|&v| v > 0.0) {
+        let scaled = DMatrix::from_fn(d.len(), d.len(), |i, j| {
+            a.fisher[(i, j)] / (d[i] * d[j]).sqrt()
+        });
+        let e = scaled.symmetric_eigen().eigenvalues;
+        let (lo, hi) = (e.min(), e.max());
+        if lo > 0.0 {
+            hi / lo
+        } else {
+            f64::INFINITY
+        }
+    } else {
+        f64::INFINITY
+    };
+    Ok(Information {
+        parameters: params.to_vec(),
+        fisher: a.fisher,
+        condition,
+        std_error: a.std_error,
+        not_identifiable: a.not_identifiable,
+    })
+}
+
+/// Identify `params` of `nominal` from `logs` (see the module docs). The nominal values
+/// start the search (with the multi-start's samples); `progress` is called after each
+/// evaluation; setting `cancel` stops at the best point so far, which is then analysed
+/// as a converged one would be.
+///
+/// # Errors
+/// Empty logs or parameters, logs of the wrong shape, bad settings, a nominal robot the
+/// filter fails on, and an estimate at which the filter fails.
+pub fn identify(
+    nominal: &Robot, logs: &[IdentifyLog], params: &[PhysicalParameter],
+    settings: &IdentifySettings, progress: Option<ProgressFn<'_>>, cancel: Option<&AtomicBool>,
+) -> Result<IdentifyResult> {
+    let (problem, phi0, bounds) = setup(nominal, logs, params, settings)?;
+    let nominal_values: Vec<f64> = params.iter().map(|p| p.value(nominal)).collect();
+    let samples = problem.samples;
     let initial = problem.objective(&phi0);
     if !initial.is_finite() {
         // say why, from the filter's own error
         problem.run(&phi0)?;
     }
-    let bounds = Bounds::new(lo, hi)?;
     let f = |phi: &[f64]| problem.objective(phi);
     let h = settings.score_step;
     let model = |phi: &[f64]| problem.curvature(phi, h);
@@ -687,35 +795,14 @@ pub fn identify(
     let phi = optimisation.x.clone();
     let robot = problem.robot(&phi)?;
     let estimate = problem.theta(&phi);
-    let np = params.len();
-    let fisher = gauss_newton(&problem.sensitivities(&phi, h)?);
-    let (cov_phi, correlation) = covariance_and_correlation(&fisher);
-    let mut std_error = Vec::with_capacity(np);
-    let mut not_identifiable = Vec::new();
-    for (i, p) in params.iter().enumerate() {
-        // (f64::max would turn a NaN variance into 0)
-        let s_phi = match &cov_phi {
-            Some(c) if !c[(i, i)].is_nan() => c[(i, i)].max(0.0).sqrt(),
-            _ => f64::NAN,
-        };
-        let (s, relative) = if p.quantity.is_positive() {
-            (estimate[i] * s_phi, s_phi)
-        } else {
-            (s_phi, s_phi / p.quantity.signed_bound(settings))
-        };
-        std_error.push(s);
-        // NaN (a singular F) counts as not identifiable
-        if relative.is_nan() || relative > settings.max_relative_std {
-            not_identifiable.push(p.to_string());
-        }
-    }
+    let a = problem.accuracy(&phi, settings)?;
     Ok(IdentifyResult {
         parameters: params.to_vec(),
         nominal: nominal_values,
         estimate,
-        std_error,
-        correlation,
-        not_identifiable,
+        std_error: a.std_error,
+        correlation: a.correlation,
+        not_identifiable: a.not_identifiable,
         log_likelihood: -optimisation.f * samples as f64,
         initial_log_likelihood: -initial * samples as f64,
         optimisation,

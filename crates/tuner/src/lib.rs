@@ -46,7 +46,8 @@ pub mod tuning;
 
 pub use error::{Error, Result};
 pub use identify::{
-    identify, IdentifyLog, IdentifyResult, IdentifySettings, PhysicalParameter, Quantity,
+    identify, information, IdentifyLog, IdentifyResult, IdentifySettings, Information,
+    PhysicalParameter, Quantity,
 };
 pub use optim::multistart::{
     minimize, minimize_with, LocalMinimum, MultiStartSettings, OptimResult, Sampling,
