@@ -45,7 +45,8 @@ class IdentifyResult:
         Correlations of the estimates (of log θ for positive parameters).
     not_identifiable : list of str
         The parameters these logs do not determine: a standard error above half the
-        value (or half the search range of a signed one), or no information at all.
+        value (for a signed parameter, above half of its search range's half-width), or
+        no information at all.
     log_likelihood : float
         ℓ(θ̂), the innovations' Gaussian log-likelihood summed over the logs.
     initial_log_likelihood : float
@@ -118,8 +119,9 @@ def identify(
     2 runs per parameter in parallel) from the nominal values (and, if asked,
     Latin-hypercube samples of the whole search box), in log θ within a factor `bound_factor` either side of the
     nominal value (biases within ±0.5 m/s², sensor offsets ±50 mm, rotations ±0.05
-    rad). The standard errors come from the prediction-error method's Fisher
-    information Σ_k ψ_kᵀ S_k⁻¹ ψ_k, ψ_k = ∂ν_k/∂θ.
+    rad). The standard errors come from the Gauss–Newton matrix of the whitened
+    innovations, to first order the prediction-error method's Fisher information
+    Σ_k ψ_kᵀ S_k⁻¹ ψ_k with ψ_k = ∂ν_k/∂φ (φ = log θ, or θ for a signed parameter).
     The filter's noise covariances are the robot description's (:func:`default_noise`).
     Ctrl-C stops the search and returns the best so far.
 
@@ -163,7 +165,8 @@ def identify(
     ParameterError
         An unknown parameter name or index, one given twice, or a setting out of range.
     DataError
-        No data set, or one whose ``u`` and ``z`` differ in length.
+        No data set, one whose ``u`` and ``z`` differ in length, or logs of different
+        sample times.
     ShapeError
         A data set that does not fit the robot's sizes.
     DivergenceError
@@ -181,6 +184,8 @@ def identify(
         datasets = [datasets]
     if not datasets:
         raise DataError("no data sets to identify from")
+    if len({d.ts for d in datasets}) > 1:
+        raise DataError(f"the logs have different sample times {sorted({d.ts for d in datasets})}")
     robot = robot if robot is not None else robot_of(datasets)
     logs = [dict(u=d.u, z=d.z) for d in datasets]
     out = _core.identify_raw(

@@ -18,13 +18,16 @@
 //! Gauss–Newton steps ([`Curvature`]): with the whitened innovations
 //! $e_k = L_k^{-1}\nu_k$ ($S_k = L_kL_k^\top$), the gradient of $-\ell/M$ and the matrix
 //! $F/M$, $F = \sum_k (\partial e_k/\partial\varphi)^\top(\partial e_k/\partial\varphi)$, by
-//! central differences, 2P filter runs in parallel per iteration. ($F$ leaves out how
-//! $\log\det S_k$ bends, which the physical parameters barely move; unlike the outer
-//! product of the scores it stays a good curvature far from the optimum.)
+//! central differences, 2P filter runs in parallel per iteration. ($F$ is the
+//! Gauss–Newton matrix of the whitened innovations: to first order in $\nu$ it is the
+//! prediction-error method's $\sum_k \psi_k^\top S_k^{-1}\psi_k$, the differences also
+//! carrying how $L_k^{-1}$ moves, and it leaves out how $\log\det S_k$ bends, which the
+//! physical parameters barely move. Unlike the outer product of the scores it stays a
+//! good curvature far from the optimum.)
 //!
-//! **Accuracy.** $F$ is the Fisher information of the prediction-error method,
-//! $\sum_k \psi_k S_k^{-1}\psi_k^\top$ with $\psi_k = \partial\nu_k/\partial\varphi$ (to first
-//! order); $\mathrm{cov}\,\hat\varphi \approx F^{-1}$ at $\hat\varphi$, and the standard error
+//! **Accuracy.** $F$ is, to first order, the Fisher information of the prediction-error
+//! method, $\sum_k \psi_k^\top S_k^{-1}\psi_k$ with $\psi_k = \partial\nu_k/\partial\varphi$;
+//! $\mathrm{cov}\,\hat\varphi \approx F^{-1}$ at $\hat\varphi$, and the standard error
 //! of each $\hat\theta_i$ follows through $d\theta/d\varphi$. A parameter whose standard error
 //! exceeds [`IdentifySettings::max_relative_std`] of its value (or of its search range,
 //! for a signed one), or whose direction the
@@ -345,13 +348,12 @@ impl Default for IdentifySettings {
         // from the nominal robot alone: samples of the whole box would also scatter the
         // coordinates the logs cannot move (an unmeasured sensor axis), and the
         // Gauss–Newton steps converge from the nominal in a few iterations
-        let mut optimiser = MultiStartSettings {
+        let optimiser = MultiStartSettings {
             n_samples: 0,
             n_starts: 1,
             max_evals: 400,
             ..MultiStartSettings::default()
         };
-        optimiser.local.max_evals = 300;
         Self {
             ts: 5e-4,
             noise: None,
@@ -530,7 +532,7 @@ impl Problem<'_> {
             .iter()
             .enumerate()
             .map(|(i, (g, _))| {
-                if f[(i, i)] <= 1e-30 * fmax {
+                if f[(i, i)] <= NO_INFORMATION * fmax {
                     0.0
                 } else {
                     -g.iter().sum::<f64>() / m
@@ -733,7 +735,7 @@ pub fn information(
     let (problem, phi0, _) = setup(nominal, logs, params, settings)?;
     let a = problem.accuracy(&phi0, settings)?;
     let d = a.fisher.diagonal();
-    let condition = if d.iter().all(|&v| v > 0.0) {
+    let condition = if a.fisher.iter().all(|v| v.is_finite()) && d.iter().all(|&v| v > 0.0) {
         let scaled = DMatrix::from_fn(d.len(), d.len(), |i, j| {
             a.fisher[(i, j)] / (d[i] * d[j]).sqrt()
         });
@@ -783,12 +785,15 @@ pub fn identify(
         model: &model,
         cost: 2 * params.len(),
     };
+    // the budget is the whole search's: a local run may use all of it
+    let mut optimiser = settings.optimiser;
+    optimiser.local.max_evals = optimiser.max_evals;
     let optimisation = minimize_with(
         &f,
         Some(&curvature),
         &bounds,
         &[phi0],
-        &settings.optimiser,
+        &optimiser,
         progress,
         cancel,
     )?;
@@ -809,6 +814,11 @@ pub fn identify(
         robot,
     })
 }
+
+/// A diagonal entry of the Fisher information below this fraction of the largest is no
+/// information: the finite differences' rounding, not a sensitivity (an unmeasured
+/// sensor axis, or a second-order effect at exactly zero).
+const NO_INFORMATION: f64 = 1e-14;
 
 /// $\sum_k (\partial e_k/\partial\varphi)^\top(\partial e_k/\partial\varphi)$ from
 /// [`Problem::sensitivities`]: the Fisher information of the prediction-error method.
@@ -841,7 +851,8 @@ fn diverged(e: ekf::Error, k: usize) -> Error {
 /// eigen-decomposition: an eigenvalue below $10^{-14}\lambda_{\max}$ (a direction the logs
 /// do not excite) is raised to that floor, so the parameters along it get huge variances
 /// and are named not identifiable, rather than an inverse failing for all. A coordinate
-/// with no information at all ($F_{ii} = 0$) gets NaN, as do its correlations.
+/// with no information (below [`NO_INFORMATION`] of the largest diagonal) gets NaN, as do
+/// its correlations.
 fn covariance_and_correlation(f: &DMatrix<f64>) -> (Option<DMatrix<f64>>, DMatrix<f64>) {
     let n = f.nrows();
     if !f.iter().all(|v| v.is_finite()) {
@@ -851,8 +862,9 @@ fn covariance_and_correlation(f: &DMatrix<f64>) -> (Option<DMatrix<f64>>, DMatri
     let floor = 1e-14 * eig.eigenvalues.max().max(f64::MIN_POSITIVE);
     let inv = eig.eigenvalues.map(|l| 1.0 / l.max(floor));
     let mut cov = &eig.eigenvectors * DMatrix::from_diagonal(&inv) * eig.eigenvectors.transpose();
+    let fmax = f.diagonal().amax();
     for i in 0..n {
-        if f[(i, i)] <= 0.0 {
+        if f[(i, i)] <= NO_INFORMATION * fmax {
             cov.row_mut(i).fill(f64::NAN);
             cov.column_mut(i).fill(f64::NAN);
         }

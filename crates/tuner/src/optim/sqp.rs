@@ -14,7 +14,8 @@
 //! With a [`Curvature`] (an objective that is a likelihood or a sum of squares knows its
 //! gradient and a Gauss–Newton or Fisher matrix), $g_k$ and $B_k$ come from it at every
 //! iterate instead of finite differences and BFGS: a bounded Gauss–Newton (Fisher
-//! scoring) method with the same QP step and line search.
+//! scoring) method with the same QP step and line search, whose failed steps are damped
+//! (Levenberg–Marquardt) rather than ended.
 
 use super::{Bounds, Context, Phase, ProgressFn, StopReason};
 use crate::error::{Error, Result};
@@ -274,8 +275,10 @@ pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
             Err(r) => finish!(r),
         }
     };
-    // B is a scaled identity, or the curvature's (no fallback from either)
+    // B is a scaled identity (BFGS falls back to it), or the curvature's, which a failed
+    // step damps instead (Levenberg–Marquardt)
     let mut fresh = true;
+    let mut damping = 0.0;
     let mut small = 0;
     for iter in 0..s.max_iter {
         out.iterations = iter;
@@ -313,6 +316,9 @@ pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
         }
         let slope: f64 = d.iter().zip(&gf).map(|(a, b)| a * b).sum();
         if slope >= 0.0 {
+            if curvature.is_some() && damp(&mut b, &mut damping) {
+                continue;
+            }
             if fresh {
                 finish!(StopReason::LineSearchFailed)
             }
@@ -356,6 +362,9 @@ pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
             }
         }
         let Some(fnew) = accepted else {
+            if curvature.is_some() && damp(&mut b, &mut damping) {
+                continue;
+            }
             if fresh {
                 finish!(StopReason::LineSearchFailed)
             }
@@ -380,6 +389,7 @@ pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
         };
         if let Some(bn) = bn {
             b = bn;
+            damping = 0.0;
         } else {
             // damped BFGS on the free coordinates
             let sv: Vec<f64> = free.iter().map(|&i| xn[i] - x[i]).collect();
@@ -436,6 +446,28 @@ pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
         }
     }
     finish!(StopReason::MaxIterations)
+}
+
+/// Levenberg–Marquardt damping of a curvature's $B$ after a failed step: $B \mathrel{+}=
+/// \Delta\mu\,\mathrm{diag}(B)$ with $\mu$ = 1e-3, 1e-2, … (the diagonal as it was before
+/// any damping), shortening and turning the next step towards steepest descent;
+/// `false` once $\mu$ passes 1e6 (give up).
+fn damp(b: &mut DMatrix<f64>, damping: &mut f64) -> bool {
+    let next = if *damping == 0.0 {
+        1e-3
+    } else {
+        *damping * 10.0
+    };
+    if next > 1e6 {
+        return false;
+    }
+    let n = b.nrows();
+    for k in 0..n {
+        let undamped = b[(k, k)] / (1.0 + *damping);
+        b[(k, k)] = undamped * (1.0 + next);
+    }
+    *damping = next;
+    true
 }
 
 /// $B \mathrel{+}= r r^\top / s^\top r - (Bs)(Bs)^\top / s^\top B s$.
