@@ -219,6 +219,8 @@ class ExcitationInfo:
     fisher : ndarray, shape (n_params, n_params)
         The Fisher information in the identification coordinates (log θ, or θ for the
         signed parameters).
+    nominal : ndarray, shape (n_params,)
+        The parameters' values in the nominal robot.
     trajectory : Trajectory, optional
         The planned experiment (:func:`plan_excitation`), else None.
     """
@@ -228,6 +230,7 @@ class ExcitationInfo:
     std_error: NDArray[np.float64]
     not_identifiable: list[str]
     fisher: NDArray[np.float64]
+    nominal: NDArray[np.float64]
     trajectory: Optional[_core.Trajectory] = None
 
 
@@ -271,6 +274,7 @@ def excitation_information(
     return ExcitationInfo(
         names=out["names"], condition=float(out["condition"]), std_error=np.asarray(out["std_error"], dtype=float),
         not_identifiable=out["not_identifiable"], fisher=np.asarray(out["fisher"], dtype=float),
+        nominal=np.asarray(out["nominal"], dtype=float),
     )
 
 
@@ -338,7 +342,8 @@ def plan_excitation(
         scenario = _core.Scenario.custom("excitation", robot, robot, ts=ts)
         info = excitation_information(simulate(scenario, traj, seed=seed + k), params, robot=robot)
         info = dataclasses.replace(info, trajectory=traj)
-        values = np.array([_value(robot, n) for n in info.names])
+        # relative errors; a sensor quantity's nominal 0 counts as 1e-12
+        values = info.nominal
         worst = float(np.nanmax(np.where(np.isin(info.names, info.not_identifiable), np.nan, info.std_error / np.maximum(np.abs(values), 1e-12)), initial=0.0))
         key = (info.condition, worst)
         if best is None or key < best_key:
@@ -346,16 +351,3 @@ def plan_excitation(
     assert best is not None
     return best
 
-
-def _value(robot: _core.Robot, name: str) -> float:
-    """The nominal value of parameter `name` (e.g. "k1[0]") of a robot (0 for sensor
-    quantities, whose relative error is then taken against 1e-12)."""
-    quantity, index = name[:-1].split("[")
-    i = int(index)
-    p = robot.params()
-    fields = {"k1": "k1", "k3": "k3", "d": "damping", "fv": "viscous_friction", "fc": "coulomb_friction", "jm": "motor_inertia"}
-    if quantity in fields:
-        return float(p["joints"][i][fields[quantity]])
-    if quantity == "mass":
-        return float(p["arm"]["m1" if i == 0 else "m2"])
-    return 0.0

@@ -53,6 +53,7 @@ pub(crate) fn information_raw<'py>(
         .map_err(tk)?;
     py_dict!(py, {
         "names" => info.parameters.iter().map(|p| p.to_string()).collect::<Vec<_>>(),
+        "nominal" => info.parameters.iter().map(|p| p.value(r)).collect::<Vec<_>>(),
         "fisher" => mat(py, &info.fisher),
         "condition" => info.condition,
         "std_error" => info.std_error.clone(),
