@@ -1,6 +1,8 @@
 //! Time per sample (measurement update + time update) of the estimators on the
 //! two-axis robot at Ts = 0.5 ms: EKF with Euler and RK4, additive and B(x) noise, UKF
-//! and augmented UKF. Workspaces are made outside the timed loop.
+//! and augmented UKF; and the joint state and parameter EKF/UKF (RK4, B(x)) estimating
+//! both joints' viscous friction, or every joint quantity of both joints (12
+//! parameters). Workspaces are made outside the timed loop.
 #![allow(missing_docs)] // criterion_group! makes an undocumented pub fn
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -36,6 +38,55 @@ fn filters(c: &mut Criterion) {
         on_set(c, &format!("ukf-{name}/additive"), &k, &set);
         let k = set.ukf(scheme, Noise::Input);
         on_set(c, &format!("ukf-{name}/augmented"), &k, &set);
+    }
+    joint_parameter_filters(c, &set);
+}
+
+/// The joint state and parameter filters of `Filter(estimate=…)`, against which the
+/// plain EKF-RK4 B(x) above is the baseline.
+fn joint_parameter_filters(c: &mut Criterion, set: &FilterSet) {
+    use flexrobot::estimation::{
+        DefaultNoise, FilterKind, NoiseForm, ParameterWalk, RobotFilter, RobotFilterSettings,
+    };
+    use flexrobot::{Discretization, PhysicalParameter};
+    let robot = &set.robot;
+    let noise = DefaultNoise::for_robot(robot, 5e-4).unwrap();
+    for (label, names) in [("fv", "fv"), ("all12", "k1,k3,d,fv,fc,jm")] {
+        let names: Vec<&str> = names.split(',').collect();
+        let params = PhysicalParameter::parse_all(robot, &names).unwrap();
+        for (kind, k) in [
+            ("ekf", FilterKind::Ekf { joseph: true }),
+            ("ukf", FilterKind::Ukf(ekf::UkfSettings::default())),
+        ] {
+            let f = RobotFilter::new(
+                robot,
+                RobotFilterSettings {
+                    kind: k,
+                    discretization: Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap(),
+                    noise: NoiseForm::Torque(noise.qv.clone()),
+                    r: noise.r.clone(),
+                    bias_walk: None,
+                    estimate: Some(ParameterWalk::relative(
+                        robot,
+                        params.clone(),
+                        0.05,
+                        0.2,
+                        5e-4,
+                    )),
+                },
+            )
+            .unwrap();
+            let mut x0 = set.x0.clone();
+            x0.extend(params.iter().map(|p| p.value(robot)));
+            cycle(
+                c,
+                &format!("{kind}-rk4/bx/estimate-{label}"),
+                &f,
+                &x0,
+                &set.u,
+                &set.z,
+            );
+        }
     }
 }
 

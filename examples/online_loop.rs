@@ -35,6 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             noise: NoiseForm::Torque(noise.qv),
             r: noise.r,
             bias_walk: None,
+            estimate: None,
         },
     )?;
     let mut ws = filter.new_workspace();

@@ -32,6 +32,7 @@ fn filter(kind: FilterKind, bias: bool) -> RobotFilter {
             noise: NoiseForm::Torque(noise.qv),
             r: noise.r,
             bias_walk: bias.then_some(flexrobot::estimation::BiasWalk::same(1e-10)),
+            estimate: None,
         },
     )
     .unwrap()
@@ -200,6 +201,7 @@ fn a_negative_variance_names_the_robot_state() {
             noise: NoiseForm::Torque(noise.qv),
             r: noise.r,
             bias_walk: None,
+            estimate: None,
         },
     )
     .unwrap_err();

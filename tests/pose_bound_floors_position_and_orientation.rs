@@ -25,6 +25,7 @@ fn ekf(robot: &Robot) -> RobotFilter {
             noise: NoiseForm::Torque(noise.qv),
             r: noise.r,
             bias_walk: None,
+            estimate: None,
         },
     )
     .unwrap()
@@ -121,6 +122,7 @@ fn bias_states_are_refused_by_name() {
             noise: NoiseForm::Torque(noise.qv),
             r: noise.r,
             bias_walk: Some(flexrobot::estimation::BiasWalk::same(1e-10)),
+            estimate: None,
         },
     )
     .unwrap();

@@ -166,10 +166,15 @@ fn exercise<E: Estimator>(
     let n = allocations() - before;
     assert_eq!(n, 0, "{name}: {n} allocations in {steps} steps");
     assert_eq!(g.p, g.p.transpose(), "{name}: P not symmetric");
-    let min = g.p.clone().symmetric_eigenvalues().min();
+    // on the correlation matrix D^{-1/2} P D^{-1/2}: positive definite exactly when P is,
+    // and free of the states' units (a stiffness's variance is 1e20 times an angle's,
+    // which would drown an eigenvalue of P itself in rounding)
+    let scale = g.p.diagonal().map(|v| 1.0 / v.sqrt());
+    let c = DMatrix::from_fn(nx, nx, |i, j| g.p[(i, j)] * scale[i] * scale[j]);
+    let min = c.symmetric_eigenvalues().min();
     assert!(
         min > 0.0,
-        "{name}: P lost definiteness (λmin = {min:e}) after {steps} steps"
+        "{name}: P lost definiteness (λmin of its correlation matrix = {min:e}) after {steps} steps"
     );
     g
 }
@@ -279,4 +284,88 @@ fn filters_allocate_nothing_per_step_and_keep_p_positive_definite() {
     // the long run of the claim: 10⁶ steps
     let e = set.ekf(Scheme::Rk4, Noise::Input, EkfSettings::default());
     exercise("EKF-RK4 long run", &e, x0, &set, 1_000_000);
+}
+
+/// The joint state and parameter filters (`Filter(estimate=…)`): the workspace's robot
+/// copy follows the parameter states in place, so an EKF and a UKF estimating the
+/// friction and a stiffness (with and without IMU bias states), and the six-axis EKF
+/// estimating every joint's friction, allocate nothing per step.
+#[test]
+fn joint_parameter_filters_allocate_nothing_per_step() {
+    use flexrobot::estimation::{
+        BiasWalk, DefaultNoise, FilterKind, NoiseForm, ParameterWalk, RobotFilter,
+        RobotFilterSettings,
+    };
+    use flexrobot::{Discretization, PhysicalParameter};
+    let cases = [
+        (
+            FilterSet::new(0.0),
+            "fv,k1[1]",
+            FilterKind::Ekf { joseph: true },
+            false,
+            200,
+        ),
+        (
+            FilterSet::new(0.0),
+            "fv,k1[1]",
+            FilterKind::Ekf { joseph: true },
+            true,
+            200,
+        ),
+        (
+            FilterSet::new(0.0),
+            "fv,d[0]",
+            FilterKind::Ukf(UkfSettings::default()),
+            false,
+            100,
+        ),
+        (
+            FilterSet::new(0.0),
+            "fc",
+            FilterKind::Ukf(UkfSettings::default()),
+            true,
+            100,
+        ),
+        (
+            FilterSet::with_default_noise(Robot::six_axis(), &SIX_AXIS_QA, 0.2),
+            "fv",
+            FilterKind::Ekf { joseph: true },
+            false,
+            50,
+        ),
+    ];
+    for (set, names, kind, bias, steps) in cases {
+        let robot = &set.robot;
+        let names: Vec<&str> = names.split(',').collect();
+        let params = PhysicalParameter::parse_all(robot, &names).unwrap();
+        let noise = DefaultNoise::for_robot(robot, 5e-4).unwrap();
+        let f = RobotFilter::new(
+            robot,
+            RobotFilterSettings {
+                kind,
+                discretization: Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap(),
+                noise: NoiseForm::Torque(noise.qv),
+                r: noise.r,
+                bias_walk: bias.then_some(BiasWalk::same(1e-10)),
+                estimate: Some(ParameterWalk::relative(
+                    robot,
+                    params.clone(),
+                    0.05,
+                    0.2,
+                    5e-4,
+                )),
+            },
+        )
+        .unwrap();
+        let mut x0 = set.x0.clone();
+        x0.extend(params.iter().map(|p| p.value(robot)));
+        x0.resize(f.nx(), 0.0);
+        exercise(
+            &format!("{kind:?} estimating {names:?} (bias states: {bias})"),
+            &f,
+            &x0,
+            &set,
+            steps,
+        );
+    }
 }

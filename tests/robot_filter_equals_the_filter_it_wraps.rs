@@ -75,6 +75,7 @@ fn each_kind_equals_the_hand_built_filter() {
         noise: NoiseForm::Torque(noise.qv.clone()),
         r: noise.r.clone(),
         bias_walk: bias.then_some(BiasWalk::same(walk)),
+        estimate: None,
     };
     let mut qv_b = DMatrix::zeros(6, 6);
     qv_b.view_mut((0, 0), (4, 4)).copy_from(&noise.qv);
@@ -139,6 +140,7 @@ fn covariances_of_the_wrong_size_are_named() {
                 noise: noise_form,
                 r: noise.r.clone(),
                 bias_walk: Some(BiasWalk::same(1e-10)),
+                estimate: None,
             },
         )
         .unwrap_err();
@@ -156,6 +158,7 @@ fn covariances_of_the_wrong_size_are_named() {
                 accelerometer: 1e-10,
                 gyro: -1.0,
             }),
+            estimate: None,
         },
     )
     .unwrap_err();
@@ -179,6 +182,7 @@ fn accelerometer_and_gyro_bias_states_walk_at_their_own_rates() {
             noise: NoiseForm::Torque(noise.qv),
             r: noise.r,
             bias_walk: Some(walk),
+            estimate: None,
         },
     )
     .unwrap();

@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .data import DataSet
-from .errors import DataError, ParameterError
+from .errors import DataError, ParameterError, ShapeError
 
 __all__ = ["Filter", "Estimate", "Smoothed", "CramerRaoBound", "default_noise", "initial_state"]
 
@@ -305,6 +305,20 @@ class Filter:
         None. Used with ``bias=True`` on a robot with a gyro.
     alpha, beta, kappa : float, default 1.0, 2.0, 0.0
         The UKF's sigma-point spread, prior-distribution and secondary scaling.
+    estimate : sequence of str, optional
+        Joint parameters to estimate online, as random-walk states after the robot's
+        4N (the joint state and parameter EKF/UKF): ``"fv"`` (every joint's) or
+        ``"fv[0]"`` (one joint's) of k1, k3, d, fv, fc, jm. The filter's model follows
+        the estimate, with exact derivatives through the integration, so slowly drifting
+        parameters (friction as the gearbox warms, a stiffness) are tracked. Read them
+        with :meth:`parameter_estimates`.
+    parameter_walk : float, default 0.05
+        The random walk of each estimated parameter: its standard deviation per √s,
+        relative to the robot's value (0.05: 5 % in one second). Larger tracks faster
+        and noisier.
+    parameter_prior : float, default 0.2
+        The prior standard deviation of each estimated parameter, relative to the robot's
+        value.
 
     Attributes
     ----------
@@ -317,13 +331,15 @@ class Filter:
     R : ndarray, shape (n_joints + n_acc, n_joints + n_acc)
         The measurement covariance.
     settings : dict
-        kind, scheme, ts, substeps, noise, joseph and bias, as given.
+        kind, scheme, ts, substeps, noise, joseph and bias, as given (and the estimated
+        parameters when there are any).
 
     Raises
     ------
     ParameterError
         If a setting is unknown or out of range, `Qv` is given with additive noise or
-        `Q` with torque noise, or a covariance is not symmetric positive (semi-)definite.
+        `Q` with torque noise, a covariance is not symmetric positive (semi-)definite,
+        or an estimated parameter is unknown or not a joint quantity.
     ShapeError
         If a covariance has the wrong shape.
 
@@ -355,6 +371,9 @@ class Filter:
         alpha: float = 1.0,
         beta: float = 2.0,
         kappa: float = 0.0,
+        estimate: Optional[Sequence[str]] = None,
+        parameter_walk: float = 0.05,
+        parameter_prior: float = 0.2,
     ) -> None:
         self.robot = robot if robot is not None else _core.Robot.nominal()
         if noise == "additive" and Qv is not None:
@@ -366,19 +385,65 @@ class Filter:
         self.Q = np.asarray(Q if Q is not None else q0, dtype=float)
         self.R = np.asarray(R if R is not None else r0, dtype=float)
         self.settings = dict(kind=kind, scheme=scheme, ts=ts, substeps=substeps, noise=noise, joseph=joseph, bias=bias)
+        if isinstance(estimate, str):
+            estimate = [estimate]
         cov = self.Q if noise == "additive" else self.Qv
         self._f = _core.Filter(
             self.robot, kind, scheme, ts, substeps, noise, cov, self.R, joseph,
             bias_walk if bias else None, gyro_bias_walk if bias else None, alpha, beta, kappa,
+            list(estimate) if estimate is not None else None, parameter_walk, parameter_prior,
         )
+        if estimate is not None:
+            self.settings["estimate"] = self._f.parameters
 
     def __repr__(self) -> str:
         return f"flexrobot.Filter({', '.join(f'{k}={v!r}' for k, v in self.settings.items())})"
 
     @property
     def n_state(self) -> int:
-        """State length: ``4 * n_joints``, plus ``n_acc`` with bias states."""
+        """State length: ``4 * n_joints``, plus the estimated parameters, plus ``n_acc`` with bias states."""
         return self._f.n_state
+
+    @property
+    def parameters(self) -> list[str]:
+        """The parameters estimated online ("fv[0]", …), in the order of their states."""
+        return self._f.parameters
+
+    def parameter_estimates(self, est: Estimate) -> dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]:
+        """Each estimated parameter's track through a run: its estimate and standard deviation per sample.
+
+        Parameters
+        ----------
+        est : Estimate
+            A run of this filter.
+
+        Returns
+        -------
+        dict
+            Name ("fv[0]") → (value, std), each of shape (n_samples,), in the
+            parameter's unit (Nm s/rad for fv).
+
+        Raises
+        ------
+        ShapeError
+            If `est` is not a run of a filter with this state length.
+
+        Examples
+        --------
+        >>> import flexrobot
+        >>> data = flexrobot.simulate("sim1", seed=1)
+        >>> f = flexrobot.Filter(scheme="rk4", noise="torque", estimate=["fv[0]"])
+        >>> fv, sd = f.parameter_estimates(f.run(data))["fv[0]"]
+        >>> fv.shape, bool(abs(fv[-1] / 150.0 - 1) < 0.1)   # sim1's true fv of joint 1
+        ((4462,), True)
+        """
+        if est.x.shape[1] != self.n_state:
+            raise ShapeError(f"the estimate has {est.x.shape[1]} states but this filter {self.n_state}")
+        n = 4 * self.robot.n_joints
+        return {
+            name: (est.x[:, n + i].copy(), np.sqrt(np.maximum(est.p_diag[:, n + i], 0.0)))
+            for i, name in enumerate(self.parameters)
+        }
 
     def prior(
         self, data: DataSet, x0: Optional[ArrayLike] = None, P0: Optional[ArrayLike] = None
@@ -386,9 +451,10 @@ class Filter:
         """The prior (x̂_{0|−1}, P_{0|−1}) a run starts from, filling in what is not given.
 
         By default the robot is at rest at the first sample whose motor encoders are all
-        measured (:func:`initial_state`), with zero bias; P0 is diagonal with variances
-        1e-10 rad² on the angles, 1e-6 (rad/s)² on the velocities and 0.01 (m/s²)² on
-        any bias states.
+        measured (:func:`initial_state`), any estimated parameters at the robot's values,
+        with zero bias; P0 is diagonal with variances 1e-10 rad² on the angles, 1e-6
+        (rad/s)² on the velocities, (parameter_prior × value)² on the parameters and
+        0.01 (m/s²)² on any bias states.
 
         Parameters
         ----------
@@ -422,11 +488,10 @@ class Filter:
         """
         if len(data) == 0:
             raise DataError("the data set is empty")
-        n_bias = self.n_state - 4 * self.robot.n_joints
         if x0 is None:
-            x0, P0_default = _core.default_prior(self.robot, data.z, n_bias)
+            x0, P0_default = self._f.default_prior(data.z)
         else:
-            P0_default = _core.default_prior_covariance(self.robot, n_bias)
+            P0_default = self._f.default_prior_covariance()
         return np.asarray(x0, dtype=float), np.asarray(P0 if P0 is not None else P0_default, dtype=float)
 
     def _check_ts(self, data: DataSet) -> None:

@@ -11,10 +11,10 @@ use crate::robot::PyRobot;
 use ekf::run::{RunOptions, RunOutput};
 use ekf::{Estimator, Gaussian, UkfSettings};
 use flexrobot::estimation::{
-    BiasWalk, DefaultNoise, FilterKind, NoiseForm, PriorSettings, RobotFilter, RobotFilterSettings,
-    RobotFilterWorkspace,
+    BiasWalk, DefaultNoise, FilterKind, NoiseForm, ParameterWalk, PriorSettings, RobotFilter,
+    RobotFilterSettings, RobotFilterWorkspace,
 };
-use flexrobot::{Discretization, Robot};
+use flexrobot::{Discretization, PhysicalParameter, Robot};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -86,12 +86,13 @@ fn run_output<'py>(py: Python<'py>, o: RunOutput) -> PyResult<Bound<'py, PyDict>
 impl PyFilter {
     /// See `flexrobot.Filter` (python/flexrobot/estimation.py) for the friendly signature.
     #[new]
-    #[pyo3(signature = (robot, kind, scheme, ts, substeps, noise, q, r, joseph=true, bias_walk=None, gyro_bias_walk=None, alpha=1.0, beta=2.0, kappa=0.0))]
+    #[pyo3(signature = (robot, kind, scheme, ts, substeps, noise, q, r, joseph=true, bias_walk=None, gyro_bias_walk=None, alpha=1.0, beta=2.0, kappa=0.0, estimate=None, parameter_walk=0.05, parameter_prior=0.2))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         robot: &PyRobot, kind: &str, scheme: &str, ts: f64, substeps: usize, noise: &str,
         q: Arr<'_>, r: Arr<'_>, joseph: bool, bias_walk: Option<f64>, gyro_bias_walk: Option<f64>,
-        alpha: f64, beta: f64, kappa: f64,
+        alpha: f64, beta: f64, kappa: f64, estimate: Option<Vec<String>>, parameter_walk: f64,
+        parameter_prior: f64,
     ) -> PyResult<Self> {
         let rb = robot.robot.clone();
         let discretization =
@@ -118,6 +119,20 @@ impl PyFilter {
                 )))
             }
         };
+        let estimate = match estimate {
+            None => None,
+            Some(names) => {
+                let names: Vec<&str> = names.iter().map(String::as_str).collect();
+                let params = PhysicalParameter::parse_all(&rb, &names).map_err(robot_err)?;
+                Some(ParameterWalk::relative(
+                    &rb,
+                    params,
+                    parameter_walk,
+                    parameter_prior,
+                    ts,
+                ))
+            }
+        };
         let settings = RobotFilterSettings {
             kind: filter_kind,
             discretization,
@@ -128,6 +143,7 @@ impl PyFilter {
                 accelerometer: a,
                 gyro: gyro_bias_walk.unwrap_or(a),
             }),
+            estimate,
         };
         Ok(Self {
             filter: RobotFilter::new(&rb, settings).map_err(ek)?,
@@ -153,7 +169,42 @@ impl PyFilter {
     fn bias(&self) -> bool {
         self.filter.n_bias() > 0
     }
-    /// Length of the filter's state (4N, plus the bias states).
+    /// The parameters estimated online, by name ("fv[0]", …), in the order of their
+    /// states (after the robot's 4N).
+    #[getter]
+    fn parameters(&self) -> Vec<String> {
+        self.filter
+            .parameters()
+            .iter()
+            .map(|p| p.to_string())
+            .collect()
+    }
+    /// The default prior (x0, P0) of this filter's state from a log's z (M, nz)
+    /// (`RobotFilter::default_prior`): the robot at rest at the first fully measured
+    /// sample, the parameters at the robot's values, zero biases.
+    fn default_prior<'py>(
+        &self, py: Python<'py>, z: Arr<'py>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Mat<'py>)> {
+        let (_, z) = rows_of("z", &z, self.robot.n_measurement(), true)?;
+        let g = self
+            .filter
+            .default_prior(&PriorSettings::default(), &z)
+            .map_err(robot_err)?;
+        Ok((
+            PyArray1::from_vec(py, g.x.as_slice().to_vec()),
+            mat(py, &g.p),
+        ))
+    }
+    /// The default prior covariance P0 of this filter's state.
+    fn default_prior_covariance<'py>(&self, py: Python<'py>) -> Mat<'py> {
+        mat(
+            py,
+            &self
+                .filter
+                .default_prior_covariance(&PriorSettings::default()),
+        )
+    }
+    /// Length of the filter's state (4N, plus the parameter and bias states).
     #[getter]
     fn n_state(&self) -> usize {
         self.filter.nx()
@@ -284,10 +335,11 @@ impl PyFilter {
 
     fn __repr__(&self) -> String {
         format!(
-            "Filter(kind={:?}, noise={:?}, bias={}, n_state={})",
+            "Filter(kind={:?}, noise={:?}, bias={}, parameters={:?}, n_state={})",
             self.kind,
             self.noise_kind,
             self.filter.n_bias() > 0,
+            self.parameters(),
             self.n_state()
         )
     }
@@ -314,34 +366,6 @@ pub(crate) fn initial_state<'py>(
     let z0 = vector_of("z0", &z0, robot.robot.n_measurement(), true)?;
     let x = flexrobot::estimation::initial_state(&robot.robot, &z0).map_err(robot_err)?;
     Ok(PyArray1::from_vec(py, x))
-}
-
-/// The default prior (x0, P0) of a filter with `n_bias` bias states from a log's z (M, nz)
-/// (`flexrobot::estimation::PriorSettings::prior`).
-#[pyfunction]
-pub(crate) fn default_prior<'py>(
-    py: Python<'py>, robot: &PyRobot, z: Arr<'py>, n_bias: usize,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Mat<'py>)> {
-    let (_, z) = rows_of("z", &z, robot.robot.n_measurement(), true)?;
-    let g = PriorSettings::default()
-        .prior(&robot.robot, &z, n_bias)
-        .map_err(robot_err)?;
-    Ok((
-        PyArray1::from_vec(py, g.x.as_slice().to_vec()),
-        mat(py, &g.p),
-    ))
-}
-
-/// The default prior covariance P0 (4N + n_bias, 4N + n_bias)
-/// (`flexrobot::estimation::PriorSettings::covariance`).
-#[pyfunction]
-pub(crate) fn default_prior_covariance<'py>(
-    py: Python<'py>, robot: &PyRobot, n_bias: usize,
-) -> Mat<'py> {
-    mat(
-        py,
-        &PriorSettings::default().covariance(&robot.robot, n_bias),
-    )
 }
 
 /// The two-sided `prob` interval of the average of `samples` independent χ²(`dof`)

@@ -43,7 +43,7 @@ pub(crate) fn information_raw<'py>(
     let r = &robot.robot;
     let data = logs_of(r, logs)?;
     let names: Vec<&str> = params.iter().map(String::as_str).collect();
-    let params = PhysicalParameter::parse_all(r, &names).map_err(tk)?;
+    let params = PhysicalParameter::parse_all(r, &names).map_err(robot_err)?;
     let settings = IdentifySettings {
         ts,
         ..IdentifySettings::default()
@@ -77,7 +77,7 @@ pub(crate) fn identify_raw<'py>(
     let r = &robot.robot;
     let data = logs_of(r, logs)?;
     let names: Vec<&str> = params.iter().map(String::as_str).collect();
-    let params = PhysicalParameter::parse_all(r, &names).map_err(tk)?;
+    let params = PhysicalParameter::parse_all(r, &names).map_err(robot_err)?;
     let mut settings = IdentifySettings {
         ts,
         bound_factor,

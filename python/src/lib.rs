@@ -44,10 +44,7 @@ mod _core {
     use crate::scenario::{simulate_raw, PyScenario};
 
     #[pymodule_export]
-    use crate::filters::{
-        chi2_interval, default_noise, default_prior, default_prior_covariance, initial_state,
-        PyFilter,
-    };
+    use crate::filters::{chi2_interval, default_noise, initial_state, PyFilter};
 
     #[pymodule_export]
     use crate::identify::{identify_raw, information_raw, updated_flexibility_toml};

@@ -87,6 +87,17 @@ impl PyScenario {
         s.validate().map_err(|e| to_py(e, None))?;
         Ok(Self { s })
     }
+    /// The same scenario whose true robot becomes `truth` at time `at` (s) from the state
+    /// reached (a parameter step: a warming gearbox's friction, a payload picked up).
+    fn with_change(&self, at: f64, truth: &PyRobot) -> PyResult<Self> {
+        Ok(Self {
+            s: self
+                .s
+                .clone()
+                .with_change(at, truth.robot.clone())
+                .map_err(|e| to_py(e, None))?,
+        })
+    }
     /// The same scenario with every noise source off.
     fn noise_free(&self) -> Self {
         Self {

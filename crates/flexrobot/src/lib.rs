@@ -26,13 +26,14 @@ pub mod error;
 pub mod estimation;
 pub mod parallel;
 pub mod params;
+pub mod physical;
 pub mod robot;
 pub mod sim;
 pub mod study;
 pub mod urdf;
 
 pub use arm::{Arm, ArmData, SerialChain, TwoAxisArm, TwoAxisParams};
-pub use discretize::{DiscreteData, DiscreteRobot, Discretization, Scheme};
+pub use discretize::{DiscreteData, DiscreteRobot, Discretization, ParameterData, Scheme};
 /// The filters these robots plug into, re-exported so that a user depends on one version.
 pub use ekf;
 /// The linear algebra of every matrix in this crate's API, re-exported so that a user
@@ -41,6 +42,7 @@ pub use ekf::nalgebra;
 pub use error::{Error, Result};
 pub use estimation::ToolPosition;
 pub use params::{Accelerometer, Gyro, JointParams, Sensors};
+pub use physical::{PhysicalParameter, Quantity};
 pub use robot::{Mode, PoseError, Robot, RobotData};
 
 /// The README's Rust example, compiled and run as a doctest.

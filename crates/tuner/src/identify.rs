@@ -38,7 +38,6 @@ use crate::optim::multistart::{minimize_with, MultiStartSettings, OptimResult};
 use crate::optim::sqp::Curvature;
 use crate::optim::{Bounds, ProgressFn};
 use ekf::Estimator;
-use flexrobot::arm::{Arm, TwoAxisArm};
 use flexrobot::estimation::{
     DefaultNoise, FilterKind, NoiseForm, PriorSettings, RobotFilter, RobotFilterSettings,
 };
@@ -47,262 +46,14 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
 
-/// Which physical quantity a [`PhysicalParameter`] is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Quantity {
-    /// Linear gear stiffness $k_1$ of a joint (Nm/rad).
-    K1,
-    /// Cubic gear stiffness $k_3$ of a joint (Nm/rad³).
-    K3,
-    /// Gear damping $d$ of a joint (Nm s/rad).
-    Damping,
-    /// Viscous motor friction $f_v$ of a joint (Nm s/rad).
-    ViscousFriction,
-    /// Coulomb motor friction $f_c$ of a joint (Nm).
-    CoulombFriction,
-    /// Motor inertia $J_m$ of a joint (kg m²).
-    MotorInertia,
-    /// Mass of a link (kg); its inertia scales with it, its centre of mass stays (a
-    /// payload of the same shape).
-    LinkMass,
-    /// Accelerometer bias along a sensor axis x, y, z (m/s²).
-    AccelerometerBias,
-    /// Accelerometer position in the tool frame, x, y, z (m).
-    AccelerometerOffset,
-    /// Accelerometer orientation: component x, y, z of the rotation vector of its
-    /// rotation matrix (rad; for small angles, the angle about that tool axis).
-    AccelerometerRotation,
-}
+pub use flexrobot::physical::{PhysicalParameter, Quantity};
 
-impl Quantity {
-    /// The name in parameter strings (`"k1"`, `"fv"`, …).
-    pub fn key(self) -> &'static str {
-        match self {
-            Quantity::K1 => "k1",
-            Quantity::K3 => "k3",
-            Quantity::Damping => "d",
-            Quantity::ViscousFriction => "fv",
-            Quantity::CoulombFriction => "fc",
-            Quantity::MotorInertia => "jm",
-            Quantity::LinkMass => "mass",
-            Quantity::AccelerometerBias => "acc_bias",
-            Quantity::AccelerometerOffset => "acc_offset",
-            Quantity::AccelerometerRotation => "acc_rotation",
-        }
-    }
-
-    const ALL: [Quantity; 10] = [
-        Quantity::K1,
-        Quantity::K3,
-        Quantity::Damping,
-        Quantity::ViscousFriction,
-        Quantity::CoulombFriction,
-        Quantity::MotorInertia,
-        Quantity::LinkMass,
-        Quantity::AccelerometerBias,
-        Quantity::AccelerometerOffset,
-        Quantity::AccelerometerRotation,
-    ];
-
-    /// Whether the quantity is positive (identified in $\log\theta$) rather than signed.
-    pub fn is_positive(self) -> bool {
-        !matches!(
-            self,
-            Quantity::AccelerometerBias
-                | Quantity::AccelerometerOffset
-                | Quantity::AccelerometerRotation
-        )
-    }
-
-    /// How far a signed quantity is searched either side of its nominal value.
-    fn signed_bound(self, s: &IdentifySettings) -> f64 {
-        match self {
-            Quantity::AccelerometerOffset => s.offset_bound,
-            Quantity::AccelerometerRotation => s.rotation_bound,
-            _ => s.bias_bound,
-        }
-    }
-}
-
-/// One identifiable parameter: a [`Quantity`] of joint, link or sensor axis `index`
-/// (0-based). Written `k1[0]`, `fv[1]`, `mass[1]`, `acc_bias[2]`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct PhysicalParameter {
-    /// What it is.
-    pub quantity: Quantity,
-    /// Of which joint (joint quantities), link ([`Quantity::LinkMass`]) or sensor axis.
-    pub index: usize,
-}
-
-impl std::fmt::Display for PhysicalParameter {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}[{}]", self.quantity.key(), self.index)
-    }
-}
-
-impl PhysicalParameter {
-    /// The parameters `names` of `robot`: `"k1[0]"` one, `"k1"` that quantity of every
-    /// joint (or link, or the three accelerometer axes). Errors name an unknown quantity,
-    /// an index the robot does not have, and a parameter given twice.
-    pub fn parse_all(robot: &Robot, names: &[&str]) -> Result<Vec<Self>> {
-        let mut out: Vec<Self> = Vec::new();
-        for name in names {
-            let (key, index) = match name.split_once('[') {
-                Some((k, rest)) => {
-                    let i = rest
-                        .strip_suffix(']')
-                        .and_then(|s| s.trim().parse::<usize>().ok())
-                        .ok_or_else(|| Error::InvalidSetting {
-                            name: "identification parameter",
-                            reason: format!("{name:?}: expected quantity[index], e.g. k1[0]"),
-                        })?;
-                    (k.trim(), Some(i))
-                }
-                None => (name.trim(), None),
-            };
-            let quantity = Quantity::ALL
-                .into_iter()
-                .find(|q| q.key() == key.to_ascii_lowercase())
-                .ok_or_else(|| Error::InvalidSetting {
-                    name: "identification parameter",
-                    reason: format!(
-                        "{name:?}: unknown quantity {key:?}; expected one of {}",
-                        Quantity::ALL.map(|q| q.key()).join(", ")
-                    ),
-                })?;
-            let count = Self::count(robot, quantity);
-            let indices: Vec<usize> = match index {
-                Some(i) if i < count => vec![i],
-                Some(i) => {
-                    return Err(Error::InvalidSetting {
-                        name: "identification parameter",
-                        reason: format!(
-                            "{name:?}: index {i} out of range, the robot has {count} (0-based)"
-                        ),
-                    })
-                }
-                None => (0..count).collect(),
-            };
-            for index in indices {
-                let p = Self { quantity, index };
-                if out.contains(&p) {
-                    return Err(Error::InvalidSetting {
-                        name: "identification parameter",
-                        reason: format!("{p} is given twice"),
-                    });
-                }
-                out.push(p);
-            }
-        }
-        if out.is_empty() {
-            return Err(Error::EmptyData {
-                what: "identification parameters",
-            });
-        }
-        Ok(out)
-    }
-
-    /// How many of `quantity` the robot has (joints, links or accelerometer axes).
-    fn count(robot: &Robot, quantity: Quantity) -> usize {
-        match quantity {
-            Quantity::AccelerometerBias
-            | Quantity::AccelerometerOffset
-            | Quantity::AccelerometerRotation => 3,
-            _ => robot.n_joints(),
-        }
-    }
-
-    /// Its value in `robot`.
-    pub fn value(&self, robot: &Robot) -> f64 {
-        let i = self.index;
-        let j = &robot.joints()[i.min(robot.n_joints() - 1)];
-        match self.quantity {
-            Quantity::K1 => j.k1,
-            Quantity::K3 => j.k3,
-            Quantity::Damping => j.damping,
-            Quantity::ViscousFriction => j.viscous_friction,
-            Quantity::CoulombFriction => j.coulomb_friction,
-            Quantity::MotorInertia => j.motor_inertia,
-            Quantity::LinkMass => link_mass(robot.arm(), i),
-            Quantity::AccelerometerBias => robot.sensors().accelerometer.bias[i],
-            Quantity::AccelerometerOffset => robot.sensors().accelerometer.offset[i],
-            Quantity::AccelerometerRotation => {
-                rotation_vector(&robot.sensors().accelerometer.rotation)[i]
-            }
-        }
-    }
-
-    /// `robot` with this parameter set to `value` (validated as the robot's constructors
-    /// validate it).
-    pub fn apply(&self, robot: &Robot, value: f64) -> Result<Robot> {
-        let i = self.index;
-        Ok(match self.quantity {
-            Quantity::LinkMass => {
-                let arm = match robot.arm() {
-                    Arm::TwoAxis(a) => {
-                        let mut p = *a.params();
-                        let (m, inertia) = if i == 0 {
-                            (&mut p.m1, &mut p.i1)
-                        } else {
-                            (&mut p.m2, &mut p.i2)
-                        };
-                        *inertia *= value / *m;
-                        *m = value;
-                        Arm::TwoAxis(TwoAxisArm::new(p)?)
-                    }
-                    Arm::Chain(c) => Arm::Chain(c.scale_link_mass(i, value / c.links()[i].mass)?),
-                };
-                robot.with_arm(arm)?
-            }
-            Quantity::AccelerometerBias => {
-                let mut s = robot.sensors().clone();
-                s.accelerometer.bias[i] = value;
-                robot.with_sensors(s)?
-            }
-            Quantity::AccelerometerOffset => {
-                let mut s = robot.sensors().clone();
-                s.accelerometer.offset[i] = value;
-                robot.with_sensors(s)?
-            }
-            Quantity::AccelerometerRotation => {
-                let mut s = robot.sensors().clone();
-                let mut w = rotation_vector(&s.accelerometer.rotation);
-                w[i] = value;
-                s.accelerometer.rotation = nalgebra::Rotation3::from_scaled_axis(w).into_inner();
-                robot.with_sensors(s)?
-            }
-            q => {
-                let mut joints = robot.joints().to_vec();
-                let j = &mut joints[i];
-                *match q {
-                    Quantity::K1 => &mut j.k1,
-                    Quantity::K3 => &mut j.k3,
-                    Quantity::Damping => &mut j.damping,
-                    Quantity::ViscousFriction => &mut j.viscous_friction,
-                    Quantity::CoulombFriction => &mut j.coulomb_friction,
-                    _ => &mut j.motor_inertia,
-                } = value;
-                robot.with_joints(joints)?
-            }
-        })
-    }
-}
-
-/// The rotation vector (axis × angle) of a rotation matrix.
-fn rotation_vector(r: &nalgebra::Matrix3<f64>) -> nalgebra::Vector3<f64> {
-    nalgebra::Rotation3::from_matrix_unchecked(*r).scaled_axis()
-}
-
-fn link_mass(arm: &Arm, i: usize) -> f64 {
-    match arm {
-        Arm::TwoAxis(a) => {
-            if i == 0 {
-                a.params().m1
-            } else {
-                a.params().m2
-            }
-        }
-        Arm::Chain(c) => c.links()[i].mass,
+/// How far a signed quantity is searched either side of its nominal value.
+fn signed_bound(q: Quantity, s: &IdentifySettings) -> f64 {
+    match q {
+        Quantity::AccelerometerOffset => s.offset_bound,
+        Quantity::AccelerometerRotation => s.rotation_bound,
+        _ => s.bias_bound,
     }
 }
 
@@ -436,6 +187,7 @@ impl Problem<'_> {
                 noise: NoiseForm::Torque(self.qv.clone()),
                 r: self.r.clone(),
                 bias_walk: None,
+                estimate: None,
             },
         )?;
         let (nu, nz) = (robot.n_input(), robot.n_measurement());
@@ -654,7 +406,7 @@ fn setup<'a>(
             hi.push(c + settings.bound_factor.ln());
         } else {
             phi0.push(v);
-            let b = p.quantity.signed_bound(settings);
+            let b = signed_bound(p.quantity, settings);
             lo.push(v - b);
             hi.push(v + b);
         }
@@ -686,7 +438,7 @@ impl Problem<'_> {
             let (s, relative) = if p.quantity.is_positive() {
                 (theta[i] * s_phi, s_phi)
             } else {
-                (s_phi, s_phi / p.quantity.signed_bound(settings))
+                (s_phi, s_phi / signed_bound(p.quantity, settings))
             };
             std_error.push(s);
             // NaN (a singular F) counts as not identifiable

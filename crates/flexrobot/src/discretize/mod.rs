@@ -140,6 +140,25 @@ pub struct DiscreteData {
     helper: Option<Box<DiscreteData>>,
 }
 
+/// Workspace of [`DiscreteRobot::step_parameter_jacobians`]: the stage torques $S_i$
+/// (2N × p) and stage derivatives $G_i$ (4N × p) of the parameters.
+#[derive(Clone, Debug)]
+pub struct ParameterData {
+    pub(crate) s: DMatrix<f64>,
+    pub(crate) g_prev: DMatrix<f64>,
+    pub(crate) g_next: DMatrix<f64>,
+    step: DMatrix<f64>,
+    tmp: DMatrix<f64>,
+}
+
+/// The parameter part of one sub-step's Jacobians: which parameters, their workspace,
+/// and where $\partial x^+/\partial\theta$ goes.
+pub(crate) struct ParameterStep<'a> {
+    pub(crate) params: &'a [crate::PhysicalParameter],
+    pub(crate) data: &'a mut ParameterData,
+    pub(crate) out: &'a mut DMatrix<f64>,
+}
+
 impl DiscreteData {
     /// The robot workspace inside (for evaluating $h$ with the same data).
     pub fn robot_data(&mut self) -> &mut RobotData {
@@ -157,6 +176,12 @@ impl DiscreteRobot {
     /// The continuous model.
     pub fn robot(&self) -> &Robot {
         &self.robot
+    }
+
+    /// The continuous model, to set in place (a workspace's copy that follows the
+    /// parameter states of [`crate::estimation::ParameterSystem`]).
+    pub(crate) fn robot_mut(&mut self) -> &mut Robot {
+        &mut self.robot
     }
 
     /// The discretisation settings.
@@ -318,7 +343,59 @@ impl DiscreteRobot {
     /// if given, `fw` = $B = \partial F/\partial w$ (4N × 2N).
     pub fn step_jacobians(
         &self, d: &mut DiscreteData, x: &[f64], u: &[f64], w: Option<&[f64]>, x_next: &mut [f64],
+        fx: &mut DMatrix<f64>, fw: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        self.step_jacobians_with(d, x, u, w, x_next, fx, fw, None)
+    }
+
+    /// A workspace for [`Self::step_parameter_jacobians`] with `p` parameters.
+    pub fn new_parameter_data(&self, p: usize) -> ParameterData {
+        let (nx, nw) = (self.robot.n_state(), self.robot.n_disturbance());
+        ParameterData {
+            s: DMatrix::zeros(nw, p),
+            g_prev: DMatrix::zeros(nx, p),
+            g_next: DMatrix::zeros(nx, p),
+            step: DMatrix::zeros(nx, p),
+            tmp: DMatrix::zeros(nx, p),
+        }
+    }
+
+    /// [`Self::step_jacobians`] and the exact $\partial F/\partial\theta$ (4N × p) of
+    /// the joint parameters `params` ([`crate::Quantity::is_joint`]) into `fp`, through
+    /// every stage and sub-step as $\partial F/\partial w$ is (the parameters are held
+    /// over the sample, as $w$ is): the transition Jacobian of the joint state and
+    /// parameter EKF ([`crate::estimation::ParameterSystem`]). `pd` is from
+    /// [`Self::new_parameter_data`] for `params.len()`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_parameter_jacobians(
+        &self, d: &mut DiscreteData, pd: &mut ParameterData, params: &[crate::PhysicalParameter],
+        x: &[f64], u: &[f64], w: Option<&[f64]>, x_next: &mut [f64], fx: &mut DMatrix<f64>,
+        fw: Option<&mut DMatrix<f64>>, fp: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let (nx, p) = (self.robot.n_state(), params.len());
+        if let Some(q) = params
+            .iter()
+            .find(|q| !q.quantity.is_joint() || q.index >= self.robot.n_joints())
+        {
+            return Err(Error::InvalidSetting {
+                name: "parameters",
+                reason: format!("{q} is not a joint quantity of this robot"),
+            });
+        }
+        check_shape("fp = ∂F/∂θ", fp, nx, p)?;
+        check_shape("parameter workspace", &pd.g_prev, nx, p)?;
+        self.step_jacobians_with(d, x, u, w, x_next, fx, fw, Some((params, pd, fp)))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn step_jacobians_with(
+        &self, d: &mut DiscreteData, x: &[f64], u: &[f64], w: Option<&[f64]>, x_next: &mut [f64],
         fx: &mut DMatrix<f64>, mut fw: Option<&mut DMatrix<f64>>,
+        mut par: Option<(
+            &[crate::PhysicalParameter],
+            &mut ParameterData,
+            &mut DMatrix<f64>,
+        )>,
     ) -> Result<()> {
         self.check(x, u, w, x_next)?;
         let nx = self.robot.n_state();
@@ -328,10 +405,15 @@ impl DiscreteRobot {
         }
         let h = self.disc.h();
         d.s.as_mut_slice().copy_from_slice(x);
-        // the first sub-step writes Φ, Γ straight into fx, fw; later ones into
-        // phi_step, gam_step and the chain rule: Φ ← Φ_i Φ, Γ ← Φ_i Γ + Γ_i
+        // the first sub-step writes Φ, Γ, ∂F/∂θ straight into fx, fw, fp; later ones into
+        // phi_step, gam_step, pd.step and the chain rule: Φ ← Φ_i Φ, Γ ← Φ_i Γ + Γ_i,
+        // ∂F/∂θ ← Φ_i ∂F/∂θ + G_i
         let mut phi_step = std::mem::take(&mut d.phi_step);
         let mut gam_step = std::mem::take(&mut d.gam_step);
+        let mut p_step = par
+            .as_mut()
+            .map(|(_, pd, _)| std::mem::take(&mut pd.step))
+            .unwrap_or_default();
         let mut r = Ok(());
         for i in 0..self.disc.substeps {
             let (phi, gam) = if i == 0 {
@@ -339,25 +421,38 @@ impl DiscreteRobot {
             } else {
                 (&mut phi_step, fw.is_some().then_some(&mut gam_step))
             };
+            let ps = par.as_mut().map(|(params, pd, fp)| ParameterStep {
+                params,
+                data: pd,
+                out: if i == 0 { fp } else { &mut p_step },
+            });
             r = match self.disc.scheme {
-                Scheme::Euler => euler::step_jacobians(&self.robot, d, h, u, w, phi, gam),
-                Scheme::Rk4 => rk4::step_jacobians(&self.robot, d, h, u, w, phi, gam),
+                Scheme::Euler => euler::step_jacobians(&self.robot, d, h, u, w, phi, gam, ps),
+                Scheme::Rk4 => rk4::step_jacobians(&self.robot, d, h, u, w, phi, gam, ps),
             };
             if r.is_err() {
                 break;
             }
             if i > 0 {
-                gemm(&mut d.tmp_x, 1.0, &phi_step, fx, 0.0);
-                fx.copy_from(&d.tmp_x);
                 if let Some(fw) = fw.as_deref_mut() {
                     d.tmp_w.copy_from(&gam_step);
                     gemm(&mut d.tmp_w, 1.0, &phi_step, fw, 1.0);
                     fw.copy_from(&d.tmp_w);
                 }
+                if let Some((_, pd, fp)) = par.as_mut() {
+                    pd.tmp.copy_from(&p_step);
+                    gemm(&mut pd.tmp, 1.0, &phi_step, fp, 1.0);
+                    fp.copy_from(&pd.tmp);
+                }
+                gemm(&mut d.tmp_x, 1.0, &phi_step, fx, 0.0);
+                fx.copy_from(&d.tmp_x);
             }
         }
         d.phi_step = phi_step;
         d.gam_step = gam_step;
+        if let Some((_, pd, _)) = par.as_mut() {
+            pd.step = p_step;
+        }
         r?;
         x_next.copy_from_slice(d.s.as_slice());
         let r = &self.robot;
@@ -365,6 +460,16 @@ impl DiscreteRobot {
         check_finite_named("∂F/∂x", fx.as_slice(), |i| {
             jacobian_entry(|k| r.state_name(k), |k| r.state_name(k), nx, i)
         })?;
+        if let Some((params, _, fp)) = par {
+            check_finite_named("∂F/∂θ", fp.as_slice(), |i| {
+                format!(
+                    "row {} ({}), column {}",
+                    i % nx,
+                    r.state_name(i % nx),
+                    params[i / nx]
+                )
+            })?;
+        }
         Ok(())
     }
 

@@ -9,11 +9,16 @@
 //! then $\Phi = I + \tfrac h6(D_1 + 2D_2 + 2D_3 + D_4)$ and
 //! $\Gamma = \tfrac h6(E_1 + 2E_2 + 2E_3 + E_4)$. The products $K_i D_{i-1}$ and
 //! $K_i E_{i-1}$ use the structure of $K_i$ ([`Robot::dynamics_jacobians`]).
+//!
+//! Parameters $\theta$ held over the step enter as $w$ does, through
+//! $\partial f/\partial\theta = W_i S_i$ ([`Robot::parameter_torques`]):
+//! $G_1 = W_1S_1$, $G_i = W_iS_i + c_iK_iG_{i-1}$ and
+//! $\partial x^+/\partial\theta = \tfrac h6(G_1 + 2G_2 + 2G_3 + G_4)$.
 
-use super::DiscreteData;
+use super::{DiscreteData, ParameterStep};
 use crate::error::Result;
 use crate::robot::Robot;
-use ekf::linalg::add_scaled;
+use ekf::linalg::{add_scaled, gemm};
 use nalgebra::DMatrix;
 
 const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
@@ -96,16 +101,21 @@ fn step_fixed<const NX: usize>(
     Ok(())
 }
 
-/// Advance `d.s` by one RK4 step and write its $\Phi$ into `phi` (4N × 4N) and, if
-/// given, its $\Gamma$ into `gam` (4N × 2N).
+/// Advance `d.s` by one RK4 step and write its $\Phi$ into `phi` (4N × 4N), if
+/// given its $\Gamma$ into `gam` (4N × 2N) and, with `par`, its
+/// $\partial x^+/\partial\theta$ into `par.out` (4N × p).
 pub(crate) fn step_jacobians(
     robot: &Robot, d: &mut DiscreteData, h: f64, u: &[f64], w: Option<&[f64]>,
-    phi: &mut DMatrix<f64>, mut gam: Option<&mut DMatrix<f64>>,
+    phi: &mut DMatrix<f64>, mut gam: Option<&mut DMatrix<f64>>, mut par: Option<ParameterStep<'_>>,
 ) -> Result<()> {
     phi.fill(0.0);
     if let Some(gam) = gam.as_deref_mut() {
         gam.fill(0.0);
     }
+    if let Some(p) = par.as_mut() {
+        p.out.fill(0.0);
+    }
+    let want_w = gam.is_some() || par.is_some();
     for i in 0..4 {
         d.stage.copy_from(&d.s);
         if i > 0 {
@@ -119,7 +129,7 @@ pub(crate) fn step_jacobians(
             w,
             d.k[i].as_mut_slice(),
             &mut d.fx,
-            gam.is_some().then_some(&mut d.fw),
+            want_w.then_some(&mut d.fw),
         )?;
         // D_i = K_i + c_i K_i D_{i-1},  E_i = W_i + c_i K_i E_{i-1}
         d.d_next.copy_from(&d.fx);
@@ -135,6 +145,17 @@ pub(crate) fn step_jacobians(
             }
             add_scaled(gam, B[i] * h / 6.0, &d.e_next);
             std::mem::swap(&mut d.e_prev, &mut d.e_next);
+        }
+        if let Some(p) = par.as_mut() {
+            // G_i = W_i S_i + c_i K_i G_{i-1}
+            let pd = &mut *p.data;
+            robot.parameter_torques(d.stage.as_slice(), d.k[i].as_slice(), p.params, &mut pd.s);
+            gemm(&mut pd.g_next, 1.0, &d.fw, &pd.s, 0.0);
+            if i > 0 {
+                robot.add_state_jacobian_times(&d.fx, C[i] * h, &pd.g_prev, &mut pd.g_next);
+            }
+            add_scaled(p.out, B[i] * h / 6.0, &pd.g_next);
+            std::mem::swap(&mut pd.g_prev, &mut pd.g_next);
         }
     }
     for i in 0..phi.nrows() {

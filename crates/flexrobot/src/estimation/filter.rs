@@ -1,12 +1,16 @@
 //! An EKF or UKF on a robot, built from settings: the system is the discretised robot,
-//! the measurement its encoders and IMU, optionally augmented with random-walk bias
-//! states on every IMU row, accelerometer and gyro ([`ekf::bias`]); the output is the tool
-//! position. One type for the four combinations, so that a caller (the Python binding, a
-//! study) picks them at run time and still gets the allocation-free
-//! [`Estimator`] steps.
+//! the measurement its encoders and IMU, optionally augmented with random-walk joint
+//! parameters ([`super::joint`]) and with random-walk bias states on every IMU row,
+//! accelerometer and gyro ([`ekf::bias`]); the output is the tool position. The state is
+//! $(x, \theta, b)$: the robot's 4N, then the p parameters, then the biases. One type for
+//! the eight combinations, so that a caller (the Python binding, a study) picks them at
+//! run time and still gets the allocation-free [`Estimator`] steps.
 
+use super::defaults::PriorSettings;
+use super::joint::{ParameterMeasurement, ParameterSystem};
 use super::models::ToolPosition;
 use crate::discretize::{DiscreteRobot, Discretization};
+use crate::physical::PhysicalParameter;
 use crate::robot::Robot;
 use ekf::bias::{BiasMeasurement, BiasOutput, BiasSystem};
 use ekf::model::OutputModel;
@@ -60,6 +64,37 @@ impl BiasWalk {
     }
 }
 
+/// Joint parameters estimated online as random-walk states ([`super::joint`]), with
+/// their random walks and prior spreads.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParameterWalk {
+    /// The parameters (joint quantities), in the order of their states.
+    pub params: Vec<PhysicalParameter>,
+    /// Variance per sample of each parameter's random walk (its unit², e.g. (Nm s/rad)²).
+    pub walk: Vec<f64>,
+    /// Prior standard deviation of each parameter around the robot's value (its unit).
+    pub prior_std: Vec<f64>,
+}
+
+impl ParameterWalk {
+    /// Relative settings: each parameter's random walk has the standard deviation
+    /// `walk_per_sqrt_s` × its value per √s (variance $(\sigma_w\theta)^2T_s$ per
+    /// sample), and its prior `prior` × its value, the values those of `robot`.
+    pub fn relative(
+        robot: &Robot, params: Vec<PhysicalParameter>, walk_per_sqrt_s: f64, prior: f64, ts: f64,
+    ) -> Self {
+        let value = |p: &PhysicalParameter| p.value(robot).abs();
+        Self {
+            walk: params
+                .iter()
+                .map(|p| (walk_per_sqrt_s * value(p)).powi(2) * ts)
+                .collect(),
+            prior_std: params.iter().map(|p| prior * value(p)).collect(),
+            params,
+        }
+    }
+}
+
 /// Everything a [`RobotFilter`] is built from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RobotFilterSettings {
@@ -74,17 +109,25 @@ pub struct RobotFilterSettings {
     /// `Some(walk)`: a random-walk bias state on every IMU row (accelerometer axes, then
     /// gyro axes), with the variances per sample of [`BiasWalk`]; `None`: no bias states.
     pub bias_walk: Option<BiasWalk>,
+    /// `Some(parameters)`: joint parameters as random-walk states (before any bias
+    /// states); `None`: none.
+    pub estimate: Option<ParameterWalk>,
 }
 
 type BSys = BiasSystem<DiscreteRobot>;
 type BMeas = BiasMeasurement<Robot>;
+type PSys = ParameterSystem;
+type PMeas = ParameterMeasurement;
+type PBSys = BiasSystem<ParameterSystem>;
+type PBMeas = BiasMeasurement<ParameterMeasurement>;
 
-/// An EKF or UKF on a robot, with or without bias states.
+/// An EKF or UKF on a robot, with or without parameter and bias states.
 #[derive(Clone, Debug)]
 pub struct RobotFilter {
     inner: Inner,
     robot: Robot,
     n_bias: usize,
+    estimate: Option<ParameterWalk>,
 }
 
 #[derive(Clone, Debug)]
@@ -94,6 +137,10 @@ enum Inner {
     EkfBias(Ekf<BSys, BMeas>),
     Ukf(Ukf<DiscreteRobot, Robot>),
     UkfBias(Ukf<BSys, BMeas>),
+    EkfPar(Ekf<PSys, PMeas>),
+    EkfParBias(Ekf<PBSys, PBMeas>),
+    UkfPar(Ukf<PSys, PMeas>),
+    UkfParBias(Ukf<PBSys, PBMeas>),
 }
 
 /// The workspace of a [`RobotFilter`] (from [`Estimator::new_workspace`]).
@@ -105,6 +152,10 @@ enum InnerWorkspace {
     EkfBias(EkfWorkspace<BSys, BMeas>),
     Ukf(UkfWorkspace<DiscreteRobot, Robot>),
     UkfBias(UkfWorkspace<BSys, BMeas>),
+    EkfPar(EkfWorkspace<PSys, PMeas>),
+    EkfParBias(EkfWorkspace<PBSys, PBMeas>),
+    UkfPar(UkfWorkspace<PSys, PMeas>),
+    UkfParBias(UkfWorkspace<PBSys, PBMeas>),
 }
 
 /// The tool position of a [`RobotFilter`]'s state (the bias states ignored).
@@ -112,13 +163,14 @@ enum InnerWorkspace {
 pub enum RobotOutput {
     /// On the robot's $4N$ states.
     Tool(ToolPosition),
-    /// On $4N$ states followed by bias states.
+    /// On $4N$ states followed by parameter and/or bias states.
     BiasTool(BiasOutput<ToolPosition>),
 }
 
 impl RobotFilter {
-    /// Build the filter for `robot`. $Q$ (or $Q_v$) is extended by $q_b I$ over the bias
-    /// states; every covariance is checked by the filter's constructor.
+    /// Build the filter for `robot`. $Q$ (or $Q_v$) is extended by the parameters' random
+    /// walks and by $q_b I$ over the bias states; every covariance is checked by the
+    /// filter's constructor.
     ///
     /// ```
     /// use flexrobot::estimation::{
@@ -135,6 +187,7 @@ impl RobotFilter {
     ///     noise: NoiseForm::Torque(noise.qv),
     ///     r: noise.r,
     ///     bias_walk: Some(BiasWalk::same(1e-10)),
+    ///     estimate: None,
     /// })?;
     /// assert_eq!(f.nx(), 8 + 2); // two accelerometer axes get bias states
     /// # Ok::<(), Box<dyn std::error::Error>>(())
@@ -146,6 +199,7 @@ impl RobotFilter {
             noise,
             r,
             bias_walk,
+            estimate,
         } = settings;
         let (n, nz) = (robot.n_joints(), robot.n_measurement());
         if let Some(BiasWalk {
@@ -170,8 +224,42 @@ impl RobotFilter {
         let na = robot.sensors().n_accelerometer();
         let sys = DiscreteRobot::new(robot.clone(), discretization)?;
         let nb = if bias_walk.is_some() { nz - n } else { 0 };
-        // Q (or Qv) over the robot's own states, extended by q_b I over the bias states;
-        // its size is checked here, where the expected size is known
+        let np = estimate.as_ref().map_or(0, |e| e.params.len());
+        // the variances added after the robot's own: the parameters' walks, then the biases'
+        let mut extra = Vec::with_capacity(np + nb);
+        if let Some(e) = &estimate {
+            if e.walk.len() != np || e.prior_std.len() != np {
+                return Err(Error::DimensionMismatch {
+                    what: "parameter walk and prior",
+                    expected: format!("{np} entries each (one per estimated parameter)"),
+                    got: format!("{} and {}", e.walk.len(), e.prior_std.len()),
+                });
+            }
+            for (p, (&w, &s)) in e.params.iter().zip(e.walk.iter().zip(&e.prior_std)) {
+                if !(w.is_finite() && w >= 0.0 && s.is_finite() && s >= 0.0) {
+                    return Err(Error::InvalidSetting {
+                        name: "parameter walk",
+                        reason: format!(
+                            "{p}: the random walk's variance ({w}) and the prior's standard \
+                             deviation ({s}) must be finite and >= 0"
+                        ),
+                    });
+                }
+            }
+            extra.extend_from_slice(&e.walk);
+        }
+        if let Some(walk) = bias_walk {
+            // the bias rows follow the measurement's: accelerometer axes, then gyro
+            extra.extend((0..nb).map(|i| {
+                if i < na {
+                    walk.accelerometer
+                } else {
+                    walk.gyro
+                }
+            }));
+        }
+        // Q (or Qv) over the robot's own states, extended by the walks; its size is
+        // checked here, where the expected size is known
         let with_walk = |what: &'static str, m: DMatrix<f64>, k: usize| -> Result<DMatrix<f64>> {
             if m.shape() != (k, k) {
                 return Err(Error::DimensionMismatch {
@@ -180,22 +268,15 @@ impl RobotFilter {
                     got: format!("shape {}×{}", m.nrows(), m.ncols()),
                 });
             }
-            Ok(match bias_walk {
-                None => m,
-                Some(walk) => {
-                    // the bias rows follow the measurement's: accelerometer axes, then gyro
-                    let mut a = DMatrix::zeros(k + nb, k + nb);
-                    a.view_mut((0, 0), (k, k)).copy_from(&m);
-                    for i in 0..nb {
-                        a[(k + i, k + i)] = if i < na {
-                            walk.accelerometer
-                        } else {
-                            walk.gyro
-                        };
-                    }
-                    a
-                }
-            })
+            if extra.is_empty() {
+                return Ok(m);
+            }
+            let mut a = DMatrix::zeros(k + extra.len(), k + extra.len());
+            a.view_mut((0, 0), (k, k)).copy_from(&m);
+            for (i, &v) in extra.iter().enumerate() {
+                a[(k + i, k + i)] = v;
+            }
+            Ok(a)
         };
         let pn = match noise {
             NoiseForm::Additive(q) => {
@@ -207,36 +288,68 @@ impl RobotFilter {
                 robot.n_disturbance(),
             )?),
         };
+        let rows: Vec<usize> = (n..nz).collect();
         let bias = || -> Result<(BSys, BMeas)> {
             Ok((
-                BiasSystem::for_rows(sys.clone(), (n..nz).collect()),
-                BiasMeasurement::new(robot.clone(), (n..nz).collect())?,
+                BiasSystem::for_rows(sys.clone(), rows.clone()),
+                BiasMeasurement::new(robot.clone(), rows.clone())?,
             ))
         };
-        let inner = match (kind, bias_walk.is_some()) {
-            (FilterKind::Ekf { joseph }, false) => Inner::Ekf(Ekf::new(
+        let par = |params: &[PhysicalParameter]| -> Result<(PSys, PMeas)> {
+            Ok((
+                ParameterSystem::new(sys.clone(), params.to_vec())?,
+                ParameterMeasurement::new(robot.clone(), params.to_vec())?,
+            ))
+        };
+        let par_bias = |params: &[PhysicalParameter]| -> Result<(PBSys, PBMeas)> {
+            let (s, m) = par(params)?;
+            Ok((
+                BiasSystem::for_rows(s, rows.clone()),
+                BiasMeasurement::new(m, rows.clone())?,
+            ))
+        };
+        let params = estimate.as_ref().map(|e| e.params.as_slice());
+        let inner = match (kind, params, bias_walk.is_some()) {
+            (FilterKind::Ekf { joseph }, None, false) => Inner::Ekf(Ekf::new(
                 sys.clone(),
                 robot.clone(),
                 pn,
                 r,
                 EkfSettings { joseph },
             )?),
-            (FilterKind::Ekf { joseph }, true) => {
+            (FilterKind::Ekf { joseph }, None, true) => {
                 let (s, m) = bias()?;
                 Inner::EkfBias(Ekf::new(s, m, pn, r, EkfSettings { joseph })?)
             }
-            (FilterKind::Ukf(u), false) => {
+            (FilterKind::Ekf { joseph }, Some(p), false) => {
+                let (s, m) = par(p)?;
+                Inner::EkfPar(Ekf::new(s, m, pn, r, EkfSettings { joseph })?)
+            }
+            (FilterKind::Ekf { joseph }, Some(p), true) => {
+                let (s, m) = par_bias(p)?;
+                Inner::EkfParBias(Ekf::new(s, m, pn, r, EkfSettings { joseph })?)
+            }
+            (FilterKind::Ukf(u), None, false) => {
                 Inner::Ukf(Ukf::new(sys.clone(), robot.clone(), pn, r, u)?)
             }
-            (FilterKind::Ukf(u), true) => {
+            (FilterKind::Ukf(u), None, true) => {
                 let (s, m) = bias()?;
                 Inner::UkfBias(Ukf::new(s, m, pn, r, u)?)
+            }
+            (FilterKind::Ukf(u), Some(p), false) => {
+                let (s, m) = par(p)?;
+                Inner::UkfPar(Ukf::new(s, m, pn, r, u)?)
+            }
+            (FilterKind::Ukf(u), Some(p), true) => {
+                let (s, m) = par_bias(p)?;
+                Inner::UkfParBias(Ukf::new(s, m, pn, r, u)?)
             }
         };
         Ok(Self {
             inner,
             robot: robot.clone(),
             n_bias: nb,
+            estimate,
         })
     }
 
@@ -250,15 +363,67 @@ impl RobotFilter {
         self.n_bias
     }
 
+    /// The parameters estimated online (after the robot's $4N$ states), if any.
+    pub fn parameters(&self) -> &[PhysicalParameter] {
+        self.estimate.as_ref().map_or(&[], |e| e.params.as_slice())
+    }
+
     /// Whether this is an EKF (which linearises: the smoother and the bound need one).
     pub fn is_ekf(&self) -> bool {
-        matches!(self.inner, Inner::Ekf(_) | Inner::EkfBias(_))
+        matches!(
+            self.inner,
+            Inner::Ekf(_) | Inner::EkfBias(_) | Inner::EkfPar(_) | Inner::EkfParBias(_)
+        )
+    }
+
+    /// The default prior covariance of this filter's state: `prior`'s over the robot's
+    /// $4N$ states ([`PriorSettings::covariance`]), the parameters' `prior_std`², then
+    /// the bias states'.
+    pub fn default_prior_covariance(&self, prior: &PriorSettings) -> DMatrix<f64> {
+        let (n, np) = (self.robot.n_state(), self.parameters().len());
+        let robot_part = prior.covariance(&self.robot, self.n_bias);
+        if np == 0 {
+            return robot_part;
+        }
+        let nx = n + np + self.n_bias;
+        let mut p = DMatrix::zeros(nx, nx);
+        p.view_mut((0, 0), (n, n))
+            .copy_from(&robot_part.view((0, 0), (n, n)));
+        let b = self.n_bias;
+        p.view_mut((n + np, n + np), (b, b))
+            .copy_from(&robot_part.view((n, n), (b, b)));
+        if let Some(e) = &self.estimate {
+            for (i, s) in e.prior_std.iter().enumerate() {
+                p[(n + i, n + i)] = s * s;
+            }
+        }
+        p
+    }
+
+    /// The default prior from a log's measurements `z` (M × $n_z$): `prior`'s mean of
+    /// the robot's state ([`PriorSettings::prior`]), the robot's parameter values, zero
+    /// biases, with [`Self::default_prior_covariance`].
+    pub fn default_prior(&self, prior: &PriorSettings, z: &[f64]) -> crate::Result<Gaussian> {
+        let (n, np) = (self.robot.n_state(), self.parameters().len());
+        let g = prior.prior(&self.robot, z, 0)?;
+        let mut x0 = vec![0.0; n + np + self.n_bias];
+        x0[..n].copy_from_slice(&g.x.as_slice()[..n]);
+        for (i, p) in self.parameters().iter().enumerate() {
+            x0[n + i] = p.value(&self.robot);
+        }
+        Gaussian::new_named(&x0, self.default_prior_covariance(prior), |i| {
+            self.state_name(i)
+        })
+        .map_err(|e| crate::Error::InvalidSetting {
+            name: "prior",
+            reason: e.to_string(),
+        })
     }
 
     /// The tool position as an output of this filter's state.
     pub fn output(&self) -> RobotOutput {
         let tool = ToolPosition(self.robot.clone());
-        if self.n_bias == 0 {
+        if self.n_bias == 0 && self.parameters().is_empty() {
             RobotOutput::Tool(tool)
         } else {
             RobotOutput::BiasTool(BiasOutput::new(tool, self.robot.n_state()))
@@ -294,6 +459,10 @@ macro_rules! dispatch {
             Inner::EkfBias($f) => $body,
             Inner::Ukf($f) => $body,
             Inner::UkfBias($f) => $body,
+            Inner::EkfPar($f) => $body,
+            Inner::EkfParBias($f) => $body,
+            Inner::UkfPar($f) => $body,
+            Inner::UkfParBias($f) => $body,
         }
     };
 }
@@ -307,6 +476,10 @@ macro_rules! dispatch_ws {
             (Inner::EkfBias($f), InnerWorkspace::EkfBias($w)) => $body,
             (Inner::Ukf($f), InnerWorkspace::Ukf($w)) => $body,
             (Inner::UkfBias($f), InnerWorkspace::UkfBias($w)) => $body,
+            (Inner::EkfPar($f), InnerWorkspace::EkfPar($w)) => $body,
+            (Inner::EkfParBias($f), InnerWorkspace::EkfParBias($w)) => $body,
+            (Inner::UkfPar($f), InnerWorkspace::UkfPar($w)) => $body,
+            (Inner::UkfParBias($f), InnerWorkspace::UkfParBias($w)) => $body,
             _ => $other,
         }
     };
@@ -342,6 +515,10 @@ impl Estimator for RobotFilter {
             Inner::EkfBias(f) => InnerWorkspace::EkfBias(f.new_workspace()),
             Inner::Ukf(f) => InnerWorkspace::Ukf(f.new_workspace()),
             Inner::UkfBias(f) => InnerWorkspace::UkfBias(f.new_workspace()),
+            Inner::EkfPar(f) => InnerWorkspace::EkfPar(f.new_workspace()),
+            Inner::EkfParBias(f) => InnerWorkspace::EkfParBias(f.new_workspace()),
+            Inner::UkfPar(f) => InnerWorkspace::UkfPar(f.new_workspace()),
+            Inner::UkfParBias(f) => InnerWorkspace::UkfParBias(f.new_workspace()),
         })
     }
     fn update(

@@ -201,4 +201,51 @@ impl Robot {
         })?;
         Ok(())
     }
+
+    /// [`Self::measurement_jacobian`] and $\partial h/\partial\theta$ (rows × p) of the
+    /// joint parameters `params` ([`crate::Quantity::is_joint`]) into `hp`. Only the
+    /// accelerometer depends on them, through $\ddot q_a$: with $S_a$ the arm rows of
+    /// [`Self::parameter_torques`], $\partial\ddot q_a/\partial\theta = M_a^{-1}S_a$ and
+    /// $\partial a_s/\partial\theta = s^\top(\partial f_t/\partial\ddot q)\,M_a^{-1}S_a$; the
+    /// encoders and the gyro rows are zero.
+    #[allow(clippy::too_many_arguments)]
+    pub fn measurement_parameter_jacobian(
+        &self, d: &mut RobotData, params: &[crate::PhysicalParameter], x: &[f64], u: &[f64],
+        z: &mut [f64], hx: &mut DMatrix<f64>, hp: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let n = self.n_joints();
+        if let Some(q) = params
+            .iter()
+            .find(|q| !q.quantity.is_joint() || q.index >= n)
+        {
+            return Err(crate::Error::InvalidSetting {
+                name: "parameters",
+                reason: format!("{q} is not a joint quantity of this robot"),
+            });
+        }
+        check_shape("hp = ∂h/∂θ", hp, self.n_measurement(), params.len())?;
+        self.measurement_jacobian(d, x, u, z, hx)?;
+        hp.fill(0.0);
+        let acc = &self.sensors.accelerometer;
+        let (minv, f_dqdd) = (d.minv.as_slice(), d.f_dqdd.as_slice());
+        for (c, p) in params.iter().enumerate() {
+            let (arm, _) = self.parameter_torque(x, 0.0, p);
+            if arm == 0.0 {
+                continue;
+            }
+            // ∂q̈_a/∂θ = M⁻¹ e_i · arm (column i of M⁻¹)
+            let mcol = &minv[p.index * n..(p.index + 1) * n];
+            for (k, &axis) in acc.axes.iter().enumerate() {
+                let s = acc.rotation.column(axis);
+                let mut v = 0.0;
+                for (j, m) in mcol.iter().enumerate() {
+                    let g =
+                        s[0] * f_dqdd[3 * j] + s[1] * f_dqdd[3 * j + 1] + s[2] * f_dqdd[3 * j + 2];
+                    v += g * m;
+                }
+                hp[(n + k, c)] = v * arm;
+            }
+        }
+        Ok(())
+    }
 }

@@ -152,6 +152,40 @@ impl Robot {
         )
     }
 
+    /// Set joint `index`'s `quantity` (a joint quantity, [`crate::Quantity::is_joint`])
+    /// to `value` in place, without allocating: what a filter's workspace copy of the
+    /// robot does when its parameter states move (the model a user holds stays
+    /// immutable). The value must be finite, and a motor inertia > 0.
+    pub(crate) fn set_joint_quantity(
+        &mut self, quantity: crate::Quantity, index: usize, value: f64,
+    ) -> Result<()> {
+        use crate::Quantity as Q;
+        if !value.is_finite() || (quantity == Q::MotorInertia && value <= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: format!("{}[{index}]", quantity.key()),
+                value,
+                reason: "must be finite (a motor inertia > 0)",
+            });
+        }
+        let j = &mut self.joints[index];
+        *match quantity {
+            Q::K1 => &mut j.k1,
+            Q::K3 => &mut j.k3,
+            Q::Damping => &mut j.damping,
+            Q::ViscousFriction => &mut j.viscous_friction,
+            Q::CoulombFriction => &mut j.coulomb_friction,
+            Q::MotorInertia => &mut j.motor_inertia,
+            q => {
+                return Err(Error::InvalidSetting {
+                    name: "joint quantity",
+                    reason: format!("{} is not a joint quantity", q.key()),
+                })
+            }
+        } = value;
+        self.inv_motor_inertia[index] = 1.0 / j.arm_side_motor_inertia();
+        Ok(())
+    }
+
     /// The same robot with other sensors (e.g. a mounting error).
     pub fn with_sensors(&self, sensors: Sensors) -> Result<Self> {
         Self::new(

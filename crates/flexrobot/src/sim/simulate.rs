@@ -210,6 +210,19 @@ pub struct Scenario {
     pub ts: f64,
     /// RK4 sub-steps of the truth per sample (default 10).
     pub substeps: usize,
+    /// A change of the truth during the run (a parameter step: the friction of a
+    /// warming gearbox, a payload picked up), or `None`.
+    pub change: Option<TruthChange>,
+}
+
+/// The true robot from time `at` on: the simulation switches to `truth` at the first
+/// sample with $t_k \ge$ `at`, from the state it has reached.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TruthChange {
+    /// When (s, from the start of the run).
+    pub at: f64,
+    /// The true robot from then on (the same size and sensors as the first).
+    pub truth: Robot,
 }
 
 impl Scenario {
@@ -228,17 +241,38 @@ impl Scenario {
             controller: ControllerSettings::default(),
             ts: 5e-4,
             substeps: 10,
+            change: None,
         };
         s.validate()?;
         Ok(s)
     }
 
-    /// Check the two robots agree in size and the settings are valid.
+    /// The same scenario whose truth becomes `truth` at time `at` (s) ([`TruthChange`]).
+    pub fn with_change(mut self, at: f64, truth: Robot) -> Result<Self> {
+        if !(at.is_finite() && at >= 0.0) {
+            return Err(Error::InvalidSetting {
+                name: "change time",
+                reason: format!("must be finite and >= 0, got {at}"),
+            });
+        }
+        self.change = Some(TruthChange { at, truth });
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// Check the robots agree in size and the settings are valid.
     pub fn validate(&self) -> Result<()> {
         self.noise.validate_for(self.nominal.n_joints())?;
         self.controller.validate()?;
         Discretization::new(Scheme::Rk4, self.ts, self.substeps)?;
-        let (a, b) = (&self.nominal, &self.truth);
+        Self::check_same_size(&self.nominal, &self.truth)?;
+        if let Some(c) = &self.change {
+            Self::check_same_size(&self.nominal, &c.truth)?;
+        }
+        Ok(())
+    }
+
+    fn check_same_size(a: &Robot, b: &Robot) -> Result<()> {
         if a.n_joints() != b.n_joints()
             || a.n_measurement() != b.n_measurement()
             || a.task_axes() != b.task_axes()
@@ -652,12 +686,10 @@ pub fn simulate_reference(
         });
     }
     let nominal = &scenario.nominal;
-    let truth = &scenario.truth;
+    let mut truth = &scenario.truth;
     let mut ctrl = Controller::new(nominal, joint, scenario.ts, &scenario.controller)?;
-    let model = DiscreteRobot::new(
-        truth.clone(),
-        Discretization::new(Scheme::Rk4, scenario.ts, scenario.substeps)?,
-    )?;
+    let disc = Discretization::new(Scheme::Rk4, scenario.ts, scenario.substeps)?;
+    let mut model = DiscreteRobot::new(truth.clone(), disc)?;
     let mut dd = model.new_data();
     let mut rd = truth.new_data();
 
@@ -684,7 +716,17 @@ pub fn simulate_reference(
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut h = vec![0.0; nz];
     let mut w = vec![0.0; 2 * n];
+    let mut change = scenario.change.as_ref();
     for k in 0..m {
+        // 0. the truth changes: a new model from the state reached (its own workspaces,
+        // as an arm's caches may hold what the change alters)
+        if let Some(c) = change.filter(|c| reference.t[k] >= c.at) {
+            truth = &c.truth;
+            model = DiscreteRobot::new(truth.clone(), disc)?;
+            dd = model.new_data();
+            rd = truth.new_data();
+            change = None;
+        }
         // 1. measure
         truth.measurement(&mut rd, &x, &u, &mut h)?;
         out.a_true.row_mut(k).copy_from_slice(&h[n..]);
@@ -709,11 +751,15 @@ pub fn simulate_reference(
         std::mem::swap(&mut x, &mut x_next);
     }
     out.description = format!(
-        "scenario {}: true robot differs by {}; noise σ encoder {} rad, accelerometer {} m/s², \
+        "scenario {}: true robot differs by {}{}; noise σ encoder {} rad, accelerometer {} m/s², \
          motor torque {} Nm, arm torque {} Nm; seed {seed}; truth RK4 with {} sub-steps per Ts = {} s; \
          controller Kp {:?} Nm/rad, Kd {:?} Nm s/rad; trajectory: {}; {} samples",
         scenario.name,
         scenario.differences,
+        scenario
+            .change
+            .as_ref()
+            .map_or(String::new(), |c| format!(", and changes at t = {} s", c.at)),
         noise.encoder,
         noise.accelerometer,
         noise.motor_torque,
