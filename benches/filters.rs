@@ -66,18 +66,12 @@ fn joint_parameter_filters(c: &mut Criterion, set: &FilterSet) {
                     noise: NoiseForm::Torque(noise.qv.clone()),
                     r: noise.r.clone(),
                     bias_walk: None,
-                    estimate: Some(ParameterWalk::relative(
-                        robot,
-                        params.clone(),
-                        0.05,
-                        0.2,
-                        5e-4,
-                    )),
+                    estimate: Some(ParameterWalk::relative(params.clone(), 0.05, 0.2, 5e-4)),
                 },
             )
             .unwrap();
             let mut x0 = set.x0.clone();
-            x0.extend(params.iter().map(|p| p.value(robot)));
+            x0.extend(params.iter().map(|p| p.value(robot).ln()));
             cycle(
                 c,
                 &format!("{kind}-rk4/bx/estimate-{label}"),

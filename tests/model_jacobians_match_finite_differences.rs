@@ -293,7 +293,7 @@ fn parameter_jacobians_refuse_quantities_that_are_not_the_joints() {
 }
 
 /// The joint state and parameter models (`estimation::joint`) on the augmented state
-/// (x, θ): their A and H equal central differences of their own transition and
+/// (x, ln θ): their A and H equal central differences of their own transition and
 /// measurement, which set the workspace robot's parameters in place; the parameters
 /// walk unchanged through the transition.
 #[test]
@@ -318,9 +318,9 @@ fn joint_parameter_models_linearise_their_own_transition_and_measurement() {
         .unwrap();
         let meas = ParameterMeasurement::new(robot.clone(), params.clone()).unwrap();
         let (n, na, nz) = (robot.n_state(), sys.nx(), robot.n_measurement());
-        // θ off the robot's values, so the workspace copy has to follow the state
+        // ln θ off the robot's values, so the workspace copy has to follow the state
         let mut xa = x.to_vec();
-        xa.extend(params.iter().map(|p| 1.1 * p.value(robot)));
+        xa.extend(params.iter().map(|p| (1.1 * p.value(robot)).ln()));
         let (mut d, mut md) = (sys.new_data(), meas.new_data());
         let (mut x_next, mut a, mut b) = (
             vec![0.0; na],
@@ -331,18 +331,27 @@ fn joint_parameter_models_linearise_their_own_transition_and_measurement() {
             .unwrap();
         assert_eq!(&x_next[n..], &xa[n..], "the parameters walk unchanged");
         let mut steps = state_steps(robot.n_joints());
-        steps.extend(params.iter().map(|p| 1e-3 * p.value(robot)));
+        // ln θ steps of 1e-2: h and F are linear or nearly so in θ, and smaller steps
+        // drown a small sensitivity (k3 at a small deflection) in the rounding of h;
+        // the curvature of e^φ costs the central difference 1e-2²/6 of each column
+        steps.extend(params.iter().map(|_| 1e-2));
         let fd = fd_jacobian(&xa, na, &steps, |xs, out| {
             sys.transition(&mut d, xs, u, None, out).unwrap()
         });
-        assert_columns_close("A of (x, θ)", &a, &fd, 1e-5);
+        let close = |what: &str, an: &DMatrix<f64>, fd: &DMatrix<f64>| {
+            let (k, p) = (n, an.ncols() - n);
+            let cols = |m: &DMatrix<f64>, c0, c| m.columns(c0, c).into_owned();
+            assert_columns_close(what, &cols(an, 0, k), &cols(fd, 0, k), 1e-5);
+            assert_columns_close(what, &cols(an, k, p), &cols(fd, k, p), 1e-4);
+        };
+        close("A of (x, ln θ)", &a, &fd);
         let (mut z, mut h) = (vec![0.0; nz], DMatrix::zeros(nz, na));
         meas.measure_jacobian(&mut md, &xa, u, &mut z, &mut h)
             .unwrap();
         let fd = fd_jacobian(&xa, nz, &steps, |xs, out| {
             meas.measure(&mut md, xs, u, out).unwrap()
         });
-        assert_columns_close("H of (x, θ)", &h, &fd, 1e-5);
+        close("H of (x, ln θ)", &h, &fd);
         // the robot the models were built from is untouched
         assert_eq!(params[0].value(sys.model().robot()), params[0].value(robot));
     });

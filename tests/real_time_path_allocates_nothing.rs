@@ -347,18 +347,12 @@ fn joint_parameter_filters_allocate_nothing_per_step() {
                 noise: NoiseForm::Torque(noise.qv),
                 r: noise.r,
                 bias_walk: bias.then_some(BiasWalk::same(1e-10)),
-                estimate: Some(ParameterWalk::relative(
-                    robot,
-                    params.clone(),
-                    0.05,
-                    0.2,
-                    5e-4,
-                )),
+                estimate: Some(ParameterWalk::relative(params.clone(), 0.05, 0.2, 5e-4)),
             },
         )
         .unwrap();
         let mut x0 = set.x0.clone();
-        x0.extend(params.iter().map(|p| p.value(robot)));
+        x0.extend(params.iter().map(|p| p.value(robot).ln()));
         x0.resize(f.nx(), 0.0);
         exercise(
             &format!("{kind:?} estimating {names:?} (bias states: {bias})"),

@@ -311,14 +311,14 @@ class Filter:
         ``"fv[0]"`` (one joint's) of k1, k3, d, fv, fc, jm. The filter's model follows
         the estimate, with exact derivatives through the integration, so slowly drifting
         parameters (friction as the gearbox warms, a stiffness) are tracked. Read them
-        with :meth:`parameter_estimates`.
+        with :meth:`parameter_estimates`. The states are the parameters' logarithms
+        ln θ, so they stay positive and their spreads are relative.
     parameter_walk : float, default 0.05
-        The random walk of each estimated parameter: its standard deviation per √s,
-        relative to the robot's value (0.05: 5 % in one second). Larger tracks faster
-        and noisier.
+        The random walk of each estimated parameter: the standard deviation of ln θ per
+        √s (0.05: about 5 % of the value in one second). Larger tracks faster and
+        noisier.
     parameter_prior : float, default 0.2
-        The prior standard deviation of each estimated parameter, relative to the robot's
-        value.
+        The prior standard deviation of each ln θ (about 20 % of the robot's value).
 
     Attributes
     ----------
@@ -421,7 +421,8 @@ class Filter:
         -------
         dict
             Name ("fv[0]") → (value, std), each of shape (n_samples,), in the
-            parameter's unit (Nm s/rad for fv).
+            parameter's unit (Nm s/rad for fv): θ̂ = exp of its state, and θ̂ times the
+            state's standard deviation.
 
         Raises
         ------
@@ -440,8 +441,9 @@ class Filter:
         if est.x.shape[1] != self.n_state:
             raise ShapeError(f"the estimate has {est.x.shape[1]} states but this filter {self.n_state}")
         n = 4 * self.robot.n_joints
+        # the states are ln θ: θ̂ = exp(φ̂), and σ_θ ≈ θ̂ σ_φ to first order
         return {
-            name: (est.x[:, n + i].copy(), np.sqrt(np.maximum(est.p_diag[:, n + i], 0.0)))
+            name: (np.exp(est.x[:, n + i]), np.exp(est.x[:, n + i]) * np.sqrt(np.maximum(est.p_diag[:, n + i], 0.0)))
             for i, name in enumerate(self.parameters)
         }
 
@@ -451,9 +453,9 @@ class Filter:
         """The prior (x̂_{0|−1}, P_{0|−1}) a run starts from, filling in what is not given.
 
         By default the robot is at rest at the first sample whose motor encoders are all
-        measured (:func:`initial_state`), any estimated parameters at the robot's values,
-        with zero bias; P0 is diagonal with variances 1e-10 rad² on the angles, 1e-6
-        (rad/s)² on the velocities, (parameter_prior × value)² on the parameters and
+        measured (:func:`initial_state`), any estimated parameters at the robot's values
+        (their states ln θ), with zero bias; P0 is diagonal with variances 1e-10 rad² on
+        the angles, 1e-6 (rad/s)² on the velocities, parameter_prior² on the ln θ and
         0.01 (m/s²)² on any bias states.
 
         Parameters

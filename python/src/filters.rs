@@ -125,7 +125,6 @@ impl PyFilter {
                 let names: Vec<&str> = names.iter().map(String::as_str).collect();
                 let params = PhysicalParameter::parse_all(&rb, &names).map_err(robot_err)?;
                 Some(ParameterWalk::relative(
-                    &rb,
                     params,
                     parameter_walk,
                     parameter_prior,

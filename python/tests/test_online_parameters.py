@@ -56,8 +56,9 @@ def test_the_parameter_states_follow_the_robot_state_and_keep_its_prior():
     x0, P0 = f.prior(data)
     # 8 robot states, the parameter, then the two accelerometer biases
     assert f.n_state == 11 and x0.shape == (11,) and P0.shape == (11, 11)
-    assert x0[8] == FV["fv[1]"] and np.all(x0[9:] == 0.0)
-    assert P0[8, 8] == pytest.approx((0.2 * FV["fv[1]"]) ** 2)
+    # the parameter's state is ln fv, its prior spread relative
+    assert x0[8] == pytest.approx(np.log(FV["fv[1]"])) and np.all(x0[9:] == 0.0)
+    assert P0[8, 8] == pytest.approx(0.2**2)
     assert "estimate=['fv[1]']" in repr(f)
 
 
@@ -70,6 +71,22 @@ def test_parameters_the_online_filter_cannot_estimate_are_named(names, what):
         flexrobot.Filter(scheme="rk4", noise="torque", estimate=names)
 
 
-def test_a_negative_random_walk_is_refused():
+def test_a_random_walk_that_is_not_a_number_is_refused():
     with pytest.raises(flexrobot.ParameterError, match="parameter walk"):
         flexrobot.Filter(scheme="rk4", noise="torque", estimate=["fv"], parameter_walk=float("nan"))
+
+
+def test_a_parameter_that_is_zero_cannot_be_estimated_in_logarithms():
+    linear = flexrobot.Robot.nominal().with_joints([{"k3": 0.0}, {}])
+    with pytest.raises(flexrobot.ParameterError, match=r"k3\[0\] is 0"):
+        flexrobot.Filter(linear, scheme="rk4", noise="torque", estimate=["k3"])
+
+
+def test_the_ukf_estimating_every_joint_quantity_keeps_its_sigma_points_physical():
+    # ln θ states: no sigma point makes a motor inertia negative, even with all twelve
+    data = flexrobot.simulate("sim1", seed=2).slice(0, 1000)
+    f = flexrobot.Filter(kind="ukf", scheme="rk4", noise="torque", estimate=["k1", "k3", "d", "fv", "fc", "jm"])
+    est = f.run(data)
+    for name, (value, _) in f.parameter_estimates(est).items():
+        assert np.all(value > 0), name
+    assert est.tool_error(data).mean() < 1e-4

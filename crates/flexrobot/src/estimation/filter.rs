@@ -65,31 +65,27 @@ impl BiasWalk {
 }
 
 /// Joint parameters estimated online as random-walk states ([`super::joint`]), with
-/// their random walks and prior spreads.
+/// their random walks and prior spreads. The states are the parameters' logarithms, so
+/// both spreads are relative: 0.05 is 5 % of the value.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ParameterWalk {
     /// The parameters (joint quantities), in the order of their states.
     pub params: Vec<PhysicalParameter>,
-    /// Variance per sample of each parameter's random walk (its unit², e.g. (Nm s/rad)²).
+    /// Variance per sample of each $\ln\theta$'s random walk.
     pub walk: Vec<f64>,
-    /// Prior standard deviation of each parameter around the robot's value (its unit).
+    /// Prior standard deviation of each $\ln\theta$ around the robot's value.
     pub prior_std: Vec<f64>,
 }
 
 impl ParameterWalk {
-    /// Relative settings: each parameter's random walk has the standard deviation
-    /// `walk_per_sqrt_s` × its value per √s (variance $(\sigma_w\theta)^2T_s$ per
-    /// sample), and its prior `prior` × its value, the values those of `robot`.
+    /// The same settings for every parameter: a random walk of `walk_per_sqrt_s` per
+    /// √s (variance $\sigma_w^2T_s$ per sample of $\ln\theta$), a prior of `prior`.
     pub fn relative(
-        robot: &Robot, params: Vec<PhysicalParameter>, walk_per_sqrt_s: f64, prior: f64, ts: f64,
+        params: Vec<PhysicalParameter>, walk_per_sqrt_s: f64, prior: f64, ts: f64,
     ) -> Self {
-        let value = |p: &PhysicalParameter| p.value(robot).abs();
         Self {
-            walk: params
-                .iter()
-                .map(|p| (walk_per_sqrt_s * value(p)).powi(2) * ts)
-                .collect(),
-            prior_std: params.iter().map(|p| prior * value(p)).collect(),
+            walk: vec![walk_per_sqrt_s * walk_per_sqrt_s * ts; params.len()],
+            prior_std: vec![prior; params.len()],
             params,
         }
     }
@@ -363,7 +359,8 @@ impl RobotFilter {
         self.n_bias
     }
 
-    /// The parameters estimated online (after the robot's $4N$ states), if any.
+    /// The parameters estimated online (their logarithms the states after the robot's
+    /// $4N$), if any.
     pub fn parameters(&self) -> &[PhysicalParameter] {
         self.estimate.as_ref().map_or(&[], |e| e.params.as_slice())
     }
@@ -377,8 +374,8 @@ impl RobotFilter {
     }
 
     /// The default prior covariance of this filter's state: `prior`'s over the robot's
-    /// $4N$ states ([`PriorSettings::covariance`]), the parameters' `prior_std`², then
-    /// the bias states'.
+    /// $4N$ states ([`PriorSettings::covariance`]), the parameters' `prior_std`² (of
+    /// $\ln\theta$), then the bias states'.
     pub fn default_prior_covariance(&self, prior: &PriorSettings) -> DMatrix<f64> {
         let (n, np) = (self.robot.n_state(), self.parameters().len());
         let robot_part = prior.covariance(&self.robot, self.n_bias);
@@ -401,15 +398,15 @@ impl RobotFilter {
     }
 
     /// The default prior from a log's measurements `z` (M × $n_z$): `prior`'s mean of
-    /// the robot's state ([`PriorSettings::prior`]), the robot's parameter values, zero
-    /// biases, with [`Self::default_prior_covariance`].
+    /// the robot's state ([`PriorSettings::prior`]), the logarithms of the robot's
+    /// parameter values, zero biases, with [`Self::default_prior_covariance`].
     pub fn default_prior(&self, prior: &PriorSettings, z: &[f64]) -> crate::Result<Gaussian> {
         let (n, np) = (self.robot.n_state(), self.parameters().len());
         let g = prior.prior(&self.robot, z, 0)?;
         let mut x0 = vec![0.0; n + np + self.n_bias];
         x0[..n].copy_from_slice(&g.x.as_slice()[..n]);
         for (i, p) in self.parameters().iter().enumerate() {
-            x0[n + i] = p.value(&self.robot);
+            x0[n + i] = p.value(&self.robot).ln();
         }
         Gaussian::new_named(&x0, self.default_prior_covariance(prior), |i| {
             self.state_name(i)

@@ -3,17 +3,22 @@
 //! follow a random walk, so that an EKF or UKF tracks slowly drifting parameters (the
 //! friction as the gearbox warms up) online.
 //!
-//! Augmented state $(x, \theta)$, $x$ of length 4N, $\theta$ of length p:
-//! $$x_{k+1} = F(x_k, u_k, w_k;\theta_k),\qquad \theta_{k+1} = \theta_k + w_{\theta,k},
-//!   \qquad z_k = h(x_k, u_k;\theta_k) + v_k,$$
-//! with noise inputs $(w, w_\theta)$, so that the random walk's variance per sample
+//! The parameters are positive, so their states are their logarithms
+//! $\varphi = \ln\theta$ (as in the offline identification): no sigma point or update
+//! can make a motor inertia negative, the random walk is relative (a standard deviation
+//! of $\sigma$ per √s is $\sigma$ of the value), and every parameter state is of order
+//! one whatever its unit. Augmented state $(x, \varphi)$, $x$ of length 4N, $\varphi$
+//! of length p:
+//! $$x_{k+1} = F(x_k, u_k, w_k;e^{\varphi_k}),\qquad \varphi_{k+1} = \varphi_k + w_{\varphi,k},
+//!   \qquad z_k = h(x_k, u_k;e^{\varphi_k}) + v_k,$$
+//! with noise inputs $(w, w_\varphi)$, so that the random walk's variance per sample
 //! enters through the same $Q_v$ as the torque noise. The Jacobians are exact:
-//! $$A = \begin{pmatrix}\partial F/\partial x & \partial F/\partial\theta\\ 0 & I\end{pmatrix},
+//! $$A = \begin{pmatrix}\partial F/\partial x & (\partial F/\partial\theta)\,\Theta\\ 0 & I\end{pmatrix},
 //!   \quad B = \begin{pmatrix}\partial F/\partial w & 0\\ 0 & I\end{pmatrix},\quad
-//!   H = \begin{pmatrix}\partial h/\partial x & \partial h/\partial\theta\end{pmatrix},$$
-//! $\partial F/\partial\theta$ through every integration stage
-//! ([`DiscreteRobot::step_parameter_jacobians`]) and $\partial h/\partial\theta$ from
-//! the accelerometer's dependence on $\ddot q_a$
+//!   H = \begin{pmatrix}\partial h/\partial x & (\partial h/\partial\theta)\,\Theta\end{pmatrix},$$
+//! $\Theta = \mathrm{diag}(\theta)$, $\partial F/\partial\theta$ through every
+//! integration stage ([`DiscreteRobot::step_parameter_jacobians`]) and
+//! $\partial h/\partial\theta$ from the accelerometer's dependence on $\ddot q_a$
 //! ([`Robot::measurement_parameter_jacobian`]).
 //!
 //! The models stay immutable: each workspace holds its own copy of the robot, whose
@@ -30,14 +35,14 @@ use ekf::model::{
 use ekf::{Error, Result};
 use nalgebra::DMatrix;
 
-/// The discrete robot with joint parameters as random-walk states.
+/// The discrete robot with the logarithms of joint parameters as random-walk states.
 #[derive(Clone, Debug)]
 pub struct ParameterSystem {
     model: DiscreteRobot,
     params: Vec<PhysicalParameter>,
 }
 
-/// The robot's measurement on the augmented state $(x, \theta)$.
+/// The robot's measurement on the augmented state $(x, \ln\theta)$.
 #[derive(Clone, Debug)]
 pub struct ParameterMeasurement {
     robot: Robot,
@@ -87,6 +92,16 @@ fn check_params(robot: &Robot, params: &[PhysicalParameter]) -> Result<()> {
             ),
         });
     }
+    if let Some(p) = params.iter().find(|p| !(p.value(robot) > 0.0)) {
+        return Err(Error::InvalidSetting {
+            name: "estimated parameters",
+            reason: format!(
+                "{p} is {} in the robot: a parameter is estimated as its logarithm, so it \
+                 must start > 0",
+                p.value(robot)
+            ),
+        });
+    }
     for (k, p) in params.iter().enumerate() {
         if params[..k].contains(p) {
             return Err(Error::InvalidSetting {
@@ -98,11 +113,13 @@ fn check_params(robot: &Robot, params: &[PhysicalParameter]) -> Result<()> {
     Ok(())
 }
 
-/// Set the parameters of `robot` to `theta` where they differ (in place).
-fn set_parameters(robot: &mut Robot, params: &[PhysicalParameter], theta: &[f64]) -> Result<()> {
-    for (p, &v) in params.iter().zip(theta) {
-        if p.value(robot) != v {
-            robot.set_joint_quantity(p.quantity, p.index, v)?;
+/// Set the parameters of `robot` to $\theta = e^\varphi$ of the states `phi` where they
+/// differ (in place).
+fn set_parameters(robot: &mut Robot, params: &[PhysicalParameter], phi: &[f64]) -> Result<()> {
+    for (p, &v) in params.iter().zip(phi) {
+        let theta = v.exp();
+        if p.value(robot) != theta {
+            robot.set_joint_quantity(p.quantity, p.index, theta)?;
         }
     }
     Ok(())
@@ -164,7 +181,7 @@ impl SystemModel for ParameterSystem {
     fn state_name(&self, i: usize) -> String {
         match i.checked_sub(self.model.robot().n_state()) {
             None => self.model.robot().state_name(i),
-            Some(k) => format!("parameter {}", self.params[k]),
+            Some(k) => format!("ln {}", self.params[k]),
         }
     }
     fn input_name(&self, i: usize) -> String {
@@ -173,7 +190,7 @@ impl SystemModel for ParameterSystem {
     fn noise_name(&self, i: usize) -> String {
         match i.checked_sub(self.model.robot().n_disturbance()) {
             None => self.model.robot().disturbance_name(i),
-            Some(k) => format!("random walk of parameter {}", self.params[k]),
+            Some(k) => format!("random walk of ln {}", self.params[k]),
         }
     }
     fn transition(
@@ -243,9 +260,13 @@ impl LinearizedSystemModel for ParameterSystem {
         x_next[n..].copy_from_slice(&x[n..]);
         a.fill(0.0);
         a.view_mut((0, 0), (n, n)).copy_from(fx);
-        a.view_mut((0, n), (n, p)).copy_from(fp);
-        for i in 0..p {
-            a[(n + i, n + i)] = 1.0;
+        // ∂F/∂φ = ∂F/∂θ diag(θ)
+        for (j, phi) in x[n..].iter().enumerate() {
+            let theta = phi.exp();
+            for r in 0..n {
+                a[(r, n + j)] = fp[(r, j)] * theta;
+            }
+            a[(n + j, n + j)] = 1.0;
         }
         if let Some(b) = b {
             b.fill(0.0);
@@ -304,7 +325,12 @@ impl LinearizedMeasurementModel for ParameterMeasurement {
         let ParameterMeasurementData { robot, d, hx, hp } = d;
         robot.measurement_parameter_jacobian(d, &self.params, &x[..n], u, z, hx, hp)?;
         h.view_mut((0, 0), (self.nz(), n)).copy_from(hx);
-        h.view_mut((0, n), (self.nz(), p)).copy_from(hp);
+        for j in 0..p {
+            let theta = x[n + j].exp();
+            for r in 0..self.nz() {
+                h[(r, n + j)] = hp[(r, j)] * theta;
+            }
+        }
         Ok(())
     }
 }
