@@ -92,7 +92,10 @@ fn check_params(robot: &Robot, params: &[PhysicalParameter]) -> Result<()> {
             ),
         });
     }
-    if let Some(p) = params.iter().find(|p| !(p.value(robot) > 0.0)) {
+    if let Some(p) = params
+        .iter()
+        .find(|p| p.value(robot).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
+    {
         return Err(Error::InvalidSetting {
             name: "estimated parameters",
             reason: format!(
