@@ -319,6 +319,8 @@ def identify_raw(robot: Robot, logs: list[dict[str, ArrayLike]], params: list[st
                  bound_factor: float = 2.0, budget: int = 400, n_samples: int = 0, n_starts: int = 1, seed: int = 0,
                  progress: Any = None) -> dict[str, Any]:
     """Identify physical parameters from logs, each a dict with u (M, N), z (M, nz); see flexrobot.identify."""
+def parameter_values(robot: Robot, params: list[str]) -> tuple[list[str], list[float]]:
+    """The values of the physical parameters `params` in `robot`, one name per parameter."""
 def updated_flexibility_toml(flex: str, robot: Robot) -> str:
     """The flexibility file `flex` with the robot's joints and sensors written into it."""
 def tune_raw(robot: Robot, datasets: list[dict[str, Any]], scheme: str = "euler", parameterisation: str = "lambda",

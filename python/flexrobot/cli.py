@@ -4,7 +4,8 @@ Commands (``flexrobot COMMAND --help`` lists each one's options):
 
 - ``reproduce``: the paper's study (Table 3.1, Figures 3.1–3.2) and what goes beyond
   it, and the six-axis robot with its IMU (MODEL6.md), into a Markdown report with
-  figures (:func:`flexrobot.reproduce.run`; `--no-six-axis` leaves the last out).
+  figures (:func:`flexrobot.reproduce.run`; `--no-six-axis` leaves the last out,
+  `--identification` adds the robot identified from its logs and tracked online).
 - ``simulate``: simulate sim1–sim3 (two-axis) or six1–six3 (six-axis, MODEL6.md) on
   the robot's reference path and write the data set.
 - ``filter``: run an EKF or UKF over a data set file and write the estimates.
@@ -180,7 +181,8 @@ def _reproduce(args: argparse.Namespace) -> int:
     res = run(out=args.out, seed=args.seed, quick=args.quick, scenarios=scenarios, beyond=not args.paper_only,
               progress=Progress(quiet=args.quiet), tune_budget=args.budget,
               filters=tuple(args.filters.split(",")) if args.filters else None,
-              six_axis=not args.no_six_axis, six_scenarios=six, six_tune_budget=args.six_budget)
+              six_axis=not args.no_six_axis, six_scenarios=six, six_tune_budget=args.six_budget,
+              identification=args.identification)
     print("Table 3.1: max and mean tool error (mm), the paper's filter; bold/italic = best of the row\n")
     print(res["table_3_1"])
     if res["table_3_1_rk4"]:
@@ -193,6 +195,10 @@ def _reproduce(args: argparse.Namespace) -> int:
         print("\nThe six-axis robot (MODEL6.md): tool position (mm) and orientation (mrad) errors, IMU vs accelerometer only\n")
         print(res["six_axis_table"])
         print("\n" + res["six_axis"].summary)
+    if res["identification"] is not None:
+        ident = res["identification"]
+        print("\nIdentification: mean tool error (mm) on the reference path before and after\n")
+        print(ident.tables["tool"])
     print(f"\nreport: {res['report']} ({res['elapsed']:.1f} s)")
     return 0
 
@@ -237,6 +243,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     rep.add_argument("--no-six-axis", action="store_true", help="leave out the six-axis section (MODEL6.md)")
     rep.add_argument("--six-scenarios", help="comma-separated subset of six1,six2,six3 (default all)")
     rep.add_argument("--six-budget", type=int, help="objective evaluations of the six-axis λ tuning (0: none)")
+    rep.add_argument("--identification", action="store_true",
+                     help="also identify sim2 and sim3 from excitation logs and track a friction step online (about a minute more)")
     rep.add_argument("--quiet", action="store_true", help="no progress lines")
     rep.set_defaults(run=_reproduce)
     tun = sub.add_parser("tune", help="tune the EKF's covariances on data set files with a true tool position")

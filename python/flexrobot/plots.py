@@ -35,7 +35,7 @@ if TYPE_CHECKING:
 
 PathLike = Union[str, "os.PathLike[str]"]
 
-__all__ = ["plot_path", "plot_deflection", "plot_tool_errors", "plot_paths_magnified", "plot_paths_3d", "plot_error_vs_cost"]
+__all__ = ["plot_path", "plot_deflection", "plot_tool_errors", "plot_paths_magnified", "plot_paths_3d", "plot_error_vs_cost", "plot_parameter_tracks"]
 
 
 def _plt() -> Any:
@@ -365,4 +365,58 @@ def plot_error_vs_cost(
     ax.set_ylabel("mean tool error [mm]")
     ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
+    return _finish(fig, path)
+
+
+def plot_parameter_tracks(
+    t: ArrayLike,
+    tracks: Mapping[str, tuple[ArrayLike, ArrayLike]],
+    truth: Mapping[str, ArrayLike],
+    path: Optional[PathLike] = None,
+    title: str = "Parameters estimated online",
+) -> Figure:
+    """Online parameter estimates with their ±2σ band against the true values, one axes per parameter.
+
+    Parameters
+    ----------
+    t : array_like, shape (n_samples,)
+        Time (s).
+    tracks : mapping of str to (array_like, array_like)
+        Per parameter name, its estimate and standard deviation per sample
+        (:meth:`Filter.parameter_estimates`).
+    truth : mapping of str to array_like
+        Per parameter name, its true value per sample.
+    path : str or os.PathLike, optional
+        Write the figure to this PNG file.
+    title : str, optional
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import matplotlib.pyplot as plt
+    >>> from flexrobot import plots
+    >>> t = 5e-4 * np.arange(100)
+    >>> fig = plots.plot_parameter_tracks(t, {"fv[0]": (np.full(100, 151.0), np.full(100, 2.0))}, {"fv[0]": np.full(100, 150.0)})
+    >>> [line.get_label() for line in fig.axes[0].get_lines()]
+    ['estimate', 'truth']
+    >>> plt.close(fig)
+    """
+    plt = _plt()
+    fig, axes = plt.subplots(len(tracks), 1, figsize=(8, 2.2 * len(tracks) + 0.6), sharex=True, squeeze=False)
+    t = np.asarray(t)
+    for ax, (name, (value, sd)) in zip(axes[:, 0], tracks.items()):
+        value, sd = np.asarray(value), np.asarray(sd)
+        ax.fill_between(t, value - 2 * sd, value + 2 * sd, color="C0", alpha=0.25, lw=0)
+        ax.plot(t, value, "C0", lw=1, label="estimate")
+        ax.plot(t, np.asarray(truth[name]), "k--", lw=1, label="truth")
+        ax.set_ylabel(name)
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=8, loc="upper left")
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(title)
     return _finish(fig, path)

@@ -151,6 +151,7 @@ def run(
     six_axis: bool = True,
     six_scenarios: tuple[str, ...] = reproduce_six.SIX_SCENARIOS,
     six_tune_budget: Optional[int] = None,
+    identification: bool = False,
 ) -> dict[str, Any]:
     """Run the study: simulate, tune, evaluate, and write the report and figures.
 
@@ -181,6 +182,11 @@ def run(
         Its scenarios.
     six_tune_budget : int, optional
         Objective evaluations of its λ tuning (30, or 6 with `quick`, if None; 0: none).
+    identification : bool, default False
+        Also the section "Identification" (:func:`flexrobot.reproduce_identification.run`):
+        sim2 and sim3 identified from excitation logs, and a friction step tracked
+        online. It runs after the rest (it uses both cores) and takes about a minute, so
+        the default report, which fits in one, leaves it out.
 
     Returns
     -------
@@ -190,7 +196,9 @@ def run(
         Table 3.1, by scenario and covariance set), ``tuned`` (the :class:`TuneResult`
         per "Cov1"…), ``six_axis`` (the :class:`~flexrobot.reproduce_six.SixAxisSection`
         or None), ``figures`` (figure key to file name), ``report`` (the report's path),
-        ``elapsed`` (s) and ``elapsed_two_axis`` (s, the two-axis study alone).
+        ``elapsed`` (s) and ``elapsed_two_axis`` (s, the two-axis study alone), and
+        ``identification`` (the
+        :class:`~flexrobot.reproduce_identification.IdentificationSection` or None).
 
     Raises
     ------
@@ -228,15 +236,26 @@ def run(
     finally:
         if six_pool is not None:
             six_pool.shutdown(wait=False, cancel_futures=True)
+    ident = None
+    if identification:
+        from . import reproduce_identification
+
+        ident = reproduce_identification.run(out, seed, quick, say)
     elapsed = time.perf_counter() - t_start
     report = res.pop("report_text").replace("{elapsed}", f"{elapsed:.1f}")
     if six is not None:
         report = report.replace("## Figures\n", six.markdown + "\n## Figures\n")
+    if ident is not None:
+        cov = f"Cov{scenarios.index('sim2') + 1}" if "sim2" in scenarios else ""
+        tuned = res["t31"].get("sim2", {}).get(cov)
+        paper = (f"\nThe paper's filter tuned on sim2 (Table 3.1, {cov}) has {1e3 * tuned[1]:.4f} mm on sim2; the identified robot's "
+                 f"EKF-RK4 B(x) {ident.tool_errors['sim2']['identified'] / tuned[1]:.2f}× that.\n") if tuned else ""
+        report = report.replace("## Figures\n", ident.markdown + paper + "\n## Figures\n")
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write(report)
     say(f"done in {elapsed:.1f} s")
     return {
-        **res, "six_axis": six, "six_axis_table": six.table if six is not None else "",
+        **res, "six_axis": six, "six_axis_table": six.table if six is not None else "", "identification": ident,
         "elapsed": elapsed, "report": os.path.join(out, "report.md"),
         "figures": {**res["figures"], **(six.figures if six is not None else {})},
     }

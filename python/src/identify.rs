@@ -115,3 +115,18 @@ pub(crate) fn identify_raw<'py>(
 pub(crate) fn updated_flexibility_toml(flex: &str, robot: &PyRobot) -> PyResult<String> {
     flexrobot::urdf::updated_flexibility_toml(flex, &robot.robot).map_err(robot_err)
 }
+
+/// The values of the physical parameters `params` ("k1", "acc_rotation[2]", …) in
+/// `robot`: (names one per parameter, values), as `identify` names and measures them.
+#[pyfunction]
+pub(crate) fn parameter_values(
+    robot: &PyRobot, params: Vec<String>,
+) -> PyResult<(Vec<String>, Vec<f64>)> {
+    let r = &robot.robot;
+    let names: Vec<&str> = params.iter().map(String::as_str).collect();
+    let ps = PhysicalParameter::parse_all(r, &names).map_err(robot_err)?;
+    Ok((
+        ps.iter().map(|p| p.to_string()).collect(),
+        ps.iter().map(|p| p.value(r)).collect(),
+    ))
+}

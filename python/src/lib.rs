@@ -47,7 +47,9 @@ mod _core {
     use crate::filters::{chi2_interval, default_noise, initial_state, PyFilter};
 
     #[pymodule_export]
-    use crate::identify::{identify_raw, information_raw, updated_flexibility_toml};
+    use crate::identify::{
+        identify_raw, information_raw, parameter_values, updated_flexibility_toml,
+    };
 
     #[pymodule_export]
     use crate::tuning::{

@@ -5,6 +5,9 @@ accelerometer's bias (0.08, -0.05) m/s² on its measured axes and a 10 % heavier
 link: both come back within three of their own standard errors, the likelihood rises,
 the filter with the identified robot tracks the tool better than the nominal one, and
 the unmeasured y-axis bias is named as not identifiable. Bad names are named errors.
+The report's section (``reproduce --identification``, quick) identifies sim2's 22
+parameters and sim3's accelerometer from excitation logs against the issue's bars, and
+tracks a friction step online within a second.
 """
 
 from __future__ import annotations
@@ -57,17 +60,20 @@ def test_a_parameter_given_twice_is_refused(biased_log):
         flexrobot.identify(data.slice(0, 50), ["k1", "k1[0]"], robot=nominal)
 
 
-def test_sim2_identified_from_an_excitation_log_closes_the_model_error_gap():
-    # sim2's true robot: k1, k3 +10 %, d -30 %, fv +20 %, fc -20 %, Jm +5 %, link 2 +5 %,
-    # the accelerometer rotated 0.5° about y, 10 and 5 mm off, biased; identified from a
-    # separate log (random rest-to-rest moves, another seed), then the reference path
-    # is filtered with the identified robot
-    nominal, sc = flexrobot.Robot.nominal(), flexrobot.scenario("sim2")
-    moves = flexrobot.Trajectory.random_moves(nominal, (1.15, 0.65), (1.5, 1.1), 12, seed=11, ts=sc.ts)
-    excitation = flexrobot.simulate(sc, moves, seed=7)
-    names = ["k1", "k3", "d", "fv", "fc", "jm", "mass[1]", "acc_bias", "acc_offset", "acc_rotation"]
-    r = flexrobot.identify(excitation, names, robot=nominal, budget=400)
-    truth = sc.truth.params()
+@pytest.fixture(scope="module")
+def section(tmp_path_factory):
+    # the report's section (flexrobot reproduce --identification) with its quick
+    # excitation logs: 12 random rest-to-rest moves (seed 12, simulated with seed 8),
+    # the reference paths with seed 1
+    from flexrobot import reproduce_identification
+
+    out = tmp_path_factory.mktemp("identification")
+    return out, reproduce_identification.run(out=str(out), seed=1, quick=True)
+
+
+def _true_sim2():
+    # the truth read from the scenario's robot description, not through the parameter names
+    truth = flexrobot.scenario("sim2").truth.params()
     acc = truth["accelerometer"]
     true = {"mass[1]": truth["arm"]["m2"], "acc_rotation[1]": 0.5 * np.pi / 180}
     for i, j in enumerate(truth["joints"]):
@@ -76,44 +82,66 @@ def test_sim2_identified_from_an_excitation_log_closes_the_model_error_gap():
             true[f"{key}[{i}]"] = j[field]
     for i in (0, 2):
         true[f"acc_bias[{i}]"], true[f"acc_offset[{i}]"] = acc["bias"][i], acc["offset"][i]
+    return true
+
+
+def test_sim2_identified_from_an_excitation_log_closes_the_model_error_gap(section):
+    # sim2's true robot: k1, k3 +10 %, d -30 %, fv +20 %, fc -20 %, Jm +5 %, link 2 +5 %,
+    # the accelerometer rotated 0.5° about y, 10 and 5 mm off, biased; identified from a
+    # separate log (random rest-to-rest moves, another seed), then the reference path
+    # is filtered with the identified robot
+    _, sec = section
+    r, true = sec.results["sim2"], _true_sim2()
     # the planar robot's accelerometer sees neither y nor rotations about x and z
     assert sorted(r.not_identifiable) == ["acc_bias[1]", "acc_offset[1]", "acc_rotation[0]", "acc_rotation[2]"]
     for name, value in true.items():
         i = r.names.index(name)
         est, sd = r.estimate[i], r.std_error[i]
         assert abs(est - value) <= 3 * sd, f"{name}: {est:.6g} ± {sd:.2g}, true {value:.6g}"
+        assert sec.truth["sim2"][name] == pytest.approx(value)
         if name[:2] in ("k1", "k3"):
             assert abs(est / value - 1) < 0.02, name
         if name[:2] in ("fv", "fc"):
             assert abs(est / value - 1) < 0.10, name
     assert abs(r.estimate[r.names.index("mass[1]")] / true["mass[1]"] - 1) < 0.01
-    reference = flexrobot.simulate(sc, seed=1)
-    err = {label: flexrobot.Filter(robot, scheme="rk4", noise="torque").run(reference).tool_error(reference).mean()
-           for label, robot in [("nominal", nominal), ("identified", r.robot), ("true", sc.truth)]}
+    err = sec.tool_errors["sim2"]
     # the issue's bar: at most half the paper's filter tuned on sim2 (0.031 mm), and
     # within 2× of the same filter with the true robot
     assert err["identified"] < 0.016e-3, err
     assert err["identified"] < 2 * err["true"], err
+    assert err["nominal"] > 10 * err["identified"], err
 
 
-def test_sim3_accelerometer_calibrated_from_an_excitation_log():
+def test_sim3_accelerometer_calibrated_from_an_excitation_log(section):
     # sim3: the accelerometer rotated 0.5° about y, 10 mm and 5 mm off, biased (0.08,
     # -0.05) m/s²; the issue's bar: 0.05°, 1 mm, 0.005 m/s², and the tool error after
     # calibration at most 1.2× sim1's
-    nominal, sc = flexrobot.Robot.nominal(), flexrobot.scenario("sim3")
-    moves = flexrobot.Trajectory.random_moves(nominal, (1.15, 0.65), (1.5, 1.1), 12, seed=11, ts=sc.ts)
-    r = flexrobot.identify(flexrobot.simulate(sc, moves, seed=7), ["acc_bias", "acc_offset", "acc_rotation"], robot=nominal)
-    acc = sc.truth.params()["accelerometer"]
+    _, sec = section
+    r = sec.results["sim3"]
+    acc = flexrobot.scenario("sim3").truth.params()["accelerometer"]
     est = dict(zip(r.names, r.estimate))
     assert abs(est["acc_rotation[1]"] - np.radians(0.5)) < np.radians(0.05)
     for i in (0, 2):
         assert abs(est[f"acc_offset[{i}]"] - acc["offset"][i]) < 1e-3
         assert abs(est[f"acc_bias[{i}]"] - acc["bias"][i]) < 0.005
     assert sorted(r.not_identifiable) == ["acc_bias[1]", "acc_offset[1]", "acc_rotation[0]", "acc_rotation[2]"]
-    ref3, ref1 = flexrobot.simulate(sc, seed=1), flexrobot.simulate("sim1", seed=1)
-    e3 = flexrobot.Filter(r.robot, scheme="rk4", noise="torque").run(ref3).tool_error(ref3).mean()
-    e1 = flexrobot.Filter(nominal, scheme="rk4", noise="torque").run(ref1).tool_error(ref1).mean()
+    e3, e1 = sec.tool_errors["sim3"]["identified"], sec.tool_errors["sim1"]["nominal"]
     assert e3 <= 1.2 * e1, f"sim3 after calibration {e3 * 1e3:.4f} mm, sim1 {e1 * 1e3:.4f} mm"
+
+
+def test_the_report_section_tables_and_draws_what_it_measured(section):
+    out, sec = section
+    # one table row per identified parameter, the truth beside each estimate
+    for name in ("sim2", "sim3"):
+        rows = [line for line in sec.tables[name].splitlines()[2:]]
+        assert len(rows) == len(sec.results[name].names)
+        assert all(line.startswith(f"| {n} |") for line, n in zip(rows, sec.results[name].names))
+    assert "not identifiable" in sec.tables["sim2"]
+    # the online friction step is tracked within the issue's second
+    assert all(0 < t < 1.0 for t in sec.tracking.values()), sec.tracking
+    for key, png in sec.figures.items():
+        assert (out / png).read_bytes()[:4] == b"\x89PNG" and f"({png})" in sec.markdown, key
+    assert "## Identification" in sec.markdown and sec.tables["tool"] in sec.markdown
 
 
 def test_excitation_information_predicts_the_identification_accuracy():
