@@ -227,3 +227,193 @@ fn invalid_limits_and_unreachable_points_are_named() {
     let e = random_moves(&robot, [5.0, 5.0], [6.0, 6.0], 2, &Default::default(), 1).unwrap_err();
     assert!(e.to_string().contains("no reachable"), "{e}");
 }
+
+mod multisine {
+    use flexrobot::sim::{multisine, simulate_reference, JointLimits, MultisineSettings, Scenario};
+    use flexrobot::Robot;
+    use std::f64::consts::PI;
+
+    fn settings(n: usize) -> MultisineSettings {
+        MultisineSettings {
+            center: if n == 2 {
+                vec![0.6, -1.2]
+            } else {
+                vec![0.0, -1.34, 1.46, 0.0, 1.45, 0.0]
+            },
+            amplitude: vec![0.15; n],
+            base_frequency: 0.5,
+            harmonics_per_joint: 3,
+            periods: 2,
+            ramp: 0.5,
+            ts: super::TS,
+            seed: 4,
+        }
+    }
+
+    #[test]
+    fn multisine_starts_and_ends_at_rest_and_its_rates_differentiate_its_angles() {
+        for robot in [Robot::two_axis_nominal(), Robot::six_axis()] {
+            let n = robot.n_joints();
+            let s = settings(n);
+            let e = multisine(&robot, &s, &JointLimits::default()).unwrap();
+            let j = &e.reference.joint;
+            let m = e.reference.t.len();
+            assert_eq!(e.scale, 1.0, "no limits, no scaling");
+            for i in 0..n {
+                for k in [0, m - 1] {
+                    assert!(
+                        (j.q[k * n + i] - s.center[i]).abs() < 1e-12,
+                        "joint {i} at {k}"
+                    );
+                    assert!(j.qd[k * n + i].abs() < 1e-9 && j.qdd[k * n + i].abs() < 1e-6);
+                }
+                // the amplitude is the largest excursion
+                let dev = (0..m)
+                    .map(|k| (j.q[k * n + i] - s.center[i]).abs())
+                    .fold(0.0, f64::max);
+                assert!(
+                    (dev - 0.15).abs() < 1e-3,
+                    "joint {i}: largest excursion {dev}"
+                );
+                // fourth-order central differences of the sampled q and q̇, against the
+                // joint's largest rate and acceleration (their own error is ~1e-6 of it)
+                let col = |v: &[f64]| -> Vec<f64> { (0..m).map(|k| v[k * n + i]).collect() };
+                let (q, qd, qdd) = (col(&j.q), col(&j.qd), col(&j.qdd));
+                let d4 = |y: &[f64], k: usize| {
+                    (-y[k + 2] + 8.0 * y[k + 1] - 8.0 * y[k - 1] + y[k - 2]) / (12.0 * s.ts)
+                };
+                let amax = |y: &[f64]| y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let (vmax, amx) = (amax(&qd), amax(&qdd));
+                // (the window's third derivative jumps where the ramps end, which a
+                // difference across it sees)
+                let t = &e.reference.t;
+                let total = t[m - 1];
+                let kink = |k: usize| {
+                    [s.ramp, total - s.ramp]
+                        .iter()
+                        .any(|&b| (t[k] - b).abs() < 2.5 * s.ts)
+                };
+                for k in (2..m - 2).filter(|&k| !kink(k)) {
+                    let (ev, ea) = ((d4(&q, k) - qd[k]).abs(), (d4(&qd, k) - qdd[k]).abs());
+                    assert!(
+                        ev < 1e-4 * vmax,
+                        "q̇ of joint {i} at {k}: {} vs {}",
+                        d4(&q, k),
+                        qd[k]
+                    );
+                    assert!(
+                        ea < 1e-4 * amx,
+                        "q̈ of joint {i} at {k}: {} vs {}",
+                        d4(&qd, k),
+                        qdd[k]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn each_joint_moves_at_its_own_frequencies() {
+        // over the full-excitation periods the projection of joint i's motion on a
+        // harmonic of another joint vanishes, on its own is large
+        let robot = Robot::two_axis_nominal();
+        let s = settings(2);
+        let e = multisine(&robot, &s, &JointLimits::default()).unwrap();
+        let (t, j) = (&e.reference.t, &e.reference.joint);
+        let inside: Vec<usize> = (0..t.len())
+            .filter(|&k| t[k] >= s.ramp && t[k] < s.ramp + s.periods as f64 / s.base_frequency)
+            .collect();
+        let power = |i: usize, harmonic: f64| -> f64 {
+            let w = 2.0 * PI * harmonic * s.base_frequency;
+            let (mut a, mut b) = (0.0, 0.0);
+            for &k in &inside {
+                let y = j.q[k * 2 + i] - s.center[i];
+                a += y * (w * t[k]).sin();
+                b += y * (w * t[k]).cos();
+            }
+            (a * a + b * b).sqrt() * 2.0 / inside.len() as f64
+        };
+        for i in 0..2 {
+            for h in 1..=6 {
+                let p = power(i, h as f64);
+                if (h - 1) % 2 == i {
+                    assert!(p > 0.02, "joint {i}, its harmonic {h}: {p}");
+                } else {
+                    assert!(p < 1e-3, "joint {i}, joint {}'s harmonic {h}: {p}", 1 - i);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_torque_limit_scales_the_excitation_and_the_simulated_robot_keeps_to_it() {
+        let robot = Robot::two_axis_nominal();
+        let s = MultisineSettings {
+            amplitude: vec![0.3, 0.3],
+            base_frequency: 1.0,
+            ..settings(2)
+        };
+        let free = multisine(&robot, &s, &JointLimits::default()).unwrap();
+        let limit: Vec<f64> = free.peak_torque.iter().map(|u| 0.8 * u).collect();
+        let limits = JointLimits {
+            torque: Some(limit.clone()),
+            ..Default::default()
+        };
+        let e = multisine(&robot, &s, &limits).unwrap();
+        assert!(e.scale < 1.0, "scaled by {}", e.scale);
+        let worst = e
+            .peak_torque
+            .iter()
+            .zip(&limit)
+            .map(|(u, l)| u / l)
+            .fold(0.0, f64::max);
+        assert!(worst <= 1.0 && worst > 0.99, "the limit binds: {worst}");
+        // the closed loop (feedforward from the model, PD on the motor angles) applies
+        // what the reference needs: within a few percent of the limit
+        let data = simulate_reference(&Scenario::sim1().noise_free(), &e.reference, 1).unwrap();
+        for i in 0..2 {
+            let peak = (0..data.len())
+                .map(|k| data.u.at(k, i).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                peak < 1.05 * limit[i],
+                "joint {i}: applied {peak:.1} Nm, limit {:.1} Nm",
+                limit[i]
+            );
+        }
+    }
+
+    #[test]
+    fn limits_that_cannot_be_met_are_named() {
+        let robot = Robot::two_axis_nominal();
+        let s = settings(2);
+        let tight = JointLimits {
+            position: Some(vec![(0.0, 1.0), (-1.3, 0.0)]),
+            ..Default::default()
+        };
+        let e = multisine(&robot, &s, &tight).unwrap_err().to_string();
+        assert!(e.contains("joint 2") && e.contains("limits"), "{e}");
+        let weak = JointLimits {
+            torque: Some(vec![1.0, 1e6]),
+            ..Default::default()
+        };
+        let e = multisine(&robot, &s, &weak).unwrap_err().to_string();
+        assert!(
+            e.contains("joint 1") && e.contains("hold the centre"),
+            "{e}"
+        );
+        let bad = MultisineSettings {
+            amplitude: vec![0.1],
+            ..settings(2)
+        };
+        assert!(multisine(&robot, &bad, &JointLimits::default()).is_err());
+        let fast = MultisineSettings {
+            base_frequency: 300.0,
+            ..settings(2)
+        };
+        let e = multisine(&robot, &fast, &JointLimits::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sample rate"), "{e}");
+    }
+}

@@ -12,6 +12,8 @@
 //!   joint rates of a motion at constant orientation;
 //! - [`joint_path`]: a trajectory seen by a robot: its joint reference, reachability,
 //!   random reachable moves; a spatial one's joint reference with its conditioning;
+//! - [`excitation`]: multisine joint references for identification, within joint and
+//!   torque limits;
 //! - [`controller`]: feedforward with static deflection compensation plus PD on $q_m$,
 //!   its gains checked against the sampled loop;
 //! - [`mod@simulate`]: [`Scenario`] (the paper's Sim1–Sim3) and [`simulate()`].
@@ -26,6 +28,7 @@
 //! ```
 
 pub mod controller;
+pub mod excitation;
 pub mod ik;
 pub mod joint_path;
 pub mod pose_ik;
@@ -34,6 +37,7 @@ pub mod spatial;
 pub mod trajectory;
 
 pub use controller::{Controller, ControllerReference, ControllerSettings};
+pub use excitation::{multisine, Excitation, JointLimits, MultisineSettings};
 pub use ik::{inverse_kinematics, inverse_kinematics_path, two_axis_ik, Elbow};
 pub use joint_path::{check_reachable, random_moves, JointTrajectory, SpatialJointPath};
 pub use pose_ik::{pose_inverse_kinematics, pose_joint_rates};
