@@ -1,7 +1,7 @@
 """Identification from the robot's own logs, measured: what ``flexrobot.identify``
 recovers on sim2 and sim3, what that does to the tool error, and what it costs.
 
-    python benches/python/identification.py [--skip-speed]
+    python benches/python/identification.py [--skip-speed] [--six-axis]
 
 - The report's section (:func:`flexrobot.reproduce_identification.run`, seed 1): sim2's
   22 parameters (k1, k3, d, fv, fc, Jm of both joints, the second link's mass, the
@@ -9,6 +9,9 @@ recovers on sim2 and sim3, what that does to the tool error, and what it costs.
   rest-to-rest moves, about 10 s, seed 12, simulated with seed 8; u and z only), then
   the reference path (seed 1) filtered by EKF-RK4 B(x) with the nominal, identified
   and true robots; sim3's accelerometer from the same moves; the online friction step.
+- Six-axis (``--six-axis``): six2's k1, fv, fc of every joint and the spindle's mass,
+  and six3's accelerometer, from a multisine excitation within about six1's peak
+  torques; the tool error on their reference paths before and after.
 - Speed: ten parameters on logs of 2.5, 5 and 10 s (random moves of sim2), the time of
   one identification and of one likelihood evaluation (linear in the length?).
 
@@ -32,6 +35,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--skip-speed", action="store_true", help="leave out the timing at three log lengths")
     ap.add_argument("--out", default="identification-figures", help="directory of the section's figures")
+    ap.add_argument("--six-axis", action="store_true", help="also six2 and six3 from a multisine excitation (minutes)")
     args = ap.parse_args()
     nominal = flexrobot.Robot.nominal()
     s2 = flexrobot.scenario("sim2")
@@ -45,6 +49,8 @@ def main() -> None:
     print(sec.tables["tool"])
     print(f"sim1: {1e3 * sec.tool_errors['sim1']['nominal']:.4f} mm; online fv step tracked in {sec.tracking}")
 
+    if args.six_axis:
+        six_axis()
     if args.skip_speed:
         return
     long_moves = flexrobot.Trajectory.random_moves(nominal, *BOX, 40, seed=12, ts=TS)
@@ -56,6 +62,27 @@ def main() -> None:
         r = flexrobot.identify(d, ["k1", "k3", "d", "fv", "fc"], robot=nominal)
         s = time.perf_counter() - t
         print(f"  {m * TS:4.1f} s of log: {s:5.1f} s, {r.evaluations} filter runs, {1e3 * s / r.evaluations:.0f} ms per run, {r.reason}")
+
+
+def six_axis() -> None:
+    """six2 (model errors) and six3 (sensor errors) from a multisine excitation within
+    about six1's peak torques: what identify recovers, and the tool error on each
+    scenario's reference path before and after."""
+    six = flexrobot.Robot.six_axis()
+    limits = [12000.0, 13000.0, 5000.0, 350.0, 350.0, 75.0]
+    e = flexrobot.multisine_excitation(six, amplitude=0.15, base_frequency=0.2, torque_limits=limits, seed=3)
+    print(f"\nsix-axis excitation: {len(e)} samples ({len(e) * TS:.1f} s), amplitudes scaled by {e.scale:.3f} to the torque limits")
+    for name, params in [("six2", ["k1", "fv", "fc", "mass[5]"]), ("six3", ["acc_bias", "acc_offset", "acc_rotation"])]:
+        sc = flexrobot.scenario(name)
+        log = flexrobot.simulate(sc, e, seed=8)
+        t = time.perf_counter()
+        r = flexrobot.identify(log, params, robot=six, progress=lambda p: print(f"  {name}: {p['evaluations']} runs, −ℓ/M {p['best']:.4f}") if p["evaluations"] % 20 == 0 else None)
+        print(f"{name}: {len(r.names)} parameters in {time.perf_counter() - t:.1f} s, {r.evaluations} filter runs, stopped: {r.reason}")
+        print(reproduce_identification.parameter_table(r, reproduce_identification.true_values(sc.truth, params)))
+        ref = flexrobot.simulate(sc, seed=1)
+        for label, robot in [("nominal", six), ("identified", r.robot), ("true", sc.truth)]:
+            err = flexrobot.Filter(robot, scheme="rk4", noise="torque").run(ref).tool_error(ref).mean()
+            print(f"  {name} reference path, EKF-RK4 B(x), {label} robot: mean tool error {err * 1e3:.4f} mm")
 
 
 if __name__ == "__main__":

@@ -25,7 +25,9 @@ data set has ``n_samples`` rows at sample time ``ts`` (s).
   the robot of the data's sizes (:func:`flexrobot.tuning.robot_of`).
 - Identification: :func:`identify` (:class:`IdentifyResult`), the robot's physical
   parameters from its own logs; :func:`excitation_information` and
-  :func:`plan_excitation` (:class:`ExcitationInfo`) to plan the experiment.
+  :func:`plan_excitation` (:class:`ExcitationInfo`) to plan the experiment, with
+  random moves or :func:`multisine_excitation` (:class:`Excitation`) within joint and
+  torque limits.
 - Errors: :class:`FlexrobotError` and its subclasses (:mod:`flexrobot.errors`).
 - Also :mod:`flexrobot.plots`, :mod:`flexrobot.studies`, :mod:`flexrobot.reproduce`
   (with its six-axis section, :mod:`flexrobot.reproduce_six`) and the ``flexrobot``
@@ -45,6 +47,7 @@ from __future__ import annotations
 from . import errors
 from ._core import (
     DiscreteModel,
+    Excitation,
     Robot,
     Scenario,
     SpatialTrajectory,
@@ -67,7 +70,7 @@ from .errors import (
     ShapeError,
 )
 from .estimation import CramerRaoBound, Estimate, Filter, Smoothed, default_noise, initial_state
-from .identification import ExcitationInfo, IdentifyResult, excitation_information, identify, plan_excitation
+from .identification import ExcitationInfo, IdentifyResult, excitation_information, identify, multisine_excitation, plan_excitation
 from .simulation import scenario, simulate, tool_deflection
 from .tuning import AlsResult, TuneResult, als, tune
 
@@ -75,6 +78,7 @@ __all__ = [
     "Robot",
     "DiscreteModel",
     "SpatialTrajectory",
+    "Excitation",
     "Trajectory",
     "Scenario",
     "DataSet",
@@ -91,6 +95,7 @@ __all__ = [
     "IdentifyResult",
     "excitation_information",
     "plan_excitation",
+    "multisine_excitation",
     "ExcitationInfo",
     "scenario",
     "tool_deflection",

@@ -7,7 +7,9 @@ It returns the estimates with standard errors, names what the logs cannot determ
 and gives the identified :class:`~flexrobot.Robot` to filter with.
 :func:`excitation_information` tells beforehand how well a log (or a planned
 experiment's simulated log) determines the parameters, and :func:`plan_excitation`
-picks the best of several random rest-to-rest experiments by it.
+picks the best of several candidate experiments by it: random rest-to-rest moves of the
+planar robot, or multisine joint references (:func:`multisine_excitation`) within joint
+and torque limits for any robot.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from .data import DataSet
 from .errors import DataError
 from .tuning import robot_of
 
-__all__ = ["identify", "IdentifyResult", "excitation_information", "plan_excitation", "ExcitationInfo"]
+__all__ = ["identify", "IdentifyResult", "excitation_information", "plan_excitation", "ExcitationInfo", "multisine_excitation"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -221,7 +223,7 @@ class ExcitationInfo:
         signed parameters).
     nominal : ndarray, shape (n_params,)
         The parameters' values in the nominal robot.
-    trajectory : Trajectory, optional
+    trajectory : Trajectory or Excitation, optional
         The planned experiment (:func:`plan_excitation`), else None.
     """
 
@@ -231,7 +233,7 @@ class ExcitationInfo:
     not_identifiable: list[str]
     fisher: NDArray[np.float64]
     nominal: NDArray[np.float64]
-    trajectory: Optional[_core.Trajectory] = None
+    trajectory: Optional[Union[_core.Trajectory, _core.Excitation]] = None
 
 
 def excitation_information(
@@ -278,6 +280,93 @@ def excitation_information(
     )
 
 
+def multisine_excitation(
+    robot: Optional[_core.Robot] = None,
+    amplitude: Union[float, Sequence[float]] = 0.2,
+    center: Optional[Sequence[float]] = None,
+    base_frequency: float = 0.2,
+    harmonics: int = 3,
+    periods: int = 1,
+    ramp: float = 0.5,
+    ts: float = 5e-4,
+    seed: int = 0,
+    position_limits: Optional[Sequence[tuple[float, float]]] = None,
+    velocity_limits: Optional[Sequence[float]] = None,
+    torque_limits: Optional[Sequence[float]] = None,
+) -> _core.Excitation:
+    """A multisine joint reference for an identification experiment, within joint and torque limits.
+
+    Joint i moves about `center` by a sum of `harmonics` sines at (i + 1 + kN)·f0 (no two
+    joints share a frequency), with Schroeder phases for a low crest factor, faded in
+    and out over `ramp` seconds so the robot starts and ends at rest; between the ramps
+    it runs `periods` periods of 1/f0. If the joint rates or the torque the reference
+    needs (rigid inverse dynamics plus the motors' inertia and friction) exceed their
+    limits, every amplitude is scaled by one factor until they do not (``scale``).
+    Simulate it like a trajectory: ``flexrobot.simulate(scenario, excitation)``.
+
+    Parameters
+    ----------
+    robot : Robot, optional
+        The robot (default :meth:`Robot.nominal`).
+    amplitude : float or sequence of float, default 0.2
+        Largest excursion of each joint from the centre (rad), before any scaling.
+    center : sequence of float, optional
+        The centre pose (rad); default the first pose of the robot's reference path.
+    base_frequency : float, default 0.2
+        f0 (Hz). The highest frequency is harmonics × N × f0 (1.2 Hz for the two-axis
+        robot, 3.6 Hz for the six-axis one by default), below the flexible modes; the
+        torques grow with its square (the motors' reflected inertia J_m r² dominates).
+    harmonics : int, default 3
+        Sines per joint.
+    periods : int, default 1
+        Periods of 1/f0 at full amplitude.
+    ramp : float, default 0.5
+        Seconds of fade in and of fade out.
+    ts : float, default 5e-4
+        Sample time (s).
+    seed : int, default 0
+        Seed of the phase offsets.
+    position_limits : sequence of (float, float), optional
+        (lower, upper) per joint (rad): the centre ± amplitude must stay inside.
+    velocity_limits : sequence of float, optional
+        |q̇| limit per joint (rad/s).
+    torque_limits : sequence of float, optional
+        Arm-side motor torque limit per joint (Nm).
+
+    Returns
+    -------
+    Excitation
+        q, qd, qdd (M, N), the tool positions, the scale applied and the peak rates and
+        torques.
+
+    Raises
+    ------
+    ParameterError
+        Settings out of range, the centre ± amplitude outside the position limits, or a
+        torque limit below what holding the centre pose takes.
+    ShapeError
+        A per-joint setting of the wrong length.
+
+    Examples
+    --------
+    >>> import flexrobot
+    >>> e = flexrobot.multisine_excitation(torque_limits=[3000.0, 1500.0])
+    >>> len(e) == len(e.t), round(e.t[-1], 3), e.scale < 1.0   # 5 s at full amplitude, two 0.5 s ramps
+    (True, 6.0, True)
+    >>> bool(max(u / l for u, l in zip(e.peak_torque, [3000.0, 1500.0])) <= 1.0)
+    True
+    """
+    robot = robot if robot is not None else _core.Robot.nominal()
+    amp = [float(amplitude)] * robot.n_joints if np.isscalar(amplitude) else [float(a) for a in amplitude]  # type: ignore[union-attr]
+    return _core.Excitation.multisine(
+        robot, amp, None if center is None else [float(c) for c in center], base_frequency, harmonics, periods,
+        ramp, ts, seed,
+        None if position_limits is None else [(float(a), float(b)) for a, b in position_limits],
+        None if velocity_limits is None else [float(v) for v in velocity_limits],
+        None if torque_limits is None else [float(v) for v in torque_limits],
+    )
+
+
 def plan_excitation(
     params: Sequence[str],
     robot: Optional[_core.Robot] = None,
@@ -286,29 +375,40 @@ def plan_excitation(
     seed: int = 0,
     box: tuple[tuple[float, float], tuple[float, float]] = ((1.15, 0.65), (1.5, 1.1)),
     ts: float = 5e-4,
+    kind: Optional[str] = None,
+    **multisine: Any,
 ) -> ExcitationInfo:
-    """An identification experiment for the two-axis robot: of `candidates` random
-    rest-to-rest trajectories (`moves` moves each, between reachable, well-conditioned
-    points of `box`), the one whose simulated log (the nominal robot, MODEL.md's noise)
-    determines `params` best — the smallest condition number, then the smallest largest
-    relative standard error.
+    """An identification experiment: of `candidates` candidate experiments, the one
+    whose simulated log (the nominal robot, the robot's noise levels) determines
+    `params` best — the smallest condition number, then the smallest largest relative
+    standard error.
+
+    The candidates are random rest-to-rest trajectories of the planar robot (`moves`
+    moves each, between reachable, well-conditioned points of `box`; ``kind="moves"``,
+    the two-axis default) or multisine joint references (``kind="multisine"``, the
+    default for other robots; :func:`multisine_excitation` with the keyword arguments
+    given, e.g. ``amplitude``, ``torque_limits``), with seeds `seed`, `seed + 1`, ….
 
     Parameters
     ----------
     params : sequence of str
         The parameters to identify, as for :func:`identify`.
     robot : Robot, optional
-        The nominal two-axis robot (default :meth:`Robot.nominal`).
+        The nominal robot (default :meth:`Robot.nominal`).
     moves : int, default 12
-        Moves per candidate trajectory.
+        Moves per candidate trajectory (``kind="moves"``).
     candidates : int, default 4
-        Trajectories tried (seeds `seed`, `seed + 1`, …).
+        Experiments tried.
     seed : int, default 0
         The first seed.
     box : ((x_lo, z_lo), (x_hi, z_hi)), default ((1.15, 0.65), (1.5, 1.1))
-        The tool's working box (m).
+        The tool's working box (m) of the moves.
     ts : float, default 5e-4
         Sample time (s).
+    kind : {"moves", "multisine"}, optional
+        The candidates; "moves" for a two-axis robot, "multisine" otherwise, if None.
+    **multisine
+        Settings of :func:`multisine_excitation` (``kind="multisine"``).
 
     Returns
     -------
@@ -318,7 +418,8 @@ def plan_excitation(
     Raises
     ------
     ParameterError
-        A robot that is not two-axis, an unknown parameter, or `candidates` < 1.
+        Random moves for a robot that is not two-axis, an unknown kind or parameter, or
+        `candidates` < 1; as :func:`multisine_excitation` for its settings.
 
     Examples
     --------
@@ -331,15 +432,23 @@ def plan_excitation(
     from .simulation import simulate
 
     robot = robot if robot is not None else _core.Robot.nominal()
-    if robot.n_joints != 2:
-        raise ParameterError("plan_excitation plans random moves in the plane of the two-axis robot")
+    kind = kind if kind is not None else ("moves" if robot.n_joints == 2 else "multisine")
+    if kind not in ("moves", "multisine"):
+        raise ParameterError(f"kind {kind!r}: expected 'moves' or 'multisine'")
+    if kind == "moves" and robot.n_joints != 2:
+        raise ParameterError("random moves are planned in the plane of the two-axis robot: use kind='multisine'")
+    if kind == "moves" and multisine:
+        raise ParameterError(f"{', '.join(multisine)}: multisine settings, but kind='moves'")
     if candidates < 1:
         raise ParameterError(f"candidates must be >= 1, got {candidates}")
     best: Optional[ExcitationInfo] = None
     best_key = (np.inf, np.inf)
+    scenario = _core.Scenario.custom("excitation", robot, robot, ts=ts)
     for k in range(candidates):
-        traj = _core.Trajectory.random_moves(robot, box[0], box[1], moves, seed=seed + k, ts=ts)
-        scenario = _core.Scenario.custom("excitation", robot, robot, ts=ts)
+        if kind == "moves":
+            traj: Union[_core.Trajectory, _core.Excitation] = _core.Trajectory.random_moves(robot, box[0], box[1], moves, seed=seed + k, ts=ts)
+        else:
+            traj = multisine_excitation(robot, ts=ts, seed=seed + k, **multisine)
         info = excitation_information(simulate(scenario, traj, seed=seed + k), params, robot=robot)
         info = dataclasses.replace(info, trajectory=traj)
         # relative errors; a sensor quantity's nominal 0 counts as 1e-12
@@ -350,4 +459,3 @@ def plan_excitation(
             best, best_key = info, key
     assert best is not None
     return best
-

@@ -61,7 +61,7 @@ def scenario(name: Union[str, _core.Scenario]) -> _core.Scenario:
 
 def simulate(
     scenario_: Union[str, _core.Scenario] = "sim1",
-    trajectory: Optional[Union[_core.Trajectory, _core.SpatialTrajectory]] = None,
+    trajectory: Optional[Union[_core.Trajectory, _core.SpatialTrajectory, _core.Excitation]] = None,
     seed: int = 0,
 ) -> DataSet:
     """Simulate a scenario's true robot under closed-loop control along a trajectory.
@@ -76,8 +76,9 @@ def simulate(
     ----------
     scenario_ : {"sim1", "sim2", "sim3", "six1", "six2", "six3"} or Scenario, default "sim1"
         What to simulate; see :func:`scenario`.
-    trajectory : Trajectory or SpatialTrajectory, optional
-        The tool reference (a SpatialTrajectory for a six-axis robot); if None, the robot's reference path: the paper's Figure 3.1
+    trajectory : Trajectory or SpatialTrajectory or Excitation, optional
+        The tool reference (a SpatialTrajectory for a six-axis robot), or a joint-space
+        reference (:func:`multisine_excitation`); if None, the robot's reference path: the paper's Figure 3.1
         (:meth:`Trajectory.reference_path`) for the two-axis robot, MODEL6.md's tilted
         rectangle and circle in 3-D for the six-axis robot (six1–six3).
     seed : int, default 0

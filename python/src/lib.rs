@@ -3,7 +3,7 @@
 //! It converts NumPy arrays to Rust types and back, maps each crate's structured error to
 //! a named Python exception, and releases the GIL while Rust computes; it computes
 //! nothing itself. One file per Python class (`robot`, `discrete`, `filters`, `trajectory`, `spatial`,
-//! `scenario`),
+//! `scenario`, `excitation`),
 //! the functions of the tuner in `tuning`, the shared conversions in `convert` and
 //! `fields`, the exceptions in `errors`. What Python sees is listed once, in the module
 //! `_core` below.
@@ -11,6 +11,7 @@
 mod convert;
 mod discrete;
 mod errors;
+mod excitation;
 mod fields;
 mod filters;
 mod identify;
@@ -36,6 +37,9 @@ mod _core {
 
     #[pymodule_export]
     use crate::trajectory::{inverse_kinematics_xz, PyTrajectory};
+
+    #[pymodule_export]
+    use crate::excitation::PyExcitation;
 
     #[pymodule_export]
     use crate::spatial::PySpatialTrajectory;

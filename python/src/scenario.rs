@@ -3,6 +3,7 @@
 
 use crate::convert::rows_array;
 use crate::errors::*;
+use crate::excitation::PyExcitation;
 use crate::fields::{to_dict, updated};
 use crate::robot::PyRobot;
 use crate::spatial::PySpatialTrajectory;
@@ -195,6 +196,10 @@ pub(crate) fn simulate_raw<'py>(
                 let t = t.get();
                 ts_matches(t.traj.ts)?;
                 py.detach(|| simulate(s, &t.traj, seed))
+            } else if let Ok(e) = t.downcast::<PyExcitation>() {
+                let e = e.get();
+                ts_matches(e.e.reference.ts)?;
+                py.detach(|| simulate_reference(s, &e.e.reference, seed))
             } else if let Ok(t) = t.downcast::<PySpatialTrajectory>() {
                 let t = t.get();
                 ts_matches(t.traj.ts)?;
@@ -204,7 +209,7 @@ pub(crate) fn simulate_raw<'py>(
                 })
             } else {
                 return Err(ParameterError(
-                    "trajectory must be a Trajectory (x–z plane) or a SpatialTrajectory (3-D)",
+                    "trajectory must be a Trajectory (x–z plane), a SpatialTrajectory (3-D) or an Excitation (joint space)",
                 ));
             }
         }

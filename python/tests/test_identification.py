@@ -168,4 +168,29 @@ def test_a_longer_experiment_determines_the_parameters_better():
     assert long.trajectory is not None and short.trajectory is not None
     assert np.all(long.std_error < short.std_error), (short.std_error, long.std_error)
     with pytest.raises(flexrobot.ParameterError, match="two-axis"):
-        flexrobot.plan_excitation(["k1"], robot=flexrobot.Robot.six_axis())
+        flexrobot.plan_excitation(["k1"], robot=flexrobot.Robot.six_axis(), kind="moves")
+
+
+def test_a_multisine_plan_determines_the_six_axis_friction_within_its_torque_limits():
+    # the six-axis robot's plan: multisine candidates within torque limits (random moves
+    # are the planar robot's), whose simulated log determines the shoulder's and elbow's
+    # friction; benches/python/identification.py then identifies them from it
+    six = flexrobot.Robot.six_axis()
+    limits = [12000.0, 13000.0, 5000.0, 350.0, 350.0, 75.0]  # about six1's reference path's peaks
+    plan = flexrobot.plan_excitation(["fv[1]", "fv[2]"], robot=six, candidates=2, amplitude=0.15, base_frequency=0.4, torque_limits=limits)
+    e = plan.trajectory
+    assert isinstance(e, flexrobot.Excitation) and e.q.shape == (len(e), 6)
+    assert all(u <= l * (1 + 1e-12) for u, l in zip(e.peak_torque, limits))
+    assert e.scale < 1.0  # these limits bind at 0.15 rad
+    assert plan.not_identifiable == [] and np.isfinite(plan.condition)
+    assert np.all(plan.std_error < 0.05 * plan.nominal), plan.std_error / plan.nominal
+
+
+def test_multisine_limits_are_kept_or_named():
+    e = flexrobot.multisine_excitation(amplitude=0.3, torque_limits=[2500.0, 1200.0], velocity_limits=[0.8, 0.8])
+    assert e.scale < 1.0 and max(e.peak_velocity) <= 0.8 + 1e-12
+    assert np.abs(e.qd).max() <= 0.8 + 1e-12
+    with pytest.raises(flexrobot.ParameterError, match="joint 1"):
+        flexrobot.multisine_excitation(amplitude=0.3, center=[0.0, -1.0], position_limits=[(-0.2, 0.2), (-3, 3)])
+    with pytest.raises(flexrobot.ShapeError):
+        flexrobot.multisine_excitation(amplitude=[0.1, 0.1, 0.1])

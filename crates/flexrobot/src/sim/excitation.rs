@@ -366,3 +366,10 @@ pub fn multisine(
         peak_torque: u,
     })
 }
+
+/// A centre pose for an excitation of `robot`: the first pose of its reference path
+/// ([`Reference::default_for`]), well inside its workspace.
+pub fn default_center(robot: &Robot) -> Result<Vec<f64>> {
+    let r = Reference::default_for(robot, 5e-4)?;
+    Ok(r.joint.q[..robot.n_joints()].to_vec())
+}

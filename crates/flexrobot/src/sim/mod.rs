@@ -37,7 +37,7 @@ pub mod spatial;
 pub mod trajectory;
 
 pub use controller::{Controller, ControllerReference, ControllerSettings};
-pub use excitation::{multisine, Excitation, JointLimits, MultisineSettings};
+pub use excitation::{default_center, multisine, Excitation, JointLimits, MultisineSettings};
 pub use ik::{inverse_kinematics, inverse_kinematics_path, two_axis_ik, Elbow};
 pub use joint_path::{check_reachable, random_moves, JointTrajectory, SpatialJointPath};
 pub use pose_ik::{pose_inverse_kinematics, pose_joint_rates};

@@ -1,0 +1,117 @@
+//! `flexrobot._core.Excitation`: multisine joint references for identification
+//! (`flexrobot::sim::excitation`), simulated like a trajectory.
+
+use crate::convert::{rows_array, Mat};
+use crate::errors::*;
+use crate::robot::PyRobot;
+use flexrobot::sim::{default_center, multisine, Excitation, JointLimits, MultisineSettings};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+
+/// A multisine excitation of a robot's joints within joint and torque limits.
+#[pyclass(module = "flexrobot._core", name = "Excitation", frozen)]
+pub struct PyExcitation {
+    pub(crate) e: Excitation,
+}
+
+#[pymethods]
+impl PyExcitation {
+    /// See `flexrobot.multisine_excitation` for the friendly signature.
+    #[staticmethod]
+    #[pyo3(signature = (robot, amplitude, center=None, base_frequency=0.2, harmonics=3, periods=1, ramp=0.5, ts=5e-4, seed=0, position_limits=None, velocity_limits=None, torque_limits=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn multisine(
+        robot: &PyRobot, amplitude: Vec<f64>, center: Option<Vec<f64>>, base_frequency: f64,
+        harmonics: usize, periods: usize, ramp: f64, ts: f64, seed: u64,
+        position_limits: Option<Vec<(f64, f64)>>, velocity_limits: Option<Vec<f64>>,
+        torque_limits: Option<Vec<f64>>,
+    ) -> PyResult<Self> {
+        let r = &robot.robot;
+        let center = match center {
+            Some(c) => c,
+            None => default_center(r).map_err(robot_err)?,
+        };
+        let settings = MultisineSettings {
+            center,
+            amplitude,
+            base_frequency,
+            harmonics_per_joint: harmonics,
+            periods,
+            ramp,
+            ts,
+            seed,
+        };
+        let limits = JointLimits {
+            position: position_limits,
+            velocity: velocity_limits,
+            torque: torque_limits,
+        };
+        let e = multisine(r, &settings, &limits).map_err(robot_err)?;
+        Ok(Self { e })
+    }
+
+    /// Sample time (s).
+    #[getter]
+    fn ts(&self) -> f64 {
+        self.e.reference.ts
+    }
+    /// Sample times (M,).
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.e.reference.t)
+    }
+    /// Joint angles q (M, N).
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Mat<'py> {
+        let j = &self.e.reference.joint;
+        rows_array(py, j.q.clone(), j.n_joints)
+    }
+    /// Joint rates q̇ (M, N).
+    #[getter]
+    fn qd<'py>(&self, py: Python<'py>) -> Mat<'py> {
+        let j = &self.e.reference.joint;
+        rows_array(py, j.qd.clone(), j.n_joints)
+    }
+    /// Joint accelerations q̈ (M, N).
+    #[getter]
+    fn qdd<'py>(&self, py: Python<'py>) -> Mat<'py> {
+        let j = &self.e.reference.joint;
+        rows_array(py, j.qdd.clone(), j.n_joints)
+    }
+    /// The tool positions along it (M, n_task).
+    #[getter]
+    fn position<'py>(&self, py: Python<'py>) -> Mat<'py> {
+        let p = &self.e.reference.p_ref;
+        rows_array(py, p.data.clone(), p.cols)
+    }
+    /// The factor the amplitudes were scaled by to meet the limits (1: none).
+    #[getter]
+    fn scale(&self) -> f64 {
+        self.e.scale
+    }
+    /// The largest |q̇| per joint (rad/s).
+    #[getter]
+    fn peak_velocity(&self) -> Vec<f64> {
+        self.e.peak_velocity.clone()
+    }
+    /// The largest torque the reference needs per joint (Nm, arm side).
+    #[getter]
+    fn peak_torque(&self) -> Vec<f64> {
+        self.e.peak_torque.clone()
+    }
+    /// What it is.
+    #[getter]
+    fn description(&self) -> String {
+        self.e.reference.description.clone()
+    }
+    fn __len__(&self) -> usize {
+        self.e.reference.t.len()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Excitation({} samples, scale {:.3})",
+            self.e.reference.t.len(),
+            self.e.scale
+        )
+    }
+}
