@@ -120,7 +120,8 @@ def identify(
     SQP with Gauss–Newton steps (the innovations' sensitivities by central differences,
     2 runs per parameter in parallel) from the nominal values (and, if asked,
     Latin-hypercube samples of the whole search box), in log θ within a factor `bound_factor` either side of the
-    nominal value (biases within ±0.5 m/s², sensor offsets ±50 mm, rotations ±0.05
+    nominal value (accelerometer biases within ±0.5 m/s², gyro biases ±0.05 rad/s, sensor
+    offsets and centres of mass ±50 mm, rotations ±0.05
     rad). The standard errors come from the Gauss–Newton matrix of the whitened
     innovations, to first order the prediction-error method's Fisher information
     Σ_k ψ_kᵀ S_k⁻¹ ψ_k with ψ_k = ∂ν_k/∂φ (φ = log θ, or θ for a signed parameter).
@@ -135,6 +136,9 @@ def identify(
         What to identify: ``"k1"``, ``"k3"``, ``"d"``, ``"fv"``, ``"fc"``, ``"jm"``
         (every joint's gear stiffnesses, damping, viscous and Coulomb friction, motor
         inertia), ``"mass"`` (every link's mass, its inertia scaled with it),
+        ``"com_x"``, ``"com_y"``, ``"com_z"`` (every link's centre of mass along its
+        frame's axes, m; the planar arm's along the link only), ``"gyro_bias"``,
+        ``"gyro_rotation"`` (a robot with a gyro),
         ``"acc_bias"``, ``"acc_offset"``, ``"acc_rotation"`` (the accelerometer's three
         biases, its position in the tool frame and the components of its rotation
         vector); ``"k1[0]"`` for one joint (0-based).

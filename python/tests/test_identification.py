@@ -194,3 +194,17 @@ def test_multisine_limits_are_kept_or_named():
         flexrobot.multisine_excitation(amplitude=0.3, center=[0.0, -1.0], position_limits=[(-0.2, 0.2), (-3, 3)])
     with pytest.raises(flexrobot.ShapeError):
         flexrobot.multisine_excitation(amplitude=[0.1, 0.1, 0.1])
+
+
+def test_a_gyro_bias_is_identified_and_a_robot_without_a_gyro_refuses_one():
+    # the planar robot with a tool gyro whose three axes are biased: each bias comes back
+    # within three standard errors from a short log
+    nominal = flexrobot.Robot.nominal().with_gyro({})
+    bias = [2e-3, -1e-3, 1.5e-3]
+    truth = nominal.with_gyro({"bias": bias})
+    data = flexrobot.simulate(flexrobot.Scenario.custom("gyro bias", nominal, truth), seed=4).slice(0, 2000)
+    r = flexrobot.identify(data, ["gyro_bias"], robot=nominal, budget=60)
+    for name, est, sd, t in zip(r.names, r.estimate, r.std_error, bias):
+        assert abs(est - t) <= 3 * sd and sd < 2e-4, f"{name}: {est:.3g} ± {sd:.2g}, true {t}"
+    with pytest.raises(flexrobot.ParameterError, match="no gyro"):
+        flexrobot.identify(flexrobot.simulate("sim1").slice(0, 100), ["gyro_bias"], robot=flexrobot.Robot.nominal())

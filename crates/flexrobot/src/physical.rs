@@ -42,6 +42,18 @@ pub enum Quantity {
     /// Accelerometer orientation: component x, y, z of the rotation vector of its
     /// rotation matrix (rad; for small angles, the angle about that tool axis).
     AccelerometerRotation,
+    /// Gyro bias along a sensor axis x, y, z (rad/s).
+    GyroBias,
+    /// Gyro orientation: component x, y, z of the rotation vector of its rotation
+    /// matrix (rad).
+    GyroRotation,
+    /// A link's centre of mass along its frame's x axis (m; for the planar two-axis
+    /// arm, the distance along the link).
+    CenterOfMassX,
+    /// A link's centre of mass along its frame's y axis (m; a chain's links only).
+    CenterOfMassY,
+    /// A link's centre of mass along its frame's z axis (m; a chain's links only).
+    CenterOfMassZ,
 }
 
 impl Quantity {
@@ -58,11 +70,16 @@ impl Quantity {
             Quantity::AccelerometerBias => "acc_bias",
             Quantity::AccelerometerOffset => "acc_offset",
             Quantity::AccelerometerRotation => "acc_rotation",
+            Quantity::GyroBias => "gyro_bias",
+            Quantity::GyroRotation => "gyro_rotation",
+            Quantity::CenterOfMassX => "com_x",
+            Quantity::CenterOfMassY => "com_y",
+            Quantity::CenterOfMassZ => "com_z",
         }
     }
 
     /// Every quantity, in the order of the docs.
-    pub const ALL: [Quantity; 10] = [
+    pub const ALL: [Quantity; 15] = [
         Quantity::K1,
         Quantity::K3,
         Quantity::Damping,
@@ -73,6 +90,11 @@ impl Quantity {
         Quantity::AccelerometerBias,
         Quantity::AccelerometerOffset,
         Quantity::AccelerometerRotation,
+        Quantity::GyroBias,
+        Quantity::GyroRotation,
+        Quantity::CenterOfMassX,
+        Quantity::CenterOfMassY,
+        Quantity::CenterOfMassZ,
     ];
 
     /// Whether the quantity is a joint's ($k_1$, $k_3$, $d$, $f_v$, $f_c$, $J_m$): one
@@ -97,6 +119,11 @@ impl Quantity {
             Quantity::AccelerometerBias
                 | Quantity::AccelerometerOffset
                 | Quantity::AccelerometerRotation
+                | Quantity::GyroBias
+                | Quantity::GyroRotation
+                | Quantity::CenterOfMassX
+                | Quantity::CenterOfMassY
+                | Quantity::CenterOfMassZ
         )
     }
 }
@@ -148,6 +175,20 @@ impl PhysicalParameter {
                     ),
                 })?;
             let count = Self::count(robot, quantity);
+            if count == 0 {
+                return Err(Error::InvalidSetting {
+                    name: "identification parameter",
+                    reason: match quantity {
+                        Quantity::GyroBias | Quantity::GyroRotation => {
+                            format!("{name:?}: the robot has no gyro")
+                        }
+                        _ => format!(
+                            "{name:?}: the planar arm's links have their centres of mass on \
+                             the link (com_x only)"
+                        ),
+                    },
+                });
+            }
             let indices: Vec<usize> = match index {
                 Some(i) if i < count => vec![i],
                 Some(i) => {
@@ -180,12 +221,25 @@ impl PhysicalParameter {
         Ok(out)
     }
 
-    /// How many of `quantity` the robot has (joints, links or accelerometer axes).
+    /// How many of `quantity` the robot has (joints, links or sensor axes; 0 for a gyro
+    /// quantity without a gyro, or a centre of mass off the link of the planar arm).
     pub fn count(robot: &Robot, quantity: Quantity) -> usize {
         match quantity {
             Quantity::AccelerometerBias
             | Quantity::AccelerometerOffset
             | Quantity::AccelerometerRotation => 3,
+            Quantity::GyroBias | Quantity::GyroRotation => {
+                if robot.sensors().gyro.is_some() {
+                    3
+                } else {
+                    0
+                }
+            }
+            Quantity::CenterOfMassY | Quantity::CenterOfMassZ
+                if matches!(robot.arm(), Arm::TwoAxis(_)) =>
+            {
+                0
+            }
             _ => robot.n_joints(),
         }
     }
@@ -206,6 +260,19 @@ impl PhysicalParameter {
             Quantity::AccelerometerOffset => robot.sensors().accelerometer.offset[i],
             Quantity::AccelerometerRotation => {
                 rotation_vector(&robot.sensors().accelerometer.rotation)[i]
+            }
+            Quantity::GyroBias => robot
+                .sensors()
+                .gyro
+                .as_ref()
+                .map_or(f64::NAN, |g| g.bias[i]),
+            Quantity::GyroRotation => robot
+                .sensors()
+                .gyro
+                .as_ref()
+                .map_or(f64::NAN, |g| rotation_vector(&g.rotation)[i]),
+            Quantity::CenterOfMassX | Quantity::CenterOfMassY | Quantity::CenterOfMassZ => {
+                link_com(robot.arm(), i, self.quantity.com_axis())
             }
         }
     }
@@ -249,6 +316,48 @@ impl PhysicalParameter {
                 s.accelerometer.rotation = nalgebra::Rotation3::from_scaled_axis(w).into_inner();
                 robot.with_sensors(s)?
             }
+            Quantity::GyroBias | Quantity::GyroRotation => {
+                let mut s = robot.sensors().clone();
+                let Some(g) = s.gyro.as_mut() else {
+                    return Err(Error::InvalidSetting {
+                        name: "identification parameter",
+                        reason: format!("{self}: the robot has no gyro"),
+                    });
+                };
+                if self.quantity == Quantity::GyroBias {
+                    g.bias[i] = value;
+                } else {
+                    let mut w = rotation_vector(&g.rotation);
+                    w[i] = value;
+                    g.rotation = nalgebra::Rotation3::from_scaled_axis(w).into_inner();
+                }
+                robot.with_sensors(s)?
+            }
+            Quantity::CenterOfMassX | Quantity::CenterOfMassY | Quantity::CenterOfMassZ => {
+                let axis = self.quantity.com_axis();
+                let arm = match robot.arm() {
+                    Arm::TwoAxis(a) if axis == 0 => {
+                        // the planar arm keeps the centre as a fraction of the link length
+                        let mut p = *a.params();
+                        if i == 0 {
+                            p.c1 = value / p.l1;
+                        } else {
+                            p.c2 = value / p.l2;
+                        }
+                        Arm::TwoAxis(TwoAxisArm::new(p)?)
+                    }
+                    Arm::TwoAxis(_) => {
+                        return Err(Error::InvalidSetting {
+                            name: "identification parameter",
+                            reason: format!(
+                                "{self}: the planar arm's centres of mass lie on the links"
+                            ),
+                        })
+                    }
+                    Arm::Chain(c) => Arm::Chain(c.with_link_com(i, axis, value)?),
+                };
+                robot.with_arm(arm)?
+            }
             q => {
                 let mut joints = robot.joints().to_vec();
                 let j = &mut joints[i];
@@ -269,6 +378,35 @@ impl PhysicalParameter {
 /// The rotation vector (axis × angle) of a rotation matrix.
 fn rotation_vector(r: &nalgebra::Matrix3<f64>) -> nalgebra::Vector3<f64> {
     nalgebra::Rotation3::from_matrix_unchecked(*r).scaled_axis()
+}
+
+impl Quantity {
+    /// The axis (0, 1, 2) of a centre-of-mass quantity.
+    fn com_axis(self) -> usize {
+        match self {
+            Quantity::CenterOfMassY => 1,
+            Quantity::CenterOfMassZ => 2,
+            _ => 0,
+        }
+    }
+}
+
+/// Link `i`'s centre of mass along `axis` of its frame (the two-axis arm's along the
+/// link).
+fn link_com(arm: &Arm, i: usize, axis: usize) -> f64 {
+    match arm {
+        Arm::TwoAxis(a) => {
+            let p = a.params();
+            if axis != 0 {
+                0.0
+            } else if i == 0 {
+                p.c1 * p.l1
+            } else {
+                p.c2 * p.l2
+            }
+        }
+        Arm::Chain(c) => c.links()[i].com[axis],
+    }
 }
 
 fn link_mass(arm: &Arm, i: usize) -> f64 {

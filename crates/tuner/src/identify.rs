@@ -2,8 +2,8 @@
 //! prediction-error method: maximum likelihood on the innovations of the EKF.
 //!
 //! For parameters $\theta$ (any subset of the joints' $k_1$, $k_3$, $d$, $f_v$, $f_c$,
-//! $J_m$, the links' masses and the accelerometer's bias, position and orientation,
-//! [`PhysicalParameter`]) the
+//! $J_m$, the links' masses and centres of mass, the accelerometer's bias, position and
+//! orientation and the gyro's bias and orientation, [`PhysicalParameter`]) the
 //! EKF-RK4 with the torque noise $B(x)$ of (4.2) runs over each log $(u_k, z_k)$ with the
 //! robot $\theta$ describes; its innovations $\nu_k$ and their covariances $S_k$ give the
 //! Gaussian log-likelihood
@@ -14,7 +14,7 @@
 //! SQP with a seeded multi-start ([`crate::minimize_with`]) over $\varphi = \log\theta$
 //! for the positive parameters (bounds a factor [`IdentifySettings::bound_factor`]
 //! either side of the nominal value) and $\varphi = \theta$ for the signed ones (biases,
-//! sensor offsets and rotations). Its steps are the prediction-error method's
+//! sensor offsets and rotations, centres of mass). Its steps are the prediction-error method's
 //! Gauss–Newton steps ([`Curvature`]): with the whitened innovations
 //! $e_k = L_k^{-1}\nu_k$ ($S_k = L_kL_k^\top$), the gradient of $-\ell/M$ and the matrix
 //! $F/M$, $F = \sum_k (\partial e_k/\partial\varphi)^\top(\partial e_k/\partial\varphi)$, by
@@ -51,8 +51,12 @@ pub use flexrobot::physical::{PhysicalParameter, Quantity};
 /// How far a signed quantity is searched either side of its nominal value.
 fn signed_bound(q: Quantity, s: &IdentifySettings) -> f64 {
     match q {
-        Quantity::AccelerometerOffset => s.offset_bound,
-        Quantity::AccelerometerRotation => s.rotation_bound,
+        Quantity::AccelerometerOffset
+        | Quantity::CenterOfMassX
+        | Quantity::CenterOfMassY
+        | Quantity::CenterOfMassZ => s.offset_bound,
+        Quantity::AccelerometerRotation | Quantity::GyroRotation => s.rotation_bound,
+        Quantity::GyroBias => s.gyro_bias_bound,
         _ => s.bias_bound,
     }
 }
@@ -79,7 +83,10 @@ pub struct IdentifySettings {
     pub bound_factor: f64,
     /// Biases are searched within ± this (m/s²) of the nominal [0.5].
     pub bias_bound: f64,
-    /// Sensor offsets are searched within ± this (m) [0.05].
+    /// Gyro biases are searched within ± this (rad/s) [0.05].
+    pub gyro_bias_bound: f64,
+    /// Sensor offsets and links' centres of mass are searched within ± this (m) of the
+    /// nominal [0.05].
     pub offset_bound: f64,
     /// Sensor rotation-vector components are searched within ± this (rad) [0.05].
     pub rotation_bound: f64,
@@ -110,6 +117,7 @@ impl Default for IdentifySettings {
             noise: None,
             bound_factor: 2.0,
             bias_bound: 0.5,
+            gyro_bias_bound: 0.05,
             offset_bound: 0.05,
             rotation_bound: 0.05,
             score_step: 1e-4,

@@ -136,4 +136,30 @@ fn parameter_names_are_checked() {
     let moved = rot[1].apply(&tilted, -0.004).unwrap();
     assert_eq!(moved.sensors().accelerometer.offset[2], -0.004);
     assert!((rot[0].value(&moved) - 0.01).abs() < 1e-12);
+    // a gyro quantity needs a gyro, a planar link's centre of mass lies on the link
+    for bad in ["gyro_bias", "gyro_rotation[1]"] {
+        let e = PhysicalParameter::parse_all(&nominal, &[bad]).unwrap_err();
+        assert!(e.to_string().contains("no gyro"), "{bad}: {e}");
+    }
+    let e = PhysicalParameter::parse_all(&nominal, &["com_y"]).unwrap_err();
+    assert!(e.to_string().contains("com_x only"), "{e}");
+    // the planar arm's centre along the link, in metres, reads back (MODEL.md: c2 l2)
+    let com = PhysicalParameter::parse_all(&nominal, &["com_x[1]"]).unwrap();
+    let further = com[0].apply(&nominal, 0.6).unwrap();
+    assert!((com[0].value(&further) - 0.6).abs() < 1e-12);
+    let flexrobot::Arm::TwoAxis(a) = further.arm() else {
+        panic!("two-axis")
+    };
+    assert!((a.params().c2 * a.params().l2 - 0.6).abs() < 1e-12);
+    // the six-axis spindle's centre of mass and the gyro's mounting read back
+    let six = Robot::six_axis();
+    let ps = PhysicalParameter::parse_all(&six, &["com_z[5]", "gyro_rotation[0]", "gyro_bias[2]"])
+        .unwrap();
+    for (p, v) in ps.iter().zip([0.09, 0.01, 2e-3]) {
+        let changed = p.apply(&six, v).unwrap();
+        assert!((p.value(&changed) - v).abs() < 1e-12, "{p}");
+        for q in ps.iter().filter(|q| *q != p) {
+            assert_eq!(q.value(&changed), q.value(&six), "{p} moved {q}");
+        }
+    }
 }

@@ -361,6 +361,28 @@ impl SerialChain {
         )
     }
 
+    /// The same chain with link `link_index`'s centre of mass at `value` (m) along
+    /// `axis` (0, 1, 2) of its frame, its inertia about the centre unchanged (a payload
+    /// mounted further out).
+    pub fn with_link_com(&self, link_index: usize, axis: usize, value: f64) -> Result<Self> {
+        if link_index >= self.links.len() || axis > 2 {
+            return Err(Error::InvalidParameter {
+                name: "link index or axis".into(),
+                value: link_index as f64,
+                reason: "is not a link of the chain (or the axis is not 0, 1, 2)",
+            });
+        }
+        let mut links = self.links.clone();
+        links[link_index].com[axis] = value;
+        Self::new(
+            self.joints.clone(),
+            links,
+            self.tool_rotation,
+            self.tool_translation,
+            self.gravity,
+        )
+    }
+
     /// Number of joints N.
     pub fn dof(&self) -> usize {
         self.joints.len()
