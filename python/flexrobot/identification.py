@@ -63,6 +63,11 @@ class IdentifyResult:
         Whether Ctrl-C stopped the search (the result is then the best so far).
     robot : Robot
         The nominal robot with the estimates: filter with it.
+    noise : dict, optional
+        With ``identify(noise=[...])``: the noise groups' ``names``, the factor on each
+        group's standard deviations ``scale`` with its ``std_error``, the filter's
+        covariances ``Qv`` and ``R`` with the factors applied, the ``log_likelihood``
+        after the noise stage, its ``evaluations`` and ``reason``; else None.
     """
 
     names: list[str]
@@ -78,6 +83,7 @@ class IdentifyResult:
     history: list[float]
     interrupted: bool
     robot: _core.Robot
+    noise: Optional[dict[str, Any]] = None
 
     def table(self) -> str:
         """The estimates as a Markdown table: parameter, nominal, identified ± σ.
@@ -111,6 +117,7 @@ def identify(
     n_starts: int = 1,
     seed: int = 0,
     progress: Optional[Callable[[dict[str, Any]], None]] = None,
+    noise: Sequence[str] = (),
 ) -> IdentifyResult:
     """Identify physical parameters of the robot from its logs (no tool truth needed).
 
@@ -159,6 +166,14 @@ def identify(
     progress : callable, optional
         Called with a dict (``evaluations``, ``best`` = −ℓ per sample, ``phase``) as the
         search goes; if it raises, the search stops with the best so far.
+    noise : sequence of str, optional
+        Noise levels to estimate too, in the same likelihood after the physical
+        parameters (which stay at their estimates): a factor on the standard deviations
+        of each of ``"arm_torque"``, ``"motor_torque"`` (Qv's va and vm rows),
+        ``"encoder"``, ``"accelerometer"``, ``"gyro"`` (R's rows), searched within 10×
+        either way of the robot description's levels, with standard errors from the
+        outer product of the per-sample scores. Filter with them:
+        ``Filter(result.robot, noise="torque", Qv=result.noise["Qv"], R=result.noise["R"])``.
 
     Returns
     -------
@@ -196,13 +211,16 @@ def identify(
     logs = [dict(u=d.u, z=d.z) for d in datasets]
     out = _core.identify_raw(
         robot, logs, list(params), datasets[0].ts, bound_factor, budget, n_samples, n_starts, seed, progress,
+        [str(n) for n in noise],
     )
+    if out["noise"] is not None:
+        out["noise"] = {k: (np.asarray(v, dtype=float) if k in ("scale", "std_error", "Qv", "R") else v) for k, v in out["noise"].items()}
     arrays = {k: np.asarray(out[k], dtype=float) for k in ("nominal", "estimate", "std_error")}
     return IdentifyResult(
         names=out["names"], correlation=np.asarray(out["correlation"]), not_identifiable=out["not_identifiable"],
         log_likelihood=out["log_likelihood"], initial_log_likelihood=out["initial_log_likelihood"],
         evaluations=out["evaluations"], reason=out["reason"], history=out["history"], interrupted=out["interrupted"],
-        robot=out["robot"], **arrays,
+        robot=out["robot"], noise=out["noise"], **arrays,
     )
 
 

@@ -7,7 +7,9 @@ use crate::robot::PyRobot;
 use crate::tuning::cancellable;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use tuner::identify::{identify, information, IdentifyLog, IdentifySettings, PhysicalParameter};
+use tuner::identify::{
+    identify, information, IdentifyLog, IdentifySettings, NoiseGroup, PhysicalParameter,
+};
 
 /// The logs (a list of dicts with u (M, N) and z (M, nz)) for `robot`.
 fn logs_of<'py>(r: &flexrobot::Robot, logs: &Bound<'py, PyList>) -> PyResult<Vec<IdentifyLog>> {
@@ -67,20 +69,26 @@ pub(crate) fn information_raw<'py>(
 /// released but for progress calls); Ctrl-C stops it with the best so far. Returns a
 /// dict.
 #[pyfunction]
-#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=400, n_samples=0, n_starts=1, seed=0, progress=None))]
+#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=400, n_samples=0, n_starts=1, seed=0, progress=None, noise=Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn identify_raw<'py>(
     py: Python<'py>, robot: &PyRobot, logs: &Bound<'py, PyList>, params: Vec<String>, ts: f64,
     bound_factor: f64, budget: usize, n_samples: usize, n_starts: usize, seed: u64,
-    progress: Option<Py<PyAny>>,
+    progress: Option<Py<PyAny>>, noise: Vec<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r = &robot.robot;
     let data = logs_of(r, logs)?;
     let names: Vec<&str> = params.iter().map(String::as_str).collect();
     let params = PhysicalParameter::parse_all(r, &names).map_err(robot_err)?;
+    let noise_groups = noise
+        .iter()
+        .map(|n| NoiseGroup::parse(n))
+        .collect::<tuner::Result<Vec<_>>>()
+        .map_err(tk)?;
     let mut settings = IdentifySettings {
         ts,
         bound_factor,
+        noise_groups,
         ..IdentifySettings::default()
     };
     settings.optimiser.max_evals = budget.max(1);
@@ -91,7 +99,21 @@ pub(crate) fn identify_raw<'py>(
         identify(r, &data, &params, &settings, Some(cb), Some(cancel))
     });
     let result = result.map_err(tk)?;
+    let noise = match &result.noise {
+        None => None,
+        Some(n) => Some(py_dict!(py, {
+            "names" => n.groups.iter().map(|g| g.key()).collect::<Vec<_>>(),
+            "scale" => n.scale.clone(),
+            "std_error" => n.std_error.clone(),
+            "Qv" => mat(py, &n.qv),
+            "R" => mat(py, &n.r),
+            "log_likelihood" => n.log_likelihood,
+            "evaluations" => n.optimisation.evaluations,
+            "reason" => format!("{:?}", n.optimisation.stop),
+        })?),
+    };
     py_dict!(py, {
+        "noise" => noise,
         "names" => result.parameters.iter().map(|p| p.to_string()).collect::<Vec<_>>(),
         "nominal" => result.nominal.clone(),
         "estimate" => result.estimate.clone(),

@@ -208,3 +208,24 @@ def test_a_gyro_bias_is_identified_and_a_robot_without_a_gyro_refuses_one():
         assert abs(est - t) <= 3 * sd and sd < 2e-4, f"{name}: {est:.3g} ± {sd:.2g}, true {t}"
     with pytest.raises(flexrobot.ParameterError, match="no gyro"):
         flexrobot.identify(flexrobot.simulate("sim1").slice(0, 100), ["gyro_bias"], robot=flexrobot.Robot.nominal())
+
+
+def test_noise_levels_are_estimated_in_the_same_likelihood_after_the_parameters():
+    # the truth's accelerometer and motor-torque noise twice the robot description's,
+    # its friction 20 % up: fv first, then the noise factors come back near 2 (and the
+    # encoders' near 1) within three standard errors
+    nominal = flexrobot.Robot.nominal()
+    truth = nominal.with_joints([{"viscous_friction": 180.0}, {"viscous_friction": 96.0}])
+    sc = flexrobot.Scenario.custom("noisier", nominal, truth, noise={"accelerometer": 0.1, "motor_torque": 10.0})
+    data = flexrobot.simulate(sc, seed=6).slice(0, 3000)
+    r = flexrobot.identify(data, ["fv"], robot=nominal, budget=80, noise=["accelerometer", "motor_torque", "encoder"])
+    assert abs(r.estimate[0] / 180.0 - 1) < 0.05 and abs(r.estimate[1] / 96.0 - 1) < 0.05, r.estimate
+    n = r.noise
+    assert n is not None and n["names"] == ["accelerometer", "motor_torque", "encoder"]
+    for name, s, sd, true in zip(n["names"], n["scale"], n["std_error"], [2.0, 2.0, 1.0]):
+        assert abs(s - true) <= 3 * sd and abs(s / true - 1) < 0.15, f"{name}: {s:.3f} ± {sd:.2g}, true {true}"
+    assert n["log_likelihood"] >= r.log_likelihood
+    # the covariances to filter with: the description's accelerometer σ (0.05) times its factor
+    np.testing.assert_allclose(np.diag(n["R"])[2:], (0.05 * n["scale"][0]) ** 2, rtol=1e-12)
+    with pytest.raises(flexrobot.ParameterError, match="noise group"):
+        flexrobot.identify(data.slice(0, 50), ["fv"], robot=nominal, noise=["thermal"])

@@ -47,7 +47,7 @@ pub mod tuning;
 pub use error::{Error, Result};
 pub use identify::{
     identify, information, IdentifyLog, IdentifyResult, IdentifySettings, Information,
-    PhysicalParameter, Quantity,
+    NoiseEstimate, NoiseGroup, PhysicalParameter, Quantity,
 };
 pub use optim::multistart::{
     minimize, minimize_with, LocalMinimum, MultiStartSettings, OptimResult, Sampling,
