@@ -195,6 +195,8 @@ def run(
         say(f"identification: {name}, {len(params)} kinds of parameter from a {log_s[name]:.1f} s excitation log")
         t0 = time.perf_counter()
         r = identify(log, params, robot=nominal, budget=budget)
+        if r.interrupted:
+            raise KeyboardInterrupt  # Ctrl-C stopped the search: stop the section with it
         secs[name] = time.perf_counter() - t0
         results[name] = r
         truths[name] = true_values(sc.truth, params)
