@@ -352,6 +352,11 @@ impl SerialChain {
         let mut links = self.links.clone();
         links[link_index].mass *= factor;
         links[link_index].inertia *= factor;
+        self.with_links(links)
+    }
+
+    /// The same joints, tool and gravity with other links (validated).
+    fn with_links(&self, links: Vec<ChainLink>) -> Result<Self> {
         Self::new(
             self.joints.clone(),
             links,
@@ -374,13 +379,7 @@ impl SerialChain {
         }
         let mut links = self.links.clone();
         links[link_index].com[axis] = value;
-        Self::new(
-            self.joints.clone(),
-            links,
-            self.tool_rotation,
-            self.tool_translation,
-            self.gravity,
-        )
+        self.with_links(links)
     }
 
     /// Number of joints N.
