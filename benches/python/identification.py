@@ -9,9 +9,9 @@ recovers on sim2 and sim3, what that does to the tool error, and what it costs.
   rest-to-rest moves, about 10 s, seed 12, simulated with seed 8; u and z only), then
   the reference path (seed 1) filtered by EKF-RK4 B(x) with the nominal, identified
   and true robots; sim3's accelerometer from the same moves; the online friction step.
-- Six-axis (``--six-axis``): six2's k1, fv, fc of every joint and the spindle's mass,
-  and six3's accelerometer, from a multisine excitation within about six1's peak
-  torques; the tool error on their reference paths before and after.
+- Six-axis (``--six-axis``, many minutes): six3's accelerometer and gyro (15
+  parameters) and six2's joints, spindle mass and centre of mass (38) from a 6 s
+  multisine excitation; the tool error on their reference paths before and after.
 - Speed: ten parameters on logs of 2.5, 5 and 10 s (random moves of sim2), the time of
   one identification and of one likelihood evaluation (linear in the length?).
 
@@ -65,24 +65,30 @@ def main() -> None:
 
 
 def six_axis() -> None:
-    """six2 (model errors) and six3 (sensor errors) from a multisine excitation within
-    about six1's peak torques: what identify recovers, and the tool error on each
-    scenario's reference path before and after."""
+    """six3 (sensor errors: 15 parameters of the accelerometer and the gyro) and six2
+    (model errors: every joint's k1, k3, d, fv, fc, Jm and the spindle's mass and centre
+    of mass, 38 parameters) from a 6 s multisine excitation (f0 0.2 Hz, 3 harmonics per
+    joint, 0.15 rad, seed 3, simulated with seed 8): what identify recovers, and the
+    tool error on each scenario's reference path before and after, against six1's."""
     six = flexrobot.Robot.six_axis()
-    limits = [12000.0, 13000.0, 5000.0, 350.0, 350.0, 75.0]
-    e = flexrobot.multisine_excitation(six, amplitude=0.15, base_frequency=0.2, torque_limits=limits, seed=3)
-    print(f"\nsix-axis excitation: {len(e)} samples ({len(e) * TS:.1f} s), amplitudes scaled by {e.scale:.3f} to the torque limits")
-    for name, params in [("six2", ["k1", "fv", "fc", "mass[5]"]), ("six3", ["acc_bias", "acc_offset", "acc_rotation"])]:
+    e = flexrobot.multisine_excitation(six, amplitude=0.15, base_frequency=0.2, seed=3)
+    print(f"\nsix-axis excitation: {len(e)} samples ({len(e) * TS:.1f} s), peak torques {[round(u) for u in e.peak_torque]} Nm")
+    six1 = flexrobot.simulate("six1", seed=1)
+    e1 = flexrobot.Filter(six, scheme="rk4", noise="torque").run(six1).tool_error(six1).mean()
+    print(f"six1 reference path, EKF-RK4 B(x): mean tool error {e1 * 1e3:.4f} mm")
+    for name, params in [("six3", ["acc_bias", "acc_offset", "acc_rotation", "gyro_bias", "gyro_rotation"]),
+                         ("six2", ["k1", "k3", "d", "fv", "fc", "jm", "mass[5]", "com_z[5]"])]:
         sc = flexrobot.scenario(name)
         log = flexrobot.simulate(sc, e, seed=8)
         t = time.perf_counter()
-        r = flexrobot.identify(log, params, robot=six, progress=lambda p: print(f"  {name}: {p['evaluations']} runs, −ℓ/M {p['best']:.4f}") if p["evaluations"] % 20 == 0 else None)
+        r = flexrobot.identify(log, params, robot=six, budget=600,
+                               progress=lambda p: print(f"  {name}: {p['evaluations']} runs, −ℓ/M {p['best']:.5f}") if p["evaluations"] % 40 == 0 else None)
         print(f"{name}: {len(r.names)} parameters in {time.perf_counter() - t:.1f} s, {r.evaluations} filter runs, stopped: {r.reason}")
         print(reproduce_identification.parameter_table(r, reproduce_identification.true_values(sc.truth, params)))
         ref = flexrobot.simulate(sc, seed=1)
         for label, robot in [("nominal", six), ("identified", r.robot), ("true", sc.truth)]:
             err = flexrobot.Filter(robot, scheme="rk4", noise="torque").run(ref).tool_error(ref).mean()
-            print(f"  {name} reference path, EKF-RK4 B(x), {label} robot: mean tool error {err * 1e3:.4f} mm")
+            print(f"  {name} reference path, EKF-RK4 B(x), {label} robot: mean tool error {err * 1e3:.4f} mm ({err / e1:.2f}× six1)")
 
 
 if __name__ == "__main__":
