@@ -10,7 +10,8 @@ recovers on sim2 and sim3, what that does to the tool error, and what it costs.
   the reference path (seed 1) filtered by EKF-RK4 B(x) with the nominal, identified
   and true robots; sim3's accelerometer from the same moves; the online friction step.
 - Six-axis (``--six-axis``, many minutes): six3's accelerometer and gyro (15
-  parameters) and six2's joints, spindle mass and centre of mass (38) from a 6 s
+  parameters) and six2's joints, spindle mass and centre of mass along the flange
+  (com_x[5]: the chain's last link merges the spindle and the tool, flange axis x) (38) from a 6 s
   multisine excitation; the tool error on their reference paths before and after.
 - Speed: ten parameters on logs of 2.5, 5 and 10 s (random moves of sim2), the time of
   one identification and of one likelihood evaluation (linear in the length?).
@@ -67,7 +68,7 @@ def main() -> None:
 def six_axis() -> None:
     """six3 (sensor errors: 15 parameters of the accelerometer and the gyro) and six2
     (model errors: every joint's k1, k3, d, fv, fc, Jm and the spindle's mass and centre
-    of mass, 38 parameters) from a 6 s multisine excitation (f0 0.2 Hz, 3 harmonics per
+    of mass along the flange axis, the chain link's x, 38 parameters) from a 6 s multisine excitation (f0 0.2 Hz, 3 harmonics per
     joint, 0.15 rad, seed 3, simulated with seed 8): what identify recovers, and the
     tool error on each scenario's reference path before and after, against six1's."""
     six = flexrobot.Robot.six_axis()
@@ -77,11 +78,11 @@ def six_axis() -> None:
     e1 = flexrobot.Filter(six, scheme="rk4", noise="torque").run(six1).tool_error(six1).mean()
     print(f"six1 reference path, EKF-RK4 B(x): mean tool error {e1 * 1e3:.4f} mm")
     for name, params in [("six3", ["acc_bias", "acc_offset", "acc_rotation", "gyro_bias", "gyro_rotation"]),
-                         ("six2", ["k1", "k3", "d", "fv", "fc", "jm", "mass[5]", "com_z[5]"])]:
+                         ("six2", ["k1", "k3", "d", "fv", "fc", "jm", "mass[5]", "com_x[5]"])]:
         sc = flexrobot.scenario(name)
         log = flexrobot.simulate(sc, e, seed=8)
         t = time.perf_counter()
-        r = flexrobot.identify(log, params, robot=six, budget=600,
+        r = flexrobot.identify(log, params, robot=six, budget=1500,
                                progress=lambda p: print(f"  {name}: {p['evaluations']} runs, −ℓ/M {p['best']:.5f}") if p["evaluations"] % 40 == 0 else None)
         print(f"{name}: {len(r.names)} parameters in {time.perf_counter() - t:.1f} s, {r.evaluations} filter runs, stopped: {r.reason}")
         print(reproduce_identification.parameter_table(r, reproduce_identification.true_values(sc.truth, params)))
