@@ -188,21 +188,25 @@ class Estimate(_ToolEstimate):
     nees: Optional[NDArray[np.float64]] = None
     p: Optional[NDArray[np.float64]] = None
 
-    def bias(self, n_joints: int) -> Optional[NDArray[np.float64]]:
+    def bias(self, n_joints: int, n_parameters: int = 0) -> Optional[NDArray[np.float64]]:
         """The estimated IMU bias (accelerometer, then gyro rows) per sample, if the filter had bias states.
 
         Parameters
         ----------
         n_joints : int
             Number of joints of the filter's robot; the bias states follow the first
-            ``4 * n_joints``.
+            ``4 * n_joints`` (and the estimated parameters).
+        n_parameters : int, default 0
+            Number of parameters the filter estimated online (``len(Filter.parameters)``),
+            whose states come before the biases.
 
         Returns
         -------
         ndarray, shape (n_samples, n_acc), or None
             The bias estimate (m/s²), or None without bias states.
         """
-        return self.x[:, 4 * n_joints :] if self.x.shape[1] > 4 * n_joints else None
+        start = 4 * n_joints + n_parameters
+        return self.x[:, start:] if self.x.shape[1] > start else None
 
 
 @dataclasses.dataclass(frozen=True)
