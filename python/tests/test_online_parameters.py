@@ -60,6 +60,10 @@ def test_the_parameter_states_follow_the_robot_state_and_keep_its_prior():
     assert x0[8] == pytest.approx(np.log(FV["fv[1]"])) and np.all(x0[9:] == 0.0)
     assert P0[8, 8] == pytest.approx(0.2**2)
     assert "estimate=['fv[1]']" in repr(f)
+    # a run's biases are the states after the parameter's
+    est = f.run(data)
+    assert est.bias(2, n_parameters=1).shape == (200, 2)
+    assert f.parameter_estimates(est)["fv[1]"][0].shape == (200,)
 
 
 @pytest.mark.parametrize(
