@@ -172,7 +172,8 @@ def identify(
         of each of ``"arm_torque"``, ``"motor_torque"`` (Qv's va and vm rows),
         ``"encoder"``, ``"accelerometer"``, ``"gyro"`` (R's rows), searched within 10×
         either way of the robot description's levels, with standard errors from the
-        outer product of the per-sample scores. Filter with them:
+        outer product of the per-sample scores; this stage has a `budget` of its own.
+        Filter with them:
         ``Filter(result.robot, noise="torque", Qv=result.noise["Qv"], R=result.noise["R"])``.
 
     Returns
