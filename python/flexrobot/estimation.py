@@ -522,7 +522,7 @@ class Filter:
         ----------
         data : DataSet
             The log, sampled at this filter's ts. If it has ``x_true`` (and the filter
-            has no bias states) the NEES against it is computed too.
+            has no parameter or bias states) the NEES against it is computed too.
         x0 : array_like, shape (n_state,), optional
             Prior mean; see :meth:`prior` for the default.
         P0 : array_like, shape (n_state, n_state), optional
@@ -566,7 +566,7 @@ class Filter:
         truth = None
         if data.x_true is not None:
             truth = data.x_true
-            if self.n_state > truth.shape[1]:  # bias states: the truth is not in the data
+            if self.n_state > truth.shape[1]:  # parameter or bias states: not in the truth
                 truth = None
         out = self._f.run(data.u, data.z, x0, P0, truth, store_covariance, parallel)
         return Estimate(**out)
@@ -641,7 +641,7 @@ class Filter:
         ParameterError
             If the filter is not an EKF, or `data` is sampled at another ts.
         ShapeError
-            If the filter has bias states (the true state has none).
+            If the filter has parameter or bias states (the true state has none).
 
         Examples
         --------

@@ -117,7 +117,7 @@ def identify(
     n_starts: int = 1,
     seed: int = 0,
     progress: Optional[Callable[[dict[str, Any]], None]] = None,
-    noise: Sequence[str] = (),
+    noise: Union[str, Sequence[str], None] = (),
 ) -> IdentifyResult:
     """Identify physical parameters of the robot from its logs (no tool truth needed).
 
@@ -166,7 +166,7 @@ def identify(
     progress : callable, optional
         Called with a dict (``evaluations``, ``best`` = −ℓ per sample, ``phase``) as the
         search goes; if it raises, the search stops with the best so far.
-    noise : sequence of str, optional
+    noise : str or sequence of str, optional
         Noise levels to estimate too, in the same likelihood after the physical
         parameters (which stay at their estimates): a factor on the standard deviations
         of each of ``"arm_torque"``, ``"motor_torque"`` (Qv's va and vm rows),
@@ -210,6 +210,7 @@ def identify(
         raise DataError(f"the logs have different sample times {sorted({d.ts for d in datasets})}")
     robot = robot if robot is not None else robot_of(datasets)
     logs = [dict(u=d.u, z=d.z) for d in datasets]
+    noise = [noise] if isinstance(noise, str) else list(noise or ())
     out = _core.identify_raw(
         robot, logs, list(params), datasets[0].ts, bound_factor, budget, n_samples, n_starts, seed, progress,
         [str(n) for n in noise],

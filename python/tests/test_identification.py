@@ -194,6 +194,8 @@ def test_multisine_limits_are_kept_or_named():
         flexrobot.multisine_excitation(amplitude=0.3, center=[0.0, -1.0], position_limits=[(-0.2, 0.2), (-3, 3)])
     with pytest.raises(flexrobot.ShapeError):
         flexrobot.multisine_excitation(amplitude=[0.1, 0.1, 0.1])
+    with pytest.raises(flexrobot.ParameterError, match="1e8 samples"):
+        flexrobot.multisine_excitation(periods=10**9)
 
 
 def test_a_gyro_bias_is_identified_and_a_robot_without_a_gyro_refuses_one():
@@ -229,3 +231,6 @@ def test_noise_levels_are_estimated_in_the_same_likelihood_after_the_parameters(
     np.testing.assert_allclose(np.diag(n["R"])[2:], (0.05 * n["scale"][0]) ** 2, rtol=1e-12)
     with pytest.raises(flexrobot.ParameterError, match="noise group"):
         flexrobot.identify(data.slice(0, 50), ["fv"], robot=nominal, noise=["thermal"])
+    # a group the robot has no rows for is refused before the search, by name
+    with pytest.raises(flexrobot.ParameterError, match="gyro: the robot has no such rows"):
+        flexrobot.identify(data, ["fv"], robot=nominal, noise="gyro", budget=400)

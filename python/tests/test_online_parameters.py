@@ -75,9 +75,10 @@ def test_parameters_the_online_filter_cannot_estimate_are_named(names, what):
         flexrobot.Filter(scheme="rk4", noise="torque", estimate=names)
 
 
-def test_a_random_walk_that_is_not_a_number_is_refused():
+@pytest.mark.parametrize("walk", [float("nan"), -0.05])
+def test_a_random_walk_that_is_negative_or_not_a_number_is_refused(walk):
     with pytest.raises(flexrobot.ParameterError, match="parameter walk"):
-        flexrobot.Filter(scheme="rk4", noise="torque", estimate=["fv"], parameter_walk=float("nan"))
+        flexrobot.Filter(scheme="rk4", noise="torque", estimate=["fv"], parameter_walk=walk)
 
 
 def test_a_parameter_that_is_zero_cannot_be_estimated_in_logarithms():

@@ -157,7 +157,7 @@ impl PhysicalParameter {
                         .strip_suffix(']')
                         .and_then(|s| s.trim().parse::<usize>().ok())
                         .ok_or_else(|| Error::InvalidSetting {
-                            name: "identification parameter",
+                            name: "physical parameter",
                             reason: format!("{name:?}: expected quantity[index], e.g. k1[0]"),
                         })?;
                     (k.trim(), Some(i))
@@ -168,7 +168,7 @@ impl PhysicalParameter {
                 .into_iter()
                 .find(|q| q.key() == key.to_ascii_lowercase())
                 .ok_or_else(|| Error::InvalidSetting {
-                    name: "identification parameter",
+                    name: "physical parameter",
                     reason: format!(
                         "{name:?}: unknown quantity {key:?}; expected one of {}",
                         Quantity::ALL.map(|q| q.key()).join(", ")
@@ -177,7 +177,7 @@ impl PhysicalParameter {
             let count = Self::count(robot, quantity);
             if count == 0 {
                 return Err(Error::InvalidSetting {
-                    name: "identification parameter",
+                    name: "physical parameter",
                     reason: match quantity {
                         Quantity::GyroBias | Quantity::GyroRotation => {
                             format!("{name:?}: the robot has no gyro")
@@ -193,7 +193,7 @@ impl PhysicalParameter {
                 Some(i) if i < count => vec![i],
                 Some(i) => {
                     return Err(Error::InvalidSetting {
-                        name: "identification parameter",
+                        name: "physical parameter",
                         reason: format!(
                             "{name:?}: index {i} out of range, the robot has {count} (0-based)"
                         ),
@@ -205,7 +205,7 @@ impl PhysicalParameter {
                 let p = Self { quantity, index };
                 if out.contains(&p) {
                     return Err(Error::InvalidSetting {
-                        name: "identification parameter",
+                        name: "physical parameter",
                         reason: format!("{p} is given twice"),
                     });
                 }
@@ -214,7 +214,7 @@ impl PhysicalParameter {
         }
         if out.is_empty() {
             return Err(Error::InvalidSetting {
-                name: "identification parameter",
+                name: "physical parameter",
                 reason: "no parameter given".into(),
             });
         }
@@ -320,7 +320,7 @@ impl PhysicalParameter {
                 let mut s = robot.sensors().clone();
                 let Some(g) = s.gyro.as_mut() else {
                     return Err(Error::InvalidSetting {
-                        name: "identification parameter",
+                        name: "physical parameter",
                         reason: format!("{self}: the robot has no gyro"),
                     });
                 };
@@ -348,7 +348,7 @@ impl PhysicalParameter {
                     }
                     Arm::TwoAxis(_) => {
                         return Err(Error::InvalidSetting {
-                            name: "identification parameter",
+                            name: "physical parameter",
                             reason: format!(
                                 "{self}: the planar arm's centres of mass lie on the links"
                             ),

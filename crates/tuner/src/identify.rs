@@ -175,6 +175,25 @@ impl NoiseGroup {
     }
 }
 
+/// Check `groups` for `robot` before any search: each once, and rows it has.
+fn check_noise_groups(robot: &Robot, groups: &[NoiseGroup]) -> Result<()> {
+    for (k, g) in groups.iter().enumerate() {
+        if groups[..k].contains(g) {
+            return Err(Error::InvalidSetting {
+                name: "noise group",
+                reason: format!("{} is given twice", g.key()),
+            });
+        }
+        if g.rows(robot).1.is_empty() {
+            return Err(Error::InvalidSetting {
+                name: "noise group",
+                reason: format!("{}: the robot has no such rows (no gyro)", g.key()),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// The noise levels [`identify`] estimated ([`IdentifySettings::noise_groups`]).
 #[derive(Clone, Debug)]
 pub struct NoiseEstimate {
@@ -627,6 +646,7 @@ pub fn identify(
     settings: &IdentifySettings, progress: Option<ProgressFn<'_>>, cancel: Option<&AtomicBool>,
 ) -> Result<IdentifyResult> {
     let (problem, phi0, bounds) = setup(nominal, logs, params, settings)?;
+    check_noise_groups(nominal, &settings.noise_groups)?;
     let nominal_values: Vec<f64> = params.iter().map(|p| p.value(nominal)).collect();
     let samples = problem.samples;
     let initial = problem.objective(&phi0);
@@ -752,20 +772,6 @@ impl Problem<'_> {
         cancel: Option<&AtomicBool>,
     ) -> Result<NoiseEstimate> {
         let groups = &settings.noise_groups;
-        for (k, g) in groups.iter().enumerate() {
-            if groups[..k].contains(g) {
-                return Err(Error::InvalidSetting {
-                    name: "noise group",
-                    reason: format!("{} is given twice", g.key()),
-                });
-            }
-            if g.rows(self.nominal).1.is_empty() {
-                return Err(Error::InvalidSetting {
-                    name: "noise group",
-                    reason: format!("{}: the robot has no such rows (no gyro?)", g.key()),
-                });
-            }
-        }
         let h = settings.score_step;
         let f = |psi: &[f64]| self.with_noise(groups, psi).objective(phi);
         let model = |psi: &[f64]| {

@@ -83,8 +83,14 @@ impl ParameterWalk {
     pub fn relative(
         params: Vec<PhysicalParameter>, walk_per_sqrt_s: f64, prior: f64, ts: f64,
     ) -> Self {
+        // a negative or non-finite spread stays invalid (NaN) for RobotFilter::new to name
+        let walk = if walk_per_sqrt_s >= 0.0 {
+            walk_per_sqrt_s * walk_per_sqrt_s * ts
+        } else {
+            f64::NAN
+        };
         Self {
-            walk: vec![walk_per_sqrt_s * walk_per_sqrt_s * ts; params.len()],
+            walk: vec![walk; params.len()],
             prior_std: vec![prior; params.len()],
             params,
         }
