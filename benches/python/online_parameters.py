@@ -25,16 +25,9 @@ import time
 import numpy as np
 
 import flexrobot
+from flexrobot.reproduce_identification import tracking_time
 
 STEP_AT = 0.8
-
-
-def tracking_time(t: np.ndarray, value: np.ndarray, new: float, step: float, at: float) -> float:
-    """Seconds from `at` until |value − new| stays below 0.2·|step| (inf if it never does)."""
-    bad = np.where((t >= at) & (np.abs(value - new) > 0.2 * abs(step)))[0]
-    if len(bad) and bad[-1] == len(t) - 1:
-        return float("inf")
-    return float(t[bad[-1] + 1] - at) if len(bad) else 0.0
 
 
 def two_axis() -> None:
