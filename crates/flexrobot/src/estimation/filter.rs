@@ -132,33 +132,63 @@ pub struct RobotFilter {
     estimate: Option<ParameterWalk>,
 }
 
-#[derive(Clone, Debug)]
-#[allow(clippy::large_enum_variant)] // one per filter, made once
-enum Inner {
-    Ekf(Ekf<DiscreteRobot, Robot>),
-    EkfBias(Ekf<BSys, BMeas>),
-    Ukf(Ukf<DiscreteRobot, Robot>),
-    UkfBias(Ukf<BSys, BMeas>),
-    EkfPar(Ekf<PSys, PMeas>),
-    EkfParBias(Ekf<PBSys, PBMeas>),
-    UkfPar(Ukf<PSys, PMeas>),
-    UkfParBias(Ukf<PBSys, PBMeas>),
+/// The filter forms, each once: the filter enum [`Inner`], its workspace enum
+/// [`InnerWorkspace`] and the `dispatch!`/`dispatch_ws!` matches over them.
+macro_rules! filter_forms {
+    ($($variant:ident: $filter:ident / $workspace:ident <$sys:ty, $meas:ty>),+ $(,)?) => {
+        #[derive(Clone, Debug)]
+        #[allow(clippy::large_enum_variant)] // one per filter, made once
+        enum Inner {
+            $($variant($filter<$sys, $meas>),)+
+        }
+
+        #[allow(clippy::large_enum_variant)]
+        enum InnerWorkspace {
+            $($variant($workspace<$sys, $meas>),)+
+        }
+
+        macro_rules! dispatch {
+            ($self_:expr, $f:ident => $body:expr) => {
+                match &$self_.inner {
+                    $(Inner::$variant($f) => $body,)+
+                }
+            };
+        }
+
+        /// `$body` with the filter and its own workspace; `$other` when the workspace was
+        /// made by another filter.
+        macro_rules! dispatch_ws {
+            ($self_:expr, $ws:expr, $f:ident, $w:ident => $body:expr, $other:expr) => {
+                match (&$self_.inner, $ws) {
+                    $((Inner::$variant($f), InnerWorkspace::$variant($w)) => $body,)+
+                    _ => $other,
+                }
+            };
+        }
+
+        impl Inner {
+            fn new_workspace(&self) -> InnerWorkspace {
+                match self {
+                    $(Inner::$variant(f) => InnerWorkspace::$variant(f.new_workspace()),)+
+                }
+            }
+        }
+    };
+}
+
+filter_forms! {
+    Ekf: Ekf / EkfWorkspace<DiscreteRobot, Robot>,
+    EkfBias: Ekf / EkfWorkspace<BSys, BMeas>,
+    Ukf: Ukf / UkfWorkspace<DiscreteRobot, Robot>,
+    UkfBias: Ukf / UkfWorkspace<BSys, BMeas>,
+    EkfPar: Ekf / EkfWorkspace<PSys, PMeas>,
+    EkfParBias: Ekf / EkfWorkspace<PBSys, PBMeas>,
+    UkfPar: Ukf / UkfWorkspace<PSys, PMeas>,
+    UkfParBias: Ukf / UkfWorkspace<PBSys, PBMeas>,
 }
 
 /// The workspace of a [`RobotFilter`] (from [`Estimator::new_workspace`]).
 pub struct RobotFilterWorkspace(InnerWorkspace);
-
-#[allow(clippy::large_enum_variant)]
-enum InnerWorkspace {
-    Ekf(EkfWorkspace<DiscreteRobot, Robot>),
-    EkfBias(EkfWorkspace<BSys, BMeas>),
-    Ukf(UkfWorkspace<DiscreteRobot, Robot>),
-    UkfBias(UkfWorkspace<BSys, BMeas>),
-    EkfPar(EkfWorkspace<PSys, PMeas>),
-    EkfParBias(EkfWorkspace<PBSys, PBMeas>),
-    UkfPar(UkfWorkspace<PSys, PMeas>),
-    UkfParBias(UkfWorkspace<PBSys, PBMeas>),
-}
 
 /// The tool position of a [`RobotFilter`]'s state (the bias states ignored).
 #[derive(Clone, Debug)]
@@ -455,39 +485,6 @@ impl RobotFilter {
     }
 }
 
-macro_rules! dispatch {
-    ($self:expr, $f:ident => $body:expr) => {
-        match &$self.inner {
-            Inner::Ekf($f) => $body,
-            Inner::EkfBias($f) => $body,
-            Inner::Ukf($f) => $body,
-            Inner::UkfBias($f) => $body,
-            Inner::EkfPar($f) => $body,
-            Inner::EkfParBias($f) => $body,
-            Inner::UkfPar($f) => $body,
-            Inner::UkfParBias($f) => $body,
-        }
-    };
-}
-
-/// `$body` with the filter and its own workspace; `$other` when the workspace was made
-/// by another filter.
-macro_rules! dispatch_ws {
-    ($self:expr, $ws:expr, $f:ident, $w:ident => $body:expr, $other:expr) => {
-        match (&$self.inner, $ws) {
-            (Inner::Ekf($f), InnerWorkspace::Ekf($w)) => $body,
-            (Inner::EkfBias($f), InnerWorkspace::EkfBias($w)) => $body,
-            (Inner::Ukf($f), InnerWorkspace::Ukf($w)) => $body,
-            (Inner::UkfBias($f), InnerWorkspace::UkfBias($w)) => $body,
-            (Inner::EkfPar($f), InnerWorkspace::EkfPar($w)) => $body,
-            (Inner::EkfParBias($f), InnerWorkspace::EkfParBias($w)) => $body,
-            (Inner::UkfPar($f), InnerWorkspace::UkfPar($w)) => $body,
-            (Inner::UkfParBias($f), InnerWorkspace::UkfParBias($w)) => $body,
-            _ => $other,
-        }
-    };
-}
-
 fn wrong_workspace() -> Error {
     Error::InvalidSetting {
         name: "workspace",
@@ -513,16 +510,7 @@ impl Estimator for RobotFilter {
         dispatch!(self, f => f.nz())
     }
     fn new_workspace(&self) -> RobotFilterWorkspace {
-        RobotFilterWorkspace(match &self.inner {
-            Inner::Ekf(f) => InnerWorkspace::Ekf(f.new_workspace()),
-            Inner::EkfBias(f) => InnerWorkspace::EkfBias(f.new_workspace()),
-            Inner::Ukf(f) => InnerWorkspace::Ukf(f.new_workspace()),
-            Inner::UkfBias(f) => InnerWorkspace::UkfBias(f.new_workspace()),
-            Inner::EkfPar(f) => InnerWorkspace::EkfPar(f.new_workspace()),
-            Inner::EkfParBias(f) => InnerWorkspace::EkfParBias(f.new_workspace()),
-            Inner::UkfPar(f) => InnerWorkspace::UkfPar(f.new_workspace()),
-            Inner::UkfParBias(f) => InnerWorkspace::UkfParBias(f.new_workspace()),
-        })
+        RobotFilterWorkspace(self.inner.new_workspace())
     }
     fn update(
         &self, est: &mut Gaussian, ws: &mut RobotFilterWorkspace, z: &[f64], u: &[f64],

@@ -280,6 +280,21 @@ pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
     let mut fresh = true;
     let mut damping = 0.0;
     let mut small = 0;
+    // a step that found no descent: damp the curvature's B more, else restart from a
+    // scaled identity, else (already fresh) stop
+    macro_rules! retry {
+        () => {{
+            if curvature.is_some() && damp(&mut b, &mut damping) {
+                continue;
+            }
+            if fresh {
+                finish!(StopReason::LineSearchFailed)
+            }
+            b = scaled_identity(&g);
+            fresh = true;
+            continue;
+        }};
+    }
     for iter in 0..s.max_iter {
         out.iterations = iter;
         // first-order optimality on the box
@@ -316,15 +331,7 @@ pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
         }
         let slope: f64 = d.iter().zip(&gf).map(|(a, b)| a * b).sum();
         if slope >= 0.0 {
-            if curvature.is_some() && damp(&mut b, &mut damping) {
-                continue;
-            }
-            if fresh {
-                finish!(StopReason::LineSearchFailed)
-            }
-            b = scaled_identity(&g);
-            fresh = true;
-            continue;
+            retry!()
         }
         // backtracking line search on the merit function (= f on the box)
         let mut alpha = 1.0;
@@ -361,17 +368,7 @@ pub(crate) fn run<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(
                 break;
             }
         }
-        let Some(fnew) = accepted else {
-            if curvature.is_some() && damp(&mut b, &mut damping) {
-                continue;
-            }
-            if fresh {
-                finish!(StopReason::LineSearchFailed)
-            }
-            b = scaled_identity(&g);
-            fresh = true;
-            continue;
-        };
+        let Some(fnew) = accepted else { retry!() };
         let next = if curvature.is_some() {
             modelled(&xn, &mut budget).map(|(gn, bn)| (gn, Some(bn)))
         } else {

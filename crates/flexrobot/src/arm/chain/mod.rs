@@ -38,11 +38,17 @@
 //! Nothing allocates after [`SerialChain::new_data`]: all per-link scratch lives in
 //! [`ChainData`].
 
+mod rnea;
+
 use super::world::WorldPass;
 use super::SpecificForceDerivatives;
 use crate::error::{Error, Result};
-use nalgebra::{DMatrix, Matrix3, Matrix3xX, RealField, Vector3};
+use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
 use num_dual::Dual64;
+pub(super) use rnea::axis_rotation;
+#[cfg(test)]
+use rnea::lift_m;
+use rnea::Pass;
 
 /// A revolute joint of a [`SerialChain`].
 #[derive(Clone, Debug, PartialEq)]
@@ -81,42 +87,6 @@ pub struct SerialChain {
     gravity: f64,
 }
 
-/// The per-link quantities of one RNEA pass over the scalar `T` (`f64` or a dual number).
-#[derive(Clone, Debug)]
-struct Pass<T: nalgebra::Scalar> {
-    q: Vec<T>,
-    qd: Vec<T>,
-    qdd: Vec<T>,
-    tau: Vec<T>,
-    /// ${}^{i-1}R_i(q_i)$.
-    rot: Vec<Matrix3<T>>,
-    /// $\omega_i$, $\dot\omega_i$, $\alpha_i$ (origin acceleration minus gravity), frame $i$.
-    w: Vec<Vector3<T>>,
-    wd: Vec<Vector3<T>>,
-    acc: Vec<Vector3<T>>,
-    /// Force and moment that link $i-1$ exerts on link $i$, frame $i$.
-    f: Vec<Vector3<T>>,
-    n: Vec<Vector3<T>>,
-}
-
-impl<T: Scalar> Pass<T> {
-    fn new(n: usize) -> Self {
-        let z = Vector3::zeros();
-        Self {
-            q: vec![T::zero(); n],
-            qd: vec![T::zero(); n],
-            qdd: vec![T::zero(); n],
-            tau: vec![T::zero(); n],
-            rot: vec![Matrix3::identity(); n],
-            w: vec![z; n],
-            wd: vec![z; n],
-            acc: vec![z; n],
-            f: vec![z; n],
-            n: vec![z; n],
-        }
-    }
-}
-
 /// Scratch space for [`SerialChain`] evaluations, sized once by [`SerialChain::new_data`].
 #[derive(Clone, Debug)]
 pub struct ChainData {
@@ -131,40 +101,6 @@ pub struct ChainData {
     world: WorldPass,
     /// Torques of that pass (length N).
     tau_w: Vec<f64>,
-}
-
-/// The scalars the RNEA runs on: `f64`, and [`Dual64`] for exact derivatives.
-pub(super) trait Scalar: RealField + Copy + From<f64> {}
-impl<T: RealField + Copy + From<f64>> Scalar for T {}
-
-#[inline]
-fn lift<T: Scalar>(v: &Vector3<f64>) -> Vector3<T> {
-    v.map(T::from)
-}
-
-#[inline]
-fn lift_m<T: Scalar>(m: &Matrix3<f64>) -> Matrix3<T> {
-    m.map(T::from)
-}
-
-/// $\mathrm{Rot}(a,\theta) = \cos\theta\,E + \sin\theta\,[a]_\times + (1-\cos\theta)\,a a^\top$
-/// (exact for the principal axes, so a planar chain reproduces the closed form).
-#[inline]
-pub(super) fn axis_rotation<T: Scalar>(a: &Vector3<f64>, theta: T) -> Matrix3<T> {
-    let (s, c) = theta.sin_cos();
-    let v = T::one() - c;
-    let (x, y, z) = (T::from(a.x), T::from(a.y), T::from(a.z));
-    Matrix3::new(
-        c + v * x * x,
-        v * x * y - s * z,
-        v * x * z + s * y,
-        v * x * y + s * z,
-        c + v * y * y,
-        v * y * z - s * x,
-        v * x * z - s * y,
-        v * y * z + s * x,
-        c + v * z * z,
-    )
 }
 
 fn check_rotation(name: String, r: &Matrix3<f64>) -> Result<()> {
@@ -406,83 +342,6 @@ impl SerialChain {
         self.gravity
     }
 
-    // ---------------------------------------------------------------- the RNEA kernels
-
-    /// ${}^{i-1}R_i(q_i)$ for all links, from `s.q`.
-    fn rotations<T: Scalar>(&self, s: &mut Pass<T>) {
-        for (i, j) in self.joints.iter().enumerate() {
-            s.rot[i] = lift_m::<T>(&j.origin_rotation) * axis_rotation(&j.axis, s.q[i]);
-        }
-    }
-
-    /// The outward pass from `s.rot`, `s.qd`, `s.qdd` with base acceleration `acc0`
-    /// ($-g_w$, or 0 without gravity).
-    fn outward<T: Scalar>(&self, s: &mut Pass<T>, acc0: Vector3<T>) {
-        let (mut w, mut wd, mut acc) = (Vector3::<T>::zeros(), Vector3::<T>::zeros(), acc0);
-        for (i, j) in self.joints.iter().enumerate() {
-            let rt = s.rot[i].transpose();
-            let p = lift::<T>(&j.origin_translation);
-            let a = lift::<T>(&j.axis);
-            acc = rt * (acc + wd.cross(&p) + w.cross(&w.cross(&p)));
-            let w_in = rt * w;
-            w = w_in + a * s.qd[i];
-            wd = rt * wd + a * s.qdd[i] + w_in.cross(&a) * s.qd[i];
-            s.w[i] = w;
-            s.wd[i] = wd;
-            s.acc[i] = acc;
-        }
-    }
-
-    /// The inward pass after [`Self::outward`]: joint torques into `s.tau`.
-    fn inward<T: Scalar>(&self, s: &mut Pass<T>) {
-        let n = self.dof();
-        for i in (0..n).rev() {
-            let l = &self.links[i];
-            let (m, c, inertia) = (T::from(l.mass), lift::<T>(&l.com), lift_m::<T>(&l.inertia));
-            let (w, wd) = (s.w[i], s.wd[i]);
-            let force = (s.acc[i] + wd.cross(&c) + w.cross(&w.cross(&c))) * m;
-            let mut f = force;
-            let mut moment = inertia * wd + w.cross(&(inertia * w)) + c.cross(&force);
-            if i + 1 < n {
-                let r = s.rot[i + 1];
-                let f_child = r * s.f[i + 1];
-                f += f_child;
-                moment += r * s.n[i + 1]
-                    + lift::<T>(&self.joints[i + 1].origin_translation).cross(&f_child);
-            }
-            s.f[i] = f;
-            s.n[i] = moment;
-            s.tau[i] = lift::<T>(&self.joints[i].axis).dot(&moment);
-        }
-    }
-
-    /// $-g_w = (0, 0, g)$ or zero.
-    fn base_acc<T: Scalar>(&self, gravity: bool) -> Vector3<T> {
-        Vector3::new(
-            T::zero(),
-            T::zero(),
-            T::from(if gravity { self.gravity } else { 0.0 }),
-        )
-    }
-
-    /// Column `j` of $M$ into `s.tau`, after [`Self::rotations`].
-    fn mass_column<T: Scalar>(&self, s: &mut Pass<T>, j: usize) {
-        s.qd.fill(T::zero());
-        s.qdd.fill(T::zero());
-        s.qdd[j] = T::one();
-        self.outward(s, Vector3::zeros());
-        self.inward(s);
-    }
-
-    /// Acceleration minus gravity (if `acc0` held it) of the point `r` of the tool frame,
-    /// in link-$N$ axes, after [`Self::outward`].
-    fn point_acc<T: Scalar>(&self, s: &Pass<T>, r: &Vector3<f64>) -> Vector3<T> {
-        let n = self.dof() - 1;
-        let x = lift::<T>(&(self.tool_translation + self.tool_rotation * r));
-        let (w, wd) = (s.w[n], s.wd[n]);
-        s.acc[n] + wd.cross(&x) + w.cross(&w.cross(&x))
-    }
-
     /// World poses of the link frames into `d.rot_w`, `d.pos_w`.
     fn world_poses(&self, d: &mut ChainData, q: &[f64]) {
         let (mut r, mut p) = (Matrix3::identity(), Vector3::zeros());
@@ -508,27 +367,6 @@ impl SerialChain {
             "q̈ has length {}",
             qdd.len()
         );
-    }
-
-    /// Load real values into the dual pass, all derivative parts zero.
-    /// The rotations and the outward pass with gravity at $(q, \dot q, \ddot q)$, loaded
-    /// into `s`.
-    #[inline]
-    fn outward_at(&self, s: &mut Pass<f64>, q: &[f64], qd: &[f64], qdd: &[f64]) {
-        s.q.copy_from_slice(q);
-        s.qd.copy_from_slice(qd);
-        s.qdd.copy_from_slice(qdd);
-        self.rotations(s);
-        self.outward(s, self.base_acc(true));
-    }
-
-    #[cfg(test)]
-    fn load_dual(s: &mut Pass<Dual64>, q: &[f64], qd: &[f64], qdd: &[f64]) {
-        for i in 0..q.len() {
-            s.q[i] = Dual64::from_re(q[i]);
-            s.qd[i] = Dual64::from_re(qd[i]);
-            s.qdd[i] = Dual64::from_re(qdd[i]);
-        }
     }
 
     // ---------------------------------------------------------------- public evaluations
