@@ -28,6 +28,9 @@ data set has ``n_samples`` rows at sample time ``ts`` (s).
   :func:`plan_excitation` (:class:`ExcitationInfo`) to plan the experiment, with
   random moves or :func:`multisine_excitation` (:class:`Excitation`) within joint and
   torque limits.
+- Studies: :func:`study` (:class:`StudySpec`, :func:`load_study`) runs a sensitivity or
+  robustness study on Dask into a resumable Parquet data set; :func:`analyse_study`
+  writes its report (Sobol indices, error-vs-magnitude curves, maps, histograms).
 - Errors: :class:`FlexrobotError` and its subclasses (:mod:`flexrobot.errors`).
 - Also :mod:`flexrobot.plots`, :mod:`flexrobot.studies`, :mod:`flexrobot.reproduce`
   (with its six-axis section, :mod:`flexrobot.reproduce_six`) and the ``flexrobot``
@@ -66,6 +69,7 @@ from .errors import (
     NonFiniteError,
     NotIdentifiableError,
     NumericalError,
+    StudyError,
     ParameterError,
     ShapeError,
 )
@@ -73,6 +77,9 @@ from .estimation import CramerRaoBound, Estimate, Filter, Smoothed, default_nois
 from .identification import ExcitationInfo, IdentifyResult, excitation_information, identify, multisine_excitation, plan_excitation
 from .simulation import scenario, simulate, tool_deflection
 from .tuning import AlsResult, TuneResult, als, tune
+from . import study_engine
+from .study_engine import StudySpec, load_study, study
+from .study_engine import analyse as analyse_study
 
 __all__ = [
     "Robot",
@@ -97,6 +104,11 @@ __all__ = [
     "plan_excitation",
     "multisine_excitation",
     "ExcitationInfo",
+    "study",
+    "StudySpec",
+    "load_study",
+    "analyse_study",
+    "study_engine",
     "scenario",
     "tool_deflection",
     "default_noise",

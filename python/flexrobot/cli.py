@@ -14,6 +14,10 @@ Commands (``flexrobot COMMAND --help`` lists each one's options):
   friction, motor inertia, link mass, accelerometer mounting and bias) from data set
   files — u and z only — and write the flexibility file of the identified robot
   (:func:`flexrobot.identify`).
+- ``study``: a sensitivity or robustness study (a TOML file, or a shipped one by name:
+  ``sensitivity``, ``individuals``) on Dask — a local cluster of worker processes, or
+  ``--scheduler tcp://HOST:PORT`` — into a Parquet data set that resumes where it
+  stopped, and its Markdown report with figures (:func:`flexrobot.study`).
 - ``demo``: the robot's flexible modes and the discretisation study (one-sample error
   against a fine RK4 reference, and stability, of Euler, RK4 and sub-steps).
 
@@ -166,6 +170,38 @@ def _identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _study(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .study_engine import analyse, load_study, shipped_study, study
+
+    path = Path(args.spec)
+    spec = load_study(path if path.suffix == ".toml" or path.exists() else shipped_study(args.spec))
+    out = Path(args.out) if args.out else Path("study-results") / spec.name
+    if not args.report_only:
+        try:
+            res = study(spec, out=out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet)
+        except KeyboardInterrupt:
+            print(f"\nflexrobot study: stopped; the finished runs are in {out} (run the same command to resume)",
+                  file=sys.stderr)
+            return 130
+        rate = res.ran / res.seconds if res.seconds > 0 else float("nan")
+        print(f"study {spec.name}: {res.total} runs ({res.ran} this time, {res.failed} failed) on {res.workers} "
+              f"worker(s) in {res.seconds:.1f} s ({rate:.2f} runs/s); rows in {out / 'rows'}")
+    rep = analyse(out, metric=args.metric)
+    for est, rows in rep.findings.items():
+        if rows:
+            top = rows[0]
+            print(f"  {est}: base {args.metric} error {top['base']:.4g}; moved most by {top['factor']} "
+                  f"({top['swing']:+.3g} at {top['at']:.3g})")
+    for est, rows in rep.sobol.items():
+        print(f"  {est}: largest total Sobol index {rows[0]['factor']} (ST {rows[0]['ST']:.2f})")
+    for est, st in rep.individuals.items():
+        print(f"  {est}: over {st['n']} individuals median {st['median']:.4g}, p95 {st['p95']:.4g}, max {st['max']:.4g}")
+    print(f"report: {rep.report}")
+    return 0
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     from .reproduce import SCENARIOS, Progress, run
     from .reproduce_six import SIX_SCENARIOS
@@ -266,6 +302,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     idn.add_argument("--seed", type=int, default=0)
     idn.add_argument("--out", default="identified.flex.toml", help="the flexibility file to write, for Robot.from_urdf")
     idn.set_defaults(run=_identify)
+    stu = sub.add_parser("study", help="run a sensitivity or robustness study on Dask and write its report")
+    stu.add_argument("spec", help="a study file (.toml), or a shipped study: sensitivity, individuals")
+    stu.add_argument("--out", help="results directory (default study-results/NAME); resumed if it holds the study")
+    stu.add_argument("--scheduler", help="address of an existing Dask scheduler, tcp://HOST:PORT (default: a local cluster)")
+    stu.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
+    stu.add_argument("--metric", default="mean", help="the metric the report analyses (default mean)")
+    stu.add_argument("--report-only", action="store_true", help="only analyse the results already in --out")
+    stu.add_argument("--quiet", action="store_true", help="no progress bar")
+    stu.set_defaults(run=_study)
     demo = sub.add_parser("demo", help="print the robot's modes and the discretisation study")
     demo.add_argument("--ts", default="0.25,0.5,1,2", help="sample times in ms, comma separated")
     demo.add_argument("--seed", type=int, default=0, help="seed of the test states")

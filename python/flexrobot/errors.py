@@ -31,6 +31,7 @@ __all__ = [
     "DivergenceError",
     "DataError",
     "NotIdentifiableError",
+    "StudyError",
 ]
 
 
@@ -96,3 +97,20 @@ class DataError(FlexrobotError, ValueError):
 
 class NotIdentifiableError(FlexrobotError, ValueError):
     """The data do not determine the quantity asked for (e.g. ALS's rank test failed)."""
+
+
+class StudyError(FlexrobotError, ValueError):
+    """A study cannot start: the message names what is unusable.
+
+    Its spec, a design point's robot or path, its results directory or its scheduler:
+    nothing has run then and nothing has been written.
+
+    Examples
+    --------
+    >>> import flexrobot
+    >>> from flexrobot.study_engine import Design, Factor, StudySpec
+    >>> StudySpec("s", (Factor("k1", "parameter", "k1", (-1.5, 0.2)),), (Design("oat"),))
+    Traceback (most recent call last):
+    ...
+    flexrobot.errors.StudyError: factor 'k1': a relative error of -1.5 makes the parameter zero or negative (truth = nominal · (1 + x) needs x > -1)
+    """

@@ -118,6 +118,7 @@ def identify(
     seed: int = 0,
     progress: Optional[Callable[[dict[str, Any]], None]] = None,
     noise: Union[str, Sequence[str], None] = (),
+    substeps: int = 1,
 ) -> IdentifyResult:
     """Identify physical parameters of the robot from its logs (no tool truth needed).
 
@@ -175,6 +176,10 @@ def identify(
         outer product of the per-sample scores; this stage has a `budget` of its own.
         Filter with them:
         ``Filter(result.robot, noise="torque", Qv=result.noise["Qv"], R=result.noise["R"])``.
+    substeps : int, default 1
+        RK4 sub-steps per sample of the filter's model: more where the discretisation's
+        own error at ts biases the most precisely determined parameters beyond their
+        standard errors (each sub-step costs one more filter evaluation per sample).
 
     Returns
     -------
@@ -213,7 +218,7 @@ def identify(
     noise = [noise] if isinstance(noise, str) else list(noise or ())
     out = _core.identify_raw(
         robot, logs, list(params), datasets[0].ts, bound_factor, budget, n_samples, n_starts, seed, progress,
-        [str(n) for n in noise],
+        [str(n) for n in noise], int(substeps),
     )
     if out["noise"] is not None:
         out["noise"] = {k: (np.asarray(v, dtype=float) if k in ("scale", "std_error", "Qv", "R") else v) for k, v in out["noise"].items()}

@@ -69,12 +69,12 @@ pub(crate) fn information_raw<'py>(
 /// released but for progress calls); Ctrl-C stops it with the best so far. Returns a
 /// dict.
 #[pyfunction]
-#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=400, n_samples=0, n_starts=1, seed=0, progress=None, noise=Vec::new()))]
+#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=400, n_samples=0, n_starts=1, seed=0, progress=None, noise=Vec::new(), substeps=1))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn identify_raw<'py>(
     py: Python<'py>, robot: &PyRobot, logs: &Bound<'py, PyList>, params: Vec<String>, ts: f64,
     bound_factor: f64, budget: usize, n_samples: usize, n_starts: usize, seed: u64,
-    progress: Option<Py<PyAny>>, noise: Vec<String>,
+    progress: Option<Py<PyAny>>, noise: Vec<String>, substeps: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r = &robot.robot;
     let data = logs_of(r, logs)?;
@@ -87,6 +87,7 @@ pub(crate) fn identify_raw<'py>(
         .map_err(tk)?;
     let mut settings = IdentifySettings {
         ts,
+        substeps,
         bound_factor,
         noise_groups,
         ..IdentifySettings::default()
@@ -151,4 +152,26 @@ pub(crate) fn parameter_values(
         ps.iter().map(|p| p.to_string()).collect(),
         ps.iter().map(|p| p.value(r)).collect(),
     ))
+}
+
+/// `robot` with the physical parameters `params` (as [`parameter_values`] names them, each
+/// expanded to one per joint, link or axis) set to `values`, one per expanded parameter.
+#[pyfunction]
+pub(crate) fn with_parameter_values(
+    robot: &PyRobot, params: Vec<String>, values: Vec<f64>,
+) -> PyResult<PyRobot> {
+    let names: Vec<&str> = params.iter().map(String::as_str).collect();
+    let ps = PhysicalParameter::parse_all(&robot.robot, &names).map_err(robot_err)?;
+    if ps.len() != values.len() {
+        return Err(crate::errors::ShapeError(format!(
+            "values has length {}, expected {} (one per parameter of {params:?})",
+            values.len(),
+            ps.len()
+        )));
+    }
+    let mut r = robot.robot.clone();
+    for (p, v) in ps.iter().zip(values) {
+        r = p.apply(&r, v).map_err(robot_err)?;
+    }
+    Ok(PyRobot { robot: r })
 }

@@ -53,6 +53,7 @@ mod _core {
     #[pymodule_export]
     use crate::identify::{
         identify_raw, information_raw, parameter_values, updated_flexibility_toml,
+        with_parameter_values,
     };
 
     #[pymodule_export]

@@ -22,6 +22,12 @@ MODULES = [
     "flexrobot.cli",
     "flexrobot.reproduce",
     "flexrobot.reproduce_six",
+    "flexrobot.study_engine",
+    "flexrobot.study_engine.spec",
+    "flexrobot.study_engine.design",
+    "flexrobot.study_engine.task",
+    "flexrobot.study_engine.runner",
+    "flexrobot.study_engine.analysis",
 ]
 
 

@@ -78,6 +78,10 @@ pub struct IdentifyLog {
 pub struct IdentifySettings {
     /// Sample time $T_s$ of the logs (s).
     pub ts: f64,
+    /// RK4 sub-steps per sample of the filter's model (≥ 1): more, where the
+    /// discretisation's error at $T_s$ would bias the most precisely determined
+    /// parameters beyond their standard errors.
+    pub substeps: usize,
     /// The filter's torque noise $Q_v$ and measurement noise $R$; `None`: the robot
     /// description's levels ([`DefaultNoise::for_robot`] of the nominal robot).
     pub noise: Option<(DMatrix<f64>, DMatrix<f64>)>,
@@ -119,6 +123,7 @@ impl Default for IdentifySettings {
         };
         Self {
             ts: 5e-4,
+            substeps: 1,
             noise: None,
             bound_factor: 2.0,
             bias_bound: 0.5,

@@ -248,7 +248,7 @@ pub(super) fn setup<'a>(
         nominal,
         logs,
         params,
-        disc: Discretization::new(Scheme::Rk4, settings.ts, 1)?,
+        disc: Discretization::new(Scheme::Rk4, settings.ts, settings.substeps)?,
         qv,
         r,
         samples,
