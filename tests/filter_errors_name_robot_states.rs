@@ -279,3 +279,50 @@ fn a_failed_cholesky_names_the_pivot_in_robot_terms() {
         .unwrap_err();
     cholesky_failed(&e, "P (for the sigma points)", 3, "qm of joint 2", pivot);
 }
+
+/// A prior no robot can be in is refused at the door, naming the state: an angle beyond
+/// ±1000 rad, a rate beyond ±10⁴ rad/s, a bias beyond ±1000, or a standard deviation
+/// beyond the same; the online filter refuses a step before its reset and a recovery
+/// that cannot recover.
+#[test]
+fn unphysical_priors_and_online_misuse_are_named_errors() {
+    use flexrobot::estimation::{OnlineFilter, OnlineSettings, Recovery};
+    let f = filter(FilterKind::Ekf { joseph: true }, true);
+    let (x, p) = (vec![0.0; f.nx()], DMatrix::identity(f.nx(), f.nx()) * 1e-6);
+    let mut far = x.clone();
+    far[4] = -2e4;
+    let e = f.prior(&far, p.clone()).unwrap_err();
+    assert!(matches!(e, Error::Unphysical { index: 4, .. }), "{e}");
+    assert!(
+        e.to_string()
+            .contains("x0: q̇a of joint 1 (entry 4) is -2e4, beyond the physical limit ±1e4"),
+        "{e}"
+    );
+    let mut wide = p.clone();
+    wide[(9, 9)] = 1e7; // σ 3162 m/s² on the accelerometer's z bias
+    let e = f.prior(&x, wide).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("the standard deviation of P0: bias of"),
+        "{e}"
+    );
+    assert!(f.prior(&x, p.clone()).is_ok());
+
+    let mut online = OnlineFilter::new(f.clone(), OnlineSettings::default()).unwrap();
+    let z = vec![0.0; f.nz()];
+    let e = online.step(&z, &[0.0, 0.0]).unwrap_err();
+    assert!(e.to_string().contains("reset"), "{e}");
+    online.reset(&x, p).unwrap();
+    assert!(
+        online.step(&z[..3], &[0.0, 0.0]).is_err(),
+        "a short z is an error"
+    );
+    let bad = OnlineSettings {
+        recovery: Recovery::Inflate { factor: 1.0 },
+        ..OnlineSettings::default()
+    };
+    assert!(matches!(
+        OnlineFilter::new(f, bad),
+        Err(Error::InvalidSetting { .. })
+    ));
+}

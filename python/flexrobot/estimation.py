@@ -323,6 +323,19 @@ class Filter:
         noisier.
     parameter_prior : float, default 0.2
         The prior standard deviation of each ln θ (about 20 % of the robot's value).
+    divergence : (float, int) or None, default (1e4, 100)
+        The divergence monitor of :meth:`run`, :meth:`smooth` and :meth:`step`: a run of
+        this many consecutive samples whose NIS per measured row exceeds this threshold
+        is a divergence (a consistent filter's is about 1; model errors as large as
+        sim2's reach a few hundred). None: only a non-finite state is one.
+    on_divergence : {"raise", "inflate", "reinitialize"}, default "raise"
+        What :meth:`step` does on a divergence (a detected run, or a step that failed):
+        raise :class:`DivergenceError` with the sample index (the filter then needs a
+        :meth:`reset`); multiply P by `inflation` and go on; or re-initialise from that
+        sample's measurement (the default prior's rule, rates ± 1 rad/s) and go on. Each
+        recovery's sample is in :attr:`recoveries`. :meth:`run` always raises.
+    inflation : float, default 100
+        The factor on P of ``on_divergence="inflate"`` (> 1).
 
     Attributes
     ----------
@@ -378,6 +391,9 @@ class Filter:
         estimate: Optional[Sequence[str]] = None,
         parameter_walk: float = 0.05,
         parameter_prior: float = 0.2,
+        divergence: Optional[tuple[float, int]] = (1e4, 100),
+        on_divergence: str = "raise",
+        inflation: float = 100.0,
     ) -> None:
         self.robot = robot if robot is not None else _core.Robot.nominal()
         if noise == "additive" and Qv is not None:
@@ -396,6 +412,8 @@ class Filter:
             self.robot, kind, scheme, ts, substeps, noise, cov, self.R, joseph,
             bias_walk if bias else None, gyro_bias_walk if bias else None, alpha, beta, kappa,
             list(estimate) if estimate is not None else None, parameter_walk, parameter_prior,
+            None if divergence is None else float(divergence[0]),
+            100 if divergence is None else int(divergence[1]), str(on_divergence), float(inflation),
         )
         if estimate is not None:
             self.settings["estimate"] = self._f.parameters
@@ -703,7 +721,9 @@ class Filter:
         ShapeError, NonFiniteError
             If `z` or `u` has the wrong shape or infinite entries.
         DivergenceError
-            If the step fails; the filter then needs a new :meth:`reset`.
+            With ``on_divergence="raise"``, if the step fails or completes a run of
+            inconsistent innovations (the message names the sample); the filter then
+            needs a new :meth:`reset`. The other policies recover and go on.
 
         Examples
         --------
@@ -717,3 +737,8 @@ class Filter:
         ((8,), True)
         """
         return self._f.step(z, u)
+
+    @property
+    def recoveries(self) -> list[int]:
+        """The samples since the last :meth:`reset` at which :meth:`step` recovered from a divergence."""
+        return list(self._f.recoveries)

@@ -83,7 +83,8 @@ pub(crate) fn ek(e: ekf::Error) -> PyErr {
         E::NotPositiveDefinite { .. }
         | E::NegativeVariance { .. }
         | E::CholeskyFailed { .. }
-        | E::NotSymmetric { .. } => ParameterError(msg),
+        | E::NotSymmetric { .. }
+        | E::Unphysical { .. } => ParameterError(msg),
         E::InvalidSetting { .. } => ParameterError(msg),
         E::Diverged { .. } => DivergenceError(msg),
         E::Model(inner) => match inner.downcast::<flexrobot::Error>() {

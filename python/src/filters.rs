@@ -9,22 +9,16 @@ use crate::errors::*;
 use crate::fields::py_dict;
 use crate::robot::PyRobot;
 use ekf::run::{RunOptions, RunOutput};
-use ekf::{Estimator, Gaussian, UkfSettings};
+use ekf::{DivergenceSettings, Estimator, Gaussian, UkfSettings};
 use flexrobot::estimation::{
-    BiasWalk, DefaultNoise, FilterKind, NoiseForm, ParameterWalk, PriorSettings, RobotFilter,
-    RobotFilterSettings, RobotFilterWorkspace,
+    BiasWalk, DefaultNoise, FilterKind, NoiseForm, OnlineFilter, OnlineSettings, ParameterWalk,
+    PriorSettings, Recovery, RobotFilter, RobotFilterSettings,
 };
 use flexrobot::{Discretization, PhysicalParameter, Robot};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::Mutex;
-
-/// The online state of a filter for `step`.
-struct Online {
-    est: Gaussian,
-    ws: RobotFilterWorkspace,
-}
 
 /// An estimator on a robot model (EKF or UKF, with or without bias states).
 #[pyclass(module = "flexrobot._core", name = "Filter", frozen)]
@@ -33,7 +27,8 @@ pub struct PyFilter {
     robot: Robot,
     kind: &'static str,
     noise_kind: &'static str,
-    online: Mutex<Option<Online>>,
+    divergence: Option<DivergenceSettings>,
+    online: Mutex<OnlineFilter>,
 }
 
 impl PyFilter {
@@ -86,13 +81,14 @@ fn run_output<'py>(py: Python<'py>, o: RunOutput) -> PyResult<Bound<'py, PyDict>
 impl PyFilter {
     /// See `flexrobot.Filter` (python/flexrobot/estimation.py) for the friendly signature.
     #[new]
-    #[pyo3(signature = (robot, kind, scheme, ts, substeps, noise, q, r, joseph=true, bias_walk=None, gyro_bias_walk=None, alpha=1.0, beta=2.0, kappa=0.0, estimate=None, parameter_walk=0.05, parameter_prior=0.2))]
+    #[pyo3(signature = (robot, kind, scheme, ts, substeps, noise, q, r, joseph=true, bias_walk=None, gyro_bias_walk=None, alpha=1.0, beta=2.0, kappa=0.0, estimate=None, parameter_walk=0.05, parameter_prior=0.2, divergence_nis=Some(1e4), divergence_samples=100, on_divergence="raise", inflation=100.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         robot: &PyRobot, kind: &str, scheme: &str, ts: f64, substeps: usize, noise: &str,
         q: Arr<'_>, r: Arr<'_>, joseph: bool, bias_walk: Option<f64>, gyro_bias_walk: Option<f64>,
         alpha: f64, beta: f64, kappa: f64, estimate: Option<Vec<String>>, parameter_walk: f64,
-        parameter_prior: f64,
+        parameter_prior: f64, divergence_nis: Option<f64>, divergence_samples: usize,
+        on_divergence: &str, inflation: f64,
     ) -> PyResult<Self> {
         let rb = robot.robot.clone();
         let discretization =
@@ -144,12 +140,36 @@ impl PyFilter {
             }),
             estimate,
         };
+        let divergence = divergence_nis.map(|nis_per_row| DivergenceSettings {
+            nis_per_row,
+            samples: divergence_samples,
+        });
+        let recovery = match on_divergence {
+            "raise" => Recovery::Fail,
+            "inflate" => Recovery::Inflate { factor: inflation },
+            "reinitialize" => Recovery::reinitialize(),
+            other => {
+                return Err(ParameterError(format!(
+                    "on_divergence {other:?}: expected \"raise\", \"inflate\" or \"reinitialize\""
+                )))
+            }
+        };
+        let filter = RobotFilter::new(&rb, settings).map_err(ek)?;
+        let online = OnlineFilter::new(
+            filter.clone(),
+            OnlineSettings {
+                divergence,
+                recovery,
+            },
+        )
+        .map_err(ek)?;
         Ok(Self {
-            filter: RobotFilter::new(&rb, settings).map_err(ek)?,
+            filter,
             robot: rb,
             kind,
             noise_kind,
-            online: Mutex::new(None),
+            divergence,
+            online: Mutex::new(online),
         })
     }
 
@@ -229,6 +249,7 @@ impl PyFilter {
         let opts = RunOptions {
             store_covariance,
             store_for_smoother: false,
+            divergence: self.divergence,
         };
         let out = py
             .detach(|| {
@@ -250,6 +271,7 @@ impl PyFilter {
         let opts = RunOptions {
             store_covariance: false,
             store_for_smoother: true,
+            divergence: self.divergence,
         };
         let (xs, ps, tool) = py
             .detach(|| -> ekf::Result<_> {
@@ -292,44 +314,39 @@ impl PyFilter {
         })
     }
 
-    /// Start online filtering from the prior (x0, P0).
+    /// Start online filtering from the prior (x0, P0), checked (finite, symmetric PSD,
+    /// within the state's physical limits); clears the record of recoveries.
     fn reset(&self, x0: Arr<'_>, p0: Arr<'_>) -> PyResult<()> {
-        let est = self.prior(&x0, &p0)?;
-        let ws = self.filter.new_workspace();
-        *self.online.lock().expect("not poisoned") = Some(Online { est, ws });
-        Ok(())
+        let nx = self.filter.nx();
+        let (x0, p0) = (
+            vector_of("x0", &x0, nx, false)?,
+            matrix_from("P0", &p0, nx, nx)?,
+        );
+        let mut online = self.online.lock().expect("not poisoned");
+        online.reset(&x0, p0).map_err(ek)
     }
 
-    /// One sample online: the update with z (N + n_a,) and u (N,), then the time update;
-    /// returns (x̂_{k|k}, nis). Call `reset` first.
+    /// One sample online (`flexrobot::estimation::OnlineFilter::step`): the update with
+    /// z (N + n_a,) and u (N,), the divergence check (and its recovery), then the time
+    /// update; returns (x̂_{k|k}, nis). Call `reset` first.
     fn step<'py>(
         &self, py: Python<'py>, z: Arr<'py>, u: Arr<'py>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
         let zv = vector_of("z", &z, self.robot.n_measurement(), true)?;
         let uv = vector_of("u", &u, self.robot.n_input(), false)?;
-        let mut guard = self.online.lock().expect("not poisoned");
-        let online = guard
-            .as_mut()
-            .ok_or_else(|| FlexrobotError("call reset(x0, P0) before step"))?;
-        let Online { est, ws } = online;
-        let f = &self.filter;
-        let result = (|| -> ekf::Result<_> {
-            let info = f.update(est, ws, &zv, &uv)?;
-            let x = est.x.as_slice().to_vec();
-            f.predict(est, ws, &uv)?;
-            Ok((x, info.nis))
-        })();
-        match result {
-            Ok((x, nis)) => Ok((PyArray1::from_vec(py, x), nis)),
-            Err(e) => {
-                // a half-advanced estimate is not kept: the next step needs a reset
-                *guard = None;
-                Err(ek(ekf::Error::Diverged {
-                    step: 0,
-                    source: Box::new(e),
-                }))
-            }
-        }
+        let mut online = self.online.lock().expect("not poisoned");
+        let (x, info) = online.step(&zv, &uv).map_err(ek)?;
+        Ok((PyArray1::from_slice(py, x), info.nis))
+    }
+
+    /// The samples (since the last reset) at which `step` recovered from a divergence.
+    #[getter]
+    fn recoveries(&self) -> Vec<usize> {
+        self.online
+            .lock()
+            .expect("not poisoned")
+            .recoveries()
+            .to_vec()
     }
 
     fn __repr__(&self) -> String {

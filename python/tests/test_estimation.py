@@ -160,6 +160,68 @@ def test_divergence_is_reported_with_its_sample(sim1):
         f.run(flexrobot.DataSet(t=4 * sim1.t, u=sim1.u, z=z, ts=2e-3))
 
 
+FAULT = slice(1000, 1200)  # an encoder (joint 1) reads 0.05 rad off for 0.1 s
+
+
+def _faulty(sim1):
+    z = sim1.z.copy()
+    z[FAULT, 0] += 0.05
+    return z
+
+
+def _online(f, sim1, z):
+    f.reset(*f.prior(sim1))
+    return np.array([f.step(z[k], sim1.u[k])[0] for k in range(len(sim1.t))])
+
+
+def test_a_sensor_fault_is_a_divergence_at_the_sample_that_completes_the_inconsistent_run(sim1):
+    # from sample 1000 every update is inconsistent (NIS per row far above 10⁴): the
+    # default monitor's 100th such sample is 1099, online and in a batch run alike
+    z = _faulty(sim1)
+    with pytest.raises(flexrobot.DivergenceError, match=r"sample 1099: the innovations have been inconsistent .* for 100 samples"):
+        _online(flexrobot.Filter(scheme="rk4", noise="torque"), sim1, z)
+    with pytest.raises(flexrobot.DivergenceError, match="sample 1099"):
+        flexrobot.Filter(scheme="rk4", noise="torque").run(flexrobot.DataSet(t=sim1.t, u=sim1.u, z=z, ts=sim1.ts))
+    # a quicker monitor reports sooner; none at all lets the run go on
+    with pytest.raises(flexrobot.DivergenceError, match="sample 1049: .* for 50 samples"):
+        _online(flexrobot.Filter(scheme="rk4", noise="torque", divergence=(1e4, 50)), sim1, z)
+    flexrobot.Filter(scheme="rk4", noise="torque", divergence=None).run(flexrobot.DataSet(t=sim1.t, u=sim1.u, z=z, ts=sim1.ts))
+
+
+@pytest.mark.parametrize("policy", ["inflate", "reinitialize"])
+def test_a_recovery_policy_rides_out_a_transient_sensor_fault(sim1, policy):
+    f = flexrobot.Filter(scheme="rk4", noise="torque", on_divergence=policy)
+    x = _online(f, sim1, _faulty(sim1))
+    # recovered when the fault was detected and again when it ended, then back to sim1's accuracy
+    assert f.recoveries == [1099, 1299]
+    err = np.linalg.norm(f.robot.tool_position(x[:, :2]) - sim1.p_true, axis=1)
+    assert np.all(np.isfinite(x))
+    assert err[-1000:].mean() < 2 * err[:1000].mean() < 0.005e-3
+    f.reset(*f.prior(sim1))
+    assert f.recoveries == []
+
+
+def test_priors_beyond_physical_limits_and_bad_divergence_settings_are_refused(sim1):
+    f = flexrobot.Filter(scheme="rk4", noise="torque")
+    x0, p0 = f.prior(sim1)
+    far = x0.copy()
+    far[0] = 1e6
+    with pytest.raises(flexrobot.ParameterError, match=r"x0: qa of joint 1 \(entry 0\) is 1e6, beyond the physical limit ±1e3"):
+        f.reset(far, p0)
+    wide = p0.copy()
+    wide[5, 5] = 1e300
+    with pytest.raises(flexrobot.ParameterError, match=r"standard deviation of P0: q̇a of joint 2 .* beyond the physical limit ±1e4"):
+        f.run(sim1, x0, wide)
+    for kwargs, message in [
+        (dict(on_divergence="ignore"), "on_divergence"),
+        (dict(on_divergence="inflate", inflation=0.5), "inflation factor"),
+        (dict(divergence=(0.5, 10)), "nis_per_row"),
+        (dict(divergence=(1e4, 0)), "divergence samples"),
+    ]:
+        with pytest.raises(flexrobot.ParameterError, match=message):
+            flexrobot.Filter(**kwargs)
+
+
 def test_mismatched_or_empty_inputs_raise_named_errors(sim1):
     with pytest.raises(flexrobot.ParameterError, match="Qv .* is for noise='torque'"):
         flexrobot.Filter(noise="additive", Qv=np.eye(4))

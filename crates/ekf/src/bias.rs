@@ -17,6 +17,11 @@ use crate::model::{
 };
 use nalgebra::DMatrix;
 
+/// The largest physical sensor bias, in the sensor's units (m/s², rad/s): a prior bias
+/// (or its standard deviation) beyond it is refused (see
+/// [`SystemModel::state_limit`]).
+pub const BIAS_LIMIT: f64 = 1e3;
+
 /// A system augmented with `nb` random-walk bias states.
 #[derive(Clone, Debug)]
 pub struct BiasSystem<S> {
@@ -134,6 +139,12 @@ impl<S: SystemModel> SystemModel for BiasSystem<S> {
         match i.checked_sub(self.inner.nx()) {
             None => self.inner.state_name(i),
             Some(k) => self.bias_name(k),
+        }
+    }
+    fn state_limit(&self, i: usize) -> f64 {
+        match i.checked_sub(self.inner.nx()) {
+            None => self.inner.state_limit(i),
+            Some(_) => BIAS_LIMIT,
         }
     }
     fn input_name(&self, i: usize) -> String {

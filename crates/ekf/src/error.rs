@@ -91,6 +91,39 @@ pub enum Error {
         /// What failed there.
         source: Box<Error>,
     },
+    /// A prior beyond what the state can physically be ([`crate::SystemModel::state_limit`]).
+    #[error(
+        "{what}: {name} (entry {index}) is {value:e}, beyond the physical limit ±{limit:e}; \
+         a prior that far from any state the model can be in is an input error"
+    )]
+    Unphysical {
+        /// "x0" or "the standard deviation of P0".
+        what: &'static str,
+        /// The state entry's name.
+        name: String,
+        /// Its index.
+        index: usize,
+        /// The value given.
+        value: f64,
+        /// The limit.
+        limit: f64,
+    },
+    /// The innovations have been inconsistent with their covariance for too long
+    /// ([`crate::monitor::DivergenceMonitor`]): the filter has lost the state.
+    #[error(
+        "the innovations have been inconsistent with their covariance for {samples} samples \
+         (NIS per measured row {nis_per_row:.3e} now, {peak:.3e} at most, threshold {threshold:e})"
+    )]
+    Inconsistent {
+        /// Consecutive inconsistent samples.
+        samples: usize,
+        /// The last sample's NIS per measured row.
+        nis_per_row: f64,
+        /// The largest over the run.
+        peak: f64,
+        /// The threshold it exceeded.
+        threshold: f64,
+    },
     /// The model failed to evaluate: the model's own error (a robot model's
     /// `flexrobot::Error`, say), kept whole so that a caller can downcast it.
     #[error("model: {0}")]

@@ -67,6 +67,7 @@ pub mod filters;
 pub mod linalg;
 pub mod linear;
 pub mod model;
+pub mod monitor;
 pub mod run;
 pub mod smoother;
 
@@ -77,6 +78,7 @@ pub use filters::{Estimator, Gaussian, ProcessNoise, UpdateInfo};
 pub use model::{
     LinearizedMeasurementModel, LinearizedSystemModel, MeasurementModel, OutputModel, SystemModel,
 };
+pub use monitor::{DivergenceMonitor, DivergenceSettings};
 /// The linear algebra of every matrix in this crate's API, re-exported so that a user
 /// depends on the same version.
 pub use nalgebra;

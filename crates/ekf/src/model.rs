@@ -32,6 +32,12 @@ pub trait SystemModel {
     fn state_name(&self, i: usize) -> String {
         format!("x[{i}]")
     }
+    /// The largest magnitude state entry `i` can physically have, in its units (default
+    /// unbounded): a prior mean beyond it, or a prior standard deviation beyond it, is
+    /// an input error, refused by [`crate::Estimator::prior`] before any step.
+    fn state_limit(&self, _i: usize) -> f64 {
+        f64::INFINITY
+    }
     /// What input entry `i` is, for error messages (default `u[i]`).
     fn input_name(&self, i: usize) -> String {
         format!("u[{i}]")

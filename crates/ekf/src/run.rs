@@ -5,15 +5,30 @@ use crate::check::check_len;
 use crate::error::{cholesky_failed, Error, Result};
 use crate::filters::{Estimator, Gaussian};
 use crate::model::OutputModel;
+use crate::monitor::{DivergenceMonitor, DivergenceSettings};
 use nalgebra::DMatrix;
 
-/// What a batch run stores besides $\hat x_{k|k}$.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// What a batch run stores besides $\hat x_{k|k}$, and when it stops.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunOptions {
     /// Store the full $P_{k|k}$ for every sample (large: $M n_x^2$).
     pub store_covariance: bool,
     /// Store what the RTS smoother needs ($\hat x_{k+1|k}$, $P_{k+1|k}$, $A_k$).
     pub store_for_smoother: bool,
+    /// Stop with [`Error::Diverged`] (its source [`Error::Inconsistent`]) at the sample
+    /// that completes a run of inconsistent innovations ([`crate::monitor`]); `None`:
+    /// only non-finite states stop the run. Default: the monitor's defaults.
+    pub divergence: Option<DivergenceSettings>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            store_covariance: false,
+            store_for_smoother: false,
+            divergence: Some(DivergenceSettings::default()),
+        }
+    }
 }
 
 /// The per-sample outputs of a batch run, row-major.
@@ -67,7 +82,8 @@ pub struct SmootherInput {
 /// Run `est` over M samples: at each k the measurement update with $z_k$ and $u_k$
 /// (3.4), then the time update with $u_k$ (3.5), from the prior $(x_0, P_0)$ at $k = 0$.
 /// `u` is M × $n_u$, `z` M × $n_z$ (NaN = not measured), `truth` (optional) M × $n_x$.
-/// A failure at sample k is reported as [`Error::Diverged`] with k.
+/// A failure at sample k is reported as [`Error::Diverged`] with k, as is a run of
+/// inconsistent innovations completed at k (see [`RunOptions::divergence`]).
 pub fn run<E: Estimator, O: OutputModel>(
     est: &E, output: Option<&O>, prior: &Gaussian, u: &[f64], z: &[f64], truth: Option<&[f64]>,
     opts: RunOptions,
@@ -110,6 +126,7 @@ pub fn run<E: Estimator, O: OutputModel>(
             reason: "the extended RTS smoother needs an estimator that linearises (the EKF)".into(),
         });
     }
+    let mut monitor = opts.divergence.map(DivergenceMonitor::new).transpose()?;
     let mut g = prior.clone();
     let mut ws = est.new_workspace();
     let mut od = output.map(|o| o.new_data());
@@ -135,6 +152,9 @@ pub fn run<E: Estimator, O: OutputModel>(
                 .zip(zk)
                 .map(|(&v, z)| if z.is_nan() { f64::NAN } else { v }),
         );
+        if let Some(mon) = monitor.as_mut() {
+            mon.observe(&info).map_err(|e| diverged(k, e))?;
+        }
         out.nis.push(info.nis);
         out.n_active.push(info.n_active);
         out.log_likelihood.push(info.log_likelihood);

@@ -340,3 +340,137 @@ fn bias_states_are_named_after_their_measurement_row() {
     .unwrap();
     assert_eq!(f.state_name(2), "bias state 0");
 }
+
+/// The monitor's divergence: a position sensor that starts to drift at sample 200
+/// (1 m, then 1 m more per sample, against a velocity sensor that stays true) makes
+/// every innovation from there inconsistent, so the default monitor (NIS per row above
+/// 10⁴ for 100 samples) reports the divergence at sample 299, naming its cause.
+mod divergence {
+    use super::*;
+    use ekf::monitor::{DivergenceMonitor, DivergenceSettings};
+
+    const FAULT: usize = 200;
+
+    /// The true constant-velocity motion from the prior's mean, both entries measured
+    /// with 1e-3 noise of a fixed pattern; with `fault`, position drifts from [`FAULT`].
+    fn log(fault: bool) -> (Vec<f64>, Vec<f64>) {
+        let m = 400;
+        let (mut u, mut z) = (vec![0.0; m], Vec::with_capacity(2 * m));
+        for k in 0..m {
+            let t = k as f64 * TS;
+            let wobble = 1e-3 * ((k * 7 % 13) as f64 / 6.0 - 1.0);
+            let drift = if fault && k >= FAULT {
+                1.0 + (k - FAULT) as f64
+            } else {
+                0.0
+            };
+            z.extend([t + wobble + drift, 1.0 - wobble]);
+            u[k] = 0.0;
+        }
+        (u, z)
+    }
+
+    #[test]
+    fn a_drifting_sensor_is_a_divergence_at_the_sample_that_completes_the_run() {
+        let (u, z) = log(true);
+        let f = ekf();
+        let none: Option<&ekf::linear::LinearOutput> = None;
+        let err = run(&f, none, &prior(), &u, &z, None, RunOptions::default()).unwrap_err();
+        match &err {
+            Error::Diverged { step, source } => {
+                assert_eq!(*step, FAULT + 99);
+                match source.as_ref() {
+                    Error::Inconsistent {
+                        samples,
+                        threshold,
+                        peak,
+                        ..
+                    } => {
+                        assert_eq!(*samples, 100);
+                        assert_eq!(*threshold, 1e4);
+                        assert!(*peak > 1e4);
+                    }
+                    other => panic!("expected an inconsistency, got {other}"),
+                }
+            }
+            other => panic!("expected a divergence, got {other}"),
+        }
+        assert!(
+            err.to_string().contains("sample 299") && err.to_string().contains("100 samples"),
+            "{err}"
+        );
+        // without the monitor the same run goes on: the EKF itself stays finite
+        let opts = RunOptions {
+            divergence: None,
+            ..RunOptions::default()
+        };
+        let out = run(&f, none, &prior(), &u, &z, None, opts).unwrap();
+        assert!(out.nis[FAULT..].iter().all(|&v| v / 2.0 > 1e4));
+    }
+
+    #[test]
+    fn a_consistent_run_is_no_divergence_and_a_looser_monitor_waits_longer() {
+        let (u, z) = log(false);
+        let none: Option<&ekf::linear::LinearOutput> = None;
+        let out = run(&ekf(), none, &prior(), &u, &z, None, RunOptions::default()).unwrap();
+        assert!(out.nis.iter().all(|&v| v / 2.0 < 1e4));
+        let (u, z) = log(true);
+        let opts = RunOptions {
+            divergence: Some(DivergenceSettings {
+                nis_per_row: 1e4,
+                samples: 150,
+            }),
+            ..RunOptions::default()
+        };
+        match run(&ekf(), none, &prior(), &u, &z, None, opts).unwrap_err() {
+            Error::Diverged { step, .. } => assert_eq!(step, FAULT + 149),
+            other => panic!("expected a divergence, got {other}"),
+        }
+    }
+
+    #[test]
+    fn a_monitor_counts_only_consecutive_inconsistent_samples() {
+        let mut m = DivergenceMonitor::new(DivergenceSettings {
+            nis_per_row: 10.0,
+            samples: 3,
+        })
+        .unwrap();
+        let info = |nis: f64, n_active: usize| ekf::UpdateInfo {
+            nis,
+            n_active,
+            log_likelihood: 0.0,
+        };
+        for nis in [50.0, 50.0, 1.0, 50.0, 50.0] {
+            m.observe(&info(nis, 2)).unwrap(); // 25 per row twice, broken by a 0.5
+        }
+        m.observe(&info(1e3, 0)).unwrap(); // nothing measured: no evidence, the run stands
+        assert_eq!(m.run_length(), 2);
+        assert!(matches!(
+            m.observe(&info(50.0, 2)),
+            Err(Error::Inconsistent { samples: 3, .. })
+        ));
+        assert_eq!(m.run_length(), 0);
+        for bad in [
+            DivergenceSettings {
+                nis_per_row: 1.0,
+                samples: 3,
+            },
+            DivergenceSettings {
+                nis_per_row: f64::NAN,
+                samples: 3,
+            },
+            DivergenceSettings {
+                nis_per_row: 10.0,
+                samples: 0,
+            },
+        ] {
+            assert!(
+                matches!(
+                    DivergenceMonitor::new(bad),
+                    Err(Error::InvalidSetting { .. })
+                ),
+                "{bad:?}"
+            );
+        }
+    }
+}

@@ -43,7 +43,7 @@ pub use error::{Error, Result};
 pub use estimation::ToolPosition;
 pub use params::{Accelerometer, Gyro, JointParams, Sensors};
 pub use physical::{PhysicalParameter, Quantity};
-pub use robot::{Mode, PoseError, Robot, RobotData};
+pub use robot::{Mode, PoseError, Robot, RobotData, ANGLE_LIMIT, RATE_LIMIT};
 
 /// The README's Rust example, compiled and run as a doctest.
 #[cfg(doctest)]

@@ -134,12 +134,36 @@ pub trait Estimator {
     fn measurement_name(&self, i: usize) -> String {
         format!("z[{i}]")
     }
+    /// The largest magnitude state entry `i` can physically have (the system model's
+    /// [`SystemModel::state_limit`]; default unbounded).
+    fn state_limit(&self, _i: usize) -> f64 {
+        f64::INFINITY
+    }
     /// A validated prior $\mathcal N(x_0, P_0)$ for this estimator: `x` of length
-    /// [`Estimator::nx`] and finite, `p` symmetric positive semi-definite, errors naming
+    /// [`Estimator::nx`] and finite, `p` symmetric positive semi-definite, and every
+    /// $|x_{0,i}|$ and $\sqrt{P_{0,ii}}$ within [`Estimator::state_limit`]; errors name
     /// the state entries with [`Estimator::state_name`].
     fn prior(&self, x: &[f64], p: DMatrix<f64>) -> Result<Gaussian> {
         check_len("x0", x, self.nx())?;
-        Gaussian::new_named(x, p, |i| self.state_name(i))
+        let g = Gaussian::new_named(x, p, |i| self.state_name(i))?;
+        for i in 0..x.len() {
+            let limit = self.state_limit(i);
+            for (what, value) in [
+                ("x0", x[i]),
+                ("the standard deviation of P0", g.p[(i, i)].sqrt()),
+            ] {
+                if value.abs() > limit {
+                    return Err(Error::Unphysical {
+                        what,
+                        name: self.state_name(i),
+                        index: i,
+                        value,
+                        limit,
+                    });
+                }
+            }
+        }
+        Ok(g)
     }
 }
 
@@ -333,6 +357,9 @@ macro_rules! estimator_from_models {
         }
         fn state_name(&self, i: usize) -> String {
             self.sys.state_name(i)
+        }
+        fn state_limit(&self, i: usize) -> f64 {
+            self.sys.state_limit(i)
         }
         fn measurement_name(&self, i: usize) -> String {
             self.meas.measurement_name(i)

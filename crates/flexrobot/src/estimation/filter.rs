@@ -532,6 +532,9 @@ impl Estimator for RobotFilter {
     fn state_name(&self, i: usize) -> String {
         dispatch!(self, f => f.state_name(i))
     }
+    fn state_limit(&self, i: usize) -> f64 {
+        dispatch!(self, f => f.state_limit(i))
+    }
     fn measurement_name(&self, i: usize) -> String {
         dispatch!(self, f => f.measurement_name(i))
     }

@@ -187,6 +187,13 @@ impl SystemModel for ParameterSystem {
             Some(k) => format!("ln {}", self.params[k]),
         }
     }
+    fn state_limit(&self, i: usize) -> f64 {
+        match i.checked_sub(self.model.robot().n_state()) {
+            None => self.model.robot().state_limit(i),
+            // ln θ: e^±50 spans every physical value of every joint quantity
+            Some(_) => 50.0,
+        }
+    }
     fn input_name(&self, i: usize) -> String {
         self.model.robot().input_name(i)
     }

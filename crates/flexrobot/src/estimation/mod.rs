@@ -10,6 +10,7 @@ pub mod defaults;
 pub mod filter;
 pub mod joint;
 pub mod models;
+pub mod online;
 
 pub use bound::{pose_crb, PoseBound};
 pub use defaults::{initial_state, is_spatial_six_axis, DefaultNoise, PriorSettings, Q_FLOOR};
@@ -19,3 +20,4 @@ pub use filter::{
 };
 pub use joint::{ParameterMeasurement, ParameterSystem};
 pub use models::{model_error, ToolPosition};
+pub use online::{OnlineFilter, OnlineSettings, Recovery, StepInfo};

@@ -71,6 +71,9 @@ impl SystemModel for DiscreteRobot {
     fn state_name(&self, i: usize) -> String {
         self.robot().state_name(i)
     }
+    fn state_limit(&self, i: usize) -> f64 {
+        self.robot().state_limit(i)
+    }
     fn input_name(&self, i: usize) -> String {
         self.robot().input_name(i)
     }

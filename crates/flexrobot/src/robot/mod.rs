@@ -28,6 +28,7 @@ mod tool;
 
 pub(crate) use analysis::solve_stiffness;
 pub use analysis::Mode;
+pub use names::{ANGLE_LIMIT, RATE_LIMIT};
 pub use tool::PoseError;
 
 use crate::arm::{Arm, ArmData, TwoAxisArm, TwoAxisParams};

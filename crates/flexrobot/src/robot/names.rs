@@ -9,6 +9,12 @@ use super::Robot;
 const STATE_BLOCKS: [&str; 4] = ["qa", "qm", "q̇a", "q̇m"];
 /// The disturbance's two blocks of N, in the order of $w = (v_a, v_m)$.
 const DISTURBANCE_BLOCKS: [&str; 2] = ["va", "vm"];
+/// The largest physical joint angle (rad): 1000 rad is 159 turns of an endless axis.
+pub const ANGLE_LIMIT: f64 = 1e3;
+/// The largest physical joint rate (rad/s), arm or motor side of the gear (the motor
+/// angles are on the arm side): 10⁴ rad/s is 1.6 million rpm at the motor of a 1:100
+/// gear.
+pub const RATE_LIMIT: f64 = 1e4;
 /// The sensor axes of the accelerometer and the gyro.
 const AXES: [&str; 3] = ["x", "y", "z"];
 
@@ -22,6 +28,19 @@ impl Robot {
     /// ```
     pub fn state_name(&self, i: usize) -> String {
         block_name(&STATE_BLOCKS, self.n_joints(), i).unwrap_or_else(|| format!("x[{i}]"))
+    }
+
+    /// The largest magnitude state entry `i` can physically have: [`ANGLE_LIMIT`] rad for
+    /// the angles, [`RATE_LIMIT`] rad/s for the rates (unbounded past the state). A
+    /// filter's prior beyond them (mean or standard deviation) is refused as an input
+    /// error rather than diverging at the first sample.
+    pub fn state_limit(&self, i: usize) -> f64 {
+        let n = self.n_joints();
+        match i / n.max(1) {
+            0 | 1 => ANGLE_LIMIT,
+            2 | 3 => RATE_LIMIT,
+            _ => f64::INFINITY,
+        }
     }
 
     /// What input entry `i` is: "u of joint 1", … (the motor torques; `u[i]` past them).

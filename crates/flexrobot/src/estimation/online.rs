@@ -1,0 +1,270 @@
+//! The online filter of a real-time loop: one [`OnlineFilter::step`] per sample, with
+//! divergence detection and an optional recovery.
+//!
+//! Each step is the measurement update with $z_k$ and the time update with $u_k$ of a
+//! [`RobotFilter`], returning $\hat x_{k|k}$. After the update a
+//! [`DivergenceMonitor`] watches the innovations ([`ekf::monitor`]); a run of
+//! inconsistent ones, or a step that fails (a non-finite state, a covariance that lost
+//! definiteness), is a divergence at sample k. What happens then is the
+//! [`Recovery`] policy's:
+//!
+//! - [`Recovery::Fail`] (the default): the step returns [`ekf::Error::Diverged`] with
+//!   k and the cause; the estimate is dropped and the next step needs a
+//!   [`OnlineFilter::reset`];
+//! - [`Recovery::Inflate`]: $P_{k|k} \leftarrow c\,P_{k|k}$ so that the filter trusts
+//!   the measurements again and re-converges (a failed step, whose estimate is not
+//!   finite, is re-initialised instead);
+//! - [`Recovery::Reinitialize`]: $(\hat x_{k|k}, P_{k|k})$ from $z_k$ alone, as the
+//!   default prior is made ([`RobotFilter::default_prior`]: the arm at the deflection
+//!   that holds it, biases zero) with the recovery's prior variances.
+//!
+//! Either recovery is recorded ([`OnlineFilter::recoveries`]) and the loop goes on.
+//! Nothing allocates per step but a recovery itself (a re-initialisation builds its
+//! prior; the record of recoveries grows).
+
+use super::defaults::PriorSettings;
+use super::filter::{RobotFilter, RobotFilterWorkspace};
+use ekf::{DivergenceMonitor, DivergenceSettings, Error, Estimator, Gaussian, Result};
+
+/// What [`OnlineFilter::step`] does on a divergence (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Recovery {
+    /// Report it; the estimate is dropped.
+    Fail,
+    /// Multiply the covariance by `factor` (> 1) and go on.
+    Inflate {
+        /// $c$.
+        factor: f64,
+    },
+    /// Re-initialise from the sample's measurement with `prior`'s variances and go on.
+    Reinitialize {
+        /// The variances of the new prior (its rates are unknown while the robot moves:
+        /// [`Recovery::reinitialize`] gives them 1 (rad/s)²).
+        prior: PriorSettings,
+    },
+}
+
+impl Recovery {
+    /// Re-initialisation with the default prior's angle and bias variances and a rate
+    /// variance of 1 (rad/s)² (the robot may be moving).
+    pub fn reinitialize() -> Self {
+        Recovery::Reinitialize {
+            prior: Self::moving_prior(),
+        }
+    }
+
+    /// The default prior's variances with rates of 1 (rad/s)².
+    fn moving_prior() -> PriorSettings {
+        PriorSettings {
+            rate_variance: 1.0,
+            ..PriorSettings::default()
+        }
+    }
+
+    /// The prior a re-initialisation under this policy uses: its own, else
+    /// [`Self::moving_prior`] (an inflation that cannot help a non-finite estimate).
+    fn prior(self) -> PriorSettings {
+        match self {
+            Recovery::Reinitialize { prior } => prior,
+            _ => Self::moving_prior(),
+        }
+    }
+}
+
+/// How an [`OnlineFilter`] watches for and handles divergence.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OnlineSettings {
+    /// The innovation monitor; `None`: only failed steps are divergences.
+    pub divergence: Option<DivergenceSettings>,
+    /// What a divergence does.
+    pub recovery: Recovery,
+}
+
+impl Default for OnlineSettings {
+    fn default() -> Self {
+        Self {
+            divergence: Some(DivergenceSettings::default()),
+            recovery: Recovery::Fail,
+        }
+    }
+}
+
+/// What one [`OnlineFilter::step`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInfo {
+    /// The sample index k (0 at the first step after a reset).
+    pub sample: usize,
+    /// NIS of the update.
+    pub nis: f64,
+    /// Rows measured.
+    pub n_active: usize,
+    /// Whether this step recovered from a divergence.
+    pub recovered: bool,
+}
+
+/// One sample at a time: a [`RobotFilter`], its estimate and workspace, the monitor.
+pub struct OnlineFilter {
+    filter: RobotFilter,
+    settings: OnlineSettings,
+    ws: RobotFilterWorkspace,
+    est: Option<Gaussian>,
+    monitor: Option<DivergenceMonitor>,
+    posterior: Vec<f64>,
+    sample: usize,
+    recoveries: Vec<usize>,
+}
+
+impl OnlineFilter {
+    /// The filter, not yet started ([`Self::reset`] gives it its prior).
+    ///
+    /// # Errors
+    /// Divergence settings out of range, or an inflation factor that is not > 1.
+    pub fn new(filter: RobotFilter, settings: OnlineSettings) -> Result<Self> {
+        let monitor = settings
+            .divergence
+            .map(DivergenceMonitor::new)
+            .transpose()?;
+        if let Recovery::Inflate { factor } = settings.recovery {
+            if !(factor.is_finite() && factor > 1.0) {
+                return Err(Error::InvalidSetting {
+                    name: "recovery inflation factor",
+                    reason: format!("{factor} is not a factor > 1"),
+                });
+            }
+        }
+        Ok(Self {
+            ws: filter.new_workspace(),
+            posterior: vec![0.0; filter.nx()],
+            filter,
+            settings,
+            est: None,
+            monitor,
+            sample: 0,
+            recoveries: Vec::new(),
+        })
+    }
+
+    /// The filter.
+    pub fn filter(&self) -> &RobotFilter {
+        &self.filter
+    }
+
+    /// Start from `prior` (checked by [`Estimator::prior`]: finite, symmetric PSD, within
+    /// the state's physical limits) at sample 0; the record of recoveries is cleared.
+    ///
+    /// # Errors
+    /// The prior's.
+    pub fn reset(&mut self, x0: &[f64], p0: ekf::nalgebra::DMatrix<f64>) -> Result<()> {
+        let prior = self.filter.prior(x0, p0)?;
+        self.est = Some(prior);
+        self.sample = 0;
+        self.recoveries.clear();
+        if let Some(m) = self.monitor.as_mut() {
+            m.reset();
+        }
+        Ok(())
+    }
+
+    /// The samples at which a divergence was recovered from, since the last reset.
+    pub fn recoveries(&self) -> &[usize] {
+        &self.recoveries
+    }
+
+    /// The current estimate ($\hat x_{k+1|k}$ after a step), if started.
+    pub fn estimate(&self) -> Option<&Gaussian> {
+        self.est.as_ref()
+    }
+
+    /// One sample: the update with `z` ($n_z$, NaN = not measured) and `u` ($n_u$), the
+    /// divergence check, the time update with `u`; returns $\hat x_{k|k}$ and what
+    /// happened.
+    ///
+    /// # Errors
+    /// Not started (no [`Self::reset`]); `z` or `u` of the wrong length (the estimate is
+    /// kept); a divergence under [`Recovery::Fail`], as [`ekf::Error::Diverged`] with the
+    /// sample index (the estimate is dropped).
+    pub fn step(&mut self, z: &[f64], u: &[f64]) -> Result<(&[f64], StepInfo)> {
+        let Some(est) = self.est.as_mut() else {
+            return Err(Error::InvalidSetting {
+                name: "online filter",
+                reason: "call reset(x0, P0) before the first step".into(),
+            });
+        };
+        ekf::check::check_len("z", z, self.filter.nz())?;
+        ekf::check::check_len("u", u, self.filter.nu())?;
+        let k = self.sample;
+        let f = &self.filter;
+        let mut info = ekf::UpdateInfo {
+            nis: f64::NAN,
+            n_active: 0,
+            log_likelihood: f64::NAN,
+        };
+        let outcome = f.update(est, &mut self.ws, z, u).and_then(|i| {
+            info = i;
+            match self.monitor.as_mut() {
+                Some(m) => m.observe(&i),
+                None => Ok(()),
+            }
+        });
+        let mut recovered = false;
+        if let Err(cause) = outcome {
+            let failed = !matches!(cause, Error::Inconsistent { .. });
+            match self.settings.recovery {
+                Recovery::Fail => {
+                    self.est = None;
+                    return Err(Error::Diverged {
+                        step: k,
+                        source: Box::new(cause),
+                    });
+                }
+                Recovery::Inflate { factor } if !failed => {
+                    est.p *= factor;
+                }
+                recovery => {
+                    *est = f
+                        .default_prior(&recovery.prior(), z)
+                        .map_err(as_filter_error)?;
+                }
+            }
+            if let Some(m) = self.monitor.as_mut() {
+                m.reset();
+            }
+            self.recoveries.push(k);
+            recovered = true;
+        }
+        self.posterior.copy_from_slice(est.x.as_slice());
+        if let Err(cause) = f.predict(est, &mut self.ws, u) {
+            if self.settings.recovery == Recovery::Fail {
+                self.est = None;
+                return Err(Error::Diverged {
+                    step: k,
+                    source: Box::new(cause),
+                });
+            }
+            // the prediction from the recovered (or this sample's) estimate failed:
+            // start the next sample from this one's measurement
+            *est = f
+                .default_prior(&self.settings.recovery.prior(), z)
+                .map_err(as_filter_error)?;
+            if !recovered {
+                self.recoveries.push(k);
+                recovered = true;
+            }
+        }
+        self.sample += 1;
+        Ok((
+            &self.posterior,
+            StepInfo {
+                sample: k,
+                nis: info.nis,
+                n_active: info.n_active,
+                recovered,
+            },
+        ))
+    }
+}
+
+/// A robot error (the re-initialisation's prior) as the filters' error.
+fn as_filter_error(e: crate::Error) -> Error {
+    Error::Model(Box::new(e))
+}
