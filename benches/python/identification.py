@@ -68,27 +68,17 @@ def main() -> None:
 def six_axis() -> None:
     """six3 (sensor errors: 15 parameters of the accelerometer and the gyro) and six2
     (model errors: every joint's k1, k3, d, fv, fc, Jm and the spindle's mass and centre
-    of mass along the flange axis, the chain link's x, 38 parameters) from a 6 s multisine excitation (f0 0.2 Hz, 3 harmonics per
-    joint, 0.15 rad, seed 3, simulated with seed 8): what identify recovers, and the
-    tool error on each scenario's reference path before and after, against six1's."""
-    six = flexrobot.Robot.six_axis()
-    e = flexrobot.multisine_excitation(six, amplitude=0.15, base_frequency=0.2, seed=3)
-    print(f"\nsix-axis excitation: {len(e)} samples ({len(e) * TS:.1f} s), peak torques {[round(u) for u in e.peak_torque]} Nm")
-    six1 = flexrobot.simulate("six1", seed=1)
-    e1 = flexrobot.Filter(six, scheme="rk4", noise="torque").run(six1).tool_error(six1).mean()
+    of mass along the flange axis, the chain link's x, 38 parameters) from a 6 s multisine
+    excitation (reproduce_identification.identify_six_axis, the report's six-axis part):
+    what identify recovers, and the tool error on each scenario's reference path before
+    and after, against six1's."""
+    six = reproduce_identification.identify_six_axis(progress=print)
+    e1 = six["errors"]["six1"]["nominal"]
     print(f"six1 reference path, EKF-RK4 B(x): mean tool error {e1 * 1e3:.4f} mm")
-    for name, params in [("six3", ["acc_bias", "acc_offset", "acc_rotation", "gyro_bias", "gyro_rotation"]),
-                         ("six2", ["k1", "k3", "d", "fv", "fc", "jm", "mass[5]", "com_x[5]"])]:
-        sc = flexrobot.scenario(name)
-        log = flexrobot.simulate(sc, e, seed=8)
-        t = time.perf_counter()
-        r = flexrobot.identify(log, params, robot=six, budget=1500,
-                               progress=lambda p: print(f"  {name}: {p['evaluations']} runs, −ℓ/M {p['best']:.5f}") if p["evaluations"] % 40 == 0 else None)
-        print(f"{name}: {len(r.names)} parameters in {time.perf_counter() - t:.1f} s, {r.evaluations} filter runs, stopped: {r.reason}")
-        print(reproduce_identification.parameter_table(r, reproduce_identification.true_values(sc.truth, params)))
-        ref = flexrobot.simulate(sc, seed=1)
-        for label, robot in [("nominal", six), ("identified", r.robot), ("true", sc.truth)]:
-            err = flexrobot.Filter(robot, scheme="rk4", noise="torque").run(ref).tool_error(ref).mean()
+    for name, r in six["results"].items():
+        print(f"{name}: {len(r.names)} parameters in {six['seconds'][name]:.1f} s, {r.evaluations} filter runs, stopped: {r.reason}")
+        print(six["tables"][name])
+        for label, err in six["errors"][name].items():
             print(f"  {name} reference path, EKF-RK4 B(x), {label} robot: mean tool error {err * 1e3:.4f} mm ({err / e1:.2f}× six1)")
 
 

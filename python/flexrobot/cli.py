@@ -218,7 +218,8 @@ def _reproduce(args: argparse.Namespace) -> int:
               progress=Progress(quiet=args.quiet), tune_budget=args.budget,
               filters=tuple(args.filters.split(",")) if args.filters else None,
               six_axis=not args.no_six_axis, six_scenarios=six, six_tune_budget=args.six_budget,
-              identification=args.identification)
+              identification=args.identification or args.identification_six_axis,
+              identification_six_axis=args.identification_six_axis)
     print("Table 3.1: max and mean tool error (mm), the paper's filter; bold/italic = best of the row\n")
     print(res["table_3_1"])
     if res["table_3_1_rk4"]:
@@ -281,6 +282,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     rep.add_argument("--six-budget", type=int, help="objective evaluations of the six-axis λ tuning (0: none)")
     rep.add_argument("--identification", action="store_true",
                      help="also identify sim2 and sim3 from excitation logs and track a friction step online (about a minute more)")
+    rep.add_argument("--identification-six-axis", action="store_true",
+                     help="the identification section with six2 and six3 too (about 20 minutes more)")
     rep.add_argument("--quiet", action="store_true", help="no progress lines")
     rep.set_defaults(run=_reproduce)
     tun = sub.add_parser("tune", help="tune the EKF's covariances on data set files with a true tool position")

@@ -152,6 +152,7 @@ def run(
     six_scenarios: tuple[str, ...] = reproduce_six.SIX_SCENARIOS,
     six_tune_budget: Optional[int] = None,
     identification: bool = False,
+    identification_six_axis: bool = False,
 ) -> dict[str, Any]:
     """Run the study: simulate, tune, evaluate, and write the report and figures.
 
@@ -187,6 +188,9 @@ def run(
         sim2 and sim3 identified from excitation logs, and a friction step tracked
         online. It runs after the rest (it uses both cores) and takes about a minute, so
         the default report, which fits in one, leaves it out.
+    identification_six_axis : bool, default False
+        With `identification`, also six3 and six2 identified from a multisine log
+        (:func:`flexrobot.reproduce_identification.identify_six_axis`, about 20 minutes).
 
     Returns
     -------
@@ -240,7 +244,7 @@ def run(
     if identification:
         from . import reproduce_identification
 
-        ident = reproduce_identification.run(out, seed, quick, say)
+        ident = reproduce_identification.run(out, seed, quick, say, six_axis=identification_six_axis)
     elapsed = time.perf_counter() - t_start
     report = res.pop("report_text").replace("{elapsed}", f"{elapsed:.1f}")
     if six is not None:

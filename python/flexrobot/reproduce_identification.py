@@ -10,6 +10,15 @@ by EKF-RK4 B(x) with the nominal, the identified and the true robot:
   accelerometer's bias, offset and rotation (22 parameters);
 - sim3: the accelerometer's bias, offset and rotation (9).
 
+With ``six_axis=True`` (about 20 minutes more) also the six-axis scenarios of MODEL6.md
+from a 6 s multisine excitation (f0 0.2 Hz, 3 harmonics per joint, 0.15 rad; seed 3,
+simulated with seed 8 + seed), filtered on their reference paths against six1:
+
+- six3: the accelerometer's and the gyro's bias and rotation and the accelerometer's
+  offset (15 parameters);
+- six2: every joint's k1, k3, d, fv, fc, Jm, the spindle's mass and its centre of mass
+  along the flange axis (38).
+
 Online (``Filter(estimate=["fv"])``): sim1's robot whose viscous friction steps up by
 20 % on both joints 0.8 s into the reference path; how soon the estimate follows.
 
@@ -30,10 +39,10 @@ import numpy as np
 from . import _core
 from .data import DataSet
 from .estimation import Filter
-from .identification import IdentifyResult, identify
+from .identification import IdentifyResult, identify, multisine_excitation
 from .simulation import scenario, simulate
 
-__all__ = ["IdentificationSection", "run", "PARAMETERS", "true_values"]
+__all__ = ["IdentificationSection", "run", "PARAMETERS", "SIX_PARAMETERS", "true_values", "identify_six_axis"]
 
 TS = 5e-4
 #: The box of the excitation moves (tool x, z in m), inside the two-axis robot's reach.
@@ -42,6 +51,11 @@ BOX = ((1.15, 0.65), (1.5, 1.1))
 PARAMETERS = {
     "sim2": ["k1", "k3", "d", "fv", "fc", "jm", "mass[1]", "acc_bias", "acc_offset", "acc_rotation"],
     "sim3": ["acc_bias", "acc_offset", "acc_rotation"],
+}
+#: What is identified per six-axis scenario (MODEL6.md).
+SIX_PARAMETERS = {
+    "six3": ["acc_bias", "acc_offset", "acc_rotation", "gyro_bias", "gyro_rotation"],
+    "six2": ["k1", "k3", "d", "fv", "fc", "jm", "mass[5]", "com_x[5]"],
 }
 #: The online step: when (s) and by how much the true viscous friction changes.
 STEP_AT, STEP = 0.8, 1.2
@@ -140,12 +154,60 @@ def tracking_time(t: np.ndarray, value: np.ndarray, new: float, step: float, at:
     return float(t[bad[-1] + 1] - at) if len(bad) else 0.0
 
 
+def identify_six_axis(
+    seed: int = 0, budget: int = 1500, progress: Optional[Callable[[str], None]] = None
+) -> dict[str, dict]:
+    """Identify six3 and six2 (:data:`SIX_PARAMETERS`) from one multisine excitation log each.
+
+    Parameters
+    ----------
+    seed : int, default 0
+        The reference paths' seed; the excitation logs are simulated with 8 + seed.
+    budget : int, default 1500
+        Likelihood evaluations per identification.
+    progress : callable, optional
+        Called with a one-line message per step.
+
+    Returns
+    -------
+    dict
+        ``results``, ``truths``, ``tables`` (Markdown, per scenario), ``errors`` (mean
+        tool error in m on the reference path with the nominal, identified and true
+        robot, per scenario, and ``six1``'s), ``seconds``, ``log_seconds``.
+    """
+    say = progress or (lambda message: None)
+    six = _core.Robot.six_axis()
+    excitation = multisine_excitation(six, amplitude=0.15, base_frequency=0.2, seed=3)
+    six1 = simulate("six1", seed=seed)
+    out: dict[str, dict] = {k: {} for k in ("results", "truths", "tables", "errors", "seconds", "log_seconds")}
+    out["errors"]["six1"] = {"nominal": _tool_error(six, six1)}
+    for name, params in SIX_PARAMETERS.items():
+        sc = scenario(name)
+        log = simulate(sc, excitation, seed=8 + seed)
+        out["log_seconds"][name] = len(log) * TS
+        say(f"identification: {name}, {len(params)} kinds of parameter from a {len(log) * TS:.1f} s multisine log")
+        t0 = time.perf_counter()
+        r = identify(log, params, robot=six, budget=budget)
+        if r.interrupted:
+            raise KeyboardInterrupt
+        out["seconds"][name] = time.perf_counter() - t0
+        out["results"][name] = r
+        out["truths"][name] = true_values(sc.truth, params)
+        out["tables"][name] = parameter_table(r, out["truths"][name])
+        ref = simulate(sc, seed=seed)
+        out["errors"][name] = {label: _tool_error(robot, ref) for label, robot in
+                               [("nominal", six), ("identified", r.robot), ("true", sc.truth)]}
+        say(f"identification: {name} done in {out['seconds'][name]:.1f} s ({r.evaluations} filter runs, {r.reason})")
+    return out
+
+
 def run(
     out: str = "flexrobot-report",
     seed: int = 0,
     quick: bool = False,
     progress: Optional[Callable[[str], None]] = None,
     budget: int = 400,
+    six_axis: bool = False,
 ) -> IdentificationSection:
     """Identify sim2 and sim3 from excitation logs, track a friction step online, draw the figures.
 
@@ -162,6 +224,8 @@ def run(
         Called with a one-line message per step.
     budget : int, default 400
         Likelihood evaluations per identification.
+    six_axis : bool, default False
+        Also six3 and six2 (:func:`identify_six_axis`, about 20 minutes).
 
     Returns
     -------
@@ -224,12 +288,18 @@ def run(
     online_error = float(est.tool_error(stepped).mean())
     fixed_error = _tool_error(nominal, stepped)
 
-    e1 = errors["sim1"]["nominal"]
-    rows = ["| scenario | nominal robot | identified robot | true robot | identified / sim1 |", "|---|---|---|---|---|"]
-    for name in PARAMETERS:
-        e = errors[name]
-        rows.append(f"| {name} | {1e3 * e['nominal']:.4f} | {1e3 * e['identified']:.4f} | {1e3 * e['true']:.4f} | {e['identified'] / e1:.2f}× |")
+    six = identify_six_axis(seed=seed, progress=say) if six_axis else None
+    if six is not None:
+        for key in ("results", "truths", "tables", "seconds", "log_seconds"):
+            {"results": results, "truths": truths, "tables": tables, "seconds": secs, "log_seconds": log_s}[key].update(six[key])
+        errors.update(six["errors"])
+
+    rows = ["| scenario | nominal robot | identified robot | true robot | identified / sim1 (six1) |", "|---|---|---|---|---|"]
+    for name in list(PARAMETERS) + (list(SIX_PARAMETERS) if six else []):
+        e, base = errors[name], errors["six1" if name.startswith("six") else "sim1"]["nominal"]
+        rows.append(f"| {name} | {1e3 * e['nominal']:.4f} | {1e3 * e['identified']:.4f} | {1e3 * e['true']:.4f} | {e['identified'] / base:.2f}× |")
     tables["tool"] = "\n".join(rows)
+    e1 = errors["sim1"]["nominal"]
 
     figures["identification_tool_error"] = "identification_tool_error.png"
     fig = plots.plot_tool_errors(sim2_t, tool_traces, os.path.join(out, figures["identification_tool_error"]),
@@ -263,7 +333,7 @@ y axis is not measured, and a rotation about it is all a planar arm's accelerome
 
 {tables['tool']}
 
-sim1 (the nominal robot is the truth): {1e3 * e1:.4f} mm.
+sim1 (the nominal robot is the truth): {1e3 * e1:.4f} mm.{_six_markdown(six, results)}
 
 ### Online: a friction step tracked
 
@@ -280,3 +350,21 @@ against {1e3 * fixed_error:.4f} mm for the same filter keeping the nominal frict
         results=results, truth=truths, tool_errors=errors, log_seconds=log_s, seconds=secs, tracking=tracking,
         tables=tables, figures=figures, markdown=markdown, elapsed=elapsed,
     )
+
+
+def _six_markdown(six: Optional[dict], results: dict) -> str:
+    """The six-axis subsections of the section's Markdown ('' without them)."""
+    if six is None:
+        return ""
+    parts = [f" six1: {1e3 * six['errors']['six1']['nominal']:.4f} mm.", ""]
+    for name, what in (("six3", "the IMU's mounting and biases"), ("six2", "model errors")):
+        r = results[name]
+        parts += [
+            f"### {name}: {what} ({len(r.names)} parameters from a {six['log_seconds'][name]:.1f} s multisine log, "
+            f"{six['seconds'][name]:.1f} s, {r.evaluations} filter runs, stopped: {r.reason})",
+            "",
+            six["tables"][name],
+            "",
+        ]
+    return "\n".join(parts)
+

@@ -52,7 +52,7 @@ def shipped_study(name: str) -> Path:
 
     Parameters
     ----------
-    name : {"sensitivity", "individuals"}
+    name : {"sensitivity", "individuals", "work_area"}
 
     Returns
     -------
