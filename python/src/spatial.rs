@@ -4,23 +4,11 @@
 use crate::convert::{mat, matrix_from, rows_array, rows_of, Arr, Mat};
 use crate::errors::*;
 use crate::robot::PyRobot;
-use flexrobot::sim::{JerkLimits, Plane, SpatialJointPath, SpatialTrajectory, TrajectorySettings};
+use crate::trajectory::settings;
+use flexrobot::sim::{Plane, SpatialJointPath, SpatialTrajectory};
 use nalgebra::{Matrix3, Vector3};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
-
-/// The settings of a path from its keyword arguments.
-fn settings(v_max: f64, a_max: f64, j_max: f64, rest: f64, ts: f64) -> TrajectorySettings {
-    TrajectorySettings {
-        limits: JerkLimits {
-            v_max,
-            a_max,
-            j_max,
-        },
-        rest,
-        ts,
-    }
-}
 
 /// A tool orientation R_wt (3, 3), or MODEL6.md's tool-down orientation when None.
 fn orientation(r: Option<Arr<'_>>) -> PyResult<Matrix3<f64>> {

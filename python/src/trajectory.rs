@@ -11,7 +11,11 @@ use flexrobot::sim::{
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
-fn settings(v_max: f64, a_max: f64, j_max: f64, rest: f64, ts: f64) -> TrajectorySettings {
+/// The settings of a path from its keyword arguments (those of `Trajectory`'s and
+/// `SpatialTrajectory`'s constructors alike).
+pub(crate) fn settings(
+    v_max: f64, a_max: f64, j_max: f64, rest: f64, ts: f64,
+) -> TrajectorySettings {
     TrajectorySettings {
         limits: JerkLimits {
             v_max,
