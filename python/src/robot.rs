@@ -22,6 +22,11 @@ pub struct PyRobot {
 }
 
 impl PyRobot {
+    /// The robot the core made, or its error as the fitting exception.
+    fn made(robot: flexrobot::Result<Robot>) -> PyResult<Self> {
+        robot.map(|robot| Self { robot }).map_err(robot_err)
+    }
+
     fn data(&self) -> RobotData {
         self.robot.new_data()
     }
@@ -86,8 +91,7 @@ impl PyRobot {
         if let Some(s) = encoder_noise_std {
             sensors.encoder_noise_std = s;
         }
-        let robot = Robot::two_axis(arm, jp, sensors).map_err(robot_err)?;
-        Ok(Self { robot })
+        Self::made(Robot::two_axis(arm, jp, sensors))
     }
 
     /// The nominal two-axis robot of MODEL.md.
@@ -101,22 +105,19 @@ impl PyRobot {
     /// Load a robot from a URDF file and its joint flexibility file (TOML).
     #[staticmethod]
     fn from_urdf(urdf_path: std::path::PathBuf, flex_path: std::path::PathBuf) -> PyResult<Self> {
-        let robot = Robot::from_urdf(&urdf_path, &flex_path).map_err(robot_err)?;
-        Ok(Self { robot })
+        Self::made(Robot::from_urdf(&urdf_path, &flex_path))
     }
 
     /// Load a robot from URDF and flexibility (TOML) text.
     #[staticmethod]
     fn from_urdf_string(urdf: &str, flex: &str) -> PyResult<Self> {
-        let robot = Robot::from_urdf_string(urdf, flex).map_err(robot_err)?;
-        Ok(Self { robot })
+        Self::made(Robot::from_urdf_string(urdf, flex))
     }
 
     /// The two-axis robot loaded from its shipped URDF and flexibility file.
     #[staticmethod]
     fn two_axis_from_urdf() -> PyResult<Self> {
-        let robot = Robot::two_axis_from_urdf().map_err(robot_err)?;
-        Ok(Self { robot })
+        Self::made(Robot::two_axis_from_urdf())
     }
 
     /// The shipped URDF and flexibility file of the two-axis robot, as text.
@@ -150,18 +151,14 @@ impl PyRobot {
     /// their values).
     fn with_joints(&self, joints: &Bound<'_, PyList>) -> PyResult<Self> {
         let jp = Self::joints_updated(joints, self.robot.joints())?;
-        Ok(Self {
-            robot: self.robot.with_joints(jp).map_err(robot_err)?,
-        })
+        Self::made(self.robot.with_joints(jp))
     }
 
     /// The same robot with another accelerometer (a dict; missing keys keep their values).
     fn with_accelerometer(&self, accelerometer: &Bound<'_, PyDict>) -> PyResult<Self> {
         let mut s = self.robot.sensors().clone();
         s.accelerometer = accelerometer_updated(accelerometer, &s.accelerometer)?;
-        Ok(Self {
-            robot: self.robot.with_sensors(s).map_err(robot_err)?,
-        })
+        Self::made(self.robot.with_sensors(s))
     }
 
     /// The same robot with a gyro (a dict of rotation, bias, axes, noise_std over the
@@ -176,9 +173,7 @@ impl PyRobot {
                 Some(gyro_updated(d, &base)?)
             }
         };
-        Ok(Self {
-            robot: self.robot.with_sensors(s).map_err(robot_err)?,
-        })
+        Self::made(self.robot.with_sensors(s))
     }
 
     /// Number of joints N.
