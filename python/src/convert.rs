@@ -204,6 +204,20 @@ pub(crate) fn map_rows_one<'py, W: Send>(
     Ok(out.remove(0))
 }
 
+/// [`map_rows`] with a single matrix output: `f` fills a `rows × cols` matrix per row,
+/// held in the workspace next to `ws`.
+pub(crate) fn map_rows_matrix<'py, W: Send>(
+    py: Python<'py>, inputs: &[Input<'_>], (rows, cols): (usize, usize), ws: W,
+    f: impl Fn(&mut W, &[Vec<f64>], &mut DMatrix<f64>) -> flexrobot::Result<()> + Send + Sync,
+) -> PyResult<Out<'py>> {
+    let ws = (ws, DMatrix::zeros(rows, cols));
+    map_rows_one(py, inputs, Shape::Matrix(rows, cols), ws, |(w, m), i, o| {
+        f(w, i, m)?;
+        o.mat(0, m);
+        Ok(())
+    })
+}
+
 /// A NumPy array of `shape` from row-major `data` (whose length the caller made right).
 pub(crate) fn array<'py>(py: Python<'py>, shape: &[usize], data: Vec<f64>) -> PyResult<Out<'py>> {
     ArrayD::from_shape_vec(IxDyn(shape), data)

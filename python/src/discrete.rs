@@ -3,14 +3,13 @@
 //! study.
 
 use crate::convert::{
-    at_least_one, map_rows_one, matrix_from, parse_scheme, scheme_name, state_inputs, Arr, Out,
-    Shape,
+    at_least_one, map_rows_matrix, map_rows_one, matrix_from, parse_scheme, scheme_name,
+    state_inputs, Arr, Out, Shape,
 };
 use crate::errors::robot_err;
 use crate::fields::{dict_list, py_dict};
 use crate::robot::{with_jacobians, PyRobot};
 use flexrobot::{DiscreteData, DiscreteRobot, Discretization};
-use nalgebra::DMatrix;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
@@ -97,11 +96,8 @@ impl PyDiscreteModel {
         let (nx, nw) = (m.robot().n_state(), m.robot().n_disturbance());
         let qv = matrix_from("Qv", &qv, nw, nw)?;
         let inputs = state_inputs(m.robot(), &x, &u, None);
-        let ws = (self.data(), DMatrix::zeros(nx, nx));
-        map_rows_one(py, &inputs, Shape::Matrix(nx, nx), ws, |(d, q), i, o| {
-            m.process_noise(d, &i[0], &i[1], &qv, q)?;
-            o.mat(0, q);
-            Ok(())
+        map_rows_matrix(py, &inputs, (nx, nx), self.data(), |d, i, q| {
+            m.process_noise(d, &i[0], &i[1], &qv, q)
         })
     }
 

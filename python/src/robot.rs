@@ -2,7 +2,8 @@
 //! each on one sample or a batch of rows.
 
 use crate::convert::{
-    array, fmt_shape, map_rows, map_rows_one, state_inputs, Arr, Input, Out, RowOut, Shape,
+    array, fmt_shape, map_rows, map_rows_matrix, map_rows_one, state_inputs, Arr, Input, Out,
+    RowOut, Shape,
 };
 use crate::errors::{robot_err, NonFiniteError, ParameterError, ShapeError};
 use crate::fields::{
@@ -63,6 +64,15 @@ impl PyRobot {
     ) -> PyResult<Out<'py>> {
         let inputs = [Input::new("qa", qa, self.robot.n_joints())];
         map_rows_one(py, &inputs, shape, ws, |w, i, o| f(w, &i[0], o))
+    }
+
+    /// [`Self::of_qa`] for a function that fills one `rows × cols` matrix per row.
+    fn matrix_of_qa<'py, W: Send>(
+        &self, py: Python<'py>, qa: &Arr<'py>, dims: (usize, usize), ws: W,
+        f: impl Fn(&mut W, &[f64], &mut DMatrix<f64>) -> flexrobot::Result<()> + Send + Sync,
+    ) -> PyResult<Out<'py>> {
+        let inputs = [Input::new("qa", qa, self.robot.n_joints())];
+        map_rows_matrix(py, &inputs, dims, ws, |w, i, m| f(w, &i[0], m))
     }
 }
 
@@ -313,12 +323,9 @@ impl PyRobot {
     /// Tool Jacobian J = ∂p/∂qa: (…, n_task, N).
     fn tool_jacobian<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<Out<'py>> {
         let r = &self.robot;
-        let (nt, n) = (r.n_task(), r.n_joints());
-        let ws = (self.data(), DMatrix::zeros(nt, n));
-        self.of_qa(py, &qa, Shape::Matrix(nt, n), ws, |(d, j), q, o| {
-            r.tool_jacobian(d, q, j)?;
-            o.mat(0, j);
-            Ok(())
+        let dims = (r.n_task(), r.n_joints());
+        self.matrix_of_qa(py, &qa, dims, self.data(), |d, q, j| {
+            r.tool_jacobian(d, q, j)
         })
     }
 
@@ -407,12 +414,9 @@ impl PyRobot {
     /// Jacobian (ω = J_ω qa_dot).
     fn tool_pose_jacobian<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<Out<'py>> {
         let r = &self.robot;
-        let n = r.n_joints();
-        let ws = (self.data(), DMatrix::zeros(6, n));
-        self.of_qa(py, &qa, Shape::Matrix(6, n), ws, |(d, j), q, o| {
-            r.tool_pose_jacobian(d, q, j)?;
-            o.mat(0, j);
-            Ok(())
+        let dims = (6, r.n_joints());
+        self.matrix_of_qa(py, &qa, dims, self.data(), |d, q, j| {
+            r.tool_pose_jacobian(d, q, j)
         })
     }
 
@@ -436,10 +440,8 @@ impl PyRobot {
     fn mass_matrix<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<Out<'py>> {
         let r = &self.robot;
         let n = r.n_joints();
-        let ws = (r.arm().new_data(), DMatrix::zeros(n, n));
-        self.of_qa(py, &qa, Shape::Matrix(n, n), ws, |(d, m), q, o| {
+        self.matrix_of_qa(py, &qa, (n, n), r.arm().new_data(), |d, q, m| {
             r.arm().mass_matrix(d, q, m);
-            o.mat(0, m);
             Ok(())
         })
     }
@@ -451,10 +453,8 @@ impl PyRobot {
         let r = &self.robot;
         let n = r.n_joints();
         let inputs = [Input::new("qa", &qa, n), Input::new("qa_dot", &qa_dot, n)];
-        let ws = (r.arm().new_data(), DMatrix::zeros(n, n));
-        map_rows_one(py, &inputs, Shape::Matrix(n, n), ws, |(d, c), i, o| {
+        map_rows_matrix(py, &inputs, (n, n), r.arm().new_data(), |d, i, c| {
             r.arm().coriolis_matrix(d, &i[0], &i[1], c);
-            o.mat(0, c);
             Ok(())
         })
     }
