@@ -22,11 +22,12 @@ Examples
 
 from __future__ import annotations
 
+import itertools
 import os
-from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence, Union
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional, Sequence, Union
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -51,6 +52,31 @@ def _finish(fig: Figure, path: Optional[PathLike]) -> Figure:
     if path is not None:
         fig.savefig(os.fspath(path), dpi=120, bbox_inches="tight")
     return fig
+
+
+# The line styles the estimates cycle through, in the order of their mapping.
+_STYLES = ("-", "--", "-.", ":")
+
+
+def _plot_magnified(
+    ax: Any,
+    true_path: ArrayLike,
+    estimates: Mapping[str, ArrayLike],
+    window: tuple[int, int],
+    to_axes: Callable[[NDArray[np.float64]], NDArray[np.float64]] = lambda p: p,
+) -> None:
+    """Draw the samples ``window`` of the true path (thick grey) and of each estimate
+    (labelled, the line styles cycling) into `ax`: columns (x, z) on 2-D axes, (x, y, z)
+    on 3-D ones, each stretch first mapped by `to_axes` (e.g. to mm about a centre)."""
+    a, b = window
+    dims = 3 if ax.name == "3d" else 2
+
+    def draw(p: ArrayLike, *args: Any, **kwargs: Any) -> None:
+        ax.plot(*to_axes(np.asarray(p)[a:b])[:, :dims].T, *args, **kwargs)
+
+    draw(true_path, color="0.6", lw=4, label="true path")
+    for style, (name, e) in zip(itertools.cycle(_STYLES), estimates.items()):
+        draw(e, style, lw=1.2, label=name)
 
 
 def plot_path(
@@ -223,14 +249,8 @@ def plot_paths_magnified(
     matplotlib.figure.Figure
     """
     plt = _plt()
-    a, b = window
     fig, ax = plt.subplots(figsize=(5, 4.5))
-    tp = np.asarray(true_path)[a:b]
-    ax.plot(tp[:, 0], tp[:, 1], color="0.6", lw=4, label="true path")
-    styles = ["-", "--", "-.", ":"]
-    for i, (name, e) in enumerate(estimates.items()):
-        e = np.asarray(e)[a:b]
-        ax.plot(e[:, 0], e[:, 1], styles[i % 4], lw=1.2, label=name)
+    _plot_magnified(ax, true_path, estimates, window)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
     ax.set_title(title, fontsize=9)
@@ -290,10 +310,9 @@ def plot_paths_3d(
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     ax.plot(tp[:, 0], tp[:, 1], tp[:, 2], color="0.6", lw=3, label="true path")
     ax.plot(tp[a:b, 0], tp[a:b, 1], tp[a:b, 2], color="k", lw=5, label="magnified on the right")
-    styles = ["-", "--", "-.", ":"]
-    for i, (name, e) in enumerate(estimates.items()):
+    for style, e in zip(itertools.cycle(_STYLES), estimates.values()):
         e = np.asarray(e)
-        ax.plot(e[:, 0], e[:, 1], e[:, 2], styles[i % 4], lw=1)
+        ax.plot(e[:, 0], e[:, 1], e[:, 2], style, lw=1)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -301,11 +320,7 @@ def plot_paths_3d(
     ax.legend(fontsize=7, loc="upper left")
     zoom = fig.add_subplot(1, 2, 2, projection="3d")
     c = tp[(a + b) // 2]
-    w = 1e3 * (tp[a:b] - c)
-    zoom.plot(w[:, 0], w[:, 1], w[:, 2], color="0.6", lw=4, label="true path")
-    for i, (name, e) in enumerate(estimates.items()):
-        e = 1e3 * (np.asarray(e)[a:b] - c)
-        zoom.plot(e[:, 0], e[:, 1], e[:, 2], styles[i % 4], lw=1.2, label=name)
+    _plot_magnified(zoom, tp, estimates, window, lambda p: 1e3 * (p - c))
     zoom.set_xlabel("x [mm]")
     zoom.set_ylabel("y [mm]")
     zoom.set_zlabel("z [mm]")
