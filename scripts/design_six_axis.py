@@ -98,10 +98,9 @@ def urdf_text():
     ixx_s = SPINDLE_MASS * (3 * SPINDLE_R**2 + SPINDLE_L**2) / 12.0
     izz_s = SPINDLE_MASS * SPINDLE_R**2 / 2.0
 
-    def inertial(name, comment):
-        m, com, (ixx, iyy, izz) = ins[name]
-        return f"""  <!-- {comment} -->
-  <link name="{name}">
+    def link(name, m, com, inertia):
+        ixx, iyy, izz = inertia
+        return f"""  <link name="{name}">
     <inertial>
       <origin xyz="{fmt(com[0])} {fmt(com[1])} {fmt(com[2])}" rpy="0 0 0"/>
       <mass value="{fmt(m)}"/>
@@ -110,19 +109,27 @@ def urdf_text():
   </link>
 """
 
+    def inertial(name, comment):
+        return f"  <!-- {comment} -->\n" + link(name, *ins[name])
+
     def box_comment(name, what):
         m, com, size = LINKS[name]
         return f"{what}: {fmt(m)} kg, box {size[0]} x {size[1]} x {size[2]} m"
 
-    def joint(name, xyz, parent, child, axis, lo, hi, vel):
-        return f"""  <joint name="{name}" type="revolute">
-    <origin xyz="{xyz}" rpy="0 0 0"/>
+    def joint(name, xyz, parent, child, motion=None, rpy="0 0 0"):
+        # fixed, or revolute with motion = (axis, lower, upper limit (deg), velocity (deg/s))
+        kind = "fixed" if motion is None else "revolute"
+        text = f"""  <joint name="{name}" type="{kind}">
+    <origin xyz="{xyz}" rpy="{rpy}"/>
     <parent link="{parent}"/>
     <child link="{child}"/>
-    <axis xyz="{axis}"/>
-    <limit lower="{math.radians(lo):.4f}" upper="{math.radians(hi):.4f}" effort="0" velocity="{math.radians(vel):.4f}"/>
-  </joint>
 """
+        if motion is not None:
+            axis, lo, hi, vel = motion
+            text += f"""    <axis xyz="{axis}"/>
+    <limit lower="{math.radians(lo):.4f}" upper="{math.radians(hi):.4f}" effort="0" velocity="{math.radians(vel):.4f}"/>
+"""
+        return text + "  </joint>\n"
 
     head = f"""<?xml version="1.0"?>
 <!--
@@ -167,51 +174,30 @@ def urdf_text():
 
 """
     body = ""
-    body += joint("joint_a1", "0 0 0.675", "base_link", "link_1", "0 0 -1", -185, 185, 123)
+    body += joint("joint_a1", "0 0 0.675", "base_link", "link_1", ("0 0 -1", -185, 185, 123))
     body += inertial("link_1", box_comment("link_1", "carousel with the A1 and A2 drives"))
-    body += "\n" + joint("joint_a2", "0.350 0 0", "link_1", "link_2", "0 1 0", -140, -5, 115)
+    body += "\n" + joint("joint_a2", "0.350 0 0", "link_1", "link_2", ("0 1 0", -140, -5, 115))
     body += inertial("link_2", box_comment("link_2", "rocker (upper arm)"))
-    body += "\n" + joint("joint_a3", "1.150 0 0", "link_2", "link_3", "0 1 0", -120, 155, 112)
+    body += "\n" + joint("joint_a3", "1.150 0 0", "link_2", "link_3", ("0 1 0", -120, 155, 112))
     body += inertial("link_3", box_comment("link_3", "arm housing with the A4-A6 motors"))
-    body += "\n" + joint("joint_a4", "0 0 -0.041", "link_3", "link_4", "-1 0 0", -350, 350, 179)
+    body += "\n" + joint("joint_a4", "0 0 -0.041", "link_3", "link_4", ("-1 0 0", -350, 350, 179))
     body += inertial("link_4", box_comment("link_4", "forearm"))
-    body += "\n" + joint("joint_a5", "1.200 0 0", "link_4", "link_5", "0 1 0", -125, 125, 172)
+    body += "\n" + joint("joint_a5", "1.200 0 0", "link_4", "link_5", ("0 1 0", -125, 125, 172))
     body += inertial("link_5", box_comment("link_5", "wrist"))
-    body += "\n" + joint("joint_a6", "0.215 0 0", "link_5", "link_6", "-1 0 0", -350, 350, 219)
+    body += "\n" + joint("joint_a6", "0.215 0 0", "link_5", "link_6", ("-1 0 0", -350, 350, 219))
     body += inertial("link_6", box_comment("link_6", "flange disc"))
-    body += f"""
-  <!-- KUKA's $FLANGE frame: z along the flange axis, outward -->
-  <joint name="joint_a6-tool0" type="fixed">
-    <origin xyz="0 0 0" rpy="0 1.5707963267948966 0"/>
-    <parent link="link_6"/>
-    <child link="tool0"/>
-  </joint>
-  <link name="tool0"/>
-
-  <!-- the spindle, fixed to the flange (merged into link_6 by the loader):
-       solid cylinder r = {SPINDLE_R} m, l = {SPINDLE_L} m along tool0 z -->
-  <joint name="spindle_joint" type="fixed">
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-    <parent link="tool0"/>
-    <child link="spindle"/>
-  </joint>
-  <link name="spindle">
-    <inertial>
-      <origin xyz="0 0 {SPINDLE_COM}" rpy="0 0 0"/>
-      <mass value="{fmt(SPINDLE_MASS)}"/>
-      <inertia ixx="{ixx_s:.4g}" ixy="0" ixz="0" iyy="{ixx_s:.4g}" iyz="0" izz="{izz_s:.4g}"/>
-    </inertial>
-  </link>
-
-  <!-- the tool centre point (the tool frame of six_axis.flex.toml) -->
-  <joint name="tcp_joint" type="fixed">
-    <origin xyz="0 0 {TCP_OUT}" rpy="0 0 0"/>
-    <parent link="spindle"/>
-    <child link="tcp"/>
-  </joint>
-  <link name="tcp"/>
-</robot>
-"""
+    body += "\n  <!-- KUKA's $FLANGE frame: z along the flange axis, outward -->\n"
+    body += joint("joint_a6-tool0", "0 0 0", "link_6", "tool0", rpy="0 1.5707963267948966 0")
+    body += '  <link name="tool0"/>\n\n'
+    body += (
+        "  <!-- the spindle, fixed to the flange (merged into link_6 by the loader):\n"
+        f"       solid cylinder r = {SPINDLE_R} m, l = {SPINDLE_L} m along tool0 z -->\n"
+    )
+    body += joint("spindle_joint", "0 0 0", "tool0", "spindle")
+    body += link("spindle", SPINDLE_MASS, (0.0, 0.0, SPINDLE_COM), (ixx_s, ixx_s, izz_s))
+    body += "\n  <!-- the tool centre point (the tool frame of six_axis.flex.toml) -->\n"
+    body += joint("tcp_joint", f"0 0 {TCP_OUT}", "spindle", "tcp")
+    body += '  <link name="tcp"/>\n</robot>\n'
     return head + body
 
 
