@@ -23,7 +23,7 @@ True
 from __future__ import annotations
 
 import dataclasses
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -737,6 +737,50 @@ class Filter:
         ((8,), True)
         """
         return self._f.step(z, u)
+
+    def soak(self, steps: int = 1_000_000, window: int = 1000, seed: int = 1) -> dict[str, Any]:
+        """A long run against the filter's own model: is it sound and consistent for hours?
+
+        The truth is the filter's robot as the filter discretises it, driven along the
+        reference path (over and over) by the simulator's controller, with torque
+        disturbances and sensor noise of the filter's own Qv and R; at every step P must
+        be finite, symmetric and positive definite, and the NEES, χ²(n_state) up to
+        linearisation, is averaged (``flexrobot::estimation::soak``, in Rust with the GIL
+        released; nothing allocates per step).
+
+        Parameters
+        ----------
+        steps : int, default 1_000_000
+            Steps (at 2 kHz, 10⁶ is about 8 minutes of robot time).
+        window : int, default 1000
+            Steps per NEES window (≥ 10; at least two windows).
+        seed : int, default 1
+            Seed of the disturbances and the sensor noise.
+
+        Returns
+        -------
+        dict
+            ``steps`` run; ``failure``: None, or (step, reason) of the first unsound
+            covariance or failed step; ``nees_mean`` (after the first window) with its
+            batch-means ``nees_std_error``; ``nees_halves``, the means of the first and
+            second half (a drift parts them); ``dof``; ``window_range`` of the window
+            means; ``max_asymmetry`` of P relative to its largest entry; ``step_time``,
+            the mean update + predict time (s) over the first and the last tenth.
+
+        Raises
+        ------
+        ParameterError
+            For additive noise (the truth needs Qv), parameter states, or a bad
+            `window`.
+
+        Examples
+        --------
+        >>> import flexrobot
+        >>> r = flexrobot.Filter(scheme="rk4", noise="torque").soak(steps=20_000)
+        >>> r["failure"] is None, abs(r["nees_mean"] / r["dof"] - 1) < 0.1
+        (True, True)
+        """
+        return dict(self._f.soak(int(steps), int(window), int(seed)))
 
     @property
     def recoveries(self) -> list[int]:

@@ -314,6 +314,34 @@ impl PyFilter {
         })
     }
 
+    /// A long run against the filter's own model (`flexrobot::estimation::soak`, GIL
+    /// released): returns steps, failure (None or (step, reason)), nees_mean,
+    /// nees_std_error, nees_halves, dof, window_range, max_asymmetry, step_time.
+    #[pyo3(signature = (steps, window=1000, seed=1))]
+    fn soak<'py>(
+        &self, py: Python<'py>, steps: usize, window: usize, seed: u64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let settings = flexrobot::estimation::SoakSettings {
+            steps,
+            window,
+            seed,
+        };
+        let r = py
+            .detach(|| flexrobot::estimation::soak(&self.filter, &settings))
+            .map_err(robot_err)?;
+        py_dict!(py, {
+            "steps" => r.steps,
+            "failure" => r.failure,
+            "nees_mean" => r.nees_mean,
+            "nees_std_error" => r.nees_std_error,
+            "nees_halves" => r.nees_halves,
+            "dof" => r.dof,
+            "window_range" => r.window_range,
+            "max_asymmetry" => r.max_asymmetry,
+            "step_time" => r.step_time,
+        })
+    }
+
     /// Start online filtering from the prior (x0, P0), checked (finite, symmetric PSD,
     /// within the state's physical limits); clears the record of recoveries.
     fn reset(&self, x0: Arr<'_>, p0: Arr<'_>) -> PyResult<()> {

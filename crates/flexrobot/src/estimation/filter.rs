@@ -130,6 +130,7 @@ pub struct RobotFilter {
     robot: Robot,
     n_bias: usize,
     estimate: Option<ParameterWalk>,
+    settings: RobotFilterSettings,
 }
 
 /// The filter forms, each once: the filter enum [`Inner`], its workspace enum
@@ -225,6 +226,7 @@ impl RobotFilter {
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn new(robot: &Robot, settings: RobotFilterSettings) -> Result<Self> {
+        let given = settings.clone();
         let RobotFilterSettings {
             kind,
             discretization,
@@ -382,7 +384,13 @@ impl RobotFilter {
             robot: robot.clone(),
             n_bias: nb,
             estimate,
+            settings: given,
         })
+    }
+
+    /// The settings it was built from (the robot's own noise, before any walks).
+    pub fn settings(&self) -> &RobotFilterSettings {
+        &self.settings
     }
 
     /// The robot.

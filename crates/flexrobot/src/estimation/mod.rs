@@ -11,6 +11,7 @@ pub mod filter;
 pub mod joint;
 pub mod models;
 pub mod online;
+pub mod soak;
 
 pub use bound::{pose_crb, PoseBound};
 pub use defaults::{initial_state, is_spatial_six_axis, DefaultNoise, PriorSettings, Q_FLOOR};
@@ -21,3 +22,4 @@ pub use filter::{
 pub use joint::{ParameterMeasurement, ParameterSystem};
 pub use models::{model_error, ToolPosition};
 pub use online::{OnlineFilter, OnlineSettings, Recovery, StepInfo};
+pub use soak::{soak, SoakReport, SoakSettings};
