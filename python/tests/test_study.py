@@ -152,7 +152,7 @@ def test_doubling_magnitude_interpolates_between_levels():
 def test_the_shipped_studies_load_with_their_run_counts():
     sens = flexrobot.load_study(shipped_study("sensitivity"))
     assert len(sens.factors) == 12
-    assert len(runs(sens)) == 12 * 7 * 3 + 32 * (12 + 2) * 1
+    assert len(runs(sens)) == 12 * 7 * 3 + 64 * (12 + 2) * 1
     ind = flexrobot.load_study(shipped_study("individuals"))
     assert len(runs(ind)) == 200
     assert (Path(__file__).parents[2] / "studies" / "sensitivity.toml").resolve() == shipped_study("sensitivity").resolve()

@@ -416,6 +416,7 @@ def _draw(rep: StudyReport, fig_dir: Path) -> list[Path]:
 def _markdown(rep: StudyReport, table: Any, c: dict[str, np.ndarray], ok: np.ndarray) -> str:
     s = rep.spec
     unit = " (mm)" if rep.metric in ("max", "mean", "rms") else ""
+    mm = " mm" if unit else ""
     lines = [
         f"# Study `{s.name}`",
         "",
@@ -432,10 +433,10 @@ def _markdown(rep: StudyReport, table: Any, c: dict[str, np.ndarray], ok: np.nda
                 continue
             top = rows[0]
             lines += [
-                f"**{est}**: at the base point the error is {_fmt(top['base'])}{unit}. The factor that moves it most "
-                f"is **{top['factor']}** ({_fmt(top['swing'], 3)}{unit} at {top['factor']} = {_fmt(top['at'], 3)}).",
+                f"**{est}**: at the base point the error is {_fmt(top['base'])}{mm}. The factor that moves it most "
+                f"is **{top['factor']}** ({_fmt(top['swing'], 3)}{mm} at {top['factor']} = {_fmt(top['at'], 3)}).",
                 "",
-                "| factor | base error | largest change | at | doubles the error at |",
+                f"| factor | base error{unit} | largest change{unit} | at | doubles the error at |",
                 "|---|---|---|---|---|",
             ]
             for r in rows:
@@ -451,7 +452,8 @@ def _markdown(rep: StudyReport, table: Any, c: dict[str, np.ndarray], ok: np.nda
             lines.append("")
         lines += ["![Sobol indices](figures/sobol.png)", ""]
     if rep.individuals:
-        lines += ["## Robot individuals", "", f"| estimator | individuals | p5 | median | p95 | max |", "|---|---|---|---|---|---|"]
+        lines += ["## Robot individuals", "", f"{rep.metric} tool error{unit} over the individuals:", "",
+                  "| estimator | individuals | p5 | median | p95 | max |", "|---|---|---|---|---|---|"]
         for est, st in rep.individuals.items():
             lines.append(f"| {est} | {st['n']} | {_fmt(st['p5'])} | {_fmt(st['median'])} | {_fmt(st['p95'])} | {_fmt(st['max'])} |")
         lines += ["", "![individuals](figures/individuals.png)", ""]
@@ -461,8 +463,8 @@ def _markdown(rep: StudyReport, table: Any, c: dict[str, np.ndarray], ok: np.nda
             i, j = np.unravel_index(np.nanargmax(grid), grid.shape)
             k, l = np.unravel_index(np.nanargmin(grid), grid.shape)
             lines += [
-                f"**{est}**: from {_fmt(grid[k, l])}{unit} at ({xs[l]:.3g}, {zs[k]:.3g}) m to "
-                f"{_fmt(grid[i, j])}{unit} at ({xs[j]:.3g}, {zs[i]:.3g}) m.",
+                f"**{est}**: from {_fmt(grid[k, l])}{mm} at ({xs[l]:.3g}, {zs[k]:.3g}) m to "
+                f"{_fmt(grid[i, j])}{mm} at ({xs[j]:.3g}, {zs[i]:.3g}) m.",
                 "",
                 f"![map](figures/map_{est}.png)",
                 "",
