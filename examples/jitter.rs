@@ -20,17 +20,18 @@
 //! cargo run --release --example jitter [-- --steps 1000000 --six-steps 100000]
 //! ```
 
-use ekf::{Estimator, Gaussian, UkfSettings};
-use flexrobot::estimation::{
-    BiasWalk, DefaultNoise, FilterKind, NoiseForm, PriorSettings, RobotFilter, RobotFilterSettings,
-};
+use common::{arg, filter};
+use ekf::{Estimator, Gaussian};
+use flexrobot::estimation::{PriorSettings, RobotFilter};
 use flexrobot::sim::{
     simulate, simulate_reference, Reference, Scenario, SpatialTrajectory, Trajectory,
 };
-use flexrobot::{Discretization, Robot, Scheme};
+use flexrobot::Scheme;
 use nalgebra::DMatrix;
 use std::hint::black_box;
 use std::time::Instant;
+
+mod common;
 
 /// One filter's step times (s) and what the run says about their tail.
 struct Jitter {
@@ -83,34 +84,6 @@ impl Jitter {
             longest
         );
     }
-}
-
-/// A filter on `robot` with its default noise: EKF (Euler or RK4; additive or torque
-/// noise; ± bias states) or UKF-RK4 (additive).
-fn filter(
-    robot: &Robot, ts: f64, ukf: bool, scheme: Scheme, torque: bool, bias: bool,
-) -> RobotFilter {
-    let noise = DefaultNoise::for_robot(robot, ts).expect("the robot's default noise");
-    RobotFilter::new(
-        robot,
-        RobotFilterSettings {
-            kind: if ukf {
-                FilterKind::Ukf(UkfSettings::default())
-            } else {
-                FilterKind::Ekf { joseph: true }
-            },
-            discretization: Discretization::new(scheme, ts, 1).expect("a discretisation"),
-            noise: if torque {
-                NoiseForm::Torque(noise.qv)
-            } else {
-                NoiseForm::Additive(noise.q)
-            },
-            r: noise.r,
-            bias_walk: bias.then_some(BiasWalk::same(1e-10)),
-            estimate: None,
-        },
-    )
-    .expect("a filter")
 }
 
 /// `steps` timed steps of `f` through the log (u, z), cyclically.
@@ -179,15 +152,6 @@ fn null_load(steps: usize, reps: usize) -> Jitter {
         times.push(t0.elapsed().as_secs_f64());
     }
     Jitter::new(times)
-}
-
-fn arg(name: &str, default: usize) -> usize {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

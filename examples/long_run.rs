@@ -7,20 +7,11 @@
 //! cargo run --release --example long_run [-- --steps 10000000 --six-steps 1000000]
 //! ```
 
-use ekf::UkfSettings;
-use flexrobot::estimation::{
-    soak, DefaultNoise, FilterKind, NoiseForm, RobotFilter, RobotFilterSettings, SoakSettings,
-};
-use flexrobot::{Discretization, Robot, Scheme};
+use common::{arg, filter};
+use flexrobot::estimation::{soak, SoakSettings};
+use flexrobot::{Robot, Scheme};
 
-fn arg(name: &str, default: usize) -> usize {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|i| args.get(i + 1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
+mod common;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let steps = arg("--steps", 10_000_000);
@@ -37,23 +28,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("six-axis EKF-RK4 B(x)", Robot::six_axis(), false, six_steps),
         ("six-axis UKF-RK4", Robot::six_axis(), true, six_steps),
     ] {
-        let noise = DefaultNoise::for_robot(&robot, 5e-4)?;
-        let kind = if ukf {
-            FilterKind::Ukf(UkfSettings::default())
-        } else {
-            FilterKind::Ekf { joseph: true }
-        };
-        let filter = RobotFilter::new(
-            &robot,
-            RobotFilterSettings {
-                kind,
-                discretization: Discretization::new(Scheme::Rk4, 5e-4, 1)?,
-                noise: NoiseForm::Torque(noise.qv),
-                r: noise.r,
-                bias_walk: None,
-                estimate: None,
-            },
-        )?;
+        let filter = filter(&robot, 5e-4, ukf, Scheme::Rk4, true, false);
         let r = soak(
             &filter,
             &SoakSettings {

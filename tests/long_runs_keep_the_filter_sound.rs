@@ -7,26 +7,15 @@
 //! in CI — run on the release build through Python (`python/tests/test_long_runs.py`),
 //! and `cargo run --release --example long_run` runs 10⁷.
 
+use common::filter_set::robot_filter;
 use ekf::UkfSettings;
-use flexrobot::estimation::{
-    soak, DefaultNoise, FilterKind, NoiseForm, RobotFilter, RobotFilterSettings, SoakSettings,
-};
-use flexrobot::{Discretization, Robot, Scheme};
+use flexrobot::estimation::{soak, FilterKind, RobotFilter, SoakSettings};
+use flexrobot::Robot;
+
+mod common;
 
 fn filter(robot: &Robot, kind: FilterKind) -> RobotFilter {
-    let noise = DefaultNoise::for_robot(robot, 5e-4).unwrap();
-    RobotFilter::new(
-        robot,
-        RobotFilterSettings {
-            kind,
-            discretization: Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap(),
-            noise: NoiseForm::Torque(noise.qv),
-            r: noise.r,
-            bias_walk: None,
-            estimate: None,
-        },
-    )
-    .unwrap()
+    robot_filter(robot, kind, false, None)
 }
 
 fn check(name: &str, f: &RobotFilter, steps: usize, window: usize) {

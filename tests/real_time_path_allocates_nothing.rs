@@ -7,7 +7,7 @@
 #![allow(unsafe_code)] // a counting global allocator needs it; nothing else here is unsafe
 mod common;
 
-use common::filter_set::{diag, FilterSet, Noise};
+use common::filter_set::{diag, robot_filter, FilterSet, Noise};
 use ekf::bias::{BiasMeasurement, BiasSystem};
 use ekf::ProcessNoise::{Additive, Input};
 use ekf::{Ekf, EkfSettings, Estimator, Gaussian, Ukf, UkfSettings};
@@ -292,11 +292,8 @@ fn filters_allocate_nothing_per_step_and_keep_p_positive_definite() {
 /// estimating every joint's friction, allocate nothing per step.
 #[test]
 fn joint_parameter_filters_allocate_nothing_per_step() {
-    use flexrobot::estimation::{
-        BiasWalk, DefaultNoise, FilterKind, NoiseForm, ParameterWalk, RobotFilter,
-        RobotFilterSettings,
-    };
-    use flexrobot::{Discretization, PhysicalParameter};
+    use flexrobot::estimation::{FilterKind, ParameterWalk};
+    use flexrobot::PhysicalParameter;
     let cases = [
         (
             FilterSet::new(0.0),
@@ -338,19 +335,8 @@ fn joint_parameter_filters_allocate_nothing_per_step() {
         let robot = &set.robot;
         let names: Vec<&str> = names.split(',').collect();
         let params = PhysicalParameter::parse_all(robot, &names).unwrap();
-        let noise = DefaultNoise::for_robot(robot, 5e-4).unwrap();
-        let f = RobotFilter::new(
-            robot,
-            RobotFilterSettings {
-                kind,
-                discretization: Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap(),
-                noise: NoiseForm::Torque(noise.qv),
-                r: noise.r,
-                bias_walk: bias.then_some(BiasWalk::same(1e-10)),
-                estimate: Some(ParameterWalk::relative(params.clone(), 0.05, 0.2, 5e-4)),
-            },
-        )
-        .unwrap();
+        let walk = ParameterWalk::relative(params.clone(), 0.05, 0.2, 5e-4);
+        let f = robot_filter(robot, kind, bias, Some(walk));
         let mut x0 = set.x0.clone();
         x0.extend(params.iter().map(|p| p.value(robot).ln()));
         x0.resize(f.nx(), 0.0);

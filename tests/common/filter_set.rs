@@ -6,12 +6,34 @@
 #![allow(dead_code)] // each includer uses part of it
 
 use ekf::{Ekf, EkfSettings, ProcessNoise, Ukf, UkfSettings};
-use flexrobot::estimation::DefaultNoise;
+use flexrobot::estimation::{
+    BiasWalk, DefaultNoise, FilterKind, NoiseForm, ParameterWalk, RobotFilter, RobotFilterSettings,
+};
 use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
 use nalgebra::{DMatrix, DVector};
 
 /// Sample time of the real-time loop, s.
 pub const TS: f64 = 0.5e-3;
+
+/// A [`RobotFilter`] of `kind` on `robot` at [`TS`]: RK4, the torque noise B(x) with the
+/// robot's [`DefaultNoise`], with or without bias states and parameter states.
+pub fn robot_filter(
+    robot: &Robot, kind: FilterKind, bias: bool, estimate: Option<ParameterWalk>,
+) -> RobotFilter {
+    let noise = DefaultNoise::for_robot(robot, TS).unwrap();
+    RobotFilter::new(
+        robot,
+        RobotFilterSettings {
+            kind,
+            discretization: Discretization::new(Scheme::Rk4, TS, 1).unwrap(),
+            noise: NoiseForm::Torque(noise.qv),
+            r: noise.r,
+            bias_walk: bias.then_some(BiasWalk::same(1e-10)),
+            estimate,
+        },
+    )
+    .unwrap()
+}
 
 /// A diagonal matrix.
 pub fn diag(v: &[f64]) -> DMatrix<f64> {
