@@ -349,3 +349,38 @@ fn joint_parameter_filters_allocate_nothing_per_step() {
         );
     }
 }
+
+/// The online filter of a real-time loop (`OnlineFilter::step`: update, divergence
+/// monitor, predict) allocates nothing per step either, two-axis and six-axis.
+#[test]
+fn the_online_filter_allocates_nothing_per_step() {
+    use flexrobot::estimation::{FilterKind, OnlineFilter, OnlineSettings};
+    for set in [
+        FilterSet::new(0.3),
+        FilterSet::with_default_noise(Robot::six_axis(), &SIX_AXIS_QA, 0.2),
+    ] {
+        for kind in [
+            FilterKind::Ekf { joseph: true },
+            FilterKind::Ukf(Default::default()),
+        ] {
+            let f = robot_filter(&set.robot, kind, true, None);
+            let nx = f.nx();
+            let mut online = OnlineFilter::new(f, OnlineSettings::default()).unwrap();
+            let mut x0 = set.x0.clone();
+            x0.resize(nx, 0.0);
+            online.reset(&x0, DMatrix::identity(nx, nx) * 1e-8).unwrap();
+            online.step(&set.z, &set.u).unwrap(); // first touch
+            let before = allocations();
+            for _ in 0..50 {
+                online.step(&set.z, &set.u).unwrap();
+            }
+            let n = allocations() - before;
+            assert_eq!(
+                n,
+                0,
+                "{kind:?} on {} joints: {n} allocations in 50 steps",
+                set.robot.n_joints()
+            );
+        }
+    }
+}

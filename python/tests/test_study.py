@@ -225,3 +225,28 @@ def test_the_command_runs_a_study_file_and_writes_its_report(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "study tiny: 2 runs" in text and (tmp_path / "out" / "report.md").exists()
     assert main(["study", str(tmp_path / "missing.toml")]) == 2
+
+
+def test_a_run_reports_nees_and_the_bound_ratio_and_can_tune_first(client, tmp_path):
+    # sim1's truth (no factor moves it at x = 0): EKF-RK4 B(x) is consistent there, its
+    # RMS error at least the posterior Cramér–Rao bound and near it (1.07× on the whole
+    # path in the report); a tuned run (λ on the run's own data) gives finite metrics too
+    spec = StudySpec(
+        "metrics",
+        (Factor("fv", "parameter", "fv", (0.0, 0.0)),),
+        (Design("oat", levels=1),),
+        seeds=(1,),
+        estimators=("ekf_rk4_bx", "paper"),
+        metrics=("mean", "rms", "nees", "pcrb_ratio"),
+    )
+    row = study(spec, client=client, out=tmp_path / "m", progress=False).table().to_pylist()[0]
+    assert row["error"] is None
+    assert 1.0 <= row["ekf_rk4_bx.pcrb_ratio"] < 1.5
+    assert row["paper.pcrb_ratio"] > row["ekf_rk4_bx.pcrb_ratio"]
+    assert 4.0 < row["ekf_rk4_bx.nees"] < 16.0  # 8 states
+    tuned = StudySpec(
+        "tuned", spec.factors, spec.designs, seeds=(1,), estimators=("paper",), metrics=("mean",),
+        tune=True, tune_budget=6,
+    )
+    trow = study(tuned, client=client, out=tmp_path / "t", progress=False).table().to_pylist()[0]
+    assert trow["error"] is None and 0 < trow["paper.mean"] < 1.0
