@@ -234,7 +234,7 @@ def test_a_run_reports_nees_and_the_bound_ratio_and_can_tune_first(client, tmp_p
     spec = StudySpec(
         "metrics",
         (Factor("fv", "parameter", "fv", (0.0, 0.0)),),
-        (Design("oat", levels=1),),
+        (Design("grid", levels=1),),
         seeds=(1,),
         estimators=("ekf_rk4_bx", "paper"),
         metrics=("mean", "rms", "nees", "pcrb_ratio"),
@@ -246,7 +246,7 @@ def test_a_run_reports_nees_and_the_bound_ratio_and_can_tune_first(client, tmp_p
     assert 4.0 < row["ekf_rk4_bx.nees"] < 16.0  # 8 states
     tuned = StudySpec(
         "tuned", spec.factors, spec.designs, seeds=(1,), estimators=("paper",), metrics=("mean",),
-        tune=True, tune_budget=6,
+        tune=True, tune_budget=12,
     )
     trow = study(tuned, client=client, out=tmp_path / "t", progress=False).table().to_pylist()[0]
     assert trow["error"] is None and 0 < trow["paper.mean"] < 1.0

@@ -256,7 +256,8 @@ def run_task(spec_dict: Mapping[str, Any], run: Mapping[str, Any]) -> dict[str, 
             robot = scenario.nominal
             if spec.tune:
                 settings = {k: kwargs[k] for k in ("kind", "scheme", "noise")}
-                tuned = tune(data, robot=robot, budget=spec.tune_budget, n_samples=8, n_starts=1, **settings)
+                samples = min(8, spec.tune_budget // 4)
+                tuned = tune(data, robot=robot, budget=spec.tune_budget, n_samples=samples, n_starts=1, **settings)
                 cov = {"Q": tuned.Q} if kwargs["noise"] == "additive" else {"Qv": tuned.Q}
                 kwargs.update(cov, R=tuned.R)
             row.update(_metrics(spec, name, data, Filter(robot, **kwargs), crb_rms))
