@@ -48,7 +48,7 @@ def main() -> None:
         with distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                       dashboard_address=":0", silence_logs=50) as cluster, \
                 distributed.Client(cluster) as client, tempfile.TemporaryDirectory() as out:
-            client.run(lambda: __import__("flexrobot").Robot.nominal())  # import on every worker first
+            client.run(lambda: __import__("flexrobot").Robot.nominal() and None)  # import on every worker first
             t = time.perf_counter()
             res = study(spec, client=client, out=out, progress=False)
             wall = time.perf_counter() - t

@@ -426,7 +426,7 @@ def _markdown(rep: StudyReport, table: Any, c: dict[str, np.ndarray], ok: np.nda
         f"{rep.failed} run(s) failed.",
         "",
     ]
-    if rep.findings:
+    if any(rep.findings.values()):
         lines += ["## One factor at a time", ""]
         for est, rows in rep.findings.items():
             if not rows:
