@@ -117,7 +117,7 @@ def initial_state(robot: _core.Robot, z0: ArrayLike) -> NDArray[np.float64]:
     >>> bool(np.allclose(x0, x, rtol=0, atol=1e-12))
     True
     """
-    return _core.initial_state(robot, np.asarray(z0, dtype=float))
+    return _core.initial_state(robot, z0)
 
 
 class _ToolEstimate:
@@ -142,9 +142,13 @@ class _ToolEstimate:
         ------
         DataError
             If `data` has no true tool position.
+        ShapeError
+            If `data` is not the data set of this estimate (another length or robot).
         """
         if data.p_true is None:
             raise DataError("the data set has no true tool position")
+        if data.p_true.shape != self.tool.shape:
+            raise ShapeError(f"the data set's p_true has shape {data.p_true.shape} but the estimate's tool {self.tool.shape}")
         return np.linalg.norm(data.p_true - self.tool, axis=1)
 
 
@@ -324,16 +328,17 @@ class Filter:
     parameter_prior : float, default 0.2
         The prior standard deviation of each ln θ (about 20 % of the robot's value).
     divergence : (float, int) or None, default (1e4, 100)
-        The divergence monitor of :meth:`run`, :meth:`smooth` and :meth:`step`: a run of
-        this many consecutive samples whose NIS per measured row exceeds this threshold
-        is a divergence (a consistent filter's is about 1; model errors as large as
-        sim2's reach a few hundred). None: only a non-finite state is one.
+        The divergence monitor of :meth:`step` (online): a run of this many consecutive
+        samples whose NIS per measured row exceeds this threshold is a divergence (a
+        consistent filter's is about 1; model errors as large as sim2's reach a few
+        hundred). None: only a failed step is one. :meth:`run` over a recorded log
+        monitors only if asked (its own `divergence`).
     on_divergence : {"raise", "inflate", "reinitialize"}, default "raise"
         What :meth:`step` does on a divergence (a detected run, or a step that failed):
         raise :class:`DivergenceError` with the sample index (the filter then needs a
         :meth:`reset`); multiply P by `inflation` and go on; or re-initialise from that
         sample's measurement (the default prior's rule, rates ± 1 rad/s) and go on. Each
-        recovery's sample is in :attr:`recoveries`. :meth:`run` always raises.
+        recovery's sample is in :attr:`recoveries`.
     inflation : float, default 100
         The factor on P of ``on_divergence="inflate"`` (> 1).
 
@@ -401,20 +406,22 @@ class Filter:
         if noise == "torque" and Q is not None:
             raise ParameterError("Q (additive covariance) is for noise='additive'; with noise='torque' give Qv")
         qv0, q0, r0 = default_noise(self.robot, ts)
-        self.Qv = np.asarray(Qv if Qv is not None else qv0, dtype=float)
-        self.Q = np.asarray(Q if Q is not None else q0, dtype=float)
-        self.R = np.asarray(R if R is not None else r0, dtype=float)
+        Qv = Qv if Qv is not None else qv0
+        Q = Q if Q is not None else q0
+        R = R if R is not None else r0
         self.settings = dict(kind=kind, scheme=scheme, ts=ts, substeps=substeps, noise=noise, joseph=joseph, bias=bias)
         if isinstance(estimate, str):
             estimate = [estimate]
-        cov = self.Q if noise == "additive" else self.Qv
+        # the core checks the covariances (shape, real and finite values, a covariance)
+        # before they are kept as arrays here
         self._f = _core.Filter(
-            self.robot, kind, scheme, ts, substeps, noise, cov, self.R, joseph,
+            self.robot, kind, scheme, ts, substeps, noise, Q if noise == "additive" else Qv, R, joseph,
             bias_walk if bias else None, gyro_bias_walk if bias else None, alpha, beta, kappa,
             list(estimate) if estimate is not None else None, parameter_walk, parameter_prior,
             None if divergence is None else float(divergence[0]),
             100 if divergence is None else int(divergence[1]), str(on_divergence), float(inflation),
         )
+        self.Qv, self.Q, self.R = (np.asarray(a, dtype=float) for a in (Qv, Q, R))
         if estimate is not None:
             self.settings["estimate"] = self._f.parameters
 
@@ -498,6 +505,9 @@ class Filter:
         ------
         DataError
             If `data` is empty, or `x0` is not given and no sample has every encoder.
+        ShapeError, DTypeError, NonFiniteError, ParameterError
+            If `x0` or `P0` has the wrong shape or bad values, `P0` is not a covariance,
+            or either is beyond what the robot can be (as :meth:`reset` refuses them).
 
         Examples
         --------
@@ -516,7 +526,8 @@ class Filter:
             x0, P0_default = self._f.default_prior(data.z)
         else:
             P0_default = self._f.default_prior_covariance()
-        return np.asarray(x0, dtype=float), np.asarray(P0 if P0 is not None else P0_default, dtype=float)
+        # checked as run and reset check it
+        return self._f.checked_prior(x0, P0 if P0 is not None else P0_default)
 
     def _check_ts(self, data: DataSet) -> None:
         ts = self.settings["ts"]
@@ -530,6 +541,7 @@ class Filter:
         P0: Optional[ArrayLike] = None,
         store_covariance: bool = False,
         parallel: bool = True,
+        divergence: Optional[tuple[float, int]] = None,
     ) -> Estimate:
         """Filter a whole log in one call into Rust (the GIL is released meanwhile).
 
@@ -553,6 +565,13 @@ class Filter:
             it); the estimates are the same to the bit. False keeps the run on the
             calling thread, e.g. to time it with ``time.thread_time``. Other filters
             always run on the calling thread.
+        divergence : (float, int), optional
+            Stop with :class:`DivergenceError` at the sample that completes a run of this
+            many samples whose NIS per measured row exceeds this threshold, e.g.
+            ``(1e4, 100)``. By default only a non-finite state stops the run: from a
+            recorded log the estimates are wanted even from an inconsistent filter, and
+            an overconfident one can still track (EKF-RK4 tuned by ALS on sim2 has a
+            per-row NIS around 4·10⁴ and a 0.078 mm mean tool error).
 
         Returns
         -------
@@ -569,7 +588,8 @@ class Filter:
         DataError
             If `data` is empty or gives no prior (see :meth:`prior`).
         DivergenceError
-            If the filter diverges; the message names the sample.
+            If the filter diverges (or, with `divergence`, its innovations stay
+            inconsistent); the message names the sample.
 
         Examples
         --------
@@ -586,7 +606,9 @@ class Filter:
             truth = data.x_true
             if self.n_state > truth.shape[1]:  # parameter or bias states: not in the truth
                 truth = None
-        out = self._f.run(data.u, data.z, x0, P0, truth, store_covariance, parallel)
+        nis, samples = divergence if divergence is not None else (None, 100)
+        out = self._f.run(data.u, data.z, x0, P0, truth, store_covariance, parallel,
+                          None if nis is None else float(nis), int(samples))
         return Estimate(**out)
 
     def smooth(self, data: DataSet, x0: Optional[ArrayLike] = None, P0: Optional[ArrayLike] = None) -> Smoothed:

@@ -27,7 +27,6 @@ pub struct PyFilter {
     robot: Robot,
     kind: &'static str,
     noise_kind: &'static str,
-    divergence: Option<DivergenceSettings>,
     online: Mutex<OnlineFilter>,
 }
 
@@ -168,7 +167,6 @@ impl PyFilter {
             robot: rb,
             kind,
             noise_kind,
-            divergence,
             online: Mutex::new(online),
         })
     }
@@ -223,6 +221,14 @@ impl PyFilter {
                 .default_prior_covariance(&PriorSettings::default()),
         )
     }
+    /// The prior (x0 (n,), P0 (n, n)) checked as `run` and `reset` check it: finite, P0
+    /// symmetric positive semi-definite, both within the state's physical limits.
+    fn checked_prior<'py>(
+        &self, py: Python<'py>, x0: Arr<'py>, p0: Arr<'py>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Mat<'py>)> {
+        let g = self.prior(&x0, &p0)?;
+        Ok((PyArray1::from_slice(py, g.x.as_slice()), mat(py, &g.p)))
+    }
     /// Length of the filter's state (4N, plus the parameter and bias states).
     #[getter]
     fn n_state(&self) -> usize {
@@ -234,11 +240,12 @@ impl PyFilter {
     /// Returns a dict: x (M, n) = x̂_{k|k}, p_diag, p (if store_covariance), tool (M,
     /// n_task) = p(q̂a), tool_cov (M, n_task, n_task) = J P Jᵀ, innovation, nis, n_active,
     /// log_likelihood, nees.
-    #[pyo3(signature = (u, z, x0, p0, truth=None, store_covariance=false, parallel=true))]
+    #[pyo3(signature = (u, z, x0, p0, truth=None, store_covariance=false, parallel=true, divergence_nis=None, divergence_samples=100))]
     #[allow(clippy::too_many_arguments)]
     fn run<'py>(
         &self, py: Python<'py>, u: Arr<'py>, z: Arr<'py>, x0: Arr<'py>, p0: Arr<'py>,
         truth: Option<Arr<'py>>, store_covariance: bool, parallel: bool,
+        divergence_nis: Option<f64>, divergence_samples: usize,
     ) -> PyResult<Bound<'py, PyDict>> {
         let nx = self.n_state();
         let (m, u, z) = log_of(&self.robot, &u, &z)?;
@@ -249,7 +256,10 @@ impl PyFilter {
         let opts = RunOptions {
             store_covariance,
             store_for_smoother: false,
-            divergence: self.divergence,
+            divergence: divergence_nis.map(|nis_per_row| DivergenceSettings {
+                nis_per_row,
+                samples: divergence_samples,
+            }),
         };
         let out = py
             .detach(|| {
@@ -271,7 +281,7 @@ impl PyFilter {
         let opts = RunOptions {
             store_covariance: false,
             store_for_smoother: true,
-            divergence: self.divergence,
+            divergence: None,
         };
         let (xs, ps, tool) = py
             .detach(|| -> ekf::Result<_> {

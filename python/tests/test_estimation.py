@@ -180,12 +180,13 @@ def test_a_sensor_fault_is_a_divergence_at_the_sample_that_completes_the_inconsi
     z = _faulty(sim1)
     with pytest.raises(flexrobot.DivergenceError, match=r"sample 1099: the innovations have been inconsistent .* for 100 samples"):
         _online(flexrobot.Filter(scheme="rk4", noise="torque"), sim1, z)
+    faulty = flexrobot.DataSet(t=sim1.t, u=sim1.u, z=z, ts=sim1.ts)
     with pytest.raises(flexrobot.DivergenceError, match="sample 1099"):
-        flexrobot.Filter(scheme="rk4", noise="torque").run(flexrobot.DataSet(t=sim1.t, u=sim1.u, z=z, ts=sim1.ts))
-    # a quicker monitor reports sooner; none at all lets the run go on
+        flexrobot.Filter(scheme="rk4", noise="torque").run(faulty, divergence=(1e4, 100))
+    # a quicker monitor reports sooner; a batch run without one (its default) goes on
     with pytest.raises(flexrobot.DivergenceError, match="sample 1049: .* for 50 samples"):
         _online(flexrobot.Filter(scheme="rk4", noise="torque", divergence=(1e4, 50)), sim1, z)
-    flexrobot.Filter(scheme="rk4", noise="torque", divergence=None).run(flexrobot.DataSet(t=sim1.t, u=sim1.u, z=z, ts=sim1.ts))
+    flexrobot.Filter(scheme="rk4", noise="torque").run(faulty)
 
 
 @pytest.mark.parametrize("policy", ["inflate", "reinitialize"])

@@ -13,7 +13,12 @@
 //! The defaults (per-row NIS above $10^4$ for 100 consecutive samples, 50 ms at 2 kHz)
 //! are far above what model error alone produces: on sim2 (stiffness, damping,
 //! friction and inertia off by 5–30 %) the nominal filters' per-row NIS peaks near 350.
-//! A tighter monitor is a setting away.
+//! Inconsistency is not always a lost state, though: a filter whose covariances are far
+//! too small can still track (sim2's EKF-RK4 tuned by ALS runs at a per-row NIS near
+//! $4\cdot 10^4$ with a 0.078 mm mean tool error). So the online filter monitors by default
+//! (the robot crate's online filter),
+//! where a controller must know, and a batch run over a recorded log only when asked
+//! ([`crate::run::RunOptions::divergence`]).
 
 use crate::error::{Error, Result};
 use crate::filters::UpdateInfo;

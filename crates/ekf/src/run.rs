@@ -16,8 +16,12 @@ pub struct RunOptions {
     /// Store what the RTS smoother needs ($\hat x_{k+1|k}$, $P_{k+1|k}$, $A_k$).
     pub store_for_smoother: bool,
     /// Stop with [`Error::Diverged`] (its source [`Error::Inconsistent`]) at the sample
-    /// that completes a run of inconsistent innovations ([`crate::monitor`]); `None`:
-    /// only non-finite states stop the run. Default: the monitor's defaults.
+    /// that completes a run of inconsistent innovations ([`crate::monitor`]); `None` (the
+    /// default): only non-finite states stop the run. Off by default for a recorded
+    /// log, whose estimates are wanted even from an inconsistent filter: an
+    /// overconfident one can still track (sim2's EKF-RK4 tuned by ALS has a per-row NIS
+    /// around 4·10⁴ and a 0.078 mm mean tool error), so the innovations alone cannot
+    /// tell it from a lost one.
     pub divergence: Option<DivergenceSettings>,
 }
 
@@ -26,7 +30,7 @@ impl Default for RunOptions {
         Self {
             store_covariance: false,
             store_for_smoother: false,
-            divergence: Some(DivergenceSettings::default()),
+            divergence: None,
         }
     }
 }

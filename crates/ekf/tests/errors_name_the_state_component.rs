@@ -343,8 +343,8 @@ fn bias_states_are_named_after_their_measurement_row() {
 
 /// The monitor's divergence: a position sensor that starts to drift at sample 200
 /// (1 m, then 1 m more per sample, against a velocity sensor that stays true) makes
-/// every innovation from there inconsistent, so the default monitor (NIS per row above
-/// 10⁴ for 100 samples) reports the divergence at sample 299, naming its cause.
+/// every innovation from there inconsistent, so the monitor with its defaults (NIS per
+/// row above 10⁴ for 100 samples) reports the divergence at sample 299, naming its cause.
 mod divergence {
     use super::*;
     use ekf::monitor::{DivergenceMonitor, DivergenceSettings};
@@ -375,7 +375,11 @@ mod divergence {
         let (u, z) = log(true);
         let f = ekf();
         let none: Option<&ekf::linear::LinearOutput> = None;
-        let err = run(&f, none, &prior(), &u, &z, None, RunOptions::default()).unwrap_err();
+        let monitored = RunOptions {
+            divergence: Some(DivergenceSettings::default()),
+            ..RunOptions::default()
+        };
+        let err = run(&f, none, &prior(), &u, &z, None, monitored).unwrap_err();
         match &err {
             Error::Diverged { step, source } => {
                 assert_eq!(*step, FAULT + 99);
@@ -399,12 +403,8 @@ mod divergence {
             err.to_string().contains("sample 299") && err.to_string().contains("100 samples"),
             "{err}"
         );
-        // without the monitor the same run goes on: the EKF itself stays finite
-        let opts = RunOptions {
-            divergence: None,
-            ..RunOptions::default()
-        };
-        let out = run(&f, none, &prior(), &u, &z, None, opts).unwrap();
+        // without the monitor (the default) the same run goes on: the EKF stays finite
+        let out = run(&f, none, &prior(), &u, &z, None, RunOptions::default()).unwrap();
         assert!(out.nis[FAULT..].iter().all(|&v| v / 2.0 > 1e4));
     }
 
@@ -412,7 +412,11 @@ mod divergence {
     fn a_consistent_run_is_no_divergence_and_a_looser_monitor_waits_longer() {
         let (u, z) = log(false);
         let none: Option<&ekf::linear::LinearOutput> = None;
-        let out = run(&ekf(), none, &prior(), &u, &z, None, RunOptions::default()).unwrap();
+        let monitored = RunOptions {
+            divergence: Some(DivergenceSettings::default()),
+            ..RunOptions::default()
+        };
+        let out = run(&ekf(), none, &prior(), &u, &z, None, monitored).unwrap();
         assert!(out.nis.iter().all(|&v| v / 2.0 < 1e4));
         let (u, z) = log(true);
         let opts = RunOptions {
