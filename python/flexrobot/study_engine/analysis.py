@@ -215,11 +215,8 @@ def sobol_indices(spec: StudySpec, table: Any, metric: str = "mean") -> dict[str
 
     Parameters
     ----------
-    spec : StudySpec
-    table : pyarrow.Table
-        The results (:func:`load_results`).
-    metric : str
-        The metric.
+    spec, table, metric
+        As for :func:`oat_curves`.
 
     Returns
     -------
@@ -342,6 +339,13 @@ def _draw(rep: StudyReport, fig_dir: Path) -> list[Path]:
 
     plt = _plt()
     paths: list[Path] = []
+
+    def save(fig: Any, name: str) -> None:
+        fig.tight_layout()
+        paths.append(fig_dir / name)
+        _finish(fig, paths[-1])
+        plt.close(fig)
+
     unit = "mm" if rep.metric in ("max", "mean", "rms") else ""
     for est, per in rep.curves.items():
         if not per:
@@ -362,11 +366,7 @@ def _draw(rep: StudyReport, fig_dir: Path) -> list[Path]:
         for ax in list(axes.flat)[n:]:
             ax.set_visible(False)
         fig.suptitle(f"{est}: {rep.metric} tool error {unit} vs factor (95 % band over seeds; dashed: 2× base)", fontsize=9)
-        fig.tight_layout()
-        p = fig_dir / f"oat_{est}.png"
-        _finish(fig, p)
-        plt.close(fig)
-        paths.append(p)
+        save(fig, f"oat_{est}.png")
     if rep.sobol:
         fig, ax = plt.subplots(figsize=(7, 3.2))
         ests = list(rep.sobol)
@@ -381,11 +381,7 @@ def _draw(rep: StudyReport, fig_dir: Path) -> list[Path]:
         ax.set_xticklabels(names, rotation=45, ha="right", fontsize=8)
         ax.set_ylabel("Sobol index")
         ax.legend(fontsize=7)
-        fig.tight_layout()
-        p = fig_dir / "sobol.png"
-        _finish(fig, p)
-        plt.close(fig)
-        paths.append(p)
+        save(fig, "sobol.png")
     for est, (xs, zs, grid) in rep.maps.items():
         fig, ax = plt.subplots(figsize=(4.5, 3.6))
         im = ax.pcolormesh(xs, zs, grid, shading="nearest")
@@ -393,11 +389,7 @@ def _draw(rep: StudyReport, fig_dir: Path) -> list[Path]:
         ax.set_xlabel("x (m)")
         ax.set_ylabel("z (m)")
         ax.set_title(f"{est}: work-area map", fontsize=9)
-        fig.tight_layout()
-        p = fig_dir / f"map_{est}.png"
-        _finish(fig, p)
-        plt.close(fig)
-        paths.append(p)
+        save(fig, f"map_{est}.png")
     if rep.individuals:
         fig, ax = plt.subplots(figsize=(5, 3.2))
         for est, s in rep.individuals.items():
@@ -405,11 +397,7 @@ def _draw(rep: StudyReport, fig_dir: Path) -> list[Path]:
         ax.set_xlabel(f"{rep.metric} tool error {unit}")
         ax.set_ylabel("robot individuals")
         ax.legend(fontsize=8)
-        fig.tight_layout()
-        p = fig_dir / "individuals.png"
-        _finish(fig, p)
-        plt.close(fig)
-        paths.append(p)
+        save(fig, "individuals.png")
     return paths
 
 

@@ -164,9 +164,8 @@ def oat_factors(spec: StudySpec, index: int) -> list[str]:
 
     Parameters
     ----------
-    spec : StudySpec
-    index : int
-        The part, in the order of ``spec.designs``.
+    spec, index
+        As for :func:`design_points`.
 
     Returns
     -------

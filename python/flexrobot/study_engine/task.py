@@ -100,9 +100,8 @@ def build_noise(spec: StudySpec, values: Mapping[str, float]) -> dict[str, Any]:
 
     Parameters
     ----------
-    spec : StudySpec
-    values : mapping of str to float
-        Every factor's value.
+    spec, values
+        As for :func:`build_truth`.
 
     Returns
     -------
@@ -127,9 +126,8 @@ def build_path(spec: StudySpec, values: Mapping[str, float], robot: Optional[_co
 
     Parameters
     ----------
-    spec : StudySpec
-    values : mapping of str to float
-        Every factor's value.
+    spec, values
+        As for :func:`build_truth`.
     robot : Robot, optional
         The robot random moves are planned for (the nominal one by default).
 
@@ -166,9 +164,8 @@ def build_scenario(spec: StudySpec, values: Mapping[str, float]) -> _core.Scenar
 
     Parameters
     ----------
-    spec : StudySpec
-    values : mapping of str to float
-        Every factor's value.
+    spec, values
+        As for :func:`build_truth`.
 
     Returns
     -------
