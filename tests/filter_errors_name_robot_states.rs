@@ -326,3 +326,53 @@ fn unphysical_priors_and_online_misuse_are_named_errors() {
         Err(Error::InvalidSetting { .. })
     ));
 }
+
+/// Bad input to an online step is the caller's error, not a divergence: a non-finite
+/// torque or an infinite measurement is refused and the estimate kept (the next good
+/// step goes on); a divergence that a re-initialisation cannot recover from (no encoder
+/// measured at that sample) drops the estimate and says so, with the sample.
+#[test]
+fn online_bad_input_keeps_the_estimate_and_an_unrecoverable_divergence_says_why() {
+    use ekf::DivergenceSettings;
+    use flexrobot::estimation::{OnlineFilter, OnlineSettings, Recovery};
+    let f = filter(FilterKind::Ekf { joseph: true }, false);
+    let robot = robot();
+    let mut d = robot.new_data();
+    let (mut x, mut u) = (vec![0.0; 8], vec![0.0; 2]);
+    robot
+        .static_equilibrium(&mut d, &[0.3, -0.2], &mut x, &mut u)
+        .unwrap();
+    let mut z = vec![0.0; 4];
+    robot.measurement(&mut d, &x, &u, &mut z).unwrap();
+    let p0 = DMatrix::identity(8, 8) * 1e-8;
+    let settings = OnlineSettings {
+        divergence: Some(DivergenceSettings {
+            nis_per_row: 10.0,
+            samples: 1,
+        }),
+        recovery: Recovery::reinitialize(),
+    };
+    let mut online = OnlineFilter::new(f, settings).unwrap();
+    online.reset(&x, p0).unwrap();
+    online.step(&z, &u).unwrap();
+    let e = online.step(&z, &[f64::NAN, 0.0]).unwrap_err();
+    assert!(matches!(e, Error::NonFinite { .. }), "{e}");
+    let e = online
+        .step(&[z[0], z[1], f64::INFINITY, z[3]], &u)
+        .unwrap_err();
+    assert!(e.to_string().contains("accelerometer axis x"), "{e}");
+    let (_, info) = online.step(&z, &u).unwrap();
+    assert_eq!(info.sample, 1, "the refused steps did not count");
+    // a wildly wrong accelerometer with the encoders missing: inconsistent, and nothing
+    // to re-initialise from
+    let e = online
+        .step(&[f64::NAN, f64::NAN, 1e3, 1e3], &u)
+        .unwrap_err();
+    assert!(matches!(e, Error::Diverged { step: 2, .. }), "{e}");
+    assert!(
+        e.to_string()
+            .contains("re-initialising from this sample failed"),
+        "{e}"
+    );
+    assert!(online.estimate().is_none());
+}

@@ -5,10 +5,12 @@ per-task overhead against the bare simulate + filter time.
 
 The study: the two-axis robot on its reference path with a k1 error over `--runs`
 one-at-a-time levels, the paper's filter and EKF-RK4 B(x) per run. The bare time is
-the same runs executed one after another in this process by the task function itself
-(:func:`flexrobot.study_engine.task.run_task`, nothing of Dask); each cluster is
-started before its clock starts, so the figures are of the study, not of the cluster's
-start-up. Report the ratios of one run: the machine is shared.
+what a run computes, with nothing of the study around it: the same simulations and
+filter runs, one after another in this process, from scenarios built beforehand. The
+overhead is everything else a task does — rebuilding its spec, robot and scenario,
+Dask's scheduling and transfer, the Parquet rows. Each cluster is started before its
+clock starts, so the figures are of the study, not of the cluster's start-up. Report
+the ratios of one run: the machine is shared.
 """
 
 from __future__ import annotations
@@ -20,8 +22,10 @@ import time
 
 import distributed
 
+import flexrobot
 from flexrobot.study_engine import Design, Factor, StudySpec, runs, study
-from flexrobot.study_engine.task import run_task
+from flexrobot.study_engine.spec import ESTIMATORS
+from flexrobot.study_engine.task import build_path, build_scenario, run_task
 
 
 def main() -> None:
@@ -38,11 +42,18 @@ def main() -> None:
     all_runs = runs(spec)
     print(f"{len(all_runs)} runs; load average {os.getloadavg()[0]:.2f}")
     run_task(spec.to_dict(), all_runs[0].to_dict())  # warm the process (imports, first touch)
-    t = time.perf_counter()
+    work = []
     for r in all_runs:
-        run_task(spec.to_dict(), r.to_dict())
+        scenario = build_scenario(spec, r.values)
+        filters = [flexrobot.Filter(scenario.nominal, **ESTIMATORS[e]) for e in spec.estimators]
+        work.append((scenario, build_path(spec, r.values), r.seed, filters))
+    t = time.perf_counter()
+    for scenario, path, seed, filters in work:
+        data = flexrobot.simulate(scenario, path, seed=seed)
+        for f in filters:
+            f.run(data).tool_error(data)
     bare = (time.perf_counter() - t) / len(all_runs)
-    print(f"bare, in this process: {bare * 1e3:.1f} ms per run ({1 / bare:.2f} runs/s)")
+    print(f"bare simulate + filters, in this process: {bare * 1e3:.1f} ms per run ({1 / bare:.2f} runs/s)")
     rates = {}
     for n in (1, 2):
         with distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,

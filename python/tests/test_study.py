@@ -139,6 +139,9 @@ def test_the_designs_have_their_defining_properties():
     assert [p["b"] for p in oat] == [0.0, 0.25, 0.5, 0.75, 1.0] and all(p["a"] == 0.0 for p in oat)
     again = design_points(StudySpec("l", fs, (Design("lhs", samples=10),)), 0)
     assert again == lhs, "the same spec gives the same design"
+    # a one-at-a-time curve stands on its base point even when no level hits it
+    noise = Factor("acc", "noise", "accelerometer", (0.5, 3.0), mode="scale", base=1.0)
+    assert [p["acc"] for p in design_points(StudySpec("n", (noise,), (Design("oat", levels=2),)), 0)] == [0.5, 1.0, 3.0]
 
 
 def test_doubling_magnitude_interpolates_between_levels():
@@ -195,6 +198,17 @@ def test_an_unreachable_scheduler_and_a_foreign_results_directory_are_errors(cli
     (tmp_path / "junk" / "x.txt").write_text("mine")
     with pytest.raises(StudyError, match="not empty"):
         study(small_spec(), client=client, out=tmp_path / "junk", progress=False)
+
+
+def test_specs_that_could_only_fail_later_are_refused_up_front():
+    k1 = (Factor("k1", "parameter", "k1", (0.0, 0.1)),)
+    with pytest.raises(StudyError, match="ukf cannot be tuned"):
+        StudySpec("t", k1, (Design("oat"),), estimators=("ukf",), tune=True)
+    with pytest.raises(StudyError, match="pcrb_ratio"):
+        StudySpec("p", (Factor("acc", "noise", "accelerometer", (0.5, 2.0), mode="scale", base=1.0),),
+                  (Design("oat"),), metrics=("pcrb_ratio",))
+    with pytest.raises(StudyError, match="1/3"):
+        StudySpec("i", (Factor("ind", "individual", 0.4, (0, 9), mode="absolute", integer=True),), (Design("grid"),))
 
 
 def test_bad_study_files_name_the_key(tmp_path):

@@ -235,10 +235,13 @@ def sobol_indices(spec: StudySpec, table: Any, metric: str = "mean") -> dict[str
         problem = {"num_vars": len(varied), "names": [f.name for f in varied], "bounds": [list(f.range) for f in varied]}
         sel = c["part"] == part
         points = c["point"][sel]
-        n_points = int(points.max()) + 1 if len(points) else 0
         expected = d.samples * (len(varied) + 2)
-        if n_points != expected or any(e is not None for e in c["error"][sel]):
+        seeds = len(d.seeds or spec.seeds)
+        counts = np.bincount(points.astype(int), minlength=expected) if len(points) else np.zeros(expected)
+        # every point with every seed and no failure (an interrupted study has holes)
+        if len(counts) != expected or np.any(counts != seeds) or any(e is not None for e in c["error"][sel]):
             continue
+        n_points = expected
         for est in spec.estimators:
             y = c[f"{est}.{metric}"][sel]
             means = np.array([np.mean(y[points == p]) for p in range(n_points)])
@@ -314,7 +317,8 @@ def analyse(
                     p = np.percentile(means, [5, 50, 95])
                     rep.individuals[est] = {"n": len(means), "p5": p[0], "median": p[1], "p95": p[2], "max": float(means.max()), "values": means}
         if d.kind == "grid" and len([n for n in varied if n in path_factors]) == 2 and len(varied) == 2:
-            fx, fz = varied
+            # x the first of the path numbers in order (center_x before center_y, center_z)
+            fx, fz = sorted(varied, key=lambda n: str(spec.factor(n).key))
             for est in spec.estimators:
                 pm = _point_means(c, part, c[f"{est}.{metric}"], ok)
                 sel = c["part"] == part

@@ -7,9 +7,9 @@ results, and the same spec always gives the same runs with the same numbers.
 
 Designs (see :mod:`flexrobot.study_engine.spec`):
 
-- ``oat``: for each factor in turn, ``levels`` evenly spaced values over its range with
-  every other factor at its base value (the base point appears once per factor, so each
-  curve stands on its own);
+- ``oat``: for each factor in turn, ``levels`` evenly spaced values over its range (and
+  its base value, if that is not one of them) with every other factor at its base value
+  (the base point appears once per factor, so each curve stands on its own);
 - ``grid``: the full factorial of ``levels`` values per factor;
 - ``monte_carlo``: ``samples`` independent uniform draws over the box of ranges;
 - ``lhs``: a Latin hypercube of ``samples`` points: each factor's range cut into
@@ -78,6 +78,14 @@ def _levels(d: Design, f: Factor) -> int:
     return int(d.levels)
 
 
+def _oat_values(d: Design, f: Factor) -> list[float]:
+    """A one-at-a-time curve's values: `levels` over the range, and the base value
+    among them if it is not one (each curve stands on its own base point)."""
+    values = f.values(_levels(d, f))
+    b = f.clip(f.base)
+    return values if b in values else sorted(values + [b])
+
+
 def _scale(f: Factor, unit: np.ndarray) -> np.ndarray:
     lo, hi = f.range
     v = lo + (hi - lo) * unit
@@ -109,7 +117,7 @@ def design_points(spec: StudySpec, index: int) -> list[dict[str, float]]:
     base = {f.name: f.clip(f.base) for f in spec.factors}
     varied = _varied(spec, d)
     if d.kind == "oat":
-        return [{**base, f.name: v} for f in varied for v in f.values(_levels(d, f))]
+        return [{**base, f.name: v} for f in varied for v in _oat_values(d, f)]
     if d.kind == "grid":
         axes = [f.values(_levels(d, f)) for f in varied]
         return [{**base, **{f.name: v for f, v in zip(varied, combo)}} for combo in itertools.product(*axes)]
@@ -181,4 +189,4 @@ def oat_factors(spec: StudySpec, index: int) -> list[str]:
     d = spec.designs[index]
     if d.kind != "oat":
         raise ValueError(f"design part {index} is {d.kind!r}, not 'oat'")
-    return [f.name for f in _varied(spec, d) for _ in range(_levels(d, f))]
+    return [f.name for f in _varied(spec, d) for _ in _oat_values(d, f)]

@@ -95,10 +95,11 @@ def _as_spec(spec: Union[StudySpec, str, PathLike[str], Mapping[str, Any]]) -> S
 def _schema(spec: StudySpec) -> Any:
     import pyarrow as pa
 
-    fields = [("run_id", pa.int64()), ("part", pa.string()), ("point", pa.int64()), ("seed", pa.int64())]
-    fields += [(f.name, pa.float64()) for f in spec.factors]
-    fields += [(c, pa.float64()) for c in metric_columns(spec)]
-    fields += [("error", pa.string()), ("seconds", pa.float64())]
+    key = [pa.field(n, t, nullable=False) for n, t in
+           [("run_id", pa.int64()), ("part", pa.string()), ("point", pa.int64()), ("seed", pa.int64())]]
+    fields = key + [pa.field(f.name, pa.float64()) for f in spec.factors]
+    fields += [pa.field(c, pa.float64()) for c in metric_columns(spec)]
+    fields += [pa.field("error", pa.string()), pa.field("seconds", pa.float64())]
     return pa.schema(fields, metadata={"study": spec.name, "fingerprint": spec.fingerprint()})
 
 
@@ -154,10 +155,11 @@ def _prepare_out(spec: StudySpec, out: Path, resume: bool) -> set[int]:
             held = json.loads(meta.read_text())
         except (OSError, ValueError) as e:
             raise StudyError(f"{meta} cannot be read ({e}); delete the directory or choose another") from None
-        if held.get("fingerprint") != spec.fingerprint():
+        if held.get("fingerprint") != spec.fingerprint() or held.get("runs") not in (None, _runs_hash(spec)):
             raise StudyError(
                 f"results directory {out} holds another study ({held.get('spec', {}).get('name')!r}, "
-                f"fingerprint {held.get('fingerprint')}); choose another --out or delete it"
+                f"fingerprint {held.get('fingerprint')}), or this one drawn by other library versions "
+                f"({held.get('versions')}); choose another --out or delete it"
             )
         if not resume:
             raise StudyError(f"results directory {out} already holds this study; resume it or delete it")
@@ -238,6 +240,26 @@ class _Writer:
         os.replace(tmp, final)
         self.next += 1
         self.buffer = []
+
+
+def _runs_hash(spec: StudySpec) -> str:
+    """A hash of every run's id, seed and factor values."""
+    import hashlib
+
+    text = json.dumps([(r.run_id, r.seed, sorted(r.values.items())) for r in runs(spec)], default=float)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _versions() -> dict[str, str]:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for name in ("flexrobot", "SALib", "numpy", "distributed", "pyarrow"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "unknown"
+    return out
 
 
 def _failed_row(spec: StudySpec, run: Run, exc: BaseException) -> dict[str, Any]:
@@ -337,7 +359,15 @@ def study(
         meta = out_path / "study.json"
         if not meta.exists():
             tmp = meta.with_suffix(".json.tmp")
-            tmp.write_text(json.dumps({"fingerprint": spec.fingerprint(), "spec": spec.to_dict()}, indent=1))
+            meta_doc = {
+                "fingerprint": spec.fingerprint(),
+                # the design's values themselves: another SALib or flexrobot could draw
+                # other points for the same spec, and a resume must not mix them
+                "runs": _runs_hash(spec),
+                "versions": _versions(),
+                "spec": spec.to_dict(),
+            }
+            tmp.write_text(json.dumps(meta_doc, indent=1))
             os.replace(tmp, meta)
         writer = _Writer(spec, out_path)
         _run_all(spec, cl, todo, writer, len(all_runs), len(done), progress)
@@ -383,12 +413,14 @@ def _run_all(
         bar = tqdm(total=total, initial=done, unit="run", desc=f"study {spec.name}", smoothing=0.05)
     count = done
     try:
-        for fut, result in as_completed(futures, with_results=True, raise_errors=False):
+        for fut in as_completed(futures):
             run = by_key[fut.key]
-            if isinstance(result, BaseException):
-                row = _failed_row(spec, run, result)
+            if fut.status == "finished":
+                row = fut.result()
             else:
-                row = result
+                # the task itself failed (not the run, which run_task records): a Rust
+                # panic, or a point that killed every worker it was given (KilledWorker)
+                row = _failed_row(spec, run, fut.exception())
             writer.add(row)
             fut.release()
             count += 1

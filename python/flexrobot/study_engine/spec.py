@@ -309,6 +309,18 @@ class StudySpec:
             raise StudyError("path kind 'random_moves' is for the two-axis robot; use 'reference' or 'circle'")
         if not isinstance(self.tune_budget, int) or self.tune_budget < 1:
             raise StudyError(f"tune_budget {self.tune_budget!r}: expected a positive integer")
+        if self.tune:
+            untunable = [e for e in self.estimators if e in ("ukf", "ekf_rk4_bx_bias")]
+            if untunable:
+                raise StudyError(
+                    f"tune = true: {', '.join(untunable)} cannot be tuned (the tuner runs the EKF "
+                    "without bias states); drop them or tune = false"
+                )
+        if "pcrb_ratio" in self.metrics and any(f.target == "noise" for f in self.factors):
+            raise StudyError(
+                "metric 'pcrb_ratio' with noise factors: the bound is computed with the robot's "
+                "default noise, not a run's scaled noise; drop one of them"
+            )
 
     # ------------------------------------------------------------------ identity
 
@@ -425,8 +437,11 @@ def _check_factor(f: Factor, spec: StudySpec) -> None:
         if f.key == "radius" and lo <= 0:
             raise StudyError(f"{where}: a circle's radius must be > 0, the range starts at {lo}")
     elif f.target == "individual":
-        if not isinstance(f.key, (int, float)) or not (0 < float(f.key) < 0.5):
-            raise StudyError(f"{where}: individual spread {f.key!r}, expected a relative σ in (0, 0.5)")
+        if not isinstance(f.key, (int, float)) or not (0 < float(f.key) < 1 / 3):
+            raise StudyError(
+                f"{where}: individual spread {f.key!r}, expected a relative σ in (0, 1/3) "
+                "(the draws reach ±3σ, and every parameter must stay positive)"
+            )
         if not f.integer or lo < 0:
             raise StudyError(f"{where}: an individual factor is a non-negative integer (integer = true)")
 

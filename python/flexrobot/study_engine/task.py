@@ -76,18 +76,19 @@ def build_truth(spec: StudySpec, values: Mapping[str, float]) -> _core.Robot:
         If a parameter does not exist on the robot or a value makes it unphysical (the
         message names the factor).
     """
-    robot = nominal_robot(spec)
+    base = robot = nominal_robot(spec)
     for f in spec.factors:
         x = values[f.name]
         if f.target == "parameter":
             try:
-                names, nominal = _core.parameter_values(robot, [str(f.key)])
+                # of the nominal robot: each factor's change is its own, in any order
+                names, nominal = _core.parameter_values(base, [str(f.key)])
                 new = [v * (1.0 + x) if f.mode == "relative" else v + x for v in nominal]
                 robot = _core.with_parameter_values(robot, names, new)
             except FlexrobotError as e:
                 raise type(e)(f"factor {f.name!r} = {x}: {e}") from None
         elif f.target == "individual":
-            names, nominal = _core.parameter_values(robot, list(INDIVIDUAL_QUANTITIES))
+            names, nominal = _core.parameter_values(base, list(INDIVIDUAL_QUANTITIES))
             rng = np.random.default_rng((spec.design_seed, 7919, int(x)))
             draw = np.clip(rng.standard_normal(len(names)), -3.0, 3.0)
             new = [v * (1.0 + float(f.key) * d) for v, d in zip(nominal, draw)]
@@ -258,7 +259,7 @@ def run_task(spec_dict: Mapping[str, Any], run: Mapping[str, Any]) -> dict[str, 
                 cov = {"Q": tuned.Q} if kwargs["noise"] == "additive" else {"Qv": tuned.Q}
                 kwargs.update(cov, R=tuned.R)
             row.update(_metrics(spec, name, data, Filter(robot, **kwargs), crb_rms))
-    except FlexrobotError as e:
+    except Exception as e:  # any failure of this run is its row's, not the study's
         row["error"] = f"{type(e).__name__}: {e}"
     row["seconds"] = time.perf_counter() - start
     return row

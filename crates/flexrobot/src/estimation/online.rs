@@ -180,9 +180,11 @@ impl OnlineFilter {
     /// happened.
     ///
     /// # Errors
-    /// Not started (no [`Self::reset`]); `z` or `u` of the wrong length (the estimate is
-    /// kept); a divergence under [`Recovery::Fail`], as [`ekf::Error::Diverged`] with the
-    /// sample index (the estimate is dropped).
+    /// Not started (no [`Self::reset`]); `z` or `u` of the wrong length, a non-finite `u`
+    /// or an infinite `z` (the estimate is kept); a divergence under [`Recovery::Fail`],
+    /// or one a re-initialisation cannot recover from (no encoder measured at that
+    /// sample), as [`ekf::Error::Diverged`] with the sample index (the estimate is
+    /// dropped).
     pub fn step(&mut self, z: &[f64], u: &[f64]) -> Result<(&[f64], StepInfo)> {
         let Some(est) = self.est.as_mut() else {
             return Err(Error::InvalidSetting {
@@ -192,6 +194,16 @@ impl OnlineFilter {
         };
         ekf::check::check_len("z", z, self.filter.nz())?;
         ekf::check::check_len("u", u, self.filter.nu())?;
+        // bad input is the caller's error, not a divergence: the estimate is kept
+        ekf::check::check_finite("u", u)?;
+        if let Some(i) = z.iter().position(|v| v.is_infinite()) {
+            return Err(Error::NonFinite {
+                what: "z (NaN marks a row not measured; an infinity is an error)",
+                index: i,
+                name: Some(self.filter.measurement_name(i)),
+                value: z[i],
+            });
+        }
         let k = self.sample;
         let f = &self.filter;
         let mut info = ekf::UpdateInfo {
@@ -220,11 +232,15 @@ impl OnlineFilter {
                 Recovery::Inflate { factor } if !failed => {
                     est.p *= factor;
                 }
-                recovery => {
-                    *est = f
-                        .default_prior(&recovery.prior(), z)
-                        .map_err(as_filter_error)?;
-                }
+                recovery => match f.default_prior(&recovery.prior(), z) {
+                    Ok(prior) => *est = prior,
+                    Err(why) => {
+                        // no measurement to start from (no encoder measured at k): the
+                        // filter cannot go on by itself
+                        self.est = None;
+                        return Err(cannot_recover(k, cause, why));
+                    }
+                },
             }
             if let Some(m) = self.monitor.as_mut() {
                 m.reset();
@@ -243,9 +259,13 @@ impl OnlineFilter {
             }
             // the prediction from the recovered (or this sample's) estimate failed:
             // start the next sample from this one's measurement
-            *est = f
-                .default_prior(&self.settings.recovery.prior(), z)
-                .map_err(as_filter_error)?;
+            match f.default_prior(&self.settings.recovery.prior(), z) {
+                Ok(prior) => *est = prior,
+                Err(why) => {
+                    self.est = None;
+                    return Err(cannot_recover(k, cause, why));
+                }
+            }
             if !recovered {
                 self.recoveries.push(k);
                 recovered = true;
@@ -264,7 +284,14 @@ impl OnlineFilter {
     }
 }
 
-/// A robot error (the re-initialisation's prior) as the filters' error.
-fn as_filter_error(e: crate::Error) -> Error {
-    Error::Model(Box::new(e))
+/// The divergence at sample `k` (from `cause`) that a re-initialisation could not
+/// recover from (`why`: its prior failed, e.g. no encoder measured at `k`).
+fn cannot_recover(k: usize, cause: Error, why: crate::Error) -> Error {
+    Error::Diverged {
+        step: k,
+        source: Box::new(Error::Model(Box::new(crate::Error::InvalidSetting {
+            name: "online recovery",
+            reason: format!("{cause}; re-initialising from this sample failed: {why}"),
+        }))),
+    }
 }

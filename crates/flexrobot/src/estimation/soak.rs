@@ -162,8 +162,13 @@ pub fn soak(filter: &RobotFilter, settings: &SoakSettings) -> Result<SoakReport>
         for i in 0..n {
             qm[i] = x[n + i] + v[i];
         }
-        ctrl.update(k % m, &qm, &mut u)?;
-        robot.measurement(&mut rd, &x, &u, &mut z)?;
+        if let Err(e) = ctrl
+            .update(k % m, &qm, &mut u)
+            .and_then(|()| robot.measurement(&mut rd, &x, &u, &mut z))
+        {
+            report.failure = Some((k, format!("the truth's controller or sensors: {e}")));
+            break;
+        }
         for (zi, vi) in z.iter_mut().zip(&v) {
             *zi += vi;
         }
@@ -209,7 +214,10 @@ pub fn soak(filter: &RobotFilter, settings: &SoakSettings) -> Result<SoakReport>
             t_last += dt;
         }
         gaussian(&mut rng, &lq, &mut e_w, &mut w);
-        truth.step(&mut td, &x, &u, Some(&w), &mut x_next)?;
+        if let Err(e) = truth.step(&mut td, &x, &u, Some(&w), &mut x_next) {
+            report.failure = Some((k, format!("the truth's step: {e}")));
+            break;
+        }
         std::mem::swap(&mut x, &mut x_next);
         report.steps = k + 1;
     }
