@@ -4,29 +4,64 @@
 //! probability.
 
 use crate::error::{Error, Result};
-use statrs::distribution::{ChiSquared, ContinuousCDF};
+use statrs::distribution::{ChiSquared, ContinuousCDF, Normal};
+
+/// Degrees of freedom above which [`average_chi2_interval`] uses the Wilson–Hilferty
+/// quantiles: there they are exact to ~1e-11, and the incomplete gamma function's
+/// inversion no longer converges (it fails beyond ~1e15 and never returns at 1e300).
+pub const WILSON_HILFERTY_DOF: f64 = 1e10;
+
+/// The fewest degrees of freedom in all (`dof` × `samples`) that
+/// [`average_chi2_interval`] takes: a χ² statistic is a sum of squared components, at
+/// least one. Below one the incomplete gamma function's inversion loses its accuracy
+/// (the ends of a narrow interval came out swapped at k = 0.07) and, below ~1e-320, its
+/// footing (it panicked).
+pub const MIN_DOF: f64 = 1.0;
 
 /// The two-sided `prob` interval of the average of `samples` independent χ²(`dof`)
-/// variables.
+/// variables: $[\chi^2_{Rn}(a), \chi^2_{Rn}(1 - a)]/R$ with $a = (1 - p)/2$, $R$ =
+/// `samples`, $n$ = `dof`. Above [`WILSON_HILFERTY_DOF`] total degrees of freedom $k$
+/// the quantiles are Wilson–Hilferty's,
+/// $\chi^2_k(p) \approx k\,(1 - \tfrac{2}{9k} + z_p\sqrt{2/9k})^3$.
+///
+/// Errors: [`Error::InvalidSetting`] unless `dof` is finite and > 0, `samples` > 0,
+/// `dof` × `samples` ≥ [`MIN_DOF`] and 0 < `prob` < 1, or if the interval's ends are not
+/// finite numbers (a `prob` within 1e-16 of 1).
 pub fn average_chi2_interval(dof: f64, samples: usize, prob: f64) -> Result<(f64, f64)> {
-    if !(dof > 0.0 && samples > 0 && prob > 0.0 && prob < 1.0) {
-        return Err(Error::InvalidSetting {
-            name: "χ² interval",
-            reason: format!(
-                "need dof > 0, samples > 0, 0 < prob < 1; got {dof}, {samples}, {prob}"
-            ),
-        });
+    let invalid = |reason: String| Error::InvalidSetting {
+        name: "χ² interval",
+        reason,
+    };
+    if !(dof.is_finite() && dof > 0.0 && samples > 0 && prob > 0.0 && prob < 1.0) {
+        return Err(invalid(format!(
+            "need finite dof > 0, samples > 0, 0 < prob < 1; got {dof}, {samples}, {prob}"
+        )));
     }
     let total = dof * samples as f64;
-    let chi = ChiSquared::new(total).map_err(|e| Error::InvalidSetting {
-        name: "χ² interval",
-        reason: e.to_string(),
-    })?;
+    if total < MIN_DOF {
+        return Err(invalid(format!(
+            "{samples} × χ²({dof}) has {total:e} degrees of freedom in all, fewer than \
+             {MIN_DOF}: a χ² statistic sums at least one squared component"
+        )));
+    }
     let a = 0.5 * (1.0 - prob);
-    Ok((
-        chi.inverse_cdf(a) / samples as f64,
-        chi.inverse_cdf(1.0 - a) / samples as f64,
-    ))
+    let (lo, hi) = if total <= WILSON_HILFERTY_DOF {
+        let chi = ChiSquared::new(total).map_err(|e| invalid(e.to_string()))?;
+        (chi.inverse_cdf(a), chi.inverse_cdf(1.0 - a))
+    } else {
+        let z = Normal::standard().inverse_cdf(1.0 - a);
+        let s = (2.0 / (9.0 * total)).sqrt();
+        let m = 1.0 - s * s;
+        (total * (m - z * s).powi(3), total * (m + z * s).powi(3))
+    };
+    let (lo, hi) = (lo / samples as f64, hi / samples as f64);
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(invalid(format!(
+            "the interval of probability {prob} is [{lo}, {hi}]: a probability this close to \
+             1 has no finite upper end"
+        )));
+    }
+    Ok((lo, hi))
 }
 
 /// Mean of the finite entries of `v` (the NEES/NIS series of a run).

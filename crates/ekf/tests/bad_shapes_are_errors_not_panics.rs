@@ -1,6 +1,11 @@
 //! What a caller can get wrong in the public API — the size of a vector or matrix, an
 //! estimate whose public fields were changed, another filter's workspace, a run
 //! assembled by hand — is an error naming the argument, not a panic.
+//!
+//! The proptest at the end draws whole filters at random — models, covariances and
+//! settings of any shapes and values (NaN, ±inf, 1e300, subnormals, non-symmetric and
+//! indefinite matrices) — and steps them with measurements and inputs of any length:
+//! every call returns `Ok` or `Err`, none panics.
 
 use ekf::bias::{BiasMeasurement, BiasOutput, BiasSystem};
 use ekf::linear::{LinearMeasurement, LinearOutput, LinearSystem};
@@ -223,4 +228,314 @@ fn a_run_assembled_by_hand_is_checked_before_smoothing() {
     mismatch(rts_smooth(&out), "a (M × nx²)");
     out.x.pop();
     mismatch(rts_smooth(&out), "run x (M × nx)");
+}
+
+#[test]
+fn a_measurement_of_no_rows_updates_nothing() {
+    // the UKF's weighted mean of zero-row sigma points panicked ("chunk size must be
+    // non-zero"); with no rows to measure, an update leaves the estimate as it was
+    let none = LinearMeasurement::new(DMatrix::zeros(0, 2), DMatrix::zeros(0, 1)).unwrap();
+    let q = ProcessNoise::Additive(DMatrix::identity(2, 2) * 1e-6);
+    let ukf = Ukf::new(
+        system(),
+        none,
+        q,
+        DMatrix::zeros(0, 0),
+        UkfSettings::default(),
+    )
+    .unwrap();
+    let mut est = Gaussian::new(&[0.5, 1.0], DMatrix::identity(2, 2)).unwrap();
+    let info = ukf
+        .update(&mut est, &mut ukf.new_workspace(), &[], &[0.0])
+        .unwrap();
+    assert_eq!(info.n_active, 0);
+    assert_eq!(est.x.as_slice(), &[0.5, 1.0]);
+    ukf.predict(&mut est, &mut ukf.new_workspace(), &[0.0])
+        .unwrap();
+}
+
+#[test]
+fn ukf_settings_whose_weights_overflow_are_refused() {
+    // κ = f64::MAX is finite, but α²(n + κ) is not: the weights were NaN
+    let s = UkfSettings {
+        alpha: 2.0,
+        beta: 2.0,
+        kappa: f64::MAX,
+    };
+    match SigmaWeights::new(2, &s) {
+        Err(Error::InvalidSetting { name, .. }) => assert_eq!(name, "UKF α, β, κ"),
+        other => panic!("expected an invalid setting, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_system_without_states_is_refused() {
+    let empty = LinearSystem::new(
+        DMatrix::zeros(0, 0),
+        DMatrix::zeros(0, 1),
+        DMatrix::zeros(0, 0),
+    )
+    .unwrap();
+    let meas = LinearMeasurement::new(DMatrix::zeros(1, 0), DMatrix::zeros(1, 1)).unwrap();
+    let q = ProcessNoise::Additive(DMatrix::zeros(0, 0));
+    for r in [
+        Ekf::new(
+            empty.clone(),
+            meas.clone(),
+            q.clone(),
+            dmatrix![1.0],
+            EkfSettings::default(),
+        )
+        .map(|_| ()),
+        Ukf::new(empty, meas, q, dmatrix![1.0], UkfSettings::default()).map(|_| ()),
+    ] {
+        assert!(
+            matches!(
+                r,
+                Err(Error::InvalidSetting {
+                    name: "system model",
+                    ..
+                })
+            ),
+            "{r:?}"
+        );
+    }
+}
+
+// -- random filters of any shape: Ok or Err, never a panic ------------------------------
+
+mod random {
+    use super::*;
+    use ekf::bias::{BiasMeasurement, BiasSystem};
+    use ekf::consistency::average_chi2_interval;
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, RngSeed};
+
+    /// A number: mostly ordinary, often absurd.
+    fn value() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            6 => -2.0..2.0f64,
+            2 => prop::sample::select(vec![
+                0.0, -0.0, 1.0, 1e-300, 5e-324, f64::MIN_POSITIVE, 1e300, -1e300, f64::MAX,
+                f64::NAN, f64::INFINITY, f64::NEG_INFINITY,
+            ]),
+            1 => any::<f64>(),
+        ]
+    }
+
+    fn vector(len: usize) -> impl Strategy<Value = Vec<f64>> {
+        prop::collection::vec(value(), len)
+    }
+
+    fn matrix(rows: usize, cols: usize) -> impl Strategy<Value = DMatrix<f64>> {
+        vector(rows * cols).prop_map(move |v| DMatrix::from_vec(rows, cols, v))
+    }
+
+    /// A size: usually `n`, sometimes one off (or zero).
+    fn size(n: usize) -> impl Strategy<Value = usize> {
+        prop_oneof![6 => Just(n), 1 => Just(n + 1), 1 => Just(n.saturating_sub(1)), 1 => Just(0)]
+    }
+
+    /// An n × n covariance-like matrix: a diagonal, a dense PSD one, or anything.
+    fn covariance(n: usize) -> impl Strategy<Value = DMatrix<f64>> {
+        prop_oneof![
+            prop::collection::vec(1e-9..10.0f64, n).prop_map(|d| DMatrix::from_diagonal(&d.into())),
+            matrix(n, n).prop_map(|a| &a * a.transpose()),
+            matrix(n, n),
+        ]
+    }
+
+    /// Every piece of a filter, each of its own (perhaps wrong) size.
+    #[derive(Debug)]
+    struct Parts {
+        a: DMatrix<f64>,
+        bu: DMatrix<f64>,
+        g: DMatrix<f64>,
+        c: DMatrix<f64>,
+        d: DMatrix<f64>,
+        q: DMatrix<f64>,
+        input_noise: bool,
+        r: DMatrix<f64>,
+        joseph: bool,
+        ukf: UkfSettings,
+        bias_rows: Option<Vec<usize>>,
+        x0: Vec<f64>,
+        p0: DMatrix<f64>,
+        steps: Vec<(Vec<f64>, Vec<f64>)>,
+    }
+
+    fn parts() -> impl Strategy<Value = Parts> {
+        (0..4usize, 0..3usize, 0..3usize, 0..4usize)
+            .prop_flat_map(|(nx, nu, nw, nz)| {
+                let shapes = (size(nx), size(nx), size(nu), size(nw), size(nz), size(nz));
+                (Just((nx, nu, nw, nz)), shapes)
+            })
+            .prop_flat_map(|((nx, nu, nw, nz), (ra, rc, cu, cw, rz, rr))| {
+                let models = (
+                    matrix(ra, nx),
+                    matrix(ra, cu),
+                    matrix(ra, cw),
+                    matrix(rz, rc),
+                    matrix(rz, cu),
+                );
+                let noise = (
+                    any::<bool>(),
+                    prop_oneof![covariance(nx), covariance(nw)],
+                    covariance(rr),
+                );
+                let settings = (
+                    any::<bool>(),
+                    (value(), value(), value()),
+                    prop::option::of(prop::collection::vec(0..5usize, 0..3)),
+                );
+                let prior = (size(nx).prop_flat_map(vector), covariance(nx));
+                let steps = prop::collection::vec(
+                    (
+                        size(nz).prop_flat_map(vector),
+                        size(nu).prop_flat_map(vector),
+                    ),
+                    0..6,
+                );
+                (models, noise, settings, prior, steps)
+            })
+            .prop_map(
+                |(
+                    (a, bu, g, c, d),
+                    (input_noise, q, r),
+                    (joseph, (alpha, beta, kappa), bias_rows),
+                    (x0, p0),
+                    steps,
+                )| Parts {
+                    a,
+                    bu,
+                    g,
+                    c,
+                    d,
+                    q,
+                    input_noise,
+                    r,
+                    joseph,
+                    ukf: UkfSettings { alpha, beta, kappa },
+                    bias_rows,
+                    x0,
+                    p0,
+                    steps,
+                },
+            )
+    }
+
+    /// Step `f` through `p.steps` from the prior, then run it and smooth the run: any
+    /// result is fine, a panic is not.
+    fn exercise<E: Estimator>(f: &E, p: &Parts) {
+        let mut ws = f.new_workspace();
+        let Ok(mut est) = f.prior(&p.x0, p.p0.clone()) else {
+            let _ = Gaussian::new(&p.x0, p.p0.clone());
+            return;
+        };
+        for (z, u) in &p.steps {
+            let _ = f.update(&mut est, &mut ws, z, u);
+            let _ = f.predict(&mut est, &mut ws, u);
+            let _ = f.innovation(&ws);
+        }
+        let (u, z): (Vec<f64>, Vec<f64>) = (
+            p.steps.iter().flat_map(|s| s.1.clone()).collect(),
+            p.steps.iter().flat_map(|s| s.0.clone()).collect(),
+        );
+        let opts = RunOptions {
+            store_covariance: true,
+            store_for_smoother: true,
+            ..Default::default()
+        };
+        if let Ok(prior) = f.prior(&p.x0, p.p0.clone()) {
+            if let Ok(out) = run(f, None::<&LinearOutput>, &prior, &u, &z, None, opts) {
+                let _ = rts_smooth(&out);
+            }
+        }
+    }
+
+    fn filters_of(p: &Parts) {
+        let Ok(sys) = LinearSystem::new(p.a.clone(), p.bu.clone(), p.g.clone()) else {
+            return;
+        };
+        let Ok(meas) = LinearMeasurement::new(p.c.clone(), p.d.clone()) else {
+            return;
+        };
+        let noise = if p.input_noise {
+            ProcessNoise::Input(p.q.clone())
+        } else {
+            ProcessNoise::Additive(p.q.clone())
+        };
+        let ekf_settings = EkfSettings { joseph: p.joseph };
+        match &p.bias_rows {
+            None => {
+                if let Ok(f) = Ekf::new(
+                    sys.clone(),
+                    meas.clone(),
+                    noise.clone(),
+                    p.r.clone(),
+                    ekf_settings,
+                ) {
+                    exercise(&f, p);
+                }
+                if let Ok(f) = Ukf::new(sys, meas, noise, p.r.clone(), p.ukf) {
+                    exercise(&f, p);
+                }
+            }
+            Some(rows) => {
+                let Ok(bmeas) = BiasMeasurement::new(meas, rows.clone()) else {
+                    return;
+                };
+                let bsys = BiasSystem::for_rows(sys, rows.clone());
+                if let Ok(f) = Ekf::new(
+                    bsys.clone(),
+                    bmeas.clone(),
+                    noise.clone(),
+                    p.r.clone(),
+                    ekf_settings,
+                ) {
+                    exercise(&f, p);
+                }
+                if let Ok(f) = Ukf::new(bsys, bmeas, noise, p.r.clone(), p.ukf) {
+                    exercise(&f, p);
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(Config { cases: 256, rng_seed: RngSeed::Fixed(13), ..Config::default() })]
+
+        #[test]
+        fn random_filters_return_errors_not_panics(p in parts()) {
+            filters_of(&p);
+        }
+
+        #[test]
+        fn chi2_intervals_are_finite_or_errors(dof in value(), samples in prop_oneof![0..10usize, Just(usize::MAX), 1usize..1usize << 40], prob in value()) {
+            if let Ok((lo, hi)) = average_chi2_interval(dof, samples, prob) {
+                prop_assert!(lo.is_finite() && hi.is_finite() && lo <= hi, "({lo}, {hi})");
+            }
+        }
+    }
+
+    #[test]
+    fn chi2_intervals_of_huge_tiny_or_infinite_dof_return_or_are_refused() {
+        // the incomplete gamma function's inversion never returned at 1e300 and
+        // panicked at 1e18; an infinite dof is no distribution
+        let (lo, hi) = average_chi2_interval(1e300, 1, 0.95).unwrap();
+        assert!(
+            lo <= 1e300 && 1e300 <= hi && (hi - lo) / 1e300 < 1e-140,
+            "({lo}, {hi})"
+        );
+        let (lo, hi) = average_chi2_interval(8.0, 1 << 60, 0.95).unwrap();
+        assert!(
+            (lo - 8.0).abs() < 1e-6 && (hi - 8.0).abs() < 1e-6,
+            "({lo}, {hi})"
+        );
+        assert!(average_chi2_interval(f64::INFINITY, 1, 0.95).is_err());
+        // a subnormal dof panicked inside the incomplete gamma function
+        assert!(average_chi2_interval(5e-324, 2, 0.5).is_err());
+        // a probability within 1e-16 of 1 has no finite upper end
+        assert!(average_chi2_interval(8.0, 1, 1.0 - 1e-16).is_err());
+    }
 }

@@ -78,6 +78,12 @@ impl ProcessNoise {
 pub(crate) fn check_models<S: SystemModel, M: MeasurementModel>(
     sys: &S, meas: &M, noise: &ProcessNoise, r: &DMatrix<f64>,
 ) -> Result<()> {
+    if sys.nx() == 0 {
+        return Err(Error::InvalidSetting {
+            name: "system model",
+            reason: "it has no states: there is nothing to estimate".into(),
+        });
+    }
     if meas.nx() != sys.nx() {
         return Err(Error::DimensionMismatch {
             what: "measurement model state",

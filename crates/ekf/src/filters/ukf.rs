@@ -83,6 +83,17 @@ impl SigmaWeights {
         let mut wc = vec![w; 2 * n + 1];
         wm[0] = lambda / (nf + lambda);
         wc[0] = wm[0] + 1.0 - s.alpha * s.alpha + s.beta;
+        // α²(n + κ) overflows for κ near f64::MAX: finite settings, infinite spread
+        if !(w.is_finite() && w > 0.0 && wm[0].is_finite() && wc[0].is_finite()) {
+            return Err(Error::InvalidSetting {
+                name: "UKF α, β, κ",
+                reason: format!(
+                    "α = {}, β = {}, κ = {} give sigma-point weights that are not finite \
+                     (λ = {lambda})",
+                    s.alpha, s.beta, s.kappa
+                ),
+            });
+        }
         Ok(Self {
             n,
             gamma: (nf + lambda).sqrt(),
@@ -219,6 +230,9 @@ impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
     fn weighted_mean(pts: &DMatrix<f64>, wm: &[f64], mean: &mut [f64]) {
         mean.fill(0.0);
         let n = pts.nrows();
+        if n == 0 {
+            return; // a measurement of no rows
+        }
         for (col, &w) in pts.as_slice().chunks_exact(n).zip(wm) {
             for (m, v) in mean.iter_mut().zip(col) {
                 *m += w * v;
