@@ -328,17 +328,14 @@ class Filter:
     parameter_prior : float, default 0.2
         The prior standard deviation of each ln θ (about 20 % of the robot's value).
     divergence : (float, int) or None, default (1e4, 100)
-        The divergence monitor of :meth:`step` (online): a run of this many consecutive
-        samples whose NIS per measured row exceeds this threshold is a divergence (a
-        consistent filter's is about 1; model errors as large as sim2's reach a few
-        hundred). None: only a failed step is one. :meth:`run` over a recorded log
-        monitors only if asked (its own `divergence`).
+        The monitor of :meth:`step`: this many consecutive samples with a NIS per
+        measured row above the threshold are a divergence (a consistent filter's is
+        about 1; sim2's model errors reach a few hundred). None: only a failed step.
     on_divergence : {"raise", "inflate", "reinitialize"}, default "raise"
-        What :meth:`step` does on a divergence (a detected run, or a step that failed):
-        raise :class:`DivergenceError` with the sample index (the filter then needs a
-        :meth:`reset`); multiply P by `inflation` and go on; or re-initialise from that
-        sample's measurement (the default prior's rule, rates ± 1 rad/s) and go on. Each
-        recovery's sample is in :attr:`recoveries`.
+        What :meth:`step` does on a divergence (a detected run, or a failed step): raise
+        :class:`DivergenceError` naming the sample (then :meth:`reset`); multiply P by
+        `inflation`; or re-initialise from that sample's measurement (the default
+        prior's rule, rates ± 1 rad/s). Recoveries are listed in :attr:`recoveries`.
     inflation : float, default 100
         The factor on P of ``on_divergence="inflate"`` (> 1).
 
@@ -566,12 +563,9 @@ class Filter:
             calling thread, e.g. to time it with ``time.thread_time``. Other filters
             always run on the calling thread.
         divergence : (float, int), optional
-            Stop with :class:`DivergenceError` at the sample that completes a run of this
-            many samples whose NIS per measured row exceeds this threshold, e.g.
-            ``(1e4, 100)``. By default only a non-finite state stops the run: from a
-            recorded log the estimates are wanted even from an inconsistent filter, and
-            an overconfident one can still track (EKF-RK4 tuned by ALS on sim2 has a
-            per-row NIS around 4·10⁴ and a 0.078 mm mean tool error).
+            Stop with :class:`DivergenceError` where the NIS per measured row has been
+            above the threshold for that many samples, e.g. ``(1e4, 100)``; by default
+            only a non-finite state stops a run (an overconfident filter can still track).
 
         Returns
         -------
@@ -763,17 +757,16 @@ class Filter:
     def soak(self, steps: int = 1_000_000, window: int = 1000, seed: int = 1) -> dict[str, Any]:
         """A long run against the filter's own model: is it sound and consistent for hours?
 
-        The truth is the filter's robot as the filter discretises it, driven along the
-        reference path (over and over) by the simulator's controller, with torque
-        disturbances and sensor noise of the filter's own Qv and R; at every step P must
-        be finite, symmetric and positive definite, and the NEES, χ²(n_state) up to
-        linearisation, is averaged (``flexrobot::estimation::soak``, in Rust with the GIL
-        released; nothing allocates per step).
+        The truth is the filter's robot as it discretises it, driven along the reference
+        path (over and over) by the simulator's controller, with the filter's own Qv and
+        R as disturbances and sensor noise; P must be finite, symmetric and positive
+        definite at every step, and the NEES is χ²(n_state) up to linearisation
+        (``flexrobot::estimation::soak``, in Rust with the GIL released).
 
         Parameters
         ----------
         steps : int, default 1_000_000
-            Steps (at 2 kHz, 10⁶ is about 8 minutes of robot time).
+            Steps (10⁶ is about 8 minutes of robot time at 2 kHz).
         window : int, default 1000
             Steps per NEES window (≥ 10; at least two windows).
         seed : int, default 1
@@ -782,18 +775,15 @@ class Filter:
         Returns
         -------
         dict
-            ``steps`` run; ``failure``: None, or (step, reason) of the first unsound
-            covariance or failed step; ``nees_mean`` (after the first window) with its
-            batch-means ``nees_std_error``; ``nees_halves``, the means of the first and
-            second half (a drift parts them); ``dof``; ``window_range`` of the window
-            means; ``max_asymmetry`` of P relative to its largest entry; ``step_time``,
-            the mean update + predict time (s) over the first and the last tenth.
+            ``steps``; ``failure`` (None, or the first unsound step and why);
+            ``nees_mean`` after the first window with its batch-means ``nees_std_error``
+            and ``nees_halves``; ``dof``; ``window_range``; ``max_asymmetry`` of P;
+            ``step_time`` (s) over the first and the last tenth.
 
         Raises
         ------
         ParameterError
-            For additive noise (the truth needs Qv), parameter states, or a bad
-            `window`.
+            For additive noise, parameter states, or a bad `window`.
 
         Examples
         --------
