@@ -8,8 +8,9 @@ use crate::model::OutputModel;
 use crate::monitor::{DivergenceMonitor, DivergenceSettings};
 use nalgebra::DMatrix;
 
-/// What a batch run stores besides $\hat x_{k|k}$, and when it stops.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// What a batch run stores besides $\hat x_{k|k}$, and when it stops (by default
+/// nothing more, and only at a non-finite state).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RunOptions {
     /// Store the full $P_{k|k}$ for every sample (large: $M n_x^2$).
     pub store_covariance: bool,
@@ -23,16 +24,6 @@ pub struct RunOptions {
     /// around 4·10⁴ and a 0.078 mm mean tool error), so the innovations alone cannot
     /// tell it from a lost one.
     pub divergence: Option<DivergenceSettings>,
-}
-
-impl Default for RunOptions {
-    fn default() -> Self {
-        Self {
-            store_covariance: false,
-            store_for_smoother: false,
-            divergence: None,
-        }
-    }
 }
 
 /// The per-sample outputs of a batch run, row-major.
