@@ -137,3 +137,12 @@ fn six_axis_noise_is_model6s_linearised_at_the_start_of_its_path() {
         .iter()
         .all(|&v| (v - 1e-6).abs() < 1e-21));
 }
+
+#[test]
+fn a_sample_time_that_overflows_the_noise_is_an_error() {
+    // ts = 4e16 s: B Qv Bᵀ of one RK4 step was infinite and returned as the default Q
+    for robot in [Robot::two_axis_nominal(), Robot::six_axis()] {
+        let e = DefaultNoise::for_robot(&robot, 3.8e16).unwrap_err();
+        assert!(e.to_string().contains("Q = B Qv Bᵀ"), "{e}");
+    }
+}

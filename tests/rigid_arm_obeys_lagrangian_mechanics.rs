@@ -127,3 +127,43 @@ fn accelerometer_at_rest_reads_gravity_in_link_axes() {
         assert_eq!(&z[..2], &x[2..4], "the encoders read qm");
     });
 }
+
+#[test]
+fn rigid_terms_that_overflow_are_errors_not_infinities() {
+    // rates of 1e155 rad/s square to infinity: the robot's checked terms say so where
+    // the arm's own functions (the model's inner loop) return the infinite numbers
+    for robot in [
+        Robot::two_axis_nominal(),
+        Robot::two_axis_from_urdf().unwrap(),
+        Robot::six_axis(),
+    ] {
+        let n = robot.n_joints();
+        let mut d = robot.new_data();
+        let (qa, fast, huge) = (vec![0.3; n], vec![1e155; n], vec![1.7e308; n]);
+        let mut m = DMatrix::zeros(n, n);
+        let mut v = vec![0.0; n];
+        let mut p = vec![0.0; robot.n_task()];
+        robot.mass_matrix(&mut d, &qa, &mut m).unwrap();
+        robot.gravity_torque(&mut d, &qa, &mut v).unwrap();
+        assert!(robot
+            .coriolis_matrix(&mut d, &qa, &vec![1.7e308; n], &mut m)
+            .is_err());
+        assert!(robot
+            .inverse_dynamics(&mut d, &qa, &fast, &qa, &mut v)
+            .is_err());
+        assert!(robot
+            .inverse_dynamics(&mut d, &qa, &qa, &huge, &mut v)
+            .is_err());
+        assert!(robot
+            .tool_acceleration_bias(&mut d, &qa, &fast, &mut p)
+            .is_err());
+        let mut x = vec![0.3; robot.n_state()];
+        x[2 * n] = 1e155;
+        assert!(robot.energy(&mut d, &x).is_err());
+        // and the sizes are checked at the door
+        assert!(robot.mass_matrix(&mut d, &qa[1..], &mut m).is_err());
+        assert!(robot
+            .inverse_dynamics(&mut d, &qa, &qa, &qa, &mut v[1..])
+            .is_err());
+    }
+}

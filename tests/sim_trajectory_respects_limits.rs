@@ -228,6 +228,105 @@ fn invalid_limits_and_unreachable_points_are_named() {
     assert!(e.to_string().contains("no reachable"), "{e}");
 }
 
+#[test]
+fn a_trajectory_of_too_many_samples_is_refused_before_it_is_allocated() {
+    // ts = 1e-9 s made 5e9 samples: the allocation of 5 GB aborted the process
+    let fine = TrajectorySettings {
+        ts: 1e-9,
+        ..Default::default()
+    };
+    let slow = TrajectorySettings {
+        limits: JerkLimits {
+            v_max: 1e-12,
+            ..JerkLimits::MODEL
+        },
+        ..Default::default()
+    };
+    for s in [fine, slow] {
+        let e = Trajectory::polyline(&[[1.2, 1.05], [1.3, 1.0]], &s).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::InvalidSetting {
+                    name: "trajectory",
+                    ..
+                }
+            ) && e
+                .to_string()
+                .contains(&format!("{}", flexrobot::sim::MAX_SAMPLES)),
+            "{e}"
+        );
+    }
+    let spatial = flexrobot::sim::SpatialTrajectory::polyline(
+        &[[1.2, 0.0, 1.0], [1.3, 0.0, 1.0]],
+        &flexrobot::sim::SpatialTrajectory::model6_orientation(),
+        &fine,
+    );
+    assert!(matches!(
+        spatial,
+        Err(Error::InvalidSetting {
+            name: "trajectory",
+            ..
+        })
+    ));
+    // as many moves as a trajectory has samples at most, and a box to draw from
+    let robot = Robot::two_axis_nominal();
+    let (lo, hi) = ([1.15, 0.65], [1.5, 1.1]);
+    let e = random_moves(&robot, lo, hi, usize::MAX, &Default::default(), 1).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::InvalidSetting {
+                name: "n_moves",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = random_moves(
+        &robot,
+        [-1e308, 0.0],
+        [1e308, 1.0],
+        2,
+        &Default::default(),
+        1,
+    );
+    assert!(
+        matches!(
+            e,
+            Err(Error::InvalidSetting {
+                name: "workspace box",
+                ..
+            })
+        ),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn sizes_too_small_to_sample_are_errors_not_nans() {
+    // a radius and a v_max of 5e-324 are positive and finite, but the circle's
+    // acceleration was NaN
+    let s = TrajectorySettings {
+        limits: JerkLimits {
+            v_max: 5e-324,
+            a_max: 0.73,
+            j_max: 5.5,
+        },
+        rest: 1.0,
+        ts: 5.5,
+    };
+    match Trajectory::circle([0.0, 0.0], 5e-324, 1.0, &s) {
+        Err(
+            e @ Error::InvalidSetting {
+                name: "trajectory", ..
+            },
+        ) => assert!(e.to_string().contains("not finite"), "{e}"),
+        Err(e) => panic!("expected an invalid trajectory, got {e}"),
+        Ok(tr) => panic!("a circle of {} samples", tr.len()),
+    }
+}
+
 mod multisine {
     use flexrobot::sim::{multisine, simulate_reference, JointLimits, MultisineSettings, Scenario};
     use flexrobot::Robot;

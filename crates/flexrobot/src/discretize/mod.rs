@@ -509,6 +509,9 @@ impl DiscreteRobot {
             }
         }
         d.b = b;
-        Ok(())
+        // B and Qv finite, their product may still overflow (a huge Qv, a huge ts)
+        Ok(check_finite_named("Q = B Qv Bᵀ", q.as_slice(), |i| {
+            covariance_entry(|k| self.robot.state_name(k), nx, i)
+        })?)
     }
 }

@@ -4,7 +4,7 @@
 
 use super::{Robot, RobotData};
 use crate::error::Result;
-use ekf::check::{check_finite_named, check_len};
+use ekf::check::{check_finite, check_finite_named, check_len};
 use nalgebra::DMatrix;
 
 /// A mode of the linearised dynamics.
@@ -40,7 +40,9 @@ impl Robot {
             e += 0.5 * j.arm_side_motor_inertia() * qmd * qmd;
             e += 0.5 * j.k1 * delta * delta + 0.25 * j.k3 * delta.powi(4);
         }
-        Ok(e + self.arm.potential_energy(&mut d.arm, q))
+        let e = e + self.arm.potential_energy(&mut d.arm, q);
+        // quadratic in the rates, quartic in the deflections: huge states overflow
+        Ok(check_finite("the energy", &[e]).map(|_| e)?)
     }
 
     /// The static equilibrium at arm angles `qa`: the state $x$ at rest and the holding

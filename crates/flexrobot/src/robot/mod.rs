@@ -23,6 +23,7 @@ mod dynamics;
 mod jacobians;
 mod measurement;
 mod names;
+mod rigid_body;
 mod state_jacobian_products;
 mod tool;
 

@@ -4,7 +4,7 @@
 
 use super::{Robot, RobotData};
 use crate::error::Result;
-use ekf::check::{check_len, check_shape};
+use ekf::check::{check_finite, check_len, check_shape};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 impl Robot {
@@ -46,7 +46,8 @@ impl Robot {
         for (k, &a) in self.task_axes.iter().enumerate() {
             out[k] = b[a];
         }
-        Ok(())
+        // quadratic in the rates: 1e155 rad/s overflows
+        Ok(check_finite("J̇ q̇ (the tool acceleration bias)", out)?)
     }
 
     /// The tool frame's world pose $(R_{wt}(q_a), p(q_a))$, all three position components.

@@ -122,14 +122,8 @@ impl MultisineSettings {
                 "harmonics_per_joint and periods must be >= 1".into(),
             ));
         }
-        let samples =
-            ((self.periods as f64 / self.base_frequency + 2.0 * self.ramp) / self.ts).round();
-        if samples.is_nan() || samples >= 1e8 {
-            return Err(invalid(
-                "multisine",
-                format!("{samples} samples: periods, ramp and ts make it longer than 1e8 samples"),
-            ));
-        }
+        let duration = self.periods as f64 / self.base_frequency + 2.0 * self.ramp;
+        super::checked_samples("multisine", (duration / self.ts).round() + 1.0, duration, self.ts)?;
         let top = self.harmonics_per_joint as f64 * n as f64 * self.base_frequency;
         if top > 0.25 / self.ts {
             return Err(invalid(

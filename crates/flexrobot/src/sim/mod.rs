@@ -27,6 +27,33 @@
 //! assert_eq!(data.x_true.shape(), (path.len(), 8));
 //! ```
 
+use crate::{Error, Result};
+
+/// The most samples a trajectory, an excitation or a simulation may have: $10^7$, 83
+/// minutes at 2 kHz. A longer one is refused before anything is allocated: its arrays
+/// alone would take gigabytes (a six-axis simulation keeps some 70 numbers per sample),
+/// and a sample time or speed limit that makes a short path that long is a mistake.
+/// Split a longer experiment into several.
+pub const MAX_SAMPLES: usize = 10_000_000;
+
+/// The sample count `samples` of a signal of `duration` s sampled at `ts` s, or an error
+/// naming `what` if it is not finite or above [`MAX_SAMPLES`].
+pub(crate) fn checked_samples(
+    what: &'static str, samples: f64, duration: f64, ts: f64,
+) -> Result<usize> {
+    if samples.is_finite() && samples >= 0.0 && samples <= MAX_SAMPLES as f64 {
+        Ok(samples as usize)
+    } else {
+        Err(Error::InvalidSetting {
+            name: what,
+            reason: format!(
+                "{duration} s sampled at ts = {ts} s is {samples:.3e} samples, more than the \
+                 {MAX_SAMPLES} a signal may have (83 min at 2 kHz)"
+            ),
+        })
+    }
+}
+
 pub mod controller;
 pub mod excitation;
 pub mod ik;

@@ -425,10 +425,16 @@ impl SpatialTrajectory {
             source: Source::Lines(pieces),
         };
         // the same sample count as a planar trajectory of the same duration
-        let m = (start / settings.ts - 1e-9).ceil().max(0.0) as usize + 1;
+        let m = super::checked_samples(
+            "trajectory",
+            (start / settings.ts - 1e-9).ceil().max(0.0) + 1.0,
+            start,
+            settings.ts,
+        )?;
         for k in 0..m {
             let t = k as f64 * settings.ts;
             let [p, v, a, j] = tr.eval(t);
+            super::trajectory::check_sample(t, p.iter().chain(&v).chain(&a).chain(&j))?;
             tr.t.push(t);
             tr.position.extend_from_slice(p.as_slice());
             tr.velocity.extend_from_slice(v.as_slice());

@@ -343,6 +343,22 @@ pub struct Trajectory {
     pieces: Vec<(f64, Piece)>,
 }
 
+/// A sample of a trajectory (position and derivatives at `t`) checked finite: a radius
+/// of 5e-324 m or a v_max of 5e-324 m/s is positive and finite, but its samples are not.
+pub(crate) fn check_sample<'a>(t: f64, values: impl IntoIterator<Item = &'a f64>) -> Result<()> {
+    if values.into_iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::InvalidSetting {
+            name: "trajectory",
+            reason: format!(
+                "its sample at t = {t} s is not finite: its sizes or limits are too far from \
+                 a robot's (m, m/s, m/s², m/s³) to be sampled"
+            ),
+        })
+    }
+}
+
 fn check_point(what: &str, p: [f64; 2]) -> Result<()> {
     if p.iter().all(|v| v.is_finite()) {
         Ok(())
@@ -358,7 +374,7 @@ impl Trajectory {
     fn from_pieces(
         pieces: Vec<Piece>, ts: f64, waypoints: Vec<[f64; 2]>, waypoint_times: Vec<f64>,
         description: String,
-    ) -> Self {
+    ) -> Result<Self> {
         let mut start = 0.0;
         let pieces: Vec<(f64, Piece)> = pieces
             .into_iter()
@@ -369,7 +385,12 @@ impl Trajectory {
             })
             .collect();
         let total = start;
-        let m = (total / ts - 1e-9).ceil().max(0.0) as usize + 1;
+        let m = super::checked_samples(
+            "trajectory",
+            (total / ts - 1e-9).ceil().max(0.0) + 1.0,
+            total,
+            ts,
+        )?;
         let mut tr = Self {
             ts,
             t: Vec::with_capacity(m),
@@ -385,13 +406,14 @@ impl Trajectory {
         for k in 0..m {
             let t = k as f64 * ts;
             let [p, v, a, j] = tr.eval(t);
+            check_sample(t, p.iter().chain(&v).chain(&a).chain(&j))?;
             tr.t.push(t);
             tr.position.extend_from_slice(&p);
             tr.velocity.extend_from_slice(&v);
             tr.acceleration.extend_from_slice(&a);
             tr.jerk.extend_from_slice(&j);
         }
-        tr
+        Ok(tr)
     }
 
     /// Number of samples M.
@@ -469,13 +491,13 @@ impl Trajectory {
             kept.len(),
             settings.describe()
         );
-        Ok(Self::from_pieces(
+        Self::from_pieces(
             pieces,
             settings.ts,
             kept,
             times,
             description,
-        ))
+        )
     }
 
     /// A sequence of rest-to-rest moves from `start`: straight lines and circles
@@ -571,13 +593,13 @@ impl Trajectory {
             start[1],
             settings.describe()
         );
-        Ok(Self::from_pieces(
+        Self::from_pieces(
             pieces,
             settings.ts,
             kept,
             times,
             description,
-        ))
+        )
     }
 
     /// MODEL.md's closed polygon (the paper's Figure 3.1) as waypoints.
@@ -626,13 +648,13 @@ impl Trajectory {
             },
         ];
         let times = vec![settings.rest, settings.rest + profile.duration()];
-        Ok(Self::from_pieces(
+        Self::from_pieces(
             pieces,
             settings.ts,
             vec![start, end],
             times,
             description,
-        ))
+        )
     }
 
     /// `turns` times around the circle of `radius` about `center`, counter-clockwise in
@@ -717,6 +739,25 @@ impl Trajectory {
                 reason: format!(
                     "lo ({}, {}) must be below hi ({}, {}) in x and z",
                     lo[0], lo[1], hi[0], hi[1]
+                ),
+            });
+        }
+        if !((hi[0] - lo[0]).is_finite() && (hi[1] - lo[1]).is_finite()) {
+            return Err(Error::InvalidSetting {
+                name: "workspace box",
+                reason: format!(
+                    "({}, {})–({}, {}) is too large to draw points in",
+                    lo[0], lo[1], hi[0], hi[1]
+                ),
+            });
+        }
+        // each move takes at least one sample
+        if n_moves >= super::MAX_SAMPLES {
+            return Err(Error::InvalidSetting {
+                name: "n_moves",
+                reason: format!(
+                    "{n_moves} moves: a trajectory may have at most {} samples",
+                    super::MAX_SAMPLES
                 ),
             });
         }
