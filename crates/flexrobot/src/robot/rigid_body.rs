@@ -51,7 +51,8 @@ impl Robot {
         check_len("qa_dot", qa_dot, n)?;
         check_len("qa_ddot", qa_ddot, n)?;
         check_len("tau", tau, n)?;
-        self.arm.inverse_dynamics(&mut d.arm, qa, qa_dot, qa_ddot, tau);
+        self.arm
+            .inverse_dynamics(&mut d.arm, qa, qa_dot, qa_ddot, tau);
         Ok(check_finite_named("the inverse dynamics", tau, |i| {
             self.input_name(i)
         })?)

@@ -123,7 +123,12 @@ impl MultisineSettings {
             ));
         }
         let duration = self.periods as f64 / self.base_frequency + 2.0 * self.ramp;
-        super::checked_samples("multisine", (duration / self.ts).round() + 1.0, duration, self.ts)?;
+        super::checked_samples(
+            "multisine",
+            (duration / self.ts).round() + 1.0,
+            duration,
+            self.ts,
+        )?;
         let top = self.harmonics_per_joint as f64 * n as f64 * self.base_frequency;
         if top > 0.25 / self.ts {
             return Err(invalid(

@@ -491,13 +491,7 @@ impl Trajectory {
             kept.len(),
             settings.describe()
         );
-        Self::from_pieces(
-            pieces,
-            settings.ts,
-            kept,
-            times,
-            description,
-        )
+        Self::from_pieces(pieces, settings.ts, kept, times, description)
     }
 
     /// A sequence of rest-to-rest moves from `start`: straight lines and circles
@@ -593,13 +587,7 @@ impl Trajectory {
             start[1],
             settings.describe()
         );
-        Self::from_pieces(
-            pieces,
-            settings.ts,
-            kept,
-            times,
-            description,
-        )
+        Self::from_pieces(pieces, settings.ts, kept, times, description)
     }
 
     /// MODEL.md's closed polygon (the paper's Figure 3.1) as waypoints.
@@ -648,13 +636,7 @@ impl Trajectory {
             },
         ];
         let times = vec![settings.rest, settings.rest + profile.duration()];
-        Self::from_pieces(
-            pieces,
-            settings.ts,
-            vec![start, end],
-            times,
-            description,
-        )
+        Self::from_pieces(pieces, settings.ts, vec![start, end], times, description)
     }
 
     /// `turns` times around the circle of `radius` about `center`, counter-clockwise in
