@@ -65,6 +65,7 @@ from .errors import (
     DataError,
     DescriptionError,
     DivergenceError,
+    DTypeError,
     FlexrobotError,
     NonFiniteError,
     NotIdentifiableError,

@@ -24,6 +24,7 @@ from __future__ import annotations
 __all__ = [
     "FlexrobotError",
     "ShapeError",
+    "DTypeError",
     "NonFiniteError",
     "ParameterError",
     "DescriptionError",
@@ -55,6 +56,25 @@ class ShapeError(FlexrobotError, ValueError):
     Traceback (most recent call last):
     ...
     flexrobot.errors.ShapeError: qa has shape (3,), expected (2,) or (M, 2)
+    """
+
+
+class DTypeError(FlexrobotError, TypeError, ValueError):
+    """An array's values are not real numbers: strings, complex values, other objects.
+
+    What NumPy turns into float64 without losing a value is accepted: bool, integer and
+    float arrays of any width, lists and object arrays of numbers. The message names the
+    array. It is also a ``TypeError`` and a ``ValueError``, as NumPy raises one or the
+    other for such values.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import flexrobot
+    >>> flexrobot.Robot.nominal().tool_position(np.array([0.1j, 0.2]))
+    Traceback (most recent call last):
+    ...
+    flexrobot.errors.DTypeError: qa has complex values; expected real numbers (float64, or anything NumPy converts to it without loss)
     """
 
 

@@ -671,7 +671,7 @@ class Filter:
         Raises
         ------
         DataError
-            If `data` has no true state.
+            If `data` has no true state, or no samples.
         ParameterError
             If the filter is not an EKF, or `data` is sampled at another ts.
         ShapeError
@@ -689,6 +689,8 @@ class Filter:
         """
         if data.x_true is None:
             raise DataError("the bound needs the true state (a simulated data set)")
+        if len(data) == 0:
+            raise DataError("the data set is empty")
         self._check_ts(data)
         _, P0 = self.prior(data, data.x_true[0], P0)
         out = self._f.crb(data.x_true, data.u, P0)
@@ -792,7 +794,7 @@ class Filter:
         >>> r["failure"] is None, abs(r["nees_mean"] / r["dof"] - 1) < 0.1
         (True, True)
         """
-        return dict(self._f.soak(int(steps), int(window), int(seed)))
+        return dict(self._f.soak(steps, window, seed))
 
     @property
     def recoveries(self) -> list[int]:

@@ -218,7 +218,7 @@ def identify(
     noise = [noise] if isinstance(noise, str) else list(noise or ())
     out = _core.identify_raw(
         robot, logs, list(params), datasets[0].ts, bound_factor, budget, n_samples, n_starts, seed, progress,
-        [str(n) for n in noise], int(substeps),
+        [str(n) for n in noise], substeps,
     )
     if out["noise"] is not None:
         out["noise"] = {k: (np.asarray(v, dtype=float) if k in ("scale", "std_error", "Qv", "R") else v) for k, v in out["noise"].items()}
@@ -386,13 +386,14 @@ def multisine_excitation(
     True
     """
     robot = robot if robot is not None else _core.Robot.nominal()
-    amp = [float(amplitude)] * robot.n_joints if np.isscalar(amplitude) else [float(a) for a in amplitude]  # type: ignore[union-attr]
+    # the core reads the numbers (a value that is not a number is its TypeError) and checks them
+    amp = [amplitude] * robot.n_joints if np.isscalar(amplitude) else list(amplitude)  # type: ignore[arg-type]
     return _core.Excitation.multisine(
-        robot, amp, None if center is None else [float(c) for c in center], base_frequency, harmonics, periods,
+        robot, amp, None if center is None else list(center), base_frequency, harmonics, periods,
         ramp, ts, seed,
-        None if position_limits is None else [(float(a), float(b)) for a, b in position_limits],
-        None if velocity_limits is None else [float(v) for v in velocity_limits],
-        None if torque_limits is None else [float(v) for v in torque_limits],
+        None if position_limits is None else [tuple(p) for p in position_limits],
+        None if velocity_limits is None else list(velocity_limits),
+        None if torque_limits is None else list(torque_limits),
     )
 
 

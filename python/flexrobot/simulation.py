@@ -108,7 +108,7 @@ def simulate(
     ('sim3', 0.0005)
     """
     s = scenario(scenario_)
-    raw = _core.simulate_raw(s, trajectory, int(seed))
+    raw = _core.simulate_raw(s, trajectory, seed)
     description = f"{s.name} ({s.differences}); {raw.pop('description')}; seed {seed}"
     return DataSet(description=description, **raw)
 

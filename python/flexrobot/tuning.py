@@ -294,8 +294,7 @@ def tune(
     q_tilde, r_tilde = initial if initial is not None else (None, None)
     out = _core.tune_raw(
         robot, raw, scheme, parameterisation, metric, ts, budget, n_samples, n_starts, seed, progress,
-        None if q_tilde is None else np.asarray(q_tilde, dtype=float),
-        None if r_tilde is None else np.asarray(r_tilde, dtype=float),
+        q_tilde, r_tilde,
     )
     settings = dict(kind=kind, scheme=scheme, ts=ts, noise=out["noise"], parameterisation=parameterisation, metric=metric, budget=budget, seed=seed)
     return TuneResult(

@@ -4,15 +4,91 @@
 //! Every model function accepts one sample (1-D inputs) or a batch (2-D inputs, one row
 //! per sample); [`map_rows`] checks the shapes and values once, then loops in Rust.
 
-use crate::errors::{to_py, NonFiniteError, ParameterError, ShapeError};
+use crate::errors::{to_py, DTypeError, NonFiniteError, ParameterError, ShapeError};
 use flexrobot::{Robot, Scheme};
 use nalgebra::DMatrix;
 use numpy::ndarray::{Array2, Array3, ArrayD, ArrayViewD, IxDyn};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArray3, PyArrayDyn, PyArrayLikeDyn};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray2, PyArray3, PyArrayDescrMethods, PyArrayDyn,
+    PyArrayLikeDyn, PyUntypedArray, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyOverflowError;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 
-/// An input array: anything NumPy turns into `float64`.
-pub(crate) type Arr<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+/// An input array: anything NumPy turns into `float64` without losing a value — bool,
+/// integer and float arrays of any width, lists of numbers, object arrays of numbers.
+///
+/// What it cannot be (strings, complex values, objects that are not numbers, ragged
+/// lists) is not refused while Python binds the arguments, where the error could not
+/// name the argument, but kept: the first use, [`Arr::view`], raises the named error
+/// ([`DTypeError`], or [`ShapeError`] for a ragged list) with the argument's name.
+pub(crate) struct Arr<'py>(Result<PyArrayLikeDyn<'py, f64, AllowTypeChange>, NotReal>);
+
+/// Why an argument is not an array of real numbers.
+enum NotReal {
+    /// Values that are not real numbers: the reason, e.g. "has complex values".
+    DType(String),
+    /// Not a rectangular array at all (a ragged list): NumPy's reason.
+    Ragged(String),
+}
+
+impl<'py> FromPyObject<'py> for Arr<'py> {
+    fn extract_bound(ob: &Bound<'py, PyAny>) -> PyResult<Self> {
+        // a float64 array, the common case, without a detour
+        if ob.downcast::<PyArrayDyn<f64>>().is_ok() {
+            return Ok(Arr(Ok(ob.extract()?)));
+        }
+        let py = ob.py();
+        static AS_ARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+        let as_array = AS_ARRAY
+            .get_or_try_init(py, || {
+                py.import("numpy")?.getattr("asarray").map(Into::into)
+            })?
+            .bind(py);
+        let arr = match as_array.call1((ob,)) {
+            Ok(a) => a,
+            Err(e) => return Ok(Arr(Err(NotReal::Ragged(e.value(py).to_string())))),
+        };
+        let Ok(untyped) = arr.downcast::<PyUntypedArray>() else {
+            return Ok(Arr(Err(NotReal::DType("is not an array".into()))));
+        };
+        let dtype = untyped.dtype();
+        // bool, signed and unsigned integers, floats; objects are tried one by one.
+        // Complex values would lose their imaginary part (NumPy only warns), and
+        // strings would be parsed as numbers: neither is an array of real numbers.
+        match dtype.kind() {
+            b'b' | b'i' | b'u' | b'f' | b'O' => {}
+            b'c' => return Ok(Arr(Err(NotReal::DType("has complex values".into())))),
+            _ => {
+                let name = dtype.str().map(|s| s.to_string()).unwrap_or_default();
+                return Ok(Arr(Err(NotReal::DType(format!("has dtype {name}")))));
+            }
+        }
+        Ok(Arr(arr.extract().map_err(|e| {
+            NotReal::DType(format!(
+                "holds values that are not real numbers ({})",
+                e.value(py)
+            ))
+        })))
+    }
+}
+
+impl Arr<'_> {
+    /// The values, or the named error of an argument that is not an array of real
+    /// numbers.
+    pub(crate) fn view(&self, name: &str) -> PyResult<ArrayViewD<'_, f64>> {
+        match &self.0 {
+            Ok(a) => Ok(a.as_array()),
+            Err(NotReal::DType(why)) => Err(DTypeError(format!(
+                "{name} {why}; expected real numbers (float64, or anything NumPy converts to it without loss)"
+            ))),
+            Err(NotReal::Ragged(why)) => Err(ShapeError(format!(
+                "{name} is not a rectangular array: {why}"
+            ))),
+        }
+    }
+}
 /// An output array of any dimension.
 pub(crate) type Out<'py> = Bound<'py, PyArrayDyn<f64>>;
 /// A 2-D output array.
@@ -40,27 +116,27 @@ pub(crate) struct Input<'a> {
 }
 
 impl<'a> Input<'a> {
-    pub(crate) fn new(name: &'static str, arr: &'a Arr<'_>, width: usize) -> Self {
-        Self {
+    pub(crate) fn new(name: &'static str, arr: &'a Arr<'_>, width: usize) -> PyResult<Self> {
+        Ok(Self {
             name,
-            view: arr.as_array(),
+            view: arr.view(name)?,
             width,
-        }
+        })
     }
 }
 
 /// The inputs `x` (4N), `u` (N) and, if given, `w` (2N) of the model's functions.
 pub(crate) fn state_inputs<'a>(
     r: &Robot, x: &'a Arr<'_>, u: &'a Arr<'_>, w: Option<&'a Arr<'_>>,
-) -> Vec<Input<'a>> {
+) -> PyResult<Vec<Input<'a>>> {
     let mut inputs = vec![
-        Input::new("x", x, r.n_state()),
-        Input::new("u", u, r.n_input()),
+        Input::new("x", x, r.n_state())?,
+        Input::new("u", u, r.n_input())?,
     ];
     if let Some(w) = w {
-        inputs.push(Input::new("w", w, r.n_disturbance()));
+        inputs.push(Input::new("w", w, r.n_disturbance())?);
     }
-    inputs
+    Ok(inputs)
 }
 
 /// How many rows a set of inputs has, and whether they are batched (2-D).
@@ -265,7 +341,7 @@ pub(crate) fn mat<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Mat<'py> {
 pub(crate) fn matrix_from(
     name: &'static str, a: &Arr<'_>, rows: usize, cols: usize,
 ) -> PyResult<DMatrix<f64>> {
-    let v = a.as_array();
+    let v = a.view(name)?;
     if v.shape() != [rows, cols] {
         return Err(ShapeError(format!(
             "{name} has shape {}, expected ({rows}, {cols})",
@@ -304,7 +380,7 @@ fn nan_note(nan_ok: bool) -> &'static str {
 pub(crate) fn rows_of(
     name: &'static str, a: &Arr<'_>, cols: usize, nan_ok: bool,
 ) -> PyResult<(usize, Vec<f64>)> {
-    let v = a.as_array();
+    let v = a.view(name)?;
     let shape = v.shape().to_vec();
     if shape.len() != 2 || shape[1] != cols {
         return Err(ShapeError(format!(
@@ -350,7 +426,7 @@ pub(crate) fn log_of(
 pub(crate) fn vector_of(
     name: &'static str, a: &Arr<'_>, n: usize, nan_ok: bool,
 ) -> PyResult<Vec<f64>> {
-    let v = a.as_array();
+    let v = a.view(name)?;
     if v.shape() != [n] {
         return Err(ShapeError(format!(
             "{name} has shape {}, expected ({n},)",
@@ -381,10 +457,46 @@ pub(crate) fn scheme_name(s: Scheme) -> &'static str {
     }
 }
 
-/// A count that must be at least 1 (Python passes signed integers).
-pub(crate) fn at_least_one(name: &str, v: i64) -> PyResult<usize> {
-    if v < 1 {
-        return Err(ParameterError(format!("{name} must be >= 1, got {v}")));
+/// An integer argument of type `T` (a count, a seed). Any Python integer is taken
+/// while Python binds the arguments; one that `T` cannot hold (a negative count, a seed
+/// of 2**70) is kept and refused by [`Int::get`] as a `ParameterError` naming the
+/// argument, where pyo3 would raise an `OverflowError` without the name. What is not an
+/// integer at all (a float, a string) stays the binding's `TypeError`.
+pub(crate) struct Int<T>(Result<T, String>);
+
+impl<T> Int<T> {
+    /// A value known to fit (a default of the signature).
+    pub(crate) const fn new(v: T) -> Self {
+        Int(Ok(v))
     }
-    Ok(v as usize)
 }
+
+impl<'py, T: FromPyObject<'py>> FromPyObject<'py> for Int<T> {
+    fn extract_bound(ob: &Bound<'py, PyAny>) -> PyResult<Self> {
+        match ob.extract::<T>() {
+            Ok(v) => Ok(Int(Ok(v))),
+            Err(e) if e.is_instance_of::<PyOverflowError>(ob.py()) => Ok(Int(Err(ob.to_string()))),
+            Err(e) => Err(e),
+        }
+    }
+}
+
+macro_rules! int_get {
+    ($($t:ty),*) => {
+        $(
+            impl Int<$t> {
+                /// The value, or a `ParameterError` naming `name` if it is out of range.
+                pub(crate) fn get(self, name: &str) -> PyResult<$t> {
+                    self.0.map_err(|v| {
+                        ParameterError(format!(
+                            "{name} must be an integer from {} to {}, got {v}",
+                            <$t>::MIN,
+                            <$t>::MAX
+                        ))
+                    })
+                }
+            }
+        )*
+    };
+}
+int_get!(usize, u64);

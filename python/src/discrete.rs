@@ -3,8 +3,8 @@
 //! study.
 
 use crate::convert::{
-    at_least_one, map_rows_matrix, map_rows_one, matrix_from, parse_scheme, scheme_name,
-    state_inputs, Arr, Out, Shape,
+    map_rows_matrix, map_rows_one, matrix_from, parse_scheme, scheme_name, state_inputs, Arr, Int,
+    Out, Shape,
 };
 use crate::errors::robot_err;
 use crate::fields::{dict_list, py_dict};
@@ -29,9 +29,9 @@ impl PyDiscreteModel {
 impl PyDiscreteModel {
     /// `DiscreteModel(robot, scheme="rk4", ts=5e-4, substeps=1)`.
     #[new]
-    #[pyo3(signature = (robot, scheme="rk4", ts=5e-4, substeps=1))]
-    fn new(robot: &PyRobot, scheme: &str, ts: f64, substeps: i64) -> PyResult<Self> {
-        let substeps = at_least_one("substeps", substeps)?;
+    #[pyo3(signature = (robot, scheme="rk4", ts=5e-4, substeps=Int::new(1)))]
+    fn new(robot: &PyRobot, scheme: &str, ts: f64, substeps: Int<usize>) -> PyResult<Self> {
+        let substeps = substeps.get("substeps")?;
         let disc = Discretization::new(parse_scheme(scheme)?, ts, substeps).map_err(robot_err)?;
         let model = DiscreteRobot::new(robot.robot.clone(), disc).map_err(robot_err)?;
         Ok(Self { model })
@@ -66,7 +66,7 @@ impl PyDiscreteModel {
         &self, py: Python<'py>, x: Arr<'py>, u: Arr<'py>, w: Option<Arr<'py>>,
     ) -> PyResult<Out<'py>> {
         let m = &self.model;
-        let inputs = state_inputs(m.robot(), &x, &u, w.as_ref());
+        let inputs = state_inputs(m.robot(), &x, &u, w.as_ref())?;
         let shape = Shape::Vector(m.robot().n_state());
         map_rows_one(py, &inputs, shape, self.data(), |d, i, o| {
             m.step(d, &i[0], &i[1], i.get(2).map(|w| w.as_slice()), o.vec(0))
@@ -80,7 +80,7 @@ impl PyDiscreteModel {
         &self, py: Python<'py>, x: Arr<'py>, u: Arr<'py>, w: Option<Arr<'py>>,
     ) -> PyResult<(Out<'py>, Out<'py>, Out<'py>)> {
         let m = &self.model;
-        let inputs = state_inputs(m.robot(), &x, &u, w.as_ref());
+        let inputs = state_inputs(m.robot(), &x, &u, w.as_ref())?;
         with_jacobians(py, &inputs, m.robot(), self.data(), |d, i, x_next, a, b| {
             let w = i.get(2).map(|w| w.as_slice());
             m.step_jacobians(d, &i[0], &i[1], w, x_next, a, Some(b))
@@ -95,7 +95,7 @@ impl PyDiscreteModel {
         let m = &self.model;
         let (nx, nw) = (m.robot().n_state(), m.robot().n_disturbance());
         let qv = matrix_from("Qv", &qv, nw, nw)?;
-        let inputs = state_inputs(m.robot(), &x, &u, None);
+        let inputs = state_inputs(m.robot(), &x, &u, None)?;
         map_rows_matrix(py, &inputs, (nx, nx), self.data(), |d, i, q| {
             m.process_noise(d, &i[0], &i[1], &qv, q)
         })
@@ -116,16 +116,17 @@ impl PyDiscreteModel {
 /// stability, for every sample time and (scheme, substeps) variant. Returns a list of
 /// dicts; `variants=None` uses the default set.
 #[pyfunction]
-#[pyo3(signature = (robot, ts, variants=None, seed=0))]
+#[pyo3(signature = (robot, ts, variants=None, seed=Int::new(0)))]
 pub(crate) fn discretisation_study<'py>(
-    py: Python<'py>, robot: &PyRobot, ts: Vec<f64>, variants: Option<Vec<(String, usize)>>,
-    seed: u64,
+    py: Python<'py>, robot: &PyRobot, ts: Vec<f64>, variants: Option<Vec<(String, Int<usize>)>>,
+    seed: Int<u64>,
 ) -> PyResult<Bound<'py, PyList>> {
+    let seed = seed.get("seed")?;
     let variants = match variants {
         None => flexrobot::study::default_variants(),
         Some(v) => v
-            .iter()
-            .map(|(s, n)| Ok((parse_scheme(s)?, *n)))
+            .into_iter()
+            .map(|(s, n)| Ok((parse_scheme(&s)?, n.get("variants' substeps")?)))
             .collect::<PyResult<Vec<_>>>()?,
     };
     let r = &robot.robot;

@@ -36,6 +36,7 @@ macro_rules! exceptions {
 
 exceptions!(
     ShapeError,
+    DTypeError,
     NonFiniteError,
     ParameterError,
     DescriptionError,

@@ -1,7 +1,7 @@
 //! `flexrobot._core.Excitation`: multisine joint references for identification
 //! (`flexrobot::sim::excitation`), simulated like a trajectory.
 
-use crate::convert::{rows_array, Mat};
+use crate::convert::{rows_array, Int, Mat};
 use crate::errors::*;
 use crate::robot::PyRobot;
 use flexrobot::sim::{default_center, multisine, Excitation, JointLimits, MultisineSettings};
@@ -18,14 +18,17 @@ pub struct PyExcitation {
 impl PyExcitation {
     /// See `flexrobot.multisine_excitation` for the friendly signature.
     #[staticmethod]
-    #[pyo3(signature = (robot, amplitude, center=None, base_frequency=0.2, harmonics=3, periods=1, ramp=0.5, ts=5e-4, seed=0, position_limits=None, velocity_limits=None, torque_limits=None))]
+    #[pyo3(signature = (robot, amplitude, center=None, base_frequency=0.2, harmonics=Int::new(3), periods=Int::new(1), ramp=0.5, ts=5e-4, seed=Int::new(0), position_limits=None, velocity_limits=None, torque_limits=None))]
     #[allow(clippy::too_many_arguments)]
     fn multisine(
         robot: &PyRobot, amplitude: Vec<f64>, center: Option<Vec<f64>>, base_frequency: f64,
-        harmonics: usize, periods: usize, ramp: f64, ts: f64, seed: u64,
+        harmonics: Int<usize>, periods: Int<usize>, ramp: f64, ts: f64, seed: Int<u64>,
         position_limits: Option<Vec<(f64, f64)>>, velocity_limits: Option<Vec<f64>>,
         torque_limits: Option<Vec<f64>>,
     ) -> PyResult<Self> {
+        let harmonics = harmonics.get("harmonics")?;
+        let periods = periods.get("periods")?;
+        let seed = seed.get("seed")?;
         let r = &robot.robot;
         let center = match center {
             Some(c) => c,

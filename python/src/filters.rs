@@ -3,7 +3,7 @@
 
 use crate::convert::{
     log_of, mat, matrix_from, parse_scheme, per_sample_row_major, rows_array, rows_like_u, rows_of,
-    stack_array, vector_of, Arr, Mat,
+    stack_array, vector_of, Arr, Int, Mat,
 };
 use crate::errors::*;
 use crate::fields::py_dict;
@@ -80,15 +80,17 @@ fn run_output<'py>(py: Python<'py>, o: RunOutput) -> PyResult<Bound<'py, PyDict>
 impl PyFilter {
     /// See `flexrobot.Filter` (python/flexrobot/estimation.py) for the friendly signature.
     #[new]
-    #[pyo3(signature = (robot, kind, scheme, ts, substeps, noise, q, r, joseph=true, bias_walk=None, gyro_bias_walk=None, alpha=1.0, beta=2.0, kappa=0.0, estimate=None, parameter_walk=0.05, parameter_prior=0.2, divergence_nis=Some(1e4), divergence_samples=100, on_divergence="raise", inflation=100.0))]
+    #[pyo3(signature = (robot, kind, scheme, ts, substeps, noise, q, r, joseph=true, bias_walk=None, gyro_bias_walk=None, alpha=1.0, beta=2.0, kappa=0.0, estimate=None, parameter_walk=0.05, parameter_prior=0.2, divergence_nis=Some(1e4), divergence_samples=Int::new(100), on_divergence="raise", inflation=100.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        robot: &PyRobot, kind: &str, scheme: &str, ts: f64, substeps: usize, noise: &str,
+        robot: &PyRobot, kind: &str, scheme: &str, ts: f64, substeps: Int<usize>, noise: &str,
         q: Arr<'_>, r: Arr<'_>, joseph: bool, bias_walk: Option<f64>, gyro_bias_walk: Option<f64>,
         alpha: f64, beta: f64, kappa: f64, estimate: Option<Vec<String>>, parameter_walk: f64,
-        parameter_prior: f64, divergence_nis: Option<f64>, divergence_samples: usize,
+        parameter_prior: f64, divergence_nis: Option<f64>, divergence_samples: Int<usize>,
         on_divergence: &str, inflation: f64,
     ) -> PyResult<Self> {
+        let substeps = substeps.get("substeps")?;
+        let divergence_samples = divergence_samples.get("divergence_samples")?;
         let rb = robot.robot.clone();
         let discretization =
             Discretization::new(parse_scheme(scheme)?, ts, substeps).map_err(robot_err)?;
@@ -240,13 +242,14 @@ impl PyFilter {
     /// Returns a dict: x (M, n) = x̂_{k|k}, p_diag, p (if store_covariance), tool (M,
     /// n_task) = p(q̂a), tool_cov (M, n_task, n_task) = J P Jᵀ, innovation, nis, n_active,
     /// log_likelihood, nees.
-    #[pyo3(signature = (u, z, x0, p0, truth=None, store_covariance=false, parallel=true, divergence_nis=None, divergence_samples=100))]
+    #[pyo3(signature = (u, z, x0, p0, truth=None, store_covariance=false, parallel=true, divergence_nis=None, divergence_samples=Int::new(100)))]
     #[allow(clippy::too_many_arguments)]
     fn run<'py>(
         &self, py: Python<'py>, u: Arr<'py>, z: Arr<'py>, x0: Arr<'py>, p0: Arr<'py>,
         truth: Option<Arr<'py>>, store_covariance: bool, parallel: bool,
-        divergence_nis: Option<f64>, divergence_samples: usize,
+        divergence_nis: Option<f64>, divergence_samples: Int<usize>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let divergence_samples = divergence_samples.get("divergence_samples")?;
         let nx = self.n_state();
         let (m, u, z) = log_of(&self.robot, &u, &z)?;
         let truth = truth
@@ -327,10 +330,13 @@ impl PyFilter {
     /// A long run against the filter's own model (`flexrobot::estimation::soak`, GIL
     /// released): returns steps, failure (None or (step, reason)), nees_mean,
     /// nees_std_error, nees_halves, dof, window_range, max_asymmetry, step_time.
-    #[pyo3(signature = (steps, window=1000, seed=1))]
+    #[pyo3(signature = (steps, window=Int::new(1000), seed=Int::new(1)))]
     fn soak<'py>(
-        &self, py: Python<'py>, steps: usize, window: usize, seed: u64,
+        &self, py: Python<'py>, steps: Int<usize>, window: Int<usize>, seed: Int<u64>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let steps = steps.get("steps")?;
+        let window = window.get("window")?;
+        let seed = seed.get("seed")?;
         let settings = flexrobot::estimation::SoakSettings {
             steps,
             window,
@@ -426,6 +432,7 @@ pub(crate) fn initial_state<'py>(
 /// variables: the acceptance region of an average NEES or NIS (Bar-Shalom §5.4).
 #[pyfunction]
 #[pyo3(signature = (dof, samples, prob=0.95))]
-pub(crate) fn chi2_interval(dof: f64, samples: usize, prob: f64) -> PyResult<(f64, f64)> {
+pub(crate) fn chi2_interval(dof: f64, samples: Int<usize>, prob: f64) -> PyResult<(f64, f64)> {
+    let samples = samples.get("samples")?;
     ekf::consistency::average_chi2_interval(dof, samples, prob).map_err(ek)
 }

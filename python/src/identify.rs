@@ -1,6 +1,6 @@
 //! Binding of `tuner::identify`: the robot's physical parameters from its own logs.
 
-use crate::convert::{mat, rows_of, Arr};
+use crate::convert::{mat, rows_of, Arr, Int};
 use crate::errors::*;
 use crate::fields::py_dict;
 use crate::robot::PyRobot;
@@ -69,13 +69,18 @@ pub(crate) fn information_raw<'py>(
 /// released but for progress calls); Ctrl-C stops it with the best so far. Returns a
 /// dict.
 #[pyfunction]
-#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=400, n_samples=0, n_starts=1, seed=0, progress=None, noise=Vec::new(), substeps=1))]
+#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=Int::new(400), n_samples=Int::new(0), n_starts=Int::new(1), seed=Int::new(0), progress=None, noise=Vec::new(), substeps=Int::new(1)))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn identify_raw<'py>(
     py: Python<'py>, robot: &PyRobot, logs: &Bound<'py, PyList>, params: Vec<String>, ts: f64,
-    bound_factor: f64, budget: usize, n_samples: usize, n_starts: usize, seed: u64,
-    progress: Option<Py<PyAny>>, noise: Vec<String>, substeps: usize,
+    bound_factor: f64, budget: Int<usize>, n_samples: Int<usize>, n_starts: Int<usize>,
+    seed: Int<u64>, progress: Option<Py<PyAny>>, noise: Vec<String>, substeps: Int<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let budget = budget.get("budget")?;
+    let n_samples = n_samples.get("n_samples")?;
+    let n_starts = n_starts.get("n_starts")?;
+    let seed = seed.get("seed")?;
+    let substeps = substeps.get("substeps")?;
     let r = &robot.robot;
     let data = logs_of(r, logs)?;
     let names: Vec<&str> = params.iter().map(String::as_str).collect();

@@ -62,7 +62,7 @@ impl PyRobot {
         &self, py: Python<'py>, qa: &Arr<'py>, shape: Shape, ws: W,
         f: impl Fn(&mut W, &[f64], &mut RowOut<'_>) -> flexrobot::Result<()> + Send + Sync,
     ) -> PyResult<Out<'py>> {
-        let inputs = [Input::new("qa", qa, self.robot.n_joints())];
+        let inputs = [Input::new("qa", qa, self.robot.n_joints())?];
         map_rows_one(py, &inputs, shape, ws, |w, i, o| f(w, &i[0], o))
     }
 
@@ -71,7 +71,7 @@ impl PyRobot {
         &self, py: Python<'py>, qa: &Arr<'py>, dims: (usize, usize), ws: W,
         f: impl Fn(&mut W, &[f64], &mut DMatrix<f64>) -> flexrobot::Result<()> + Send + Sync,
     ) -> PyResult<Out<'py>> {
-        let inputs = [Input::new("qa", qa, self.robot.n_joints())];
+        let inputs = [Input::new("qa", qa, self.robot.n_joints())?];
         map_rows_matrix(py, &inputs, dims, ws, |w, i, m| f(w, &i[0], m))
     }
 }
@@ -252,7 +252,7 @@ impl PyRobot {
         &self, py: Python<'py>, x: Arr<'py>, u: Arr<'py>, w: Option<Arr<'py>>,
     ) -> PyResult<Out<'py>> {
         let r = &self.robot;
-        let inputs = state_inputs(r, &x, &u, w.as_ref());
+        let inputs = state_inputs(r, &x, &u, w.as_ref())?;
         map_rows_one(
             py,
             &inputs,
@@ -269,7 +269,7 @@ impl PyRobot {
         &self, py: Python<'py>, x: Arr<'py>, u: Arr<'py>, w: Option<Arr<'py>>,
     ) -> PyResult<(Out<'py>, Out<'py>, Out<'py>)> {
         let r = &self.robot;
-        let inputs = state_inputs(r, &x, &u, w.as_ref());
+        let inputs = state_inputs(r, &x, &u, w.as_ref())?;
         with_jacobians(py, &inputs, r, self.data(), |d, i, xdot, fx, fw| {
             let w = i.get(2).map(|w| w.as_slice());
             r.dynamics_jacobians(d, &i[0], &i[1], w, xdot, fx, Some(fw))
@@ -280,7 +280,7 @@ impl PyRobot {
     /// accelerometer axes, gyro axes.
     fn measurement<'py>(&self, py: Python<'py>, x: Arr<'py>, u: Arr<'py>) -> PyResult<Out<'py>> {
         let r = &self.robot;
-        let inputs = state_inputs(r, &x, &u, None);
+        let inputs = state_inputs(r, &x, &u, None)?;
         map_rows_one(
             py,
             &inputs,
@@ -296,7 +296,7 @@ impl PyRobot {
     ) -> PyResult<(Out<'py>, Out<'py>)> {
         let r = &self.robot;
         let (nx, nz) = (r.n_state(), r.n_measurement());
-        let inputs = state_inputs(r, &x, &u, None);
+        let inputs = state_inputs(r, &x, &u, None)?;
         let ws = (self.data(), DMatrix::zeros(nz, nx));
         let shapes = [Shape::Vector(nz), Shape::Matrix(nz, nx)];
         let mut out = map_rows(py, &inputs, &shapes, ws, |(d, hx), i, o| {
@@ -332,7 +332,7 @@ impl PyRobot {
     /// Tool pose (R_wt (…, 3, 3), p (…, 3)) in the world frame, all three components.
     fn tool_pose<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<(Out<'py>, Out<'py>)> {
         let r = &self.robot;
-        let inputs = [Input::new("qa", &qa, r.n_joints())];
+        let inputs = [Input::new("qa", &qa, r.n_joints())?];
         let shapes = [Shape::Matrix(3, 3), Shape::Vector(3)];
         let out = map_rows(py, &inputs, &shapes, self.data(), |d, i, o| {
             let (rot, p) = r.tool_pose(d, &i[0])?;
@@ -358,7 +358,7 @@ impl PyRobot {
     ) -> PyResult<Out<'py>> {
         let r = &self.robot;
         let n = r.n_joints();
-        let (qv, pv) = (qa.as_array(), p.as_array());
+        let (qv, pv) = (qa.view("qa")?, p.view("p")?);
         let batched = qv.ndim() == 2;
         let shape_err = || {
             ShapeError(format!(
@@ -402,7 +402,7 @@ impl PyRobot {
     ) -> PyResult<Out<'py>> {
         let r = &self.robot;
         let n = r.n_joints();
-        let inputs = [Input::new("qa_hat", &qa_hat, n), Input::new("qa", &qa, n)];
+        let inputs = [Input::new("qa_hat", &qa_hat, n)?, Input::new("qa", &qa, n)?];
         map_rows_one(py, &inputs, Shape::Vector(2), self.data(), |d, i, o| {
             let e = r.pose_error(d, &i[0], &i[1])?;
             o.vec(0).copy_from_slice(&[e.position, e.orientation]);
@@ -426,7 +426,7 @@ impl PyRobot {
     ) -> PyResult<Out<'py>> {
         let r = &self.robot;
         let n = r.n_joints();
-        let inputs = [Input::new("qa", &qa, n), Input::new("qa_dot", &qa_dot, n)];
+        let inputs = [Input::new("qa", &qa, n)?, Input::new("qa_dot", &qa_dot, n)?];
         map_rows_one(
             py,
             &inputs,
@@ -440,9 +440,8 @@ impl PyRobot {
     fn mass_matrix<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<Out<'py>> {
         let r = &self.robot;
         let n = r.n_joints();
-        self.matrix_of_qa(py, &qa, (n, n), r.arm().new_data(), |d, q, m| {
-            r.arm().mass_matrix(d, q, m);
-            Ok(())
+        self.matrix_of_qa(py, &qa, (n, n), self.data(), |d, q, m| {
+            r.mass_matrix(d, q, m)
         })
     }
 
@@ -452,10 +451,9 @@ impl PyRobot {
     ) -> PyResult<Out<'py>> {
         let r = &self.robot;
         let n = r.n_joints();
-        let inputs = [Input::new("qa", &qa, n), Input::new("qa_dot", &qa_dot, n)];
-        map_rows_matrix(py, &inputs, (n, n), r.arm().new_data(), |d, i, c| {
-            r.arm().coriolis_matrix(d, &i[0], &i[1], c);
-            Ok(())
+        let inputs = [Input::new("qa", &qa, n)?, Input::new("qa_dot", &qa_dot, n)?];
+        map_rows_matrix(py, &inputs, (n, n), self.data(), |d, i, c| {
+            r.coriolis_matrix(d, &i[0], &i[1], c)
         })
     }
 
@@ -466,11 +464,8 @@ impl PyRobot {
             py,
             &qa,
             Shape::Vector(r.n_joints()),
-            r.arm().new_data(),
-            |d, q, o| {
-                r.arm().gravity_torque(d, q, o.vec(0));
-                Ok(())
-            },
+            self.data(),
+            |d, q, o| r.gravity_torque(d, q, o.vec(0)),
         )
     }
 
@@ -481,26 +476,19 @@ impl PyRobot {
         let r = &self.robot;
         let n = r.n_joints();
         let inputs = [
-            Input::new("qa", &qa, n),
-            Input::new("qa_dot", &qa_dot, n),
-            Input::new("qa_ddot", &qa_ddot, n),
+            Input::new("qa", &qa, n)?,
+            Input::new("qa_dot", &qa_dot, n)?,
+            Input::new("qa_ddot", &qa_ddot, n)?,
         ];
-        map_rows_one(
-            py,
-            &inputs,
-            Shape::Vector(n),
-            r.arm().new_data(),
-            |d, i, o| {
-                r.arm().inverse_dynamics(d, &i[0], &i[1], &i[2], o.vec(0));
-                Ok(())
-            },
-        )
+        map_rows_one(py, &inputs, Shape::Vector(n), self.data(), |d, i, o| {
+            r.inverse_dynamics(d, &i[0], &i[1], &i[2], o.vec(0))
+        })
     }
 
     /// Total mechanical energy (kinetic, gravity, gear springs): (…,) for x (…, 4N).
     fn energy<'py>(&self, py: Python<'py>, x: Arr<'py>) -> PyResult<Out<'py>> {
         let r = &self.robot;
-        let inputs = [Input::new("x", &x, r.n_state())];
+        let inputs = [Input::new("x", &x, r.n_state())?];
         map_rows_one(py, &inputs, Shape::Scalar, self.data(), |d, i, o| {
             o.vec(0)[0] = r.energy(d, &i[0])?;
             Ok(())
@@ -512,7 +500,7 @@ impl PyRobot {
         &self, py: Python<'py>, qa: Arr<'py>,
     ) -> PyResult<(Out<'py>, Out<'py>)> {
         let r = &self.robot;
-        let inputs = [Input::new("qa", &qa, r.n_joints())];
+        let inputs = [Input::new("qa", &qa, r.n_joints())?];
         let shapes = [Shape::Vector(r.n_state()), Shape::Vector(r.n_input())];
         let mut out = map_rows(py, &inputs, &shapes, self.data(), |d, i, o| {
             let (x, u) = o.pair(0, 1);

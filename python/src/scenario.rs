@@ -1,7 +1,7 @@
 //! `flexrobot._core.Scenario`: the nominal and the true robot, noise and controller of a
 //! simulation, and the simulation itself.
 
-use crate::convert::rows_array;
+use crate::convert::{rows_array, Int};
 use crate::errors::*;
 use crate::excitation::PyExcitation;
 use crate::fields::{to_dict, updated};
@@ -68,12 +68,13 @@ impl PyScenario {
     /// joint; MODEL6.md's for a six-axis robot, MODEL.md's otherwise, by default) and
     /// controller settings (dict).
     #[staticmethod]
-    #[pyo3(signature = (name, nominal, truth, noise=None, controller=None, ts=5e-4, substeps=10, differences=""))]
+    #[pyo3(signature = (name, nominal, truth, noise=None, controller=None, ts=5e-4, substeps=Int::new(10), differences=""))]
     #[allow(clippy::too_many_arguments)]
     fn custom(
         name: &str, nominal: &PyRobot, truth: &PyRobot, noise: Option<&Bound<'_, PyDict>>,
-        controller: Option<&Bound<'_, PyDict>>, ts: f64, substeps: usize, differences: &str,
+        controller: Option<&Bound<'_, PyDict>>, ts: f64, substeps: Int<usize>, differences: &str,
     ) -> PyResult<Self> {
+        let substeps = substeps.get("substeps")?;
         let mut s = Scenario::new(
             name,
             differences,
@@ -172,10 +173,11 @@ fn dataset_dict<'py>(py: Python<'py>, d: &DataSet) -> PyResult<Bound<'py, PyDict
 /// loop runs in Rust with the GIL released. Returns a dict of arrays (wrapped by
 /// `flexrobot.simulate` into a DataSet).
 #[pyfunction]
-#[pyo3(signature = (scenario, trajectory=None, seed=0))]
+#[pyo3(signature = (scenario, trajectory=None, seed=Int::new(0)))]
 pub(crate) fn simulate_raw<'py>(
-    py: Python<'py>, scenario: &PyScenario, trajectory: Option<&Bound<'py, PyAny>>, seed: u64,
+    py: Python<'py>, scenario: &PyScenario, trajectory: Option<&Bound<'py, PyAny>>, seed: Int<u64>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let seed = seed.get("seed")?;
     let s = &scenario.s;
     let ts_matches = |ts: f64| {
         if (ts - s.ts).abs() > 1e-15 * s.ts {

@@ -1,7 +1,7 @@
 //! `flexrobot._core.Trajectory`: jerk-limited tool paths in the task plane, and the
 //! inverse kinematics of task-space points.
 
-use crate::convert::{array, fmt_shape, rows_array, rows_of, Arr, Out};
+use crate::convert::{array, fmt_shape, rows_array, rows_of, Arr, Int, Out};
 use crate::errors::*;
 use crate::robot::PyRobot;
 use flexrobot::sim::{
@@ -93,12 +93,14 @@ impl PyTrajectory {
 
     /// `n_moves` seeded random point-to-point moves inside the box lo–hi (x, z).
     #[staticmethod]
-    #[pyo3(signature = (robot, lo, hi, n_moves, seed=0, v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
+    #[pyo3(signature = (robot, lo, hi, n_moves, seed=Int::new(0), v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
     #[allow(clippy::too_many_arguments)]
     fn random_moves(
-        robot: &PyRobot, lo: (f64, f64), hi: (f64, f64), n_moves: usize, seed: u64, v_max: f64,
-        a_max: f64, j_max: f64, rest: f64, ts: f64,
+        robot: &PyRobot, lo: (f64, f64), hi: (f64, f64), n_moves: Int<usize>, seed: Int<u64>,
+        v_max: f64, a_max: f64, j_max: f64, rest: f64, ts: f64,
     ) -> PyResult<Self> {
+        let n_moves = n_moves.get("n_moves")?;
+        let seed = seed.get("seed")?;
         let s = settings(v_max, a_max, j_max, rest, ts);
         Self::made(random_moves(
             &robot.robot,
@@ -183,7 +185,7 @@ impl PyTrajectory {
 pub(crate) fn inverse_kinematics_xz<'py>(
     py: Python<'py>, robot: &PyRobot, p: Arr<'py>,
 ) -> PyResult<Out<'py>> {
-    let v = p.as_array();
+    let v = p.view("p")?;
     let n = robot.robot.n_joints();
     let points: Vec<[f64; 2]> = match v.shape() {
         [2] => vec![[v[[0]], v[[1]]]],

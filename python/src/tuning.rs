@@ -1,6 +1,6 @@
 //! Binding of the `tuner` crate: the paper's λ tuning (and richer forms) and ALS.
 
-use crate::convert::{fmt_shape, log_of, mat, matrix_from, parse_scheme, rows_of, Arr};
+use crate::convert::{fmt_shape, log_of, mat, matrix_from, parse_scheme, rows_of, Arr, Int};
 use crate::errors::*;
 use crate::fields::{dict_list, py_dict};
 use crate::robot::PyRobot;
@@ -18,11 +18,8 @@ fn stop_name(s: &StopReason) -> String {
 }
 
 /// The rows of an (M, cols) array with M > 0 (see `filters::rows_of`).
-fn rows(name: &'static str, a: &Bound<'_, PyAny>, cols: usize, nan_ok: bool) -> PyResult<Vec<f64>> {
-    let arr: Arr<'_> = a
-        .extract()
-        .map_err(|_| ShapeError(format!("{name} must be a 2-D float array")))?;
-    let (m, data) = rows_of(name, &arr, cols, nan_ok)?;
+fn rows(name: &'static str, a: &Arr<'_>, cols: usize, nan_ok: bool) -> PyResult<Vec<f64>> {
+    let (m, data) = rows_of(name, a, cols, nan_ok)?;
     if m == 0 {
         return Err(ShapeError(format!("{name} has no rows")));
     }
@@ -36,14 +33,18 @@ fn rows(name: &'static str, a: &Bound<'_, PyAny>, cols: usize, nan_ok: bool) -> 
 /// far. `q_tilde`, `r_tilde`: the initial guess at θ = 0 (Q̃v (2N, 2N) for "torque",
 /// else Q̃ (4N, 4N); R̃ (nz, nz)), the robot's default noise where None. Returns a dict.
 #[pyfunction]
-#[pyo3(signature = (robot, datasets, scheme="euler", parameterisation="lambda", metric="norm2", ts=5e-4, budget=600, n_samples=24, n_starts=3, seed=0, progress=None, q_tilde=None, r_tilde=None))]
+#[pyo3(signature = (robot, datasets, scheme="euler", parameterisation="lambda", metric="norm2", ts=5e-4, budget=Int::new(600), n_samples=Int::new(24), n_starts=Int::new(3), seed=Int::new(0), progress=None, q_tilde=None, r_tilde=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn tune_raw<'py>(
     py: Python<'py>, robot: &PyRobot, datasets: &Bound<'py, PyList>, scheme: &str,
-    parameterisation: &str, metric: &str, ts: f64, budget: usize, n_samples: usize,
-    n_starts: usize, seed: u64, progress: Option<Py<PyAny>>, q_tilde: Option<Arr<'py>>,
+    parameterisation: &str, metric: &str, ts: f64, budget: Int<usize>, n_samples: Int<usize>,
+    n_starts: Int<usize>, seed: Int<u64>, progress: Option<Py<PyAny>>, q_tilde: Option<Arr<'py>>,
     r_tilde: Option<Arr<'py>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let budget = budget.get("budget")?;
+    let n_samples = n_samples.get("n_samples")?;
+    let n_starts = n_starts.get("n_starts")?;
+    let seed = seed.get("seed")?;
     let r = &robot.robot;
     let (nu, nz, nt) = (r.n_input(), r.n_measurement(), r.n_task());
     if datasets.is_empty() {
@@ -54,9 +55,10 @@ pub(crate) fn tune_raw<'py>(
         let d = d
             .downcast::<PyDict>()
             .map_err(|_| ParameterError(format!("datasets[{i}] must be a dict")))?;
-        let get = |k: &str| -> PyResult<Bound<'py, PyAny>> {
+        let get = |k: &str| -> PyResult<Arr<'py>> {
             d.get_item(k)?
-                .ok_or_else(|| DataError(format!("data set {i} has no {k:?}")))
+                .ok_or_else(|| DataError(format!("data set {i} has no {k:?}")))?
+                .extract()
         };
         let u = rows("u", &get("u")?, nu, false)?;
         let z = rows("z", &get("z")?, nz, true)?;
@@ -107,13 +109,18 @@ pub(crate) fn tune_raw<'py>(
 /// `flexrobot.tune(flexrobot.simulate(name, seed).slice(0, samples))`. Returns the dict
 /// of `tune_raw`.
 #[pyfunction]
-#[pyo3(signature = (name, seed, samples=None, scheme="euler", parameterisation="lambda", metric="norm2", budget=600, n_samples=24, n_starts=3, opt_seed=0, progress=None))]
+#[pyo3(signature = (name, seed, samples=None, scheme="euler", parameterisation="lambda", metric="norm2", budget=Int::new(600), n_samples=Int::new(24), n_starts=Int::new(3), opt_seed=Int::new(0), progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn tune_scenario<'py>(
-    py: Python<'py>, name: &str, seed: u64, samples: Option<usize>, scheme: &str,
-    parameterisation: &str, metric: &str, budget: usize, n_samples: usize, n_starts: usize,
-    opt_seed: u64, progress: Option<Py<PyAny>>,
+    py: Python<'py>, name: &str, seed: Int<u64>, samples: Option<usize>, scheme: &str,
+    parameterisation: &str, metric: &str, budget: Int<usize>, n_samples: Int<usize>,
+    n_starts: Int<usize>, opt_seed: Int<u64>, progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let seed = seed.get("seed")?;
+    let budget = budget.get("budget")?;
+    let n_samples = n_samples.get("n_samples")?;
+    let n_starts = n_starts.get("n_starts")?;
+    let opt_seed = opt_seed.get("opt_seed")?;
     let sc = flexrobot::sim::Scenario::by_name(name).map_err(robot_err)?;
     let kind = parse_parameterisation(parameterisation)?;
     let scheme = parse_scheme(scheme)?;
@@ -267,14 +274,21 @@ macro_rules! als_dict {
 /// `psd=True` full symmetric Q_w ⪰ 0, R ⪰ 0 (accelerated projected gradient). Returns q_w,
 /// r, residual, singular values of the ALS matrix, samples (and iterations, converged).
 #[pyfunction]
-#[pyo3(signature = (a, c, g, l, e, lags=15, burn_in=100, trace_penalty=0.0, psd=false))]
+#[pyo3(signature = (a, c, g, l, e, lags=Int::new(15), burn_in=Int::new(100), trace_penalty=0.0, psd=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn als_raw<'py>(
-    py: Python<'py>, a: Arr<'py>, c: Arr<'py>, g: Arr<'py>, l: Arr<'py>, e: Arr<'py>, lags: usize,
-    burn_in: usize, trace_penalty: f64, psd: bool,
+    py: Python<'py>, a: Arr<'py>, c: Arr<'py>, g: Arr<'py>, l: Arr<'py>, e: Arr<'py>,
+    lags: Int<usize>, burn_in: Int<usize>, trace_penalty: f64, psd: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let dims = |x: &Arr<'_>| x.as_array().shape().to_vec();
-    let (da, dc, dg, dl) = (dims(&a), dims(&c), dims(&g), dims(&l));
+    let lags = lags.get("lags")?;
+    let burn_in = burn_in.get("burn_in")?;
+    let dims = |x: &Arr<'_>, name| -> PyResult<Vec<usize>> { Ok(x.view(name)?.shape().to_vec()) };
+    let (da, dc, dg, dl) = (
+        dims(&a, "A")?,
+        dims(&c, "C")?,
+        dims(&g, "G")?,
+        dims(&l, "L")?,
+    );
     if da.len() != 2 || dc.len() != 2 || dg.len() != 2 || dl.len() != 2 {
         return Err(ShapeError("a, c, g, l must be matrices"));
     }
@@ -287,7 +301,7 @@ pub(crate) fn als_raw<'py>(
         matrix_from("L", &l, n, p)?,
     )
     .map_err(tk)?;
-    let ev = rows("innovations", e.as_any(), p, false)?;
+    let ev = rows("innovations", &e, p, false)?;
     let settings = AlsSettings {
         lags,
         burn_in,
@@ -314,12 +328,14 @@ pub(crate) fn als_raw<'py>(
 /// along the log (`tuner::als_time_varying_robot`). Returns qv, r, residual,
 /// singular_values, samples (`flexrobot.als(form="time-varying")` calls it).
 #[pyfunction]
-#[pyo3(name = "als_time_varying_raw", signature = (robot, scheme, ts, u, z, lags=15, burn_in=200, guess=10.0, trace_penalty=0.0))]
+#[pyo3(name = "als_time_varying_raw", signature = (robot, scheme, ts, u, z, lags=Int::new(15), burn_in=Int::new(200), guess=10.0, trace_penalty=0.0))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn als_time_varying<'py>(
-    py: Python<'py>, robot: &PyRobot, scheme: &str, ts: f64, u: Arr<'py>, z: Arr<'py>, lags: usize,
-    burn_in: usize, guess: f64, trace_penalty: f64,
+    py: Python<'py>, robot: &PyRobot, scheme: &str, ts: f64, u: Arr<'py>, z: Arr<'py>,
+    lags: Int<usize>, burn_in: Int<usize>, guess: f64, trace_penalty: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let lags = lags.get("lags")?;
+    let burn_in = burn_in.get("burn_in")?;
     let r = &robot.robot;
     let (_, u, z) = log_of(r, &u, &z)?;
     let disc = flexrobot::Discretization::new(parse_scheme(scheme)?, ts, 1).map_err(robot_err)?;
@@ -341,7 +357,7 @@ pub(crate) fn als_time_varying<'py>(
 pub(crate) fn steady_state_gain<'py>(
     py: Python<'py>, a: Arr<'py>, c: Arr<'py>, q: Arr<'py>, r: Arr<'py>,
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-    let (da, dc) = (a.as_array().shape().to_vec(), c.as_array().shape().to_vec());
+    let (da, dc) = (a.view("A")?.shape().to_vec(), c.view("C")?.shape().to_vec());
     if da.len() != 2 || dc.len() != 2 {
         return Err(ShapeError(format!(
             "A has shape {} and C {}: both must be matrices",

@@ -118,3 +118,80 @@ def test_impossible_tuning_settings_are_parameter_errors(log_at_rest):
 
     with pytest.raises(ParameterError, match="unknown filter key"):
         reproduce.run(filters=("kalman",))
+
+
+def test_arrays_that_are_not_real_numbers_are_dtype_errors_naming_them(robot):
+    # NumPy's ValueError ("could not convert string to float"), TypeError (objects) and
+    # ComplexWarning (the imaginary part dropped) escaped as they were
+    x, u = robot.static_equilibrium([0.3, -0.2])
+    for bad in [np.full(8, "a"), np.full(8, "1.5"), np.zeros(8, dtype=complex), np.array([{}] * 8), [1j] * 8]:
+        with pytest.raises(flexrobot.DTypeError, match="^x "):
+            robot.dynamics(bad, u)
+    with pytest.raises(ShapeError, match="x is not a rectangular array"):
+        robot.dynamics([[1.0, 2.0], [3.0]], u)
+    with pytest.raises(flexrobot.DTypeError, match="Q"):
+        flexrobot.Filter(Q=np.full((8, 8), "x"))
+    with pytest.raises(flexrobot.DTypeError, match="z0"):
+        flexrobot.initial_state(robot, ["a"] * 4)
+    # bools, integers, object arrays of numbers and narrow floats are real numbers
+    for ok in [np.zeros(8, dtype=bool), np.zeros(8, dtype=np.int64), np.zeros(8).astype(object), np.zeros(8, dtype=np.float16)]:
+        assert robot.energy(ok).shape == ()
+    assert issubclass(flexrobot.DTypeError, TypeError) and issubclass(flexrobot.DTypeError, ValueError)
+
+
+def test_integers_out_of_range_are_parameter_errors_naming_them(robot):
+    # pyo3 raised OverflowError ("can't convert negative int to unsigned"), without the name
+    with pytest.raises(ParameterError, match="substeps must be an integer from 0"):
+        flexrobot.DiscreteModel(robot, "rk4", 1e-3, -1)
+    with pytest.raises(ParameterError, match="seed"):
+        flexrobot.simulate("sim1", seed=-1)
+    with pytest.raises(ParameterError, match="n_moves"):
+        flexrobot.Trajectory.random_moves(robot, (1.15, 0.65), (1.5, 1.1), 2**64)
+    with pytest.raises(ParameterError, match="window"):
+        flexrobot.Filter(scheme="rk4", noise="torque").soak(100, 2**70)
+    with pytest.raises(ParameterError, match="samples"):
+        flexrobot.chi2_interval(8, -1)
+    # a float where an integer belongs is malformed Python: the binding's TypeError
+    with pytest.raises(TypeError):
+        flexrobot.DiscreteModel(robot, "rk4", 1e-3, 1.5)
+
+
+def test_a_trajectory_too_long_to_hold_is_refused_not_allocated():
+    # ts = 1e-9 s: 5e9 samples, and the failed 5 GB allocation aborted the interpreter
+    with pytest.raises(ParameterError, match="more than the 10000000"):
+        flexrobot.Trajectory.polyline([[1.2, 1.05], [1.3, 1.0]], ts=1e-9)
+    with pytest.raises(ParameterError, match="trajectory"):
+        flexrobot.SpatialTrajectory.polyline([[1.2, 0.0, 1.0], [1.3, 0.0, 1.0]], v_max=1e-12)
+
+
+def test_results_that_overflow_are_errors_not_infinities(robot):
+    qa = np.array([0.3, -0.2])
+    with pytest.raises(NonFiniteError, match="inverse dynamics"):
+        robot.inverse_dynamics(qa, [1e155, 0.0], qa)
+    with pytest.raises(NonFiniteError, match="acceleration bias"):
+        robot.tool_acceleration_bias(qa, [1e155, 0.0])
+    with pytest.raises(NonFiniteError, match="energy"):
+        robot.energy(np.array([0.3, -0.2, 0.3, -0.2, 1e155, 0.0, 0.0, 0.0]))
+    with pytest.raises(NonFiniteError, match="Q = B Qv"):
+        flexrobot.default_noise(flexrobot.Robot.six_axis(), 3.8e16)
+
+
+def test_chi2_intervals_of_any_size_return():
+    # 1e300 degrees of freedom never returned, 1e18 panicked (PanicException)
+    lo, hi = flexrobot.chi2_interval(1e15, 1000)
+    assert lo < 1e15 < hi
+    for dof, samples, prob in [(1e300, 1, 0.95), (float("inf"), 1, 0.95), (8, 1, 1 - 1e-16), (5e-324, 2, 0.5)]:
+        try:
+            lo, hi = flexrobot.chi2_interval(dof, samples, prob)
+            assert np.isfinite([lo, hi]).all() and lo <= hi
+        except ParameterError:
+            pass
+
+
+def test_an_empty_data_set_is_a_data_error(log_at_rest):
+    empty = log_at_rest.slice(0, 0)
+    with_truth = flexrobot.DataSet(t=empty.t, u=empty.u, z=empty.z, ts=empty.ts, x_true=np.zeros((0, 8)))
+    with pytest.raises(flexrobot.DataError, match="empty"):
+        flexrobot.Filter().crb(with_truth)  # was an IndexError
+    with pytest.raises(flexrobot.DataError, match="empty"):
+        flexrobot.Filter().run(empty)
