@@ -35,6 +35,7 @@ Examples
 
 from __future__ import annotations
 
+import ast
 import csv
 import dataclasses
 import os
@@ -50,6 +51,42 @@ __all__ = ["DataSet"]
 
 REQUIRED = ("t", "u", "z")
 OPTIONAL = ("x_true", "p_true", "a_true", "p_ref", "w")
+
+
+def _real_array(name: str, v: object) -> NDArray[np.float64]:
+    """Column `name` as float64; a DataError naming it if its values are not real numbers.
+
+    NumPy would parse strings as numbers and drop the imaginary part of complex values
+    with only a warning: neither is a column of real numbers.
+    """
+    try:
+        a = np.asarray(v)
+    except (TypeError, ValueError) as e:
+        raise DataError(f"{name} is not a rectangular array: {e}") from None
+    if a.dtype.kind not in "biufO":
+        what = "complex values" if a.dtype.kind == "c" else f"dtype {a.dtype}"
+        raise DataError(f"{name} has {what}; expected real numbers")
+    try:
+        return np.asarray(a, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as e:
+        raise DataError(f"{name} holds values that are not real numbers ({e})") from None
+
+
+def _comment_line(path: str, line: str) -> tuple[Optional[float], str]:
+    """(ts, description) from a CSV's first line as :meth:`DataSet.save` writes it,
+    ``# ts=0.0005 description='…'`` (both Python literals); (None, "") from any other
+    comment, as a logger may write one."""
+    m = re.fullmatch(r"# ts=(\S*) description=(.*?)\r?\n?", line)
+    if m is None:
+        return None, ""
+    try:
+        ts = float(m.group(1))
+        description = ast.literal_eval(m.group(2))
+    except (ValueError, SyntaxError, MemoryError, RecursionError) as e:
+        raise DataError(f"{path}: the first line is not '# ts=<float> description=<str>' ({e})") from None
+    if not isinstance(description, str):
+        raise DataError(f"{path}: the description on the first line is not a string")
+    return ts, description
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,9 +123,9 @@ class DataSet:
     Raises
     ------
     DataError
-        If a required array is missing, an array has the wrong number of dimensions,
-        the arrays disagree in length, an array other than `z` is not finite, `z` has
-        infinite entries, or `ts` is not a finite positive number.
+        If a required array is missing, is not an array of real numbers, has the wrong
+        number of dimensions, the arrays disagree in length, an array other than `z` is
+        not finite, `z` has infinite entries, or `ts` is not a finite positive number.
 
     See Also
     --------
@@ -127,7 +164,7 @@ class DataSet:
                 if name in REQUIRED:
                     raise DataError(f"data set has no column {name!r}")
                 continue
-            v = np.asarray(v, dtype=np.float64)
+            v = _real_array(name, v)
             if name == "t":
                 if v.ndim != 1:
                     raise DataError(f"t has shape {v.shape}, expected (M,)")
@@ -248,7 +285,8 @@ class DataSet:
         if path.endswith(".csv"):
             return cls._load_csv(path)
         try:
-            with np.load(path, allow_pickle=False) as f:
+            # our own handle, closed whatever np.load makes of the file
+            with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as f:
                 files = set(f.files)
                 missing = [n for n in REQUIRED if n not in files]
                 if missing:
@@ -281,24 +319,24 @@ class DataSet:
     @classmethod
     def _load_csv(cls, path: str) -> DataSet:
         ts, description = None, ""
-        with open(path, newline="") as f:
-            first = f.readline()
-            if first.startswith("#"):
-                m = re.search(r"ts=([0-9.eE+-]+)", first)
-                ts = float(m.group(1)) if m else None
-                d = re.search(r"description='(.*)'", first)
-                description = d.group(1) if d else ""
-            else:
-                f.seek(0)
-            reader = csv.reader(f)
-            try:
-                header = next(reader)
-            except StopIteration:
-                raise DataError(f"{path}: empty file") from None
-            try:
-                rows = [[float(v) for v in r] for r in reader if r]
-            except ValueError as e:
-                raise DataError(f"{path}: {e}") from None
+        try:
+            with open(path, newline="", encoding="utf-8") as f:
+                first = f.readline()
+                if first.startswith("#"):
+                    ts, description = _comment_line(path, first)
+                else:
+                    f.seek(0)
+                reader = csv.reader(f)
+                try:
+                    header = next(reader)
+                except StopIteration:
+                    raise DataError(f"{path}: empty file") from None
+                try:
+                    rows = [[float(v) for v in r] for r in reader if r]
+                except ValueError as e:
+                    raise DataError(f"{path}: {e}") from None
+        except (UnicodeDecodeError, csv.Error) as e:
+            raise DataError(f"{path}: not a readable CSV data set ({e})") from None
         if any(len(r) != len(header) for r in rows):
             k = next(i for i, r in enumerate(rows) if len(r) != len(header))
             raise DataError(f"{path}: row {k + 1} has {len(rows[k])} values, the header {len(header)}")

@@ -120,6 +120,40 @@ def test_bad_data_files_raise_named_errors(tmp_path, sim1):
         DataSet.load(tmp_path / "absent.npz")
 
 
+@pytest.mark.parametrize("description", ["it's a\rlog\x9c", 'say "hi"\nthere', "ünïcode ∞"])
+def test_any_description_round_trips_through_a_csv_file(tmp_path, sim1, description):
+    # the comment line's description was read back with its escapes ("h\\r\\x9c"),
+    # and one quoted with double quotes was lost
+    d = sim1.slice(0, 3)
+    d = DataSet(t=d.t, u=d.u, z=d.z, ts=d.ts, description=description)
+    d.save(tmp_path / "log.csv")
+    assert DataSet.load(tmp_path / "log.csv").description == description
+
+
+def test_malformed_data_files_are_data_errors(tmp_path, sim1):
+    d = sim1.slice(0, 3)
+    # bytes that are not UTF-8, a comment line that is ours but broken: UnicodeDecodeError
+    # and ValueError escaped
+    (tmp_path / "latin.csv").write_bytes(b"t,u0,u1,z0,z1,z2,z3\n0.0,1,2,\xff,4,5,6\n")
+    (tmp_path / "ts.csv").write_text("# ts=1e description=''\nt,u0,u1,z0,z1,z2,z3\n0,1,2,3,4,5,6\n")
+    for name in ("latin.csv", "ts.csv"):
+        with pytest.raises(DataError, match=name):
+            DataSet.load(tmp_path / name)
+    # columns that are not real numbers: NumPy's ValueError/TypeError escaped
+    np.savez(tmp_path / "strings.npz", t=d.t, u=np.array([["a", "b"]] * 3), z=d.z)
+    np.savez(tmp_path / "complex.npz", t=d.t, u=d.u + 1j, z=d.z)
+    for name in ("strings.npz", "complex.npz"):
+        with pytest.raises(DataError, match=f"{name}: u has"):
+            DataSet.load(tmp_path / name)
+    # a truncated NPZ is an error, and its file is closed (ResourceWarning is an error here)
+    d.save(tmp_path / "whole.npz")
+    (tmp_path / "cut.npz").write_bytes((tmp_path / "whole.npz").read_bytes()[:200])
+    with pytest.raises(DataError, match="cut.npz"):
+        DataSet.load(tmp_path / "cut.npz")
+    with pytest.raises(DataError, match="u has complex values"):
+        DataSet(t=d.t, u=d.u.astype(complex), z=d.z, ts=d.ts)
+
+
 def test_user_trajectories_and_errors():
     robot = flexrobot.Robot.nominal()
     for tr in [
