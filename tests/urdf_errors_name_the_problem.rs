@@ -355,3 +355,185 @@ fn serial_chain_parameters_name_the_joint_or_link() {
     assert_eq!(heavier.links()[1].mass, 2.0 * 1.05);
     assert_eq!(heavier.links()[1].inertia, Matrix3::identity() * 1.05);
 }
+
+// -- mutated descriptions: a robot or an error, never a panic ---------------------------
+
+mod mutated {
+    use flexrobot::urdf::{
+        chain_from_urdf_str, robot_from_urdf_str, robot_from_urdf_str_with,
+        updated_flexibility_toml, LinkEdit, SIX_AXIS_FLEX, SIX_AXIS_URDF, TWO_AXIS_FLEX,
+        TWO_AXIS_URDF,
+    };
+    use flexrobot::Robot;
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, RngSeed};
+
+    /// What an edit puts in place of a number.
+    const NUMBERS: &[&str] = &[
+        "nan",
+        "inf",
+        "-inf",
+        "1e308",
+        "1e309",
+        "-1",
+        "0",
+        "-0",
+        "5e-324",
+        "1e-300",
+        "abc",
+        "",
+        "1e6",
+        "3",
+        "99999999999999999999",
+        "0x10",
+        "1_000",
+        "1 2",
+        "+",
+        ".",
+    ];
+    /// What an edit puts in place of a word (a tag, an attribute, a key, a name).
+    const WORDS: &[&str] = &[
+        "x",
+        "joint1",
+        "joint2",
+        "link2",
+        "tool",
+        "revolute",
+        "fixed",
+        "continuous",
+        "true",
+        "name",
+        "",
+        "k1",
+        "axes",
+        "joints",
+        "robot",
+        "inertial",
+        "mass",
+    ];
+    /// Characters an edit inserts.
+    const MARKS: &[&str] = &[
+        "<", ">", "\"", "'", "=", "[", "]", "\n", "\0", "é", "<!--", "&amp;", "#", ",", "{", "}",
+    ];
+
+    /// One edit at a fraction of the text's length.
+    #[derive(Clone, Debug)]
+    enum Edit {
+        Delete(f64, usize),
+        Duplicate(f64, usize),
+        Insert(f64, &'static str),
+        Number(f64, &'static str),
+        Word(f64, &'static str),
+        Truncate(f64),
+    }
+
+    fn edit() -> impl Strategy<Value = Edit> {
+        let at = 0.0..1.0f64;
+        prop_oneof![
+            1 => (at.clone(), 1..80usize).prop_map(|(f, n)| Edit::Delete(f, n)),
+            1 => (at.clone(), 1..80usize).prop_map(|(f, n)| Edit::Duplicate(f, n)),
+            1 => (at.clone(), prop::sample::select(MARKS)).prop_map(|(f, s)| Edit::Insert(f, s)),
+            3 => (at.clone(), prop::sample::select(NUMBERS)).prop_map(|(f, s)| Edit::Number(f, s)),
+            2 => (at.clone(), prop::sample::select(WORDS)).prop_map(|(f, s)| Edit::Word(f, s)),
+            1 => (at).prop_map(Edit::Truncate),
+        ]
+    }
+
+    /// The char boundary at or before fraction `f` of `text`.
+    fn boundary(text: &str, f: f64) -> usize {
+        let mut i = ((text.len() as f64) * f) as usize;
+        while !text.is_char_boundary(i) {
+            i -= 1;
+        }
+        i
+    }
+
+    /// The `(start, end)` of the `pattern`-like token (number or word) at or after `i`.
+    fn token(text: &str, i: usize, digit: bool) -> Option<(usize, usize)> {
+        let is = |c: char| {
+            if digit {
+                c.is_ascii_digit() || ".eE+-".contains(c)
+            } else {
+                c.is_ascii_alphabetic() || c == '_'
+            }
+        };
+        let start = text[i..].find(|c: char| if digit { c.is_ascii_digit() } else { is(c) })? + i;
+        let len = text[start..]
+            .find(|c: char| !is(c))
+            .unwrap_or(text.len() - start);
+        Some((start, start + len))
+    }
+
+    fn apply(text: &str, e: &Edit) -> String {
+        let cut = |f: f64| boundary(text, f);
+        match *e {
+            Edit::Delete(f, n) => {
+                let (i, j) = (
+                    cut(f),
+                    boundary(text, ((cut(f) + n) as f64 / text.len() as f64).min(1.0)),
+                );
+                format!("{}{}", &text[..i], &text[j.max(i)..])
+            }
+            Edit::Duplicate(f, n) => {
+                let (i, j) = (
+                    cut(f),
+                    boundary(text, ((cut(f) + n) as f64 / text.len() as f64).min(1.0)),
+                );
+                let j = j.max(i);
+                format!("{}{}{}", &text[..j], &text[i..j], &text[j..])
+            }
+            Edit::Insert(f, s) => format!("{}{s}{}", &text[..cut(f)], &text[cut(f)..]),
+            Edit::Number(f, s) | Edit::Word(f, s) => {
+                match token(text, cut(f), matches!(e, Edit::Number(..))) {
+                    Some((i, j)) => format!("{}{s}{}", &text[..i], &text[j..]),
+                    None => text.to_string(),
+                }
+            }
+            Edit::Truncate(f) => text[..cut(f)].to_string(),
+        }
+    }
+
+    /// A robot that was made is usable: its model at a pose gives numbers or errors.
+    fn exercise(robot: &Robot) {
+        let mut d = robot.new_data();
+        let n = robot.n_joints();
+        assert!(n >= 1 && robot.n_state() == 4 * n);
+        let (mut x, mut u) = (vec![0.0; robot.n_state()], vec![0.0; n]);
+        if robot
+            .static_equilibrium(&mut d, &vec![0.3; n], &mut x, &mut u)
+            .is_ok()
+        {
+            let mut xdot = vec![0.0; robot.n_state()];
+            let mut z = vec![0.0; robot.n_measurement()];
+            let mut p = vec![0.0; robot.n_task()];
+            let _ = robot.dynamics(&mut d, &x, &u, None, &mut xdot);
+            let _ = robot.measurement(&mut d, &x, &u, &mut z);
+            let _ = robot.tool_position(&mut d, &x[..n], &mut p);
+            let _ = robot.modes(&x[..n]);
+        }
+    }
+
+    proptest! {
+        #![proptest_config(Config { cases: 192, rng_seed: RngSeed::Fixed(13), ..Config::default() })]
+
+        #[test]
+        fn mutated_descriptions_load_or_give_errors(
+            six in any::<bool>(),
+            urdf_edits in prop::collection::vec(edit(), 0..4),
+            flex_edits in prop::collection::vec(edit(), 0..4),
+        ) {
+            let (urdf, flex) = if six { (SIX_AXIS_URDF, SIX_AXIS_FLEX) } else { (TWO_AXIS_URDF, TWO_AXIS_FLEX) };
+            let urdf = urdf_edits.iter().fold(urdf.to_string(), |t, e| apply(&t, e));
+            let flex = flex_edits.iter().fold(flex.to_string(), |t, e| apply(&t, e));
+            if let Ok(robot) = robot_from_urdf_str(&urdf, &flex) {
+                exercise(&robot);
+                let _ = updated_flexibility_toml(&flex, &robot);
+            }
+            let _ = chain_from_urdf_str(&urdf, "tool", 9.81);
+            let edit = LinkEdit { link: "link2", mass_factor: 1.1, com_shift: [0.01, 0.0, 0.0] };
+            if let Ok(robot) = robot_from_urdf_str_with(&urdf, &flex, &edit) {
+                exercise(&robot);
+            }
+        }
+    }
+}
