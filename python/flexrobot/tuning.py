@@ -417,7 +417,8 @@ def als(
     ParameterError
         If `form` is unknown or `lags` < 1 (time-varying form).
     DataError
-        If the log is not longer than ``burn_in + lags`` samples (time-varying form).
+        If the log is empty, or not longer than ``burn_in + lags`` samples (time-varying
+        form).
     NotIdentifiableError
         If the ALS matrix is rank deficient: the data do not determine every variance.
 
@@ -432,6 +433,8 @@ def als(
     >>> np.sqrt(np.diag(a.Qv))[2:].round().tolist()  # motor-side torque σ (Nm), true 5
     [4.0, 4.0]
     """
+    if len(data) == 0:
+        raise DataError("the data set is empty")
     robot = robot if robot is not None else robot_of(data)
     if form == "time-varying":
         return _als_time_varying(data, scheme, robot, lags, burn_in, guess, trace_penalty)

@@ -195,3 +195,6 @@ def test_an_empty_data_set_is_a_data_error(log_at_rest):
         flexrobot.Filter().crb(with_truth)  # was an IndexError
     with pytest.raises(flexrobot.DataError, match="empty"):
         flexrobot.Filter().run(empty)
+    for form in ("time-varying", "stationary"):
+        with pytest.raises(flexrobot.DataError, match="empty"):
+            flexrobot.als(empty, form=form)  # stationary: an IndexError
