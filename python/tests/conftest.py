@@ -8,6 +8,19 @@ import pytest
 
 import flexrobot
 
+try:
+    from hypothesis import settings
+except ImportError:  # only test_fuzz.py needs it (python/requirements-test.txt)
+    settings = None
+
+if settings is not None:
+    # test_fuzz.py's budgets: "ci" (the default) keeps the file under a minute on two
+    # cores, with the same examples every run; "long" is scripts/fuzz.sh's (>= 1e5 calls,
+    # pytest --hypothesis-profile=long). Each test scales max_examples by its cost.
+    settings.register_profile("ci", max_examples=10, deadline=None, derandomize=True, print_blob=True)
+    settings.register_profile("long", max_examples=500, deadline=None, print_blob=True)
+    settings.load_profile("ci")
+
 
 @pytest.fixture(scope="session")
 def robot() -> flexrobot.Robot:
