@@ -5,7 +5,9 @@ N (motor torques, arm side); torque disturbance w = (va, vm) of length 2N;
 measurement z = (qm, a_s) of length N + n_a (n_a accelerometer axes); tool position
 of length n_task. Every array function takes one sample (1-D arrays) or a batch
 (2-D arrays, M rows); outputs gain a leading M axis for batches. Inputs are anything
-NumPy converts to float64.
+NumPy converts to float64 without losing a value (strings, complex values and other
+objects are a DTypeError naming the argument); counts and seeds are Python integers
+(one out of range is a ParameterError naming it).
 """
 
 from __future__ import annotations
