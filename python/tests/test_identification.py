@@ -194,7 +194,7 @@ def test_multisine_limits_are_kept_or_named():
         flexrobot.multisine_excitation(amplitude=0.3, center=[0.0, -1.0], position_limits=[(-0.2, 0.2), (-3, 3)])
     with pytest.raises(flexrobot.ShapeError):
         flexrobot.multisine_excitation(amplitude=[0.1, 0.1, 0.1])
-    with pytest.raises(flexrobot.ParameterError, match="1e8 samples"):
+    with pytest.raises(flexrobot.ParameterError, match="more than the 10000000 a signal may have"):
         flexrobot.multisine_excitation(periods=10**9)
 
 
