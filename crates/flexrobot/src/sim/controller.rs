@@ -43,7 +43,7 @@
 //! spare: at $T_s$ = 0.5 ms its 10 Hz gains are stable up to 89 Hz. A six-axis arm of
 //! KR 210 size with its payload does not: its axis 2 at KUKA's home pose has
 //! $r_J \approx 140$ and is stable only up to 3.22 Hz, where Jury's bound says 3.19 Hz
-//! (`tests/sim_controller_is_stable_in_discrete_time.rs`).
+//! (`tests/integration/sim_controller_is_stable_in_discrete_time.rs`).
 //!
 //! The low-pass adds lag and the gear's spring and damping and the arm move the limit,
 //! so [`Controller::new`] checks the whole loop: the nominal robot linearised about its

@@ -9,8 +9,7 @@ use flexrobot::{Error, SerialChain};
 use nalgebra::{Matrix3, Vector3};
 use std::path::PathBuf;
 
-mod common;
-use common::edit;
+use crate::common::edit;
 
 /// A `Description` error whose reason contains every one of `needles`; returns it.
 fn expect_description(r: flexrobot::Result<impl std::fmt::Debug>, needles: &[&str]) -> String {

@@ -13,8 +13,7 @@
 //! (per lag vs per sample, rows scaled by $1/\sigma$), so they differ by much less than
 //! either differs from the truth.
 
-mod common;
-use common::simulate_diagonal;
+use crate::common::simulate_diagonal;
 use ekf::linear::{LinearMeasurement, LinearSystem};
 use ekf::Gaussian;
 use nalgebra::{dmatrix, DMatrix, DVector};

@@ -11,7 +11,6 @@ use nalgebra::{DMatrix, Matrix3, Matrix3xX, Rotation3, Unit, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-mod common;
 
 const N_STATES: usize = 50;
 const TOL: f64 = 1e-12;
@@ -585,13 +584,13 @@ fn six_axis_robot_jacobians_match_finite_differences() {
 
 /// A 3-D URDF arm: tilted origins (rpy), an inertial with rpy, and a heavy bracket on a
 /// fixed joint (`tests/data/bracket_arm.urdf`).
-const BRACKET_ARM: &str = include_str!("data/bracket_arm.urdf");
+const BRACKET_ARM: &str = include_str!("../data/bracket_arm.urdf");
 
 #[test]
 fn fixed_joints_merge_like_a_locked_revolute_joint() {
     // The bracket on a fixed joint must behave exactly as on a revolute joint held at 0:
     // this checks transform composition and the parallel-axis merge of inertia.
-    let revolute = common::edit(
+    let revolute = crate::common::edit(
         BRACKET_ARM,
         r#"name="bracket_joint" type="fixed""#,
         r#"name="bracket_joint" type="revolute""#,

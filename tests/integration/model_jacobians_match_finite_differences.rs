@@ -3,8 +3,7 @@
 //! form) and on the six-axis default with its IMU (a URDF chain, whose derivatives are
 //! the world-frame analytic ones of the RNEA and the specific force).
 
-mod common;
-use common::*;
+use crate::common::*;
 use flexrobot::sim::Scenario;
 use flexrobot::{Robot, RobotData};
 use nalgebra::DMatrix;

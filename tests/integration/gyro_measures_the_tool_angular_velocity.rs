@@ -3,8 +3,7 @@
 //! ($[\omega_t]_\times = R_{wt}^\top\dot R_{wt}$), its rows of $H$ equal central finite
 //! differences, and the flexibility file's `[gyro]` table builds it or says what is wrong.
 
-mod common;
-use common::*;
+use crate::common::*;
 use flexrobot::{Error, Gyro, Robot};
 use nalgebra::{DMatrix, Matrix3, Rotation3, Vector3};
 

@@ -1,8 +1,7 @@
 //! At a static pose with the holding torque, f = 0, and the static deflection
 //! δ = qa − qm solves k1 δ + k3 δ³ = −G(qa).
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn holding_torque_makes_the_pose_an_equilibrium() {

@@ -5,8 +5,7 @@
 //! design script found with Pinocchio); unreachable and wrist-singular poses are
 //! refused by name.
 
-mod common;
-use common::rng;
+use crate::common::rng;
 use flexrobot::nalgebra::{DMatrix, Vector3, Vector6};
 use flexrobot::sim::pose_ik::{pose_acceleration_bias, pose_inverse_kinematics, pose_joint_rates};
 use flexrobot::sim::{JointTrajectory, SpatialJointPath, SpatialTrajectory};

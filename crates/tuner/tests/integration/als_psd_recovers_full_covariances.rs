@@ -13,8 +13,7 @@
 //! When the truth is interior to the PSD cone the constraint is inactive near it, so the
 //! constrained estimate obeys the same bound.
 
-mod common;
-use common::mistuned;
+use crate::common::mistuned;
 use nalgebra::{dmatrix, DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

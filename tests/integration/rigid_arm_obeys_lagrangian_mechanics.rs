@@ -2,8 +2,7 @@
 //! G = ∂V/∂q, inverse dynamics equal to M q̈ + C q̇ + G, and the accelerometer at rest
 //! reads gravity.
 
-mod common;
-use common::*;
+use crate::common::*;
 use flexrobot::{Arm, ArmData, Robot};
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;

@@ -4,8 +4,7 @@
 //! covariance $J P J^\top$ of a rank-one $P = \delta\delta^\top$ is the outer product of
 //! the pose change $\delta$ causes.
 
-mod common;
-use common::*;
+use crate::common::*;
 use flexrobot::{PoseError, Robot};
 use nalgebra::{DMatrix, Matrix3, Rotation3, Vector3};
 use rand::Rng;

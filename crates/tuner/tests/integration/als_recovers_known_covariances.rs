@@ -6,8 +6,7 @@
 //! \sqrt{N p^2}\,\mathcal C_0/\sqrt M$ and $|\delta\theta_i| \le \lVert(\mathcal A^+)_{i,:}\rVert
 //! \lVert\delta b\rVert$ (Cauchy–Schwarz). The test allows 3 times that bound.
 
-mod common;
-use common::{mistuned, simulate_diagonal};
+use crate::common::{mistuned, simulate_diagonal};
 use nalgebra::{dmatrix, DMatrix};
 use tuner::tuning::als::{als_diagonal, AlsSettings};
 use tuner::Error;

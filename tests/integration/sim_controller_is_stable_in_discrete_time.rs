@@ -9,8 +9,7 @@
 //! 3.19 Hz; at 5 Hz the loop is predicted to grow by 1.0765 per sample and the
 //! simulation grows by 1.0773; the two-axis robot is stable up to 89 Hz.
 
-mod common;
-use common::joints_edited;
+use crate::common::joints_edited;
 use flexrobot::sim::{
     simulate, Controller, ControllerSettings, JointTrajectory, NoiseLevels, Scenario, Trajectory,
 };

@@ -7,12 +7,11 @@
 //! in CI — run on the release build through Python (`python/tests/test_long_runs.py`),
 //! and `cargo run --release --example long_run` runs 10⁷.
 
-use common::filter_set::robot_filter;
+use crate::common::filter_set::robot_filter;
 use ekf::UkfSettings;
 use flexrobot::estimation::{soak, FilterKind, RobotFilter, SoakSettings};
 use flexrobot::Robot;
 
-mod common;
 
 fn filter(robot: &Robot, kind: FilterKind) -> RobotFilter {
     robot_filter(robot, kind, false, None)
