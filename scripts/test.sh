@@ -12,11 +12,14 @@ source "$venv/bin/activate"
 python -m pip install --quiet --upgrade pip
 python -m pip install --quiet "maturin>=1.5,<2" -r python/requirements-test.txt
 
-echo "== building the extension (release) into $venv"
-maturin develop --release --quiet
+# One build for both: the `ci` profile (Cargo.toml) is release without LTO and with the
+# crates' debug assertions on; the extension and the cargo tests resolve the same
+# dependency graph, so the tests reuse the extension's compiled dependencies.
+echo "== building the extension (profile ci) into $venv"
+maturin develop --profile ci --quiet
 
-echo "== cargo tests (Rust workspace)"
-cargo test --workspace --exclude flexrobot-python --no-fail-fast
+echo "== cargo tests (Rust workspace, profile ci)"
+cargo test --profile ci --workspace --exclude flexrobot-python --no-fail-fast
 
 echo "== pytest (Python package)"
 python -m pytest -q
