@@ -230,7 +230,11 @@ class DataSet:
         Parameters
         ----------
         path : str or os.PathLike
-            The file to write (overwritten). NumPy appends ``.npz`` to a name without it.
+            The file to write (overwritten). ``.npz`` is appended to a name that ends
+            in neither ``.npz`` nor ``.csv``. The write is atomic: the data go to a
+            temporary file beside it, flushed to disk and renamed over ``path``, so a
+            crash or an error part-way leaves the old file (or none) in place, never a
+            torn one.
 
         Raises
         ------
@@ -251,9 +255,15 @@ class DataSet:
         """
         path = os.fspath(path)
         if path.endswith(".csv"):
-            return self._save_csv(path)
+            return _write_atomically(path, "w", self._write_csv)
+        if not path.endswith(".npz"):
+            path += ".npz"  # as np.savez names the file it is given by name
         arrays = {n: getattr(self, n) for n in REQUIRED + OPTIONAL if getattr(self, n) is not None}
-        np.savez(path, ts=np.float64(self.ts), description=np.str_(self.description), **arrays)
+        _write_atomically(
+            path,
+            "wb",
+            lambda f: np.savez(f, ts=np.float64(self.ts), description=np.str_(self.description), **arrays),
+        )
 
     @classmethod
     def load(cls, path: Union[str, os.PathLike[str]]) -> DataSet:
@@ -303,18 +313,17 @@ class DataSet:
         except DataError as e:
             raise DataError(f"{path}: {e}") from None
 
-    def _save_csv(self, path: str) -> None:
+    def _write_csv(self, f) -> None:
         cols, names = [self.t[:, None]], ["t"]
         for n in REQUIRED[1:] + OPTIONAL:
             v = getattr(self, n)
             if v is not None:
                 cols.append(v)
                 names += [f"{n}{i}" for i in range(v.shape[1])]
-        with open(path, "w", newline="") as f:
-            f.write(f"# ts={self.ts!r} description={self.description!r}\n")
-            w = csv.writer(f)
-            w.writerow(names)
-            w.writerows(np.hstack(cols).tolist())
+        f.write(f"# ts={self.ts!r} description={self.description!r}\n")
+        w = csv.writer(f)
+        w.writerow(names)
+        w.writerows(np.hstack(cols).tolist())
 
     @classmethod
     def _load_csv(cls, path: str) -> DataSet:
@@ -357,3 +366,23 @@ class DataSet:
             return cls(ts=ts, description=description, **kw)
         except DataError as e:
             raise DataError(f"{path}: {e}") from None
+
+
+def _write_atomically(path: str, mode: str, write) -> None:
+    """Calls ``write(f)`` on a temporary file in ``path``'s directory, then fsyncs it and
+    renames it over ``path`` (:func:`os.replace`, atomic on POSIX and Windows). On any
+    error the temporary file is removed and ``path`` is untouched."""
+    directory = os.path.dirname(os.path.abspath(path))
+    tmp = os.path.join(directory, f".{os.path.basename(path)}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, mode, **({"newline": ""} if "b" not in mode else {})) as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.remove(tmp)
+        except OSError:
+            pass
+        raise

@@ -154,6 +154,47 @@ def test_malformed_data_files_are_data_errors(tmp_path, sim1):
         DataSet(t=d.t, u=d.u.astype(complex), z=d.z, ts=d.ts)
 
 
+@pytest.mark.parametrize("suffix", [".npz", ".csv"])
+def test_a_save_that_fails_part_way_leaves_the_old_file_whole(tmp_path, sim1, monkeypatch, suffix):
+    path = tmp_path / f"log{suffix}"
+    old = sim1.slice(0, 50)
+    old.save(path)
+    before = path.read_bytes()
+
+    # the writer dies after some bytes are out: a full disk, a killed process (the
+    # KeyboardInterrupt of Ctrl-C is what a naive except Exception would miss)
+    def torn(*args, **kwargs):
+        f = args[0]
+        f.write(b"PK\x03\x04torn" if suffix == ".npz" else "# ts=0.0005 description=''\nt,u0\n0.0,")
+        raise KeyboardInterrupt
+
+    target = "savez" if suffix == ".npz" else None
+    if target:
+        monkeypatch.setattr(np, "savez", torn)
+    else:
+        monkeypatch.setattr(DataSet, "_write_csv", lambda self, f: torn(f))
+    with pytest.raises(KeyboardInterrupt):
+        sim1.save(path)
+    monkeypatch.undo()
+
+    assert path.read_bytes() == before, "the old file was overwritten by a torn one"
+    np.testing.assert_array_equal(DataSet.load(path).z, old.z)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name], "a temporary file was left behind"
+    # and the next save replaces it whole
+    sim1.save(path)
+    assert len(DataSet.load(path)) == len(sim1)
+
+
+def test_an_npz_name_without_the_suffix_gets_it_and_pickled_files_are_refused(tmp_path, sim1):
+    d = sim1.slice(0, 3)
+    d.save(tmp_path / "log")
+    assert [p.name for p in tmp_path.iterdir()] == ["log.npz"]
+    # an object array needs pickle to load: refused by name, never unpickled
+    np.savez(tmp_path / "pickled.npz", t=d.t, u=np.array([object()] * 3), z=d.z)
+    with pytest.raises(DataError, match="pickled.npz"):
+        DataSet.load(tmp_path / "pickled.npz")
+
+
 def test_user_trajectories_and_errors():
     robot = flexrobot.Robot.nominal()
     for tr in [

@@ -9,8 +9,8 @@
 //! $S = \mathrm{diag}(1, 1, 1, 1, T_s^{-1}, \dots)$ (angles in rad, rates in rad per
 //! sample), where every block of $\partial F/\partial x$ is of order one.
 
-use approx::assert_relative_eq;
 use crate::common::joints_edited;
+use approx::assert_relative_eq;
 use flexrobot::study::{default_variants, discretisation_study, reference_pose};
 use flexrobot::{DiscreteRobot, Discretization, Error, Robot, Scheme};
 use nalgebra::{Complex, DMatrix};

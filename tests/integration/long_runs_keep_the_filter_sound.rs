@@ -12,7 +12,6 @@ use ekf::UkfSettings;
 use flexrobot::estimation::{soak, FilterKind, RobotFilter, SoakSettings};
 use flexrobot::Robot;
 
-
 fn filter(robot: &Robot, kind: FilterKind) -> RobotFilter {
     robot_filter(robot, kind, false, None)
 }

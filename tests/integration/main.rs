@@ -31,4 +31,5 @@ mod spatial_path_is_model6s;
 mod static_equilibrium_holds_the_arm;
 mod tool_pose_jacobian_differentiates_the_tool_pose;
 mod urdf_errors_name_the_problem;
+mod urdf_loader_reads_only_the_files_it_is_given;
 mod urdf_model_equals_closed_form;

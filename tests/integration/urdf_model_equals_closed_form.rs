@@ -11,7 +11,6 @@ use nalgebra::{DMatrix, Matrix3, Matrix3xX, Rotation3, Unit, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-
 const N_STATES: usize = 50;
 const TOL: f64 = 1e-12;
 
