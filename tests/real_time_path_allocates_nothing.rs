@@ -351,7 +351,8 @@ fn joint_parameter_filters_allocate_nothing_per_step() {
 }
 
 /// The online filter of a real-time loop (`OnlineFilter::step`: update, divergence
-/// monitor, predict) allocates nothing per step either, two-axis and six-axis.
+/// monitor, predict) allocates nothing per step either, two-axis and six-axis, nor
+/// `OnlineFilter::step_batch` over a block of samples.
 #[test]
 fn the_online_filter_allocates_nothing_per_step() {
     use flexrobot::estimation::{FilterKind, OnlineFilter, OnlineSettings};
@@ -381,6 +382,13 @@ fn the_online_filter_allocates_nothing_per_step() {
                 "{kind:?} on {} joints: {n} allocations in 50 steps",
                 set.robot.n_joints()
             );
+            // and a block of samples at once, into the caller's buffers
+            let (z, u) = (set.z.repeat(20), set.u.repeat(20));
+            let (mut x, mut nis) = (vec![0.0; 20 * nx], vec![0.0; 20]);
+            let before = allocations();
+            online.step_batch(&z, &u, &mut x, &mut nis).unwrap();
+            let n = allocations() - before;
+            assert_eq!(n, 0, "{kind:?}: {n} allocations in a batch of 20 steps");
         }
     }
 }

@@ -756,6 +756,51 @@ class Filter:
         """
         return self._f.step(z, u)
 
+    def step_batch(self, z: ArrayLike, u: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`step` over a block of samples, in one call into Rust.
+
+        For samples that arrive in blocks (a fieldbus frame, a buffer of a logger): the
+        numbers of ``len(z)`` calls of :meth:`step`, without a crossing into Rust per
+        sample (``python benches/python/online_step.py`` measures both).
+
+        Parameters
+        ----------
+        z : array_like, shape (n, n_joints + n_acc)
+            Measurements, a row per sample; NaN marks an entry not measured.
+        u : array_like, shape (n, n_joints)
+            Applied motor torques, arm side (Nm), a row per sample.
+
+        Returns
+        -------
+        x : ndarray, shape (n, n_state)
+            x̂_{k|k} of each sample.
+        nis : ndarray, shape (n,)
+            The normalised innovation squared of each update.
+
+        Raises
+        ------
+        FlexrobotError
+            If :meth:`reset` was not called first.
+        ShapeError, NonFiniteError
+            If `z` or `u` has the wrong shape or a bad entry; the whole block is checked
+            before its first sample, so the filter is unchanged.
+        DivergenceError
+            As :meth:`step`, naming the sample; the estimates of the block's samples
+            before it are not returned (use :meth:`step` to keep each one).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import flexrobot
+        >>> data = flexrobot.simulate("sim1", seed=1)
+        >>> f = flexrobot.Filter(scheme="rk4", noise="torque")
+        >>> f.reset(*f.prior(data))
+        >>> x, nis = f.step_batch(data.z[:20], data.u[:20])
+        >>> x.shape, nis.shape
+        ((20, 8), (20,))
+        """
+        return self._f.step_batch(z, u)
+
     def soak(self, steps: int = 1_000_000, window: int = 1000, seed: int = 1) -> dict[str, Any]:
         """A long run against the filter's own model: is it sound and consistent for hours?
 

@@ -383,6 +383,22 @@ impl PyFilter {
         Ok((PyArray1::from_slice(py, x), info.nis))
     }
 
+    /// `step` over a block of samples in one call (`OnlineFilter::step_batch`, the GIL
+    /// released): z (n, N + n_a) and u (n, N), checked whole before the first step;
+    /// returns (x̂_{k|k} (n, n_state), nis (n,)).
+    fn step_batch<'py>(
+        &self, py: Python<'py>, z: Arr<'py>, u: Arr<'py>,
+    ) -> PyResult<(Mat<'py>, Bound<'py, PyArray1<f64>>)> {
+        let (m, u, z) = log_of(&self.robot, &u, &z)?;
+        let nx = self.n_state();
+        let (mut x, mut nis) = (vec![0.0; m * nx], vec![0.0; m]);
+        let mut guard = self.online.lock().expect("not poisoned");
+        let online = &mut *guard;
+        py.detach(|| online.step_batch(&z, &u, &mut x, &mut nis))
+            .map_err(ek)?;
+        Ok((rows_array(py, x, nx), PyArray1::from_vec(py, nis)))
+    }
+
     /// The samples (since the last reset) at which `step` recovered from a divergence.
     #[getter]
     fn recoveries(&self) -> Vec<usize> {

@@ -121,6 +121,30 @@ def test_online_step_equals_the_batch(sim1):
         x, nis = f.step(sim1.z[k], sim1.u[k])
         np.testing.assert_array_equal(x, batch.x[k])
         assert nis == batch.nis[k]
+    # the same 50 samples as blocks of 20, 20 and 10 in one call each
+    f.reset(x0, p0)
+    xs, nis = zip(*(f.step_batch(sim1.z[a:b], sim1.u[a:b]) for a, b in [(0, 20), (20, 40), (40, 50)]))
+    np.testing.assert_array_equal(np.vstack(xs), batch.x)
+    np.testing.assert_array_equal(np.concatenate(nis), batch.nis)
+
+
+def test_a_bad_block_of_online_samples_is_refused_whole(sim1):
+    f = flexrobot.Filter(kind="ekf", scheme="rk4", noise="torque")
+    x0, p0 = f.prior(sim1)
+    with pytest.raises(flexrobot.FlexrobotError, match="reset"):
+        f.step_batch(sim1.z[:5], sim1.u[:5])
+    f.reset(x0, p0)
+    u = sim1.u[:30].copy()
+    u[12, 0] = np.inf
+    with pytest.raises(flexrobot.NonFiniteError, match="row 12"):
+        f.step_batch(sim1.z[:30], u)
+    with pytest.raises(flexrobot.ShapeError, match="z has 29 rows but u has 30"):
+        f.step_batch(sim1.z[:29], sim1.u[:30])
+    with pytest.raises(flexrobot.ShapeError):
+        f.step_batch(sim1.z[0], sim1.u[0])
+    # nothing was stepped: the first sample is still sample 0
+    x, _ = f.step(sim1.z[0], sim1.u[0])
+    np.testing.assert_array_equal(x, f.run(sim1.slice(0, 1)).x[0])
 
 
 def test_bad_filter_inputs_raise_named_errors(sim1):

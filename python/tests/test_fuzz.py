@@ -931,6 +931,17 @@ def test_online_filters_reset_and_step_or_name_the_problem(fk, data):
         x, nis = out
         check_array(x, (f.n_state,), "step x")
         assert isinstance(nis, float) and math.isfinite(nis) and nis >= 0, nis
+    # then a block of samples in one call: the log's next rows, or drawn ones
+    m = data.draw(st.integers(0, 12), label="block")
+    nz, nu = r.n_measurement, r.n_joints
+    z = data.draw(st.one_of(st.just(d.z[20:20 + m]), real_arrays((m, nz)), array_arg((nz,))), label="z block")
+    u = data.draw(st.one_of(st.just(d.u[20:20 + m]), real_arrays((m, nu)), array_arg((nu,))), label="u block")
+    out = call(f.step_batch, z, u)
+    if out is not FAILED:
+        x, nis = out
+        check_array(x, (len(nis), f.n_state), "step_batch x")
+        check_array(nis, (len(x),), "step_batch nis")
+        assert np.all(nis >= 0), nis
     assert all(isinstance(k, int) for k in f.recoveries)
 
 

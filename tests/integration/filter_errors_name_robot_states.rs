@@ -376,3 +376,67 @@ fn online_bad_input_keeps_the_estimate_and_an_unrecoverable_divergence_says_why(
     );
     assert!(online.estimate().is_none());
 }
+
+/// A batch of online steps gives exactly the numbers of the same steps one by one, and
+/// a batch with one bad row is refused, naming the row, before any of it is stepped.
+#[test]
+fn an_online_batch_equals_its_steps_and_bad_rows_change_nothing() {
+    use flexrobot::estimation::{OnlineFilter, OnlineSettings};
+    let f = filter(FilterKind::Ekf { joseph: true }, false);
+    let robot = robot();
+    let mut d = robot.new_data();
+    let (mut x, mut u) = (vec![0.0; 8], vec![0.0; 2]);
+    robot
+        .static_equilibrium(&mut d, &[0.3, -0.2], &mut x, &mut u)
+        .unwrap();
+    let mut z0 = vec![0.0; 4];
+    robot.measurement(&mut d, &x, &u, &mut z0).unwrap();
+    // 40 samples: the equilibrium's measurement with small deterministic disturbances
+    // and a missing accelerometer row every seventh sample
+    let n = 40;
+    let mut z = Vec::with_capacity(4 * n);
+    for k in 0..n {
+        for (i, v) in z0.iter().enumerate() {
+            let wobble = 1e-4 * ((k * 7 + i * 3) as f64).sin();
+            z.push(if k % 7 == 3 && i == 2 {
+                f64::NAN
+            } else {
+                v + wobble
+            });
+        }
+    }
+    let us = u.repeat(n);
+    let p0 = DMatrix::identity(8, 8) * 1e-8;
+    let mut one = OnlineFilter::new(f.clone(), OnlineSettings::default()).unwrap();
+    let mut batch = OnlineFilter::new(f, OnlineSettings::default()).unwrap();
+    one.reset(&x, p0.clone()).unwrap();
+    batch.reset(&x, p0).unwrap();
+    let (mut xs, mut nis) = (vec![0.0; 8 * n], vec![0.0; n]);
+    batch.step_batch(&z, &us, &mut xs, &mut nis).unwrap();
+    for k in 0..n {
+        let (xk, info) = one.step(&z[4 * k..4 * k + 4], &u).unwrap();
+        assert_eq!(xk, &xs[8 * k..8 * k + 8], "x̂ of sample {k}");
+        assert_eq!(info.nis.to_bits(), nis[k].to_bits(), "NIS of sample {k}");
+    }
+
+    // a NaN torque in row 5 or an infinite encoder in row 9: refused whole, by row
+    let mut bad_u = us.clone();
+    bad_u[2 * 5 + 1] = f64::NAN;
+    let e = batch.step_batch(&z, &bad_u, &mut xs, &mut nis).unwrap_err();
+    assert!(e.to_string().contains("row 5, input 1"), "{e}");
+    let mut bad_z = z.clone();
+    bad_z[4 * 9] = f64::INFINITY;
+    let e = batch
+        .step_batch(&bad_z, &us, &mut xs, &mut nis)
+        .unwrap_err();
+    assert!(e.to_string().contains("row 9, qm of joint 1"), "{e}");
+    let e = batch
+        .step_batch(&z[..8], &us, &mut xs, &mut nis)
+        .unwrap_err();
+    assert!(e.to_string().contains("z (n × nz"), "{e}");
+    // nothing was stepped: both filters go on from the same estimate at the same sample
+    let (xa, ia) = one.step(&z0, &u).unwrap();
+    let xa = xa.to_vec();
+    let (xb, ib) = batch.step(&z0, &u).unwrap();
+    assert_eq!((xa.as_slice(), ia.sample), (xb, ib.sample));
+}

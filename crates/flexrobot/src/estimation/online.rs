@@ -284,6 +284,49 @@ impl OnlineFilter {
     }
 }
 
+impl OnlineFilter {
+    /// [`Self::step`] over a batch of `n` samples in a row: `z` is $n \times n_z$ and `u`
+    /// $n \times n_u$, row-major (a row per sample); $\hat x_{k|k}$ of each sample goes
+    /// to row $k$ of `x_out` ($n \times n_x$) and its NIS to `nis_out[k]` ($n$). For a
+    /// caller whose samples arrive in blocks, or a binding that crosses into Rust once
+    /// per block; the same numbers as `n` calls of [`Self::step`].
+    ///
+    /// Every sample's input is checked before the first step, so bad input changes
+    /// nothing. A divergence at sample `k` of the batch stops it there: rows before `k`
+    /// are written, the error is [`Self::step`]'s (its sample index counts from the last
+    /// reset) and, under [`Recovery::Fail`], the filter needs a new [`Self::reset`].
+    ///
+    /// # Errors
+    /// Not started; `z`, `u` or `x_out` not `n` rows for `n = nis_out.len()`; a non-finite
+    /// `u` or an infinite `z` (naming the batch row and entry); [`Self::step`]'s.
+    pub fn step_batch(
+        &mut self, z: &[f64], u: &[f64], x_out: &mut [f64], nis_out: &mut [f64],
+    ) -> Result<()> {
+        let f = &self.filter;
+        let (nz, nu, nx, n) = (f.nz(), f.nu(), f.nx(), nis_out.len());
+        ekf::check::check_len("z (n × nz, row-major)", z, n * nz)?;
+        ekf::check::check_len("u (n × nu, row-major)", u, n * nu)?;
+        ekf::check::check_len("x_out (n × nx, row-major)", x_out, n * nx)?;
+        let entry = |i: usize, m: usize, what: &str| format!("row {}, {what} {}", i / m, i % m);
+        ekf::check::check_finite_named("u", u, |i| entry(i, nu, "input"))?;
+        if let Some(i) = z.iter().position(|v| v.is_infinite()) {
+            return Err(Error::NonFinite {
+                what: "z (NaN marks a row not measured; an infinity is an error)",
+                index: i,
+                name: Some(format!("row {}, {}", i / nz, f.measurement_name(i % nz))),
+                value: z[i],
+            });
+        }
+        let rows = z.chunks_exact(nz).zip(u.chunks_exact(nu));
+        for ((k, (zk, uk)), xk) in rows.enumerate().zip(x_out.chunks_exact_mut(nx)) {
+            let (x, info) = self.step(zk, uk)?;
+            xk.copy_from_slice(x);
+            nis_out[k] = info.nis;
+        }
+        Ok(())
+    }
+}
+
 /// The divergence at sample `k` (from `cause`) that a re-initialisation could not
 /// recover from (`why`: its prior failed, e.g. no encoder measured at `k`).
 fn cannot_recover(k: usize, cause: Error, why: crate::Error) -> Error {
