@@ -8,9 +8,10 @@ one-at-a-time levels, the paper's filter and EKF-RK4 B(x) per run. The bare time
 what a run computes, with nothing of the study around it: the same simulations and
 filter runs, one after another in this process, from scenarios built beforehand. The
 overhead is everything else a task does — rebuilding its spec, robot and scenario,
-Dask's scheduling and transfer, the Parquet rows; it is also measured against the
-runs' own time inside the workers (the ``seconds`` column), which does not depend on
-how fast this process happened to be. Each cluster is started before its
+Dask's scheduling and transfer, the Parquet rows. It is also measured against the
+runs' own time inside the workers (the ``seconds`` column, timed from the rebuilding of
+the scenario to the last metric), which leaves Dask's part and the rows, and does not
+depend on how fast this process happened to be. Each cluster is started before its
 clock starts, so the figures are of the study, not of the cluster's start-up. Report
 the ratios of one run: the machine is shared.
 
