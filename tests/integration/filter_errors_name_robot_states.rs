@@ -440,3 +440,101 @@ fn an_online_batch_equals_its_steps_and_bad_rows_change_nothing() {
     let (xb, ib) = batch.step(&z0, &u).unwrap();
     assert_eq!((xa.as_slice(), ia.sample), (xb, ib.sample));
 }
+
+/// The robot's online filter (EKF and UKF, with and without bias states, every recovery
+/// policy) on junk: any z and u of any length, NaN, infinities and absurd magnitudes,
+/// one sample or a block, from a prior near equilibrium. Each call is Ok with a finite
+/// estimate or a named error, never a panic, and a refused call leaves the filter able to
+/// go on (or, after a divergence it could not recover from, asking for a reset).
+mod online_junk {
+    use super::*;
+    use ekf::DivergenceSettings;
+    use flexrobot::estimation::{OnlineFilter, OnlineSettings, Recovery};
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, RngSeed};
+
+    fn value() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            6 => -2.0..2.0f64,
+            2 => prop::sample::select(vec![
+                0.0, 1e-300, 5e-324, 1e300, -1e300, f64::MAX, f64::NAN, f64::INFINITY,
+                f64::NEG_INFINITY,
+            ]),
+            1 => any::<f64>(),
+        ]
+    }
+
+    /// A length: mostly right, sometimes not.
+    fn length(right: usize) -> impl Strategy<Value = usize> {
+        prop_oneof![6 => Just(right), 1 => 0..3 * right + 2]
+    }
+
+    fn recovery() -> impl Strategy<Value = Recovery> {
+        prop_oneof![
+            Just(Recovery::Fail),
+            Just(Recovery::Inflate { factor: 10.0 }),
+            Just(Recovery::reinitialize()),
+        ]
+    }
+
+    fn steps() -> impl Strategy<Value = Vec<(Vec<f64>, Vec<f64>, usize)>> {
+        let one = (length(4), length(2), 0..5usize).prop_flat_map(|(nz, nu, rows)| {
+            let rows = rows.max(1);
+            (
+                prop::collection::vec(value(), nz * rows),
+                prop::collection::vec(value(), nu * rows),
+                Just(rows),
+            )
+        });
+        prop::collection::vec(one, 1..12)
+    }
+
+    proptest! {
+        #![proptest_config(Config {
+            cases: 96,
+            rng_seed: RngSeed::Fixed(13),
+            failure_persistence: None,
+            ..Config::default()
+        })]
+        #[test]
+        fn online_steps_on_junk_are_ok_or_named_errors(
+            ukf in any::<bool>(), bias in any::<bool>(), recovery in recovery(),
+            calls in steps(),
+        ) {
+            let kind = if ukf { FilterKind::Ukf(Default::default()) } else { FilterKind::Ekf { joseph: true } };
+            let f = filter(kind, bias);
+            let nx = f.nx();
+            let settings = OnlineSettings {
+                divergence: Some(DivergenceSettings { nis_per_row: 1e4, samples: 3 }),
+                recovery,
+            };
+            let mut online = OnlineFilter::new(f, settings).unwrap();
+            let r = robot();
+            let mut d = r.new_data();
+            let (mut x, mut u0) = (vec![0.0; 8], vec![0.0; 2]);
+            r.static_equilibrium(&mut d, &[0.3, -0.2], &mut x, &mut u0).unwrap();
+            x.resize(nx, 0.0);
+            online.reset(&x, DMatrix::identity(nx, nx) * 1e-8).unwrap();
+            for (z, u, rows) in calls {
+                let outcome = if rows == 1 {
+                    online.step(&z, &u).map(|(x, _)| x.to_vec())
+                } else {
+                    let (mut xs, mut nis) = (vec![0.0; rows * nx], vec![0.0; rows]);
+                    online.step_batch(&z, &u, &mut xs, &mut nis).map(|()| xs)
+                };
+                match outcome {
+                    Ok(xs) => prop_assert!(xs.iter().all(|v| v.is_finite()), "a non-finite estimate {xs:?}"),
+                    Err(e) => {
+                        prop_assert!(!e.to_string().is_empty());
+                        if online.estimate().is_none() {
+                            // dropped after a divergence: the next step says to reset
+                            let e = online.step(&[0.0; 4], &[0.0; 2]).unwrap_err();
+                            prop_assert!(e.to_string().contains("reset"), "{e}");
+                            online.reset(&x, DMatrix::identity(nx, nx) * 1e-8).unwrap();
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
