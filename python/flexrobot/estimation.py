@@ -779,25 +779,24 @@ class Filter:
 
         Raises
         ------
-        FlexrobotError
-            If :meth:`reset` was not called first.
-        ShapeError, NonFiniteError
-            If `z` or `u` has the wrong shape or a bad entry; the whole block is checked
-            before its first sample, so the filter is unchanged.
-        DivergenceError
-            As :meth:`step`, naming the sample; the estimates of the block's samples
-            before it are not returned (use :meth:`step` to keep each one).
+        FlexrobotError, ShapeError, NonFiniteError, DivergenceError
+            As :meth:`step`. A wrong shape or a bad entry anywhere in the block is found
+            before its first sample, so the filter is unchanged; a divergence names its
+            sample, and the block's estimates before it are not returned (:meth:`step`
+            keeps each one).
 
         Examples
         --------
-        >>> import numpy as np
+        Two blocks of ten samples, as a logger might hand them over:
+
         >>> import flexrobot
-        >>> data = flexrobot.simulate("sim1", seed=1)
-        >>> f = flexrobot.Filter(scheme="rk4", noise="torque")
-        >>> f.reset(*f.prior(data))
-        >>> x, nis = f.step_batch(data.z[:20], data.u[:20])
-        >>> x.shape, nis.shape
-        ((20, 8), (20,))
+        >>> log = flexrobot.simulate("sim1", seed=1)
+        >>> ukf = flexrobot.Filter(kind="ukf", scheme="rk4")
+        >>> x0, P0 = ukf.prior(log)
+        >>> ukf.reset(x0, P0)
+        >>> blocks = [ukf.step_batch(log.z[k : k + 10], log.u[k : k + 10]) for k in (0, 10)]
+        >>> [(x.shape, nis.shape) for x, nis in blocks]
+        [((10, 8), (10,)), ((10, 8), (10,))]
         """
         return self._f.step_batch(z, u)
 

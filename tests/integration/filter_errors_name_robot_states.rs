@@ -21,6 +21,19 @@ fn robot() -> Robot {
     Robot::two_axis_nominal()
 }
 
+/// The two-axis robot at rest at qa = (0.3, −0.2): its state, holding torque and
+/// noise-free measurement.
+fn equilibrium() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let robot = robot();
+    let mut d = robot.new_data();
+    let (mut x, mut u, mut z) = (vec![0.0; 8], vec![0.0; 2], vec![0.0; 4]);
+    robot
+        .static_equilibrium(&mut d, &[0.3, -0.2], &mut x, &mut u)
+        .unwrap();
+    robot.measurement(&mut d, &x, &u, &mut z).unwrap();
+    (x, u, z)
+}
+
 fn filter(kind: FilterKind, bias: bool) -> RobotFilter {
     let robot = robot();
     let noise = DefaultNoise::for_robot(&robot, TS).unwrap();
@@ -336,14 +349,7 @@ fn online_bad_input_keeps_the_estimate_and_an_unrecoverable_divergence_says_why(
     use ekf::DivergenceSettings;
     use flexrobot::estimation::{OnlineFilter, OnlineSettings, Recovery};
     let f = filter(FilterKind::Ekf { joseph: true }, false);
-    let robot = robot();
-    let mut d = robot.new_data();
-    let (mut x, mut u) = (vec![0.0; 8], vec![0.0; 2]);
-    robot
-        .static_equilibrium(&mut d, &[0.3, -0.2], &mut x, &mut u)
-        .unwrap();
-    let mut z = vec![0.0; 4];
-    robot.measurement(&mut d, &x, &u, &mut z).unwrap();
+    let (x, u, z) = equilibrium();
     let p0 = DMatrix::identity(8, 8) * 1e-8;
     let settings = OnlineSettings {
         divergence: Some(DivergenceSettings {
@@ -383,14 +389,7 @@ fn online_bad_input_keeps_the_estimate_and_an_unrecoverable_divergence_says_why(
 fn an_online_batch_equals_its_steps_and_bad_rows_change_nothing() {
     use flexrobot::estimation::{OnlineFilter, OnlineSettings};
     let f = filter(FilterKind::Ekf { joseph: true }, false);
-    let robot = robot();
-    let mut d = robot.new_data();
-    let (mut x, mut u) = (vec![0.0; 8], vec![0.0; 2]);
-    robot
-        .static_equilibrium(&mut d, &[0.3, -0.2], &mut x, &mut u)
-        .unwrap();
-    let mut z0 = vec![0.0; 4];
-    robot.measurement(&mut d, &x, &u, &mut z0).unwrap();
+    let (x, u, z0) = equilibrium();
     // 40 samples: the equilibrium's measurement with small deterministic disturbances
     // and a missing accelerometer row every seventh sample
     let n = 40;
@@ -509,10 +508,7 @@ mod online_junk {
                 recovery,
             };
             let mut online = OnlineFilter::new(f, settings).unwrap();
-            let r = robot();
-            let mut d = r.new_data();
-            let (mut x, mut u0) = (vec![0.0; 8], vec![0.0; 2]);
-            r.static_equilibrium(&mut d, &[0.3, -0.2], &mut x, &mut u0).unwrap();
+            let (mut x, _, _) = equilibrium();
             x.resize(nx, 0.0);
             online.reset(&x, DMatrix::identity(nx, nx) * 1e-8).unwrap();
             for (z, u, rows) in calls {
