@@ -814,7 +814,8 @@ class Filter:
         steps : int, default 1_000_000
             Steps (10⁶ is about 8 minutes of robot time at 2 kHz).
         window : int, default 1000
-            Steps per NEES window (≥ 10; at least two windows).
+            Steps per NEES window (≥ 10; at least three windows: the first is the
+            prior's transient, the standard error needs two after it).
         seed : int, default 1
             Seed of the disturbances and the sensor noise.
 

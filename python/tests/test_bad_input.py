@@ -72,6 +72,16 @@ def test_broken_urdf_files_are_named(tmp_path):
     assert flexrobot.Robot.from_urdf(tmp_path / "r.urdf", tmp_path / "f.toml").n_joints == 2
 
 
+def test_a_mass_beyond_any_robot_is_refused_not_turned_into_nan():
+    # the six-axis URDF with a flange of 1e308 kg loaded, and its static equilibrium was
+    # NaN (found by the long fuzz run)
+    urdf, flex = flexrobot.Robot.six_axis_description()
+    heavy = urdf.replace('<mass value="5"/>', '<mass value="1e308"/>', 1)
+    assert heavy != urdf
+    with pytest.raises(ParameterError, match="link_6.*mass.*1e6 kg"):
+        flexrobot.Robot.from_urdf_string(heavy, flex)
+
+
 def test_a_diverging_state_is_reported_not_returned(robot):
     # a huge velocity makes the RK4 stages overflow: an error, not a NaN
     x = np.zeros(8)

@@ -5,6 +5,7 @@ as CI affords (``Filter.soak``), its covariance sound at every step and its NEES
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import flexrobot
@@ -36,3 +37,9 @@ def test_a_long_run_needs_a_filter_whose_truth_it_can_build():
         flexrobot.Filter(noise="additive").soak(steps=100)
     with pytest.raises(flexrobot.ParameterError, match="window"):
         flexrobot.Filter(scheme="rk4", noise="torque").soak(steps=100, window=5)
+    # two windows left one window mean after the transient and a NaN standard error
+    # (found by the fuzz suite): three are needed, and three give a finite one
+    with pytest.raises(flexrobot.ParameterError, match="three windows"):
+        flexrobot.Filter(scheme="euler", noise="torque").soak(steps=20, window=10)
+    r = flexrobot.Filter(scheme="euler", noise="torque").soak(steps=30, window=10, seed=0)
+    assert np.isfinite(r["nees_std_error"]) and r["nees_std_error"] >= 0, r

@@ -237,6 +237,27 @@ fn bad_axis_names_are_named() {
     }
 }
 
+/// Finite but beyond any robot: a mass, inertia or length near the range of `f64`
+/// loaded and overflowed the dynamics into NaN (a URDF mass of 1e308, found by the fuzz
+/// suite); now each is refused at the door, naming the link or joint.
+#[test]
+fn absurd_masses_inertias_and_lengths_name_the_link() {
+    for (from, to, needle) in [
+        ("<mass value=\"80\"/>", "<mass value=\"1e308\"/>", "link 'link2' mass"),
+        ("<mass value=\"80\"/>", "<mass value=\"2e6\"/>", "at most 1e6 kg"),
+        ("ixx=\"1.2\"", "ixx=\"1e300\"", "link 'link2' inertia"),
+        ("<origin xyz=\"0.70 0 0\"", "<origin xyz=\"7e3 0 0\"", "link 'link2' centre of mass"),
+    ] {
+        let urdf = edit(TWO_AXIS_URDF, from, to);
+        match robot_from_urdf_str(&urdf, TWO_AXIS_FLEX) {
+            Err(e @ Error::InvalidParameter { .. }) => expect_message(e.to_string(), &[needle]),
+            other => panic!("{to}: expected InvalidParameter naming {needle:?}, got {other:?}"),
+        }
+    }
+    // the nominal values sit far inside the limits
+    assert!(robot_from_urdf_str(TWO_AXIS_URDF, TWO_AXIS_FLEX).is_ok());
+}
+
 #[test]
 fn out_of_range_flexibility_values_name_the_joint() {
     let bad = edit(TWO_AXIS_FLEX, "k1 = 3.5e5", "k1 = -3.5e5");

@@ -18,7 +18,9 @@ mod chain;
 mod two_axis;
 mod world;
 
-pub use chain::{ChainData, ChainJoint, ChainLink, SerialChain};
+pub use chain::{
+    ChainData, ChainJoint, ChainLink, SerialChain, INERTIA_LIMIT, LENGTH_LIMIT, MASS_LIMIT,
+};
 pub use two_axis::{TwoAxisArm, TwoAxisParams};
 
 use two_axis::TwoAxisTrig;

@@ -58,6 +58,24 @@ impl TwoAxisParams {
     /// Check that every parameter is finite and physically admissible.
     pub fn validate(&self) -> Result<()> {
         check_fields!(check_positive(self, "arm": l1, l2, m1, m2, i1, i2))?;
+        // and not beyond any robot (the chain's limits): near f64's range they overflow
+        use super::chain::{INERTIA_LIMIT, LENGTH_LIMIT, MASS_LIMIT};
+        for (name, value, limit, reason) in [
+            ("l1", self.l1, LENGTH_LIMIT, "must be at most 1e3 m"),
+            ("l2", self.l2, LENGTH_LIMIT, "must be at most 1e3 m"),
+            ("m1", self.m1, MASS_LIMIT, "must be at most 1e6 kg"),
+            ("m2", self.m2, MASS_LIMIT, "must be at most 1e6 kg"),
+            ("i1", self.i1, INERTIA_LIMIT, "must be at most 1e6 kg m²"),
+            ("i2", self.i2, INERTIA_LIMIT, "must be at most 1e6 kg m²"),
+        ] {
+            if value > limit {
+                return Err(Error::InvalidParameter {
+                    name: format!("arm {name}"),
+                    value,
+                    reason,
+                });
+            }
+        }
         for (name, value) in [("c1", self.c1), ("c2", self.c2)] {
             if !(value.is_finite() && (0.0..=1.0).contains(&value)) {
                 return Err(Error::InvalidParameter {

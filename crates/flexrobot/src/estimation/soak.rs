@@ -43,7 +43,7 @@ use std::time::Instant;
 pub struct SoakSettings {
     /// Steps.
     pub steps: usize,
-    /// Steps per NEES window (≥ 10).
+    /// Steps per NEES window (≥ 10, and at most a third of `steps`).
     pub window: usize,
     /// Seed of the disturbances and the sensor noise.
     pub seed: u64,
@@ -111,9 +111,12 @@ pub fn soak(filter: &RobotFilter, settings: &SoakSettings) -> Result<SoakReport>
             "a filter with parameter states has no true state to compare with".into(),
         ));
     }
-    if settings.window < 10 || settings.steps < 2 * settings.window {
+    // three windows at least: the first is the prior's transient, and the standard
+    // error of the NEES mean needs two window means after it (steps < 3·window written
+    // so that it cannot overflow)
+    if settings.window < 10 || settings.steps / 3 < settings.window {
         return Err(invalid(format!(
-            "window {} must be ≥ 10 and steps {} at least two windows",
+            "window {} must be ≥ 10 and steps {} at least three windows",
             settings.window, settings.steps
         )));
     }

@@ -131,13 +131,27 @@ fn require(
     }
 }
 
-fn check_finite_vec(name: String, v: &Vector3<f64>) -> Result<()> {
-    match v.iter().find(|x| !x.is_finite()) {
+/// The largest link mass a chain accepts (kg): a thousand tonnes, beyond any robot. A
+/// larger one is a typo or a corrupted file, and near the range of `f64` it overflows
+/// the dynamics (a URDF mass of 1e308 loaded and gave NaN equilibrium torques).
+pub const MASS_LIMIT: f64 = 1e6;
+/// The largest magnitude of an inertia tensor entry a chain accepts (kg m²).
+pub const INERTIA_LIMIT: f64 = 1e6;
+/// The largest magnitude of a length a chain accepts (m): a coordinate of a joint
+/// origin, a centre of mass or the tool frame.
+pub const LENGTH_LIMIT: f64 = 1e3;
+
+/// `v`, a position (m), finite and within ±[`LENGTH_LIMIT`].
+fn check_length_vec(name: String, v: &Vector3<f64>) -> Result<()> {
+    match v
+        .iter()
+        .find(|x| !(x.is_finite() && x.abs() <= LENGTH_LIMIT))
+    {
         None => Ok(()),
         Some(&value) => Err(Error::InvalidParameter {
             name,
             value,
-            reason: "must be finite",
+            reason: "must be finite and within ±1e3 m",
         }),
     }
 }
@@ -149,7 +163,7 @@ impl ChainJoint {
             format!("joint '{j}' origin rotation"),
             &self.origin_rotation,
         )?;
-        check_finite_vec(
+        check_length_vec(
             format!("joint '{j}' origin translation"),
             &self.origin_translation,
         )?;
@@ -167,18 +181,21 @@ impl ChainLink {
     pub(crate) fn validate(&self) -> Result<()> {
         let l = &self.name;
         require(
-            self.mass.is_finite() && self.mass > 0.0,
+            self.mass.is_finite() && self.mass > 0.0 && self.mass <= MASS_LIMIT,
             || format!("link '{l}' mass"),
             self.mass,
-            "must be finite and > 0",
+            "must be finite, > 0 and at most 1e6 kg",
         )?;
-        check_finite_vec(format!("link '{l}' centre of mass"), &self.com)?;
+        check_length_vec(format!("link '{l}' centre of mass"), &self.com)?;
         let i = &self.inertia;
-        if let Some(&value) = i.iter().find(|x| !x.is_finite()) {
+        if let Some(&value) = i
+            .iter()
+            .find(|x| !(x.is_finite() && x.abs() <= INERTIA_LIMIT))
+        {
             return Err(Error::InvalidParameter {
                 name: format!("link '{l}' inertia"),
                 value,
-                reason: "must be finite",
+                reason: "must be finite and within ±1e6 kg m²",
             });
         }
         let scale = i.norm().max(f64::MIN_POSITIVE);
@@ -230,7 +247,7 @@ impl SerialChain {
             l.validate()?;
         }
         check_rotation("tool rotation".into(), &tool_rotation)?;
-        check_finite_vec("tool translation".into(), &tool_translation)?;
+        check_length_vec("tool translation".into(), &tool_translation)?;
         if !(gravity.is_finite() && gravity >= 0.0) {
             return Err(Error::InvalidParameter {
                 name: "gravity".into(),
