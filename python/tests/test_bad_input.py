@@ -72,7 +72,7 @@ def test_broken_urdf_files_are_named(tmp_path):
     assert flexrobot.Robot.from_urdf(tmp_path / "r.urdf", tmp_path / "f.toml").n_joints == 2
 
 
-def test_a_mass_beyond_any_robot_is_refused_not_turned_into_nan():
+def test_a_mass_beyond_any_robot_and_an_overflowing_equilibrium_are_errors_not_nan():
     # the six-axis URDF with a flange of 1e308 kg loaded, and its static equilibrium was
     # NaN (found by the long fuzz run)
     urdf, flex = flexrobot.Robot.six_axis_description()
@@ -80,6 +80,11 @@ def test_a_mass_beyond_any_robot_is_refused_not_turned_into_nan():
     assert heavy != urdf
     with pytest.raises(ParameterError, match="link_6.*mass.*1e6 kg"):
         flexrobot.Robot.from_urdf_string(heavy, flex)
+    # a gear of 5e-324 Nm/rad and no cubic term is admissible but cannot hold the arm:
+    # its equilibrium deflection overflows, and says so instead of returning NaN
+    limp = flexrobot.Robot.nominal().with_joints([{"k1": 5e-324, "k3": 0.0}, {}])
+    with pytest.raises(NonFiniteError, match="equilibrium state.*qm of joint 1"):
+        limp.static_equilibrium([0.3, -0.2])
 
 
 def test_a_diverging_state_is_reported_not_returned(robot):

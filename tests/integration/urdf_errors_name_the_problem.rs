@@ -243,10 +243,22 @@ fn bad_axis_names_are_named() {
 #[test]
 fn absurd_masses_inertias_and_lengths_name_the_link() {
     for (from, to, needle) in [
-        ("<mass value=\"80\"/>", "<mass value=\"1e308\"/>", "link 'link2' mass"),
-        ("<mass value=\"80\"/>", "<mass value=\"2e6\"/>", "at most 1e6 kg"),
+        (
+            "<mass value=\"80\"/>",
+            "<mass value=\"1e308\"/>",
+            "link 'link2' mass",
+        ),
+        (
+            "<mass value=\"80\"/>",
+            "<mass value=\"2e6\"/>",
+            "at most 1e6 kg",
+        ),
         ("ixx=\"1.2\"", "ixx=\"1e300\"", "link 'link2' inertia"),
-        ("<origin xyz=\"0.70 0 0\"", "<origin xyz=\"7e3 0 0\"", "link 'link2' centre of mass"),
+        (
+            "<origin xyz=\"0.70 0 0\"",
+            "<origin xyz=\"7e3 0 0\"",
+            "link 'link2' centre of mass",
+        ),
     ] {
         let urdf = edit(TWO_AXIS_URDF, from, to);
         match robot_from_urdf_str(&urdf, TWO_AXIS_FLEX) {

@@ -65,7 +65,13 @@ impl Robot {
             x[n + i] = qa[i] - delta;
             u[i] = d.tau[i];
         }
-        Ok(())
+        // no silent NaN: a model that passed its checks but overflows here says so
+        check_finite_named("the equilibrium's holding torque", u, |i| {
+            format!("joint {}", i + 1)
+        })?;
+        Ok(check_finite_named("the equilibrium state", x, |i| {
+            self.state_name(i)
+        })?)
     }
 
     /// Modes of the dynamics linearised about the static equilibrium at `qa`, sorted by
