@@ -40,6 +40,7 @@ import csv
 import dataclasses
 import os
 import re
+import threading
 from typing import Optional, Union
 
 import numpy as np
@@ -373,7 +374,8 @@ def _write_atomically(path: str, mode: str, write) -> None:
     renames it over ``path`` (:func:`os.replace`, atomic on POSIX and Windows). On any
     error the temporary file is removed and ``path`` is untouched."""
     directory = os.path.dirname(os.path.abspath(path))
-    tmp = os.path.join(directory, f".{os.path.basename(path)}.{os.getpid()}.tmp")
+    # unique per process and thread, so that concurrent saves never share a temporary
+    tmp = os.path.join(directory, f".{os.path.basename(path)}.{os.getpid()}.{threading.get_ident()}.tmp")
     try:
         with open(tmp, mode, **({"newline": ""} if "b" not in mode else {})) as f:
             write(f)
