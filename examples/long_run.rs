@@ -5,7 +5,11 @@
 //!
 //! ```text
 //! cargo run --release --example long_run [-- --steps 10000000 --six-steps 1000000]
+//!     [--six-ukf-steps 100000]
 //! ```
+//!
+//! `--six-steps` (default `--steps`) is the six-axis EKF's length, `--six-ukf-steps`
+//! (default `--six-steps`) the six-axis UKF's, some eight times slower per step.
 
 use common::{arg, filter};
 use flexrobot::estimation::{soak, SoakSettings};
@@ -16,6 +20,7 @@ mod common;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let steps = arg("--steps", 10_000_000);
     let six_steps = arg("--six-steps", steps);
+    let six_ukf_steps = arg("--six-ukf-steps", six_steps);
     println!("filter                        steps      sound  NEES mean ± se (n)   halves           windows           step µs first → last");
     for (name, robot, ukf, n) in [
         (
@@ -26,7 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
         ("two-axis UKF-RK4", Robot::two_axis_nominal(), true, steps),
         ("six-axis EKF-RK4 B(x)", Robot::six_axis(), false, six_steps),
-        ("six-axis UKF-RK4", Robot::six_axis(), true, six_steps),
+        ("six-axis UKF-RK4", Robot::six_axis(), true, six_ukf_steps),
     ] {
         let filter = filter(&robot, 5e-4, ukf, Scheme::Rk4, true, false);
         let r = soak(

@@ -183,6 +183,11 @@ class DataSet:
             object.__setattr__(self, name, v)
         if not (np.isfinite(self.ts) and self.ts > 0):
             raise DataError(f"ts must be finite and > 0, got {self.ts}")
+        if not isinstance(self.description, str):
+            raise DataError(f"description must be a str, got {type(self.description).__name__}")
+        if "\x00" in self.description:
+            # NumPy's strings drop trailing NULs, so an NPZ file could not keep it
+            raise DataError(f"description {self.description!r} contains a NUL character (\\x00)")
 
     def __len__(self) -> int:
         """The number of samples, ``n_samples``."""

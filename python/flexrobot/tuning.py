@@ -16,6 +16,8 @@ See :func:`tune` and :func:`als` for examples.
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
@@ -400,7 +402,8 @@ def als(
     burn_in : int, default 200
         Samples left out at the start, while the filter forgets its prior.
     guess : float, default 10.0
-        How wrong the filter's covariances are: :func:`default_noise`'s × `guess`.
+        How wrong the filter's covariances are: :func:`default_noise`'s × `guess`,
+        in (0, 1e12].
     trace_penalty : float, default 0.0
         Weight of a penalty on tr(Qv), to favour small torque noise where the data
         cannot tell.
@@ -435,6 +438,9 @@ def als(
     """
     if len(data) == 0:
         raise DataError("the data set is empty")
+    if not (isinstance(guess, numbers.Real) and math.isfinite(guess) and 0 < guess <= 1e12):
+        # far beyond any covariance error; 1.8e308 overflowed the gain's Q into inf
+        raise ParameterError(f"guess must be a number in (0, 1e12], got {guess!r}")
     robot = robot if robot is not None else robot_of(data)
     if form == "time-varying":
         return _als_time_varying(data, scheme, robot, lags, burn_in, guess, trace_penalty)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -213,3 +215,16 @@ def test_an_empty_data_set_is_a_data_error(log_at_rest):
     for form in ("time-varying", "stationary"):
         with pytest.raises(flexrobot.DataError, match="empty"):
             flexrobot.als(empty, form=form)  # stationary: an IndexError
+
+
+def test_an_absurd_als_guess_and_a_nul_in_a_description_are_named(log_at_rest):
+    # found by the long fuzz run: guess 1.8e308 overflowed the stationary gain's Q
+    # (a RuntimeWarning, then inf), and a trailing NUL in a description was lost by NPZ
+    for form in ("time-varying", "stationary"):
+        for guess in (1.7976931348623157e308, 0.0, float("nan"), "10"):
+            with pytest.raises(ParameterError, match="guess"):
+                flexrobot.als(log_at_rest, form=form, guess=guess)
+    with pytest.raises(flexrobot.DataError, match="NUL"):
+        dataclasses.replace(log_at_rest, description="log\x00")
+    with pytest.raises(flexrobot.DataError, match="description must be a str"):
+        dataclasses.replace(log_at_rest, description=7)

@@ -695,7 +695,10 @@ def same_data(a: flexrobot.DataSet, b: flexrobot.DataSet) -> None:
 @fuzz(2)
 @given(d=datasets(), suffix=st.sampled_from([".npz", ".csv"]), description=st.text(max_size=20))
 def test_datasets_round_trip_through_their_files(d, suffix, description):
-    d = dataclasses.replace(d, description=description)
+    d = call(dataclasses.replace, d, description=description)
+    if d is FAILED:  # a NUL character: refused by name
+        assert "\x00" in description
+        return
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"log{suffix}"
         call(d.save, path)

@@ -224,6 +224,16 @@ def test_bad_study_files_name_the_key(tmp_path):
         flexrobot.load_study(f)
     with pytest.raises(StudyError, match="cannot read"):
         flexrobot.load_study(tmp_path / "missing.toml")
+    # a design name that is not a string (a TypeError escaped; found by the long fuzz run)
+    f.write_text('[study]\nname = "x"\n[[factor]]\nname = "k1"\nparameter = "k1"\nrange = [0, 0.1]\n[[design]]\nname = 6\nkind = "oat"\n')
+    with pytest.raises(StudyError, match="design 6: a name of letters"):
+        flexrobot.load_study(f)
+    # a design seed of inf or nan (OverflowError, ValueError) and seeds that are no list
+    for key, bad, message in [("design_seed", "inf", "design_seed"), ("design_seed", "nan", "design_seed"),
+                              ("seeds", "3", "seeds must be a list")]:
+        f.write_text(f'[study]\nname = "x"\n{key} = {bad}\n[[factor]]\nname = "k1"\nparameter = "k1"\nrange = [0, 0.1]\n[[design]]\nkind = "oat"\n')
+        with pytest.raises(StudyError, match=message):
+            flexrobot.load_study(f)
 
 
 def test_the_command_runs_a_study_file_and_writes_its_report(tmp_path, capsys):

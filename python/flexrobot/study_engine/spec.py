@@ -397,7 +397,7 @@ class StudySpec:
 
 
 def _is_name(s: str) -> bool:
-    return all(c.isalnum() or c in "-_" for c in s)
+    return isinstance(s, str) and all(c.isalnum() or c in "-_" for c in s)
 
 
 def _check_factor(f: Factor, spec: StudySpec) -> None:
@@ -538,6 +538,12 @@ def spec_from_toml(doc: Mapping[str, Any], source: str = "study") -> StudySpec:
         raise StudyError(f"{source}: unknown key(s) in [study]: {', '.join(sorted(extra))}")
     if "name" not in study:
         raise StudyError(f"{source}: [study] needs a name")
+    for key in ("seeds", "estimators", "metrics"):
+        if key in study and not isinstance(study[key], list):
+            raise StudyError(f"{source}: [study] {key} must be a list, got {study[key]!r}")
+    seed = study.get("design_seed", 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise StudyError(f"{source}: [study] design_seed must be a whole number ≥ 0, got {seed!r}")
     factors = []
     for k, raw in enumerate(doc.get("factor", [])):
         factors.append(_factor_from_toml(raw, f"{source}: [[factor]] {k + 1}"))
@@ -550,8 +556,10 @@ def spec_from_toml(doc: Mapping[str, Any], source: str = "study") -> StudySpec:
                 f"{source}: [[design]] {k + 1} needs a kind and takes levels, samples, factors, name, seeds"
                 + (f" (unknown: {', '.join(sorted(extra))})" if extra else "")
             )
-        raw["factors"] = tuple(raw.get("factors", ()))
-        raw["seeds"] = tuple(raw.get("seeds", ()))
+        for key in ("factors", "seeds"):
+            if not isinstance(raw.get(key, []), list):
+                raise StudyError(f"{source}: [[design]] {k + 1} {key} must be a list, got {raw[key]!r}")
+            raw[key] = tuple(raw.get(key, ()))
         designs.append(Design(**raw))
     try:
         return StudySpec(
@@ -565,7 +573,7 @@ def spec_from_toml(doc: Mapping[str, Any], source: str = "study") -> StudySpec:
             metrics=tuple(study.get("metrics", ("max", "mean", "rms"))),
             tune=bool(study.get("tune", False)),
             tune_budget=study.get("tune_budget", 120),
-            design_seed=int(study.get("design_seed", 0)),
+            design_seed=seed,
         )
     except StudyError as e:
         raise StudyError(f"{source}: {e}") from None
