@@ -40,12 +40,12 @@ import csv
 import dataclasses
 import os
 import re
-import threading
 from typing import Optional, Union
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ._files import write_atomically
 from .errors import DataError
 
 __all__ = ["DataSet"]
@@ -261,11 +261,11 @@ class DataSet:
         """
         path = os.fspath(path)
         if path.endswith(".csv"):
-            return _write_atomically(path, "w", self._write_csv)
+            return write_atomically(path, "w", self._write_csv)
         if not path.endswith(".npz"):
             path += ".npz"  # as np.savez names the file it is given by name
         arrays = {n: getattr(self, n) for n in REQUIRED + OPTIONAL if getattr(self, n) is not None}
-        _write_atomically(
+        write_atomically(
             path,
             "wb",
             lambda f: np.savez(f, ts=np.float64(self.ts), description=np.str_(self.description), **arrays),
@@ -373,23 +373,3 @@ class DataSet:
         except DataError as e:
             raise DataError(f"{path}: {e}") from None
 
-
-def _write_atomically(path: str, mode: str, write) -> None:
-    """Calls ``write(f)`` on a temporary file in ``path``'s directory, then fsyncs it and
-    renames it over ``path`` (:func:`os.replace`, atomic on POSIX and Windows). On any
-    error the temporary file is removed and ``path`` is untouched."""
-    directory = os.path.dirname(os.path.abspath(path))
-    # unique per process and thread, so that concurrent saves never share a temporary
-    tmp = os.path.join(directory, f".{os.path.basename(path)}.{os.getpid()}.{threading.get_ident()}.tmp")
-    try:
-        with open(tmp, mode, **({"newline": ""} if "b" not in mode else {})) as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.remove(tmp)
-        except OSError:
-            pass
-        raise

@@ -34,6 +34,7 @@ from typing import Any, Callable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
+from .._files import write_atomically
 from ..errors import FlexrobotError, StudyError
 from .design import Run, runs
 from .spec import StudySpec, load_study, spec_from_toml
@@ -235,9 +236,7 @@ class _Writer:
             return
         table = pa.Table.from_pylist(self.buffer, schema=self.schema)
         final = self.dir / f"part-{self.next:05d}.parquet"
-        tmp = final.with_suffix(".parquet.tmp")
-        pq.write_table(table, tmp)
-        os.replace(tmp, final)
+        write_atomically(str(final), "wb", lambda f: pq.write_table(table, f))
         self.next += 1
         self.buffer = []
 
@@ -358,7 +357,6 @@ def study(
         out_path.mkdir(parents=True, exist_ok=True)
         meta = out_path / "study.json"
         if not meta.exists():
-            tmp = meta.with_suffix(".json.tmp")
             meta_doc = {
                 "fingerprint": spec.fingerprint(),
                 # the design's values themselves: another SALib or flexrobot could draw
@@ -367,8 +365,7 @@ def study(
                 "versions": _versions(),
                 "spec": spec.to_dict(),
             }
-            tmp.write_text(json.dumps(meta_doc, indent=1))
-            os.replace(tmp, meta)
+            write_atomically(str(meta), "w", lambda f: f.write(json.dumps(meta_doc, indent=1)))
         writer = _Writer(spec, out_path)
         _run_all(spec, cl, todo, writer, len(all_runs), len(done), progress)
     finally:

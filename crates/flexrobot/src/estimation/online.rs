@@ -196,14 +196,7 @@ impl OnlineFilter {
         ekf::check::check_len("u", u, self.filter.nu())?;
         // bad input is the caller's error, not a divergence: the estimate is kept
         ekf::check::check_finite("u", u)?;
-        if let Some(i) = z.iter().position(|v| v.is_infinite()) {
-            return Err(Error::NonFinite {
-                what: "z (NaN marks a row not measured; an infinity is an error)",
-                index: i,
-                name: Some(self.filter.measurement_name(i)),
-                value: z[i],
-            });
-        }
+        check_measurement(&self.filter, z, false)?;
         let k = self.sample;
         let f = &self.filter;
         let mut info = ekf::UpdateInfo {
@@ -282,9 +275,7 @@ impl OnlineFilter {
             },
         ))
     }
-}
 
-impl OnlineFilter {
     /// [`Self::step`] over a batch of `n` samples in a row: `z` is $n \times n_z$ and `u`
     /// $n \times n_u$, row-major (a row per sample); $\hat x_{k|k}$ of each sample goes
     /// to row $k$ of `x_out` ($n \times n_x$) and its NIS to `nis_out[k]` ($n$). For a
@@ -309,14 +300,7 @@ impl OnlineFilter {
         ekf::check::check_len("x_out (n × nx, row-major)", x_out, n * nx)?;
         let entry = |i: usize, m: usize, what: &str| format!("row {}, {what} {}", i / m, i % m);
         ekf::check::check_finite_named("u", u, |i| entry(i, nu, "input"))?;
-        if let Some(i) = z.iter().position(|v| v.is_infinite()) {
-            return Err(Error::NonFinite {
-                what: "z (NaN marks a row not measured; an infinity is an error)",
-                index: i,
-                name: Some(format!("row {}, {}", i / nz, f.measurement_name(i % nz))),
-                value: z[i],
-            });
-        }
+        check_measurement(f, z, true)?;
         let rows = z.chunks_exact(nz).zip(u.chunks_exact(nu));
         for ((k, (zk, uk)), xk) in rows.enumerate().zip(x_out.chunks_exact_mut(nx)) {
             let (x, info) = self.step(zk, uk)?;
@@ -325,6 +309,26 @@ impl OnlineFilter {
         }
         Ok(())
     }
+}
+
+/// `z`, one sample's measurement or a `block` of them row-major, may hold NaN (a row not
+/// measured) but no infinity; the error names the entry, and the row of a block.
+fn check_measurement(f: &RobotFilter, z: &[f64], block: bool) -> Result<()> {
+    let Some(i) = z.iter().position(|v| v.is_infinite()) else {
+        return Ok(());
+    };
+    let nz = f.nz();
+    let name = f.measurement_name(i % nz);
+    Err(Error::NonFinite {
+        what: "z (NaN marks a row not measured; an infinity is an error)",
+        index: i,
+        name: Some(if block {
+            format!("row {}, {name}", i / nz)
+        } else {
+            name
+        }),
+        value: z[i],
+    })
 }
 
 /// The divergence at sample `k` (from `cause`) that a re-initialisation could not
