@@ -15,6 +15,7 @@ MODULES = [
     "flexrobot.data",
     "flexrobot.errors",
     "flexrobot.estimation",
+    "flexrobot._estimates",
     "flexrobot.simulation",
     "flexrobot.tuning",
     "flexrobot.studies",
