@@ -265,25 +265,29 @@ def check_batched(out: Any, args: list[Any], row_in: tuple[int, ...], row_out: l
         check_array(o, lead + shape, f"{what} output {k}")
 
 
-@fuzz(4)
-@given(robot=robots, data=st.data())
-def test_robot_functions_return_finite_rows_or_name_the_problem(robot, data):
+def check_robot_methods(robot: flexrobot.Robot, draw_args: Callable[[str, list[tuple[int, ...]]], list[Any]]) -> None:
+    """Call every batched method of `robot` with ``draw_args(name, row shapes)``: each
+    either names its failure or returns finite rows of its output shapes."""
     for name, shapes, outs in robot_methods(robot):
-        args = data.draw(batch_args(shapes), label=name)
+        args = draw_args(name, shapes)
         out = call(getattr(robot, name), *args)
         if out is not FAILED:
             check_batched(out, args, shapes[0], outs, name)
+
+
+@fuzz(4)
+@given(robot=robots, data=st.data())
+def test_robot_functions_return_finite_rows_or_name_the_problem(robot, data):
+    check_robot_methods(robot, lambda name, shapes: data.draw(batch_args(shapes), label=name))
 
 
 @fuzz(2)
 @given(robot=robots, data=st.data())
 def test_every_robot_function_refuses_junk_by_name(robot, data):
     # each argument alone may be junk, a wrong shape or a wrong dtype
-    for name, shapes, outs in robot_methods(robot):
-        args = [data.draw(array_arg(s), label=f"{name} arg {i}") for i, s in enumerate(shapes)]
-        out = call(getattr(robot, name), *args)
-        if out is not FAILED:
-            check_batched(out, args, shapes[0], outs, name)
+    check_robot_methods(
+        robot, lambda name, shapes: [data.draw(array_arg(s), label=f"{name} arg {i}") for i, s in enumerate(shapes)]
+    )
 
 
 @fuzz(2)
