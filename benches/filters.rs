@@ -45,12 +45,10 @@ fn filters(c: &mut Criterion) {
 /// The joint state and parameter filters of `Filter(estimate=…)`, against which the
 /// plain EKF-RK4 B(x) above is the baseline.
 fn joint_parameter_filters(c: &mut Criterion, set: &FilterSet) {
-    use flexrobot::estimation::{
-        DefaultNoise, FilterKind, NoiseForm, ParameterWalk, RobotFilter, RobotFilterSettings,
-    };
+    use flexrobot::estimation::{FilterKind, ParameterWalk, RobotFilter, RobotFilterSettings};
     use flexrobot::{Discretization, PhysicalParameter};
     let robot = &set.robot;
-    let noise = DefaultNoise::for_robot(robot, 5e-4).unwrap();
+    let rk4 = Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap();
     for (label, names) in [("fv", "fv"), ("all12", "k1,k3,d,fv,fc,jm")] {
         let names: Vec<&str> = names.split(',').collect();
         let params = PhysicalParameter::parse_all(robot, &names).unwrap();
@@ -61,12 +59,8 @@ fn joint_parameter_filters(c: &mut Criterion, set: &FilterSet) {
             let f = RobotFilter::new(
                 robot,
                 RobotFilterSettings {
-                    kind: k,
-                    discretization: Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap(),
-                    noise: NoiseForm::Torque(noise.qv.clone()),
-                    r: noise.r.clone(),
-                    bias_walk: None,
                     estimate: Some(ParameterWalk::relative(params.clone(), 0.05, 0.2, 5e-4)),
+                    ..RobotFilterSettings::untuned(robot, k, rk4).unwrap()
                 },
             )
             .unwrap();

@@ -11,9 +11,7 @@
 //! ```
 
 use ekf::{Estimator, Gaussian};
-use flexrobot::estimation::{
-    DefaultNoise, FilterKind, NoiseForm, PriorSettings, RobotFilter, RobotFilterSettings,
-};
+use flexrobot::estimation::{FilterKind, PriorSettings, RobotFilter, RobotFilterSettings};
 use flexrobot::sim::{simulate, Scenario, Trajectory};
 use flexrobot::{Discretization, Scheme};
 use std::time::Instant;
@@ -26,18 +24,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (nu, nz, nt) = (robot.n_input(), robot.n_measurement(), robot.n_task());
 
     // set-up: everything allocates here, once
-    let noise = DefaultNoise::for_robot(&robot, sc.ts)?;
-    let filter = RobotFilter::new(
-        &robot,
-        RobotFilterSettings {
-            kind: FilterKind::Ekf { joseph: true },
-            discretization: Discretization::new(Scheme::Rk4, sc.ts, 1)?,
-            noise: NoiseForm::Torque(noise.qv),
-            r: noise.r,
-            bias_walk: None,
-            estimate: None,
-        },
-    )?;
+    // EKF-RK4 with the robot's untuned noise entering as torques (B(x))
+    let rk4 = Discretization::new(Scheme::Rk4, sc.ts, 1)?;
+    let settings = RobotFilterSettings::untuned(&robot, FilterKind::Ekf { joseph: true }, rk4)?;
+    let filter = RobotFilter::new(&robot, settings)?;
     let mut ws = filter.new_workspace();
     let mut est: Gaussian = PriorSettings::default().prior(&robot, &log.z.data[..nz], 0)?;
     let mut rd = robot.new_data();

@@ -7,7 +7,7 @@
 
 use ekf::{Ekf, EkfSettings, ProcessNoise, Ukf, UkfSettings};
 use flexrobot::estimation::{
-    BiasWalk, DefaultNoise, FilterKind, NoiseForm, ParameterWalk, RobotFilter, RobotFilterSettings,
+    BiasWalk, DefaultNoise, FilterKind, ParameterWalk, RobotFilter, RobotFilterSettings,
 };
 use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
 use nalgebra::{DMatrix, DVector};
@@ -20,16 +20,13 @@ pub const TS: f64 = 0.5e-3;
 pub fn robot_filter(
     robot: &Robot, kind: FilterKind, bias: bool, estimate: Option<ParameterWalk>,
 ) -> RobotFilter {
-    let noise = DefaultNoise::for_robot(robot, TS).unwrap();
+    let rk4 = Discretization::new(Scheme::Rk4, TS, 1).unwrap();
     RobotFilter::new(
         robot,
         RobotFilterSettings {
-            kind,
-            discretization: Discretization::new(Scheme::Rk4, TS, 1).unwrap(),
-            noise: NoiseForm::Torque(noise.qv),
-            r: noise.r,
             bias_walk: bias.then_some(BiasWalk::same(1e-10)),
             estimate,
+            ..RobotFilterSettings::untuned(robot, kind, rk4).unwrap()
         },
     )
     .unwrap()

@@ -36,16 +36,12 @@ fn equilibrium() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
 
 fn filter(kind: FilterKind, bias: bool) -> RobotFilter {
     let robot = robot();
-    let noise = DefaultNoise::for_robot(&robot, TS).unwrap();
+    let rk4 = Discretization::new(Scheme::Rk4, TS, 1).unwrap();
     RobotFilter::new(
         &robot,
         RobotFilterSettings {
-            kind,
-            discretization: Discretization::new(Scheme::Rk4, TS, 1).unwrap(),
-            noise: NoiseForm::Torque(noise.qv),
-            r: noise.r,
             bias_walk: bias.then_some(flexrobot::estimation::BiasWalk::same(1e-10)),
-            estimate: None,
+            ..RobotFilterSettings::untuned(&robot, kind, rk4).unwrap()
         },
     )
     .unwrap()

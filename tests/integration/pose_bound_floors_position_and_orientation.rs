@@ -5,7 +5,7 @@
 
 use ekf::{Estimator, Gaussian};
 use flexrobot::estimation::{
-    pose_crb, DefaultNoise, FilterKind, NoiseForm, PriorSettings, RobotFilter, RobotFilterSettings,
+    pose_crb, FilterKind, PriorSettings, RobotFilter, RobotFilterSettings,
 };
 use flexrobot::{Discretization, Robot, Scheme};
 use nalgebra::{DMatrix, DVector};
@@ -15,20 +15,14 @@ const TS: f64 = 0.5e-3;
 const QA_CENTRE: [f64; 6] = [0.0, -1.3402, 1.4562, 0.0, 1.4548, 0.0];
 const M: usize = 120;
 
+/// EKF-RK4 B(x) with the robot's untuned noise.
+fn settings(robot: &Robot) -> RobotFilterSettings {
+    let rk4 = Discretization::new(Scheme::Rk4, TS, 1).unwrap();
+    RobotFilterSettings::untuned(robot, FilterKind::Ekf { joseph: true }, rk4).unwrap()
+}
+
 fn ekf(robot: &Robot) -> RobotFilter {
-    let noise = DefaultNoise::for_robot(robot, TS).unwrap();
-    RobotFilter::new(
-        robot,
-        RobotFilterSettings {
-            kind: FilterKind::Ekf { joseph: true },
-            discretization: Discretization::new(Scheme::Rk4, TS, 1).unwrap(),
-            noise: NoiseForm::Torque(noise.qv),
-            r: noise.r,
-            bias_walk: None,
-            estimate: None,
-        },
-    )
-    .unwrap()
+    RobotFilter::new(robot, settings(robot)).unwrap()
 }
 
 /// The robot held at rest at the path's centre: M copies of its state and holding torque.
@@ -113,16 +107,11 @@ fn a_gyro_lowers_the_orientation_floor() {
 #[test]
 fn bias_states_are_refused_by_name() {
     let robot = Robot::six_axis();
-    let noise = DefaultNoise::for_robot(&robot, TS).unwrap();
     let f = RobotFilter::new(
         &robot,
         RobotFilterSettings {
-            kind: FilterKind::Ekf { joseph: true },
-            discretization: Discretization::new(Scheme::Rk4, TS, 1).unwrap(),
-            noise: NoiseForm::Torque(noise.qv),
-            r: noise.r,
             bias_walk: Some(flexrobot::estimation::BiasWalk::same(1e-10)),
-            estimate: None,
+            ..settings(&robot)
         },
     )
     .unwrap();

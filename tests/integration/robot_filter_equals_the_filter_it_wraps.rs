@@ -147,18 +147,15 @@ fn covariances_of_the_wrong_size_are_named() {
         assert!(matches!(e, ekf::Error::DimensionMismatch { .. }), "{e}");
         assert!(e.to_string().starts_with(name), "{e}");
     }
+    let euler = Discretization::new(Scheme::Euler, TS, 1).unwrap();
     let e = RobotFilter::new(
         &robot,
         RobotFilterSettings {
-            kind: FilterKind::Ekf { joseph: true },
-            discretization: Discretization::new(Scheme::Euler, TS, 1).unwrap(),
-            noise: NoiseForm::Torque(noise.qv),
-            r: noise.r,
             bias_walk: Some(BiasWalk {
                 accelerometer: 1e-10,
                 gyro: -1.0,
             }),
-            estimate: None,
+            ..RobotFilterSettings::untuned(&robot, FilterKind::Ekf { joseph: true }, euler).unwrap()
         },
     )
     .unwrap_err();
@@ -169,20 +166,16 @@ fn covariances_of_the_wrong_size_are_named() {
 fn accelerometer_and_gyro_bias_states_walk_at_their_own_rates() {
     // the six-axis default with its IMU: 24 states, then 3 accelerometer and 3 gyro biases
     let robot = Robot::six_axis();
-    let noise = DefaultNoise::for_robot(&robot, TS).unwrap();
     let walk = BiasWalk {
         accelerometer: 1e-8,
         gyro: 1e-12,
     };
+    let rk4 = Discretization::new(Scheme::Rk4, TS, 1).unwrap();
     let f = RobotFilter::new(
         &robot,
         RobotFilterSettings {
-            kind: FilterKind::Ekf { joseph: true },
-            discretization: Discretization::new(Scheme::Rk4, TS, 1).unwrap(),
-            noise: NoiseForm::Torque(noise.qv),
-            r: noise.r,
             bias_walk: Some(walk),
-            estimate: None,
+            ..RobotFilterSettings::untuned(&robot, FilterKind::Ekf { joseph: true }, rk4).unwrap()
         },
     )
     .unwrap();

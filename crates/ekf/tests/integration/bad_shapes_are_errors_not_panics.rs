@@ -9,7 +9,9 @@
 
 use ekf::bias::{BiasMeasurement, BiasOutput, BiasSystem};
 use ekf::linear::{LinearMeasurement, LinearOutput, LinearSystem};
-use ekf::model::{MeasurementModel, OutputModel, SystemModel};
+use ekf::model::{
+    LinearizedMeasurementModel, LinearizedSystemModel, MeasurementModel, OutputModel, SystemModel,
+};
 use ekf::run::{run, RunOptions};
 use ekf::smoother::rts_smooth;
 use ekf::{
@@ -465,40 +467,35 @@ mod random {
         } else {
             ProcessNoise::Additive(p.q.clone())
         };
-        let ekf_settings = EkfSettings { joseph: p.joseph };
         match &p.bias_rows {
-            None => {
-                if let Ok(f) = Ekf::new(
-                    sys.clone(),
-                    meas.clone(),
-                    noise.clone(),
-                    p.r.clone(),
-                    ekf_settings,
-                ) {
-                    exercise(&f, p);
-                }
-                if let Ok(f) = Ukf::new(sys, meas, noise, p.r.clone(), p.ukf) {
-                    exercise(&f, p);
-                }
-            }
+            None => both_filters(sys, meas, noise, p),
             Some(rows) => {
                 let Ok(bmeas) = BiasMeasurement::new(meas, rows.clone()) else {
                     return;
                 };
-                let bsys = BiasSystem::for_rows(sys, rows.clone());
-                if let Ok(f) = Ekf::new(
-                    bsys.clone(),
-                    bmeas.clone(),
-                    noise.clone(),
-                    p.r.clone(),
-                    ekf_settings,
-                ) {
-                    exercise(&f, p);
-                }
-                if let Ok(f) = Ukf::new(bsys, bmeas, noise, p.r.clone(), p.ukf) {
-                    exercise(&f, p);
-                }
+                both_filters(BiasSystem::for_rows(sys, rows.clone()), bmeas, noise, p);
             }
+        }
+    }
+
+    /// The EKF and the UKF on `sys` and `meas`, each exercised if it could be built.
+    fn both_filters<S, M>(sys: S, meas: M, noise: ProcessNoise, p: &Parts)
+    where
+        S: LinearizedSystemModel + Clone,
+        M: LinearizedMeasurementModel + Clone,
+    {
+        let ekf_settings = EkfSettings { joseph: p.joseph };
+        if let Ok(f) = Ekf::new(
+            sys.clone(),
+            meas.clone(),
+            noise.clone(),
+            p.r.clone(),
+            ekf_settings,
+        ) {
+            exercise(&f, p);
+        }
+        if let Ok(f) = Ukf::new(sys, meas, noise, p.r.clone(), p.ukf) {
+            exercise(&f, p);
         }
     }
 

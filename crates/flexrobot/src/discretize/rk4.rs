@@ -101,6 +101,22 @@ fn step_fixed<const NX: usize>(
     Ok(())
 }
 
+/// Stage `i` of a sensitivity's recursion: `next` holds the stage's own term (the
+/// stage Jacobian $K_i$, $W_i$ or $W_i S_i$); add $c_i h\,K_i\,$`prev` to it (after the
+/// first stage), accumulate $b_i h/6$ of it into `out`, and keep it as the next stage's
+/// `prev`.
+#[inline]
+fn stage_sensitivity(
+    robot: &Robot, fx: &DMatrix<f64>, i: usize, h: f64, prev: &mut DMatrix<f64>,
+    next: &mut DMatrix<f64>, out: &mut DMatrix<f64>,
+) {
+    if i > 0 {
+        robot.add_state_jacobian_times(fx, C[i] * h, prev, next);
+    }
+    add_scaled(out, B[i] * h / 6.0, next);
+    std::mem::swap(prev, next);
+}
+
 /// Advance `d.s` by one RK4 step and write its $\Phi$ into `phi` (4N × 4N), if
 /// given its $\Gamma$ into `gam` (4N × 2N) and, with `par`, its
 /// $\partial x^+/\partial\theta$ into `par.out` (4N × p).
@@ -133,29 +149,17 @@ pub(crate) fn step_jacobians(
         )?;
         // D_i = K_i + c_i K_i D_{i-1},  E_i = W_i + c_i K_i E_{i-1}
         d.d_next.copy_from(&d.fx);
-        if i > 0 {
-            robot.add_state_jacobian_times(&d.fx, C[i] * h, &d.d_prev, &mut d.d_next);
-        }
-        add_scaled(phi, B[i] * h / 6.0, &d.d_next);
-        std::mem::swap(&mut d.d_prev, &mut d.d_next);
+        stage_sensitivity(robot, &d.fx, i, h, &mut d.d_prev, &mut d.d_next, phi);
         if let Some(gam) = gam.as_deref_mut() {
             d.e_next.copy_from(&d.fw);
-            if i > 0 {
-                robot.add_state_jacobian_times(&d.fx, C[i] * h, &d.e_prev, &mut d.e_next);
-            }
-            add_scaled(gam, B[i] * h / 6.0, &d.e_next);
-            std::mem::swap(&mut d.e_prev, &mut d.e_next);
+            stage_sensitivity(robot, &d.fx, i, h, &mut d.e_prev, &mut d.e_next, gam);
         }
         if let Some(p) = par.as_mut() {
             // G_i = W_i S_i + c_i K_i G_{i-1}
             let pd = &mut *p.data;
             robot.parameter_torques(d.stage.as_slice(), d.k[i].as_slice(), p.params, &mut pd.s);
             gemm(&mut pd.g_next, 1.0, &d.fw, &pd.s, 0.0);
-            if i > 0 {
-                robot.add_state_jacobian_times(&d.fx, C[i] * h, &pd.g_prev, &mut pd.g_next);
-            }
-            add_scaled(p.out, B[i] * h / 6.0, &pd.g_next);
-            std::mem::swap(&mut pd.g_prev, &mut pd.g_next);
+            stage_sensitivity(robot, &d.fx, i, h, &mut pd.g_prev, &mut pd.g_next, p.out);
         }
     }
     for i in 0..phi.nrows() {

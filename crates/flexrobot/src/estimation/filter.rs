@@ -6,7 +6,7 @@
 //! the eight combinations, so that a caller (the Python binding, a study) picks them at
 //! run time and still gets the allocation-free [`Estimator`] steps.
 
-use super::defaults::PriorSettings;
+use super::defaults::{DefaultNoise, PriorSettings};
 use super::joint::{ParameterMeasurement, ParameterSystem};
 use super::models::ToolPosition;
 use crate::discretize::{DiscreteRobot, Discretization};
@@ -114,6 +114,26 @@ pub struct RobotFilterSettings {
     /// `Some(parameters)`: joint parameters as random-walk states (before any bias
     /// states); `None`: none.
     pub estimate: Option<ParameterWalk>,
+}
+
+impl RobotFilterSettings {
+    /// A `kind` filter on `robot` with its untuned noise ([`DefaultNoise::for_robot`] at
+    /// the discretisation's $T_s$) entering as torques ($Q_v$, the paper's B(x) form),
+    /// no bias states and no parameter states; change any field after, e.g.
+    /// `RobotFilterSettings { bias_walk: Some(walk), ..RobotFilterSettings::untuned(...)? }`.
+    pub fn untuned(
+        robot: &Robot, kind: FilterKind, discretization: Discretization,
+    ) -> crate::Result<Self> {
+        let noise = DefaultNoise::for_robot(robot, discretization.ts)?;
+        Ok(Self {
+            kind,
+            discretization,
+            noise: NoiseForm::Torque(noise.qv),
+            r: noise.r,
+            bias_walk: None,
+            estimate: None,
+        })
+    }
 }
 
 type BSys = BiasSystem<DiscreteRobot>;
