@@ -14,8 +14,37 @@ pub struct PyExcitation {
     pub(crate) e: Excitation,
 }
 
-#[pymethods]
-impl PyExcitation {
+/// `Excitation`'s `#[pymethods]` block: its items, then one (M, N) getter per field of
+/// its joint reference named in `joint rows { … }`. A macro writes the whole block
+/// because pyo3 expands no macro inside a `#[pymethods]` block.
+macro_rules! excitation_pymethods {
+    (joint rows { $( $(#[doc = $doc:tt])* $field:ident, )* } $($item:tt)*) => {
+        #[pymethods]
+        impl PyExcitation {
+            $(
+                $(#[doc = $doc])*
+                #[getter]
+                fn $field<'py>(&self, py: Python<'py>) -> Mat<'py> {
+                    let j = &self.e.reference.joint;
+                    rows_array(py, j.$field.clone(), j.n_joints)
+                }
+            )*
+
+            $($item)*
+        }
+    };
+}
+
+excitation_pymethods! {
+    joint rows {
+        /// Joint angles q (M, N).
+        q,
+        /// Joint rates q̇ (M, N).
+        qd,
+        /// Joint accelerations q̈ (M, N).
+        qdd,
+    }
+
     /// See `flexrobot.multisine_excitation` for the friendly signature.
     #[staticmethod]
     #[pyo3(signature = (robot, amplitude, center=None, base_frequency=0.2, harmonics=Int::new(3), periods=Int::new(1), ramp=0.5, ts=5e-4, seed=Int::new(0), position_limits=None, velocity_limits=None, torque_limits=None))]
@@ -62,24 +91,6 @@ impl PyExcitation {
     #[getter]
     fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.e.reference.t)
-    }
-    /// Joint angles q (M, N).
-    #[getter]
-    fn q<'py>(&self, py: Python<'py>) -> Mat<'py> {
-        let j = &self.e.reference.joint;
-        rows_array(py, j.q.clone(), j.n_joints)
-    }
-    /// Joint rates q̇ (M, N).
-    #[getter]
-    fn qd<'py>(&self, py: Python<'py>) -> Mat<'py> {
-        let j = &self.e.reference.joint;
-        rows_array(py, j.qd.clone(), j.n_joints)
-    }
-    /// Joint accelerations q̈ (M, N).
-    #[getter]
-    fn qdd<'py>(&self, py: Python<'py>) -> Mat<'py> {
-        let j = &self.e.reference.joint;
-        rows_array(py, j.qdd.clone(), j.n_joints)
     }
     /// The tool positions along it (M, n_task).
     #[getter]

@@ -1,7 +1,7 @@
 //! Parameter structs ⇄ Python dicts, through their own serde fields: no field is typed
 //! here, so a parameter added to a Rust struct is in Python at once.
 
-use crate::errors::{ParameterError, ShapeError};
+use crate::errors::{DataError, ParameterError, ShapeError};
 use flexrobot::{Accelerometer, Gyro};
 use nalgebra::{Matrix3, Vector3};
 use pyo3::prelude::*;
@@ -30,6 +30,31 @@ pub(crate) fn dict_list<'py, T>(
 ) -> PyResult<Bound<'py, PyList>> {
     let dicts = items.into_iter().map(dict).collect::<PyResult<Vec<_>>>()?;
     PyList::new(py, dicts)
+}
+
+/// The items of the list argument `name` ("logs", "datasets", "joints") with their
+/// indices, each as a dict: one that is not is a `ParameterError` ("logs[2] must be a
+/// dict") when the iteration reaches it.
+pub(crate) fn dict_items<'py, 'a>(
+    name: &'a str, list: &Bound<'py, PyList>,
+) -> impl Iterator<Item = PyResult<(usize, Bound<'py, PyDict>)>> + 'a
+where
+    'py: 'a,
+{
+    list.iter().enumerate().map(move |(i, item)| {
+        item.downcast_into::<PyDict>()
+            .map(|d| (i, d))
+            .map_err(|_| ParameterError(format!("{name}[{i}] must be a dict")))
+    })
+}
+
+/// The entry `key` of `d`, the `i`-th `what` ("log", "data set") of a list: a missing
+/// one is a `DataError` ("log 2 has no \"u\"").
+pub(crate) fn required_item<'py>(
+    d: &Bound<'py, PyDict>, what: &str, i: usize, key: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    d.get_item(key)?
+        .ok_or_else(|| DataError(format!("{what} {i} has no {key:?}")))
 }
 
 /// A parameter struct as a dict of its fields.

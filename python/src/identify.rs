@@ -2,9 +2,9 @@
 
 use crate::convert::{mat, rows_of, Arr, Int};
 use crate::errors::*;
-use crate::fields::py_dict;
+use crate::fields::{dict_items, py_dict, required_item};
 use crate::robot::PyRobot;
-use crate::tuning::cancellable;
+use crate::tuning::{cancellable, OptimiserArgs};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use tuner::identify::{
@@ -15,13 +15,10 @@ use tuner::identify::{
 fn logs_of<'py>(r: &flexrobot::Robot, logs: &Bound<'py, PyList>) -> PyResult<Vec<IdentifyLog>> {
     let (nu, nz) = (r.n_input(), r.n_measurement());
     let mut data = Vec::with_capacity(logs.len());
-    for (i, d) in logs.iter().enumerate() {
-        let d = d
-            .downcast::<PyDict>()
-            .map_err(|_| ParameterError(format!("logs[{i}] must be a dict")))?;
+    for item in dict_items("logs", logs) {
+        let (i, d) = item?;
         let get = |k: &str| -> PyResult<Arr<'py>> {
-            d.get_item(k)?
-                .ok_or_else(|| DataError(format!("log {i} has no {k:?}")))?
+            required_item(&d, "log", i, k)?
                 .extract()
                 .map_err(|_| ShapeError(format!("log {i}: {k} must be a 2-D float array")))
         };
@@ -76,10 +73,7 @@ pub(crate) fn identify_raw<'py>(
     bound_factor: f64, budget: Int<usize>, n_samples: Int<usize>, n_starts: Int<usize>,
     seed: Int<u64>, progress: Option<Py<PyAny>>, noise: Vec<String>, substeps: Int<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let budget = budget.get("budget")?;
-    let n_samples = n_samples.get("n_samples")?;
-    let n_starts = n_starts.get("n_starts")?;
-    let seed = seed.get("seed")?;
+    let opt = OptimiserArgs::new(budget, n_samples, n_starts, seed, "seed")?;
     let substeps = substeps.get("substeps")?;
     let r = &robot.robot;
     let data = logs_of(r, logs)?;
@@ -97,10 +91,7 @@ pub(crate) fn identify_raw<'py>(
         noise_groups,
         ..IdentifySettings::default()
     };
-    settings.optimiser.max_evals = budget.max(1);
-    settings.optimiser.n_samples = n_samples;
-    settings.optimiser.n_starts = n_starts.max(1);
-    settings.optimiser.seed = seed;
+    opt.apply(&mut settings.optimiser);
     let (result, interrupted) = cancellable(py, progress.as_ref(), |cb, cancel| {
         identify(r, &data, &params, &settings, Some(cb), Some(cancel))
     });

@@ -5,10 +5,10 @@ use crate::convert::{
     array, fmt_shape, map_rows, map_rows_matrix, map_rows_one, state_inputs, Arr, Input, Out,
     RowOut, Shape,
 };
-use crate::errors::{robot_err, NonFiniteError, ParameterError, ShapeError};
+use crate::errors::{robot_err, NonFiniteError, ShapeError};
 use crate::fields::{
-    accelerometer_dict, accelerometer_updated, dict_list, gyro_dict, gyro_updated, py_dict,
-    to_dict, updated,
+    accelerometer_dict, accelerometer_updated, dict_items, dict_list, gyro_dict, gyro_updated,
+    py_dict, to_dict, updated,
 };
 use flexrobot::{Arm, Gyro, JointParams, Robot, RobotData, Sensors, TwoAxisParams};
 use nalgebra::DMatrix;
@@ -43,16 +43,9 @@ impl PyRobot {
                 base.len()
             )));
         }
-        joints
-            .iter()
+        dict_items("joints", joints)
             .zip(base)
-            .enumerate()
-            .map(|(i, (item, b))| {
-                let d = item
-                    .downcast::<PyDict>()
-                    .map_err(|_| ParameterError(format!("joints[{i}] must be a dict")))?;
-                updated("joint", d, b)
-            })
+            .map(|(item, b)| updated("joint", &item?.1, b))
             .collect()
     }
 
@@ -76,8 +69,42 @@ impl PyRobot {
     }
 }
 
-#[pymethods]
-impl PyRobot {
+/// `Robot`'s `#[pymethods]` block: its items, then one getter per size named in
+/// `sizes { … }`, each the core robot's method of that name. A macro writes the whole
+/// block because pyo3 expands no macro inside a `#[pymethods]` block.
+macro_rules! robot_pymethods {
+    (sizes { $( $(#[doc = $doc:tt])* $size:ident, )* } $($item:tt)*) => {
+        #[pymethods]
+        impl PyRobot {
+            $(
+                $(#[doc = $doc])*
+                #[getter]
+                fn $size(&self) -> usize {
+                    self.robot.$size()
+                }
+            )*
+
+            $($item)*
+        }
+    };
+}
+
+robot_pymethods! {
+    sizes {
+        /// Number of joints N.
+        n_joints,
+        /// State length 4N: x = (qa, qm, qa_dot, qm_dot).
+        n_state,
+        /// Input length N (motor torques, arm side).
+        n_input,
+        /// Torque disturbance length 2N: w = (va, vm).
+        n_disturbance,
+        /// Measurement length N + accelerometer axes.
+        n_measurement,
+        /// Length of the reported tool position.
+        n_task,
+    }
+
     /// The nominal two-axis robot of MODEL.md, optionally with parameters overridden.
     #[staticmethod]
     #[pyo3(signature = (arm=None, joints=None, accelerometer=None, encoder_noise_std=None))]
@@ -186,36 +213,6 @@ impl PyRobot {
         Self::made(self.robot.with_sensors(s))
     }
 
-    /// Number of joints N.
-    #[getter]
-    fn n_joints(&self) -> usize {
-        self.robot.n_joints()
-    }
-    /// State length 4N: x = (qa, qm, qa_dot, qm_dot).
-    #[getter]
-    fn n_state(&self) -> usize {
-        self.robot.n_state()
-    }
-    /// Input length N (motor torques, arm side).
-    #[getter]
-    fn n_input(&self) -> usize {
-        self.robot.n_input()
-    }
-    /// Torque disturbance length 2N: w = (va, vm).
-    #[getter]
-    fn n_disturbance(&self) -> usize {
-        self.robot.n_disturbance()
-    }
-    /// Measurement length N + accelerometer axes.
-    #[getter]
-    fn n_measurement(&self) -> usize {
-        self.robot.n_measurement()
-    }
-    /// Length of the reported tool position.
-    #[getter]
-    fn n_task(&self) -> usize {
-        self.robot.n_task()
-    }
     /// "two_axis" (closed form) or "chain" (URDF).
     #[getter]
     fn kind(&self) -> &'static str {

@@ -1,13 +1,12 @@
 //! `flexrobot._core.SpatialTrajectory`: jerk-limited 3-D tool paths with a held tool
 //! orientation, for six-axis robots (MODEL6.md).
 
-use crate::convert::{mat, matrix_from, rows_array, rows_of, Arr, Mat};
+use crate::convert::{mat, matrix_from, rows_of, Arr, Mat};
 use crate::errors::*;
 use crate::robot::PyRobot;
-use crate::trajectory::settings;
+use crate::trajectory::{path_pymethods, settings};
 use flexrobot::sim::{Plane, SpatialJointPath, SpatialTrajectory};
 use nalgebra::{Matrix3, Vector3};
-use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 /// A tool orientation R_wt (3, 3), or MODEL6.md's tool-down orientation when None.
@@ -32,8 +31,18 @@ impl PySpatialTrajectory {
     }
 }
 
-#[pymethods]
-impl PySpatialTrajectory {
+path_pymethods! {
+    PySpatialTrajectory, rows of 3 {
+        /// Positions (M, 3), world x, y, z.
+        position,
+        /// Velocities (M, 3).
+        velocity,
+        /// Accelerations (M, 3).
+        acceleration,
+    },
+    /// What the path is.
+    description;
+
     /// MODEL6.md's path: the 0.40 × 0.30 m rectangle, then the circle of radius 0.15 m
     /// about its centre, in the plane tilted 30° about world x through (1.8, 0, 1.0) m,
     /// tool z pointing down.
@@ -79,31 +88,6 @@ impl PySpatialTrajectory {
         Self::made(SpatialTrajectory::circle(&plane, radius, turns, &r, &s))
     }
 
-    /// Sample time (s).
-    #[getter]
-    fn ts(&self) -> f64 {
-        self.traj.ts
-    }
-    /// Sample times (M,).
-    #[getter]
-    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.traj.t)
-    }
-    /// Positions (M, 3), world x, y, z.
-    #[getter]
-    fn position<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_array(py, self.traj.position.clone(), 3)
-    }
-    /// Velocities (M, 3).
-    #[getter]
-    fn velocity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_array(py, self.traj.velocity.clone(), 3)
-    }
-    /// Accelerations (M, 3).
-    #[getter]
-    fn acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_array(py, self.traj.acceleration.clone(), 3)
-    }
     /// The held tool orientation R_wt (3, 3).
     #[getter]
     fn orientation<'py>(&self, py: Python<'py>) -> Mat<'py> {
@@ -111,19 +95,6 @@ impl PySpatialTrajectory {
             py,
             &nalgebra::DMatrix::from_iterator(3, 3, self.traj.orientation.iter().copied()),
         )
-    }
-    /// What the path is.
-    #[getter]
-    fn description(&self) -> String {
-        self.traj.description.clone()
-    }
-    /// Duration (s).
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.traj.duration()
-    }
-    fn __len__(&self) -> usize {
-        self.traj.len()
     }
     /// The smallest singular value of the robot's 6 × 6 tool Jacobian along the path
     /// (from the pose IK of every sample); raises if the path is out of reach or

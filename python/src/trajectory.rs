@@ -1,14 +1,13 @@
 //! `flexrobot._core.Trajectory`: jerk-limited tool paths in the task plane, and the
 //! inverse kinematics of task-space points.
 
-use crate::convert::{array, fmt_shape, rows_array, rows_of, Arr, Int, Out};
+use crate::convert::{array, fmt_shape, rows_of, Arr, Int, Out};
 use crate::errors::*;
 use crate::robot::PyRobot;
 use flexrobot::sim::{
     check_reachable, inverse_kinematics_path, random_moves, JerkLimits, Trajectory,
     TrajectorySettings,
 };
-use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 /// The settings of a path from its keyword arguments (those of `Trajectory`'s and
@@ -26,6 +25,58 @@ pub(crate) fn settings(
         ts,
     }
 }
+
+/// The `#[pymethods]` block of a path class (`Trajectory`, `SpatialTrajectory`, each a
+/// core path in `self.traj`): the class's own items, then the getters the two share —
+/// `ts`, `t`, `description`, `duration`, `len()` — and one `(M, cols)` array per field of
+/// rows of `cols` values named in `rows of cols { … }`. A macro writes the whole block
+/// because pyo3 expands no macro inside a `#[pymethods]` block.
+macro_rules! path_pymethods {
+    (
+        $class:ident, rows of $cols:literal { $( $(#[doc = $rows_doc:tt])* $rows:ident, )* },
+        $(#[doc = $description_doc:tt])* description;
+        $($item:tt)*
+    ) => {
+        #[::pyo3::pymethods]
+        impl $class {
+            $($item)*
+
+            /// Sample time (s).
+            #[getter]
+            fn ts(&self) -> f64 {
+                self.traj.ts
+            }
+            /// Sample times (M,).
+            #[getter]
+            fn t<'py>(
+                &self, py: ::pyo3::Python<'py>,
+            ) -> ::pyo3::Bound<'py, ::numpy::PyArray1<f64>> {
+                ::numpy::PyArray1::from_slice(py, &self.traj.t)
+            }
+            $(
+                $(#[doc = $rows_doc])*
+                #[getter]
+                fn $rows<'py>(&self, py: ::pyo3::Python<'py>) -> $crate::convert::Mat<'py> {
+                    $crate::convert::rows_array(py, self.traj.$rows.clone(), $cols)
+                }
+            )*
+            $(#[doc = $description_doc])*
+            #[getter]
+            fn description(&self) -> String {
+                self.traj.description.clone()
+            }
+            /// Duration (s).
+            #[getter]
+            fn duration(&self) -> f64 {
+                self.traj.duration()
+            }
+            fn __len__(&self) -> usize {
+                self.traj.len()
+            }
+        }
+    };
+}
+pub(crate) use path_pymethods;
 
 /// A point (x, z) as Python gives it, as the core takes it.
 fn xz((x, z): (f64, f64)) -> [f64; 2] {
@@ -45,8 +96,20 @@ impl PyTrajectory {
     }
 }
 
-#[pymethods]
-impl PyTrajectory {
+path_pymethods! {
+    PyTrajectory, rows of 2 {
+        /// Positions (M, 2): x, z.
+        position,
+        /// Velocities (M, 2).
+        velocity,
+        /// Accelerations (M, 2).
+        acceleration,
+        /// Jerks (M, 2).
+        jerk,
+    },
+    /// What the trajectory is.
+    description;
+
     /// MODEL.md's reference polygon (the paper's Figure 3.1), clockwise, stopping at
     /// every corner, 0.2 s at rest at each end.
     #[staticmethod]
@@ -112,36 +175,6 @@ impl PyTrajectory {
         ))
     }
 
-    /// Sample time (s).
-    #[getter]
-    fn ts(&self) -> f64 {
-        self.traj.ts
-    }
-    /// Sample times (M,).
-    #[getter]
-    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.traj.t)
-    }
-    /// Positions (M, 2): x, z.
-    #[getter]
-    fn position<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_array(py, self.traj.position.clone(), 2)
-    }
-    /// Velocities (M, 2).
-    #[getter]
-    fn velocity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_array(py, self.traj.velocity.clone(), 2)
-    }
-    /// Accelerations (M, 2).
-    #[getter]
-    fn acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_array(py, self.traj.acceleration.clone(), 2)
-    }
-    /// Jerks (M, 2).
-    #[getter]
-    fn jerk<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows_array(py, self.traj.jerk.clone(), 2)
-    }
     /// The corners [(x, z), ...].
     #[getter]
     fn waypoints(&self) -> Vec<(f64, f64)> {
@@ -151,19 +184,6 @@ impl PyTrajectory {
     #[getter]
     fn waypoint_times(&self) -> Vec<f64> {
         self.traj.waypoint_times.clone()
-    }
-    /// What the trajectory is.
-    #[getter]
-    fn description(&self) -> String {
-        self.traj.description.clone()
-    }
-    /// Duration (s).
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.traj.duration()
-    }
-    fn __len__(&self) -> usize {
-        self.traj.len()
     }
     /// Raise if any sample is out of reach of `robot`, naming it.
     fn check_reachable(&self, robot: &PyRobot) -> PyResult<()> {

@@ -2,15 +2,15 @@
 
 use crate::convert::{fmt_shape, log_of, mat, matrix_from, parse_scheme, rows_of, Arr, Int};
 use crate::errors::*;
-use crate::fields::{dict_list, py_dict};
+use crate::fields::{dict_items, dict_list, py_dict, required_item};
 use crate::robot::PyRobot;
 use ekf::ProcessNoise;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::sync::atomic::{AtomicBool, Ordering};
 use tuner::{
-    als_diagonal_from_innovations, tune, AlsSettings, AlsSystem, Metric, NoiseModel,
-    Parameterisation, RobotProblem, StopReason, TuneSettings, TuningData,
+    als_diagonal_from_innovations, tune, AlsSettings, AlsSystem, Metric, MultiStartSettings,
+    NoiseModel, Parameterisation, RobotProblem, StopReason, TuneSettings, TuningData,
 };
 
 fn stop_name(s: &StopReason) -> String {
@@ -41,25 +41,17 @@ pub(crate) fn tune_raw<'py>(
     n_starts: Int<usize>, seed: Int<u64>, progress: Option<Py<PyAny>>, q_tilde: Option<Arr<'py>>,
     r_tilde: Option<Arr<'py>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let budget = budget.get("budget")?;
-    let n_samples = n_samples.get("n_samples")?;
-    let n_starts = n_starts.get("n_starts")?;
-    let seed = seed.get("seed")?;
+    let opt = OptimiserArgs::new(budget, n_samples, n_starts, seed, "seed")?;
     let r = &robot.robot;
     let (nu, nz, nt) = (r.n_input(), r.n_measurement(), r.n_task());
     if datasets.is_empty() {
         return Err(DataError("no data sets to tune on"));
     }
     let mut data = Vec::new();
-    for (i, d) in datasets.iter().enumerate() {
-        let d = d
-            .downcast::<PyDict>()
-            .map_err(|_| ParameterError(format!("datasets[{i}] must be a dict")))?;
-        let get = |k: &str| -> PyResult<Arr<'py>> {
-            d.get_item(k)?
-                .ok_or_else(|| DataError(format!("data set {i} has no {k:?}")))?
-                .extract()
-        };
+    for item in dict_items("datasets", datasets) {
+        let (i, d) = item?;
+        let get =
+            |k: &str| -> PyResult<Arr<'py>> { required_item(&d, "data set", i, k)?.extract() };
         let u = rows("u", &get("u")?, nu, false)?;
         let z = rows("z", &get("z")?, nz, true)?;
         let p = rows("p_true", &get("p_true")?, nt, false)?;
@@ -93,14 +85,7 @@ pub(crate) fn tune_raw<'py>(
         }
     };
     let problem = RobotProblem::robot(r, parse_scheme(scheme)?, ts, data, noise).map_err(tk)?;
-    let opt = OptimiserArgs {
-        metric,
-        budget,
-        n_samples,
-        n_starts,
-        seed,
-    };
-    tune_problem(py, problem, opt, progress)
+    tune_problem(py, problem, metric, &opt, progress)
 }
 
 /// Tune on a named scenario simulated along the reference path with `seed` (its first
@@ -117,24 +102,14 @@ pub(crate) fn tune_scenario<'py>(
     n_starts: Int<usize>, opt_seed: Int<u64>, progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let seed = seed.get("seed")?;
-    let budget = budget.get("budget")?;
-    let n_samples = n_samples.get("n_samples")?;
-    let n_starts = n_starts.get("n_starts")?;
-    let opt_seed = opt_seed.get("opt_seed")?;
+    let opt = OptimiserArgs::new(budget, n_samples, n_starts, opt_seed, "opt_seed")?;
     let sc = flexrobot::sim::Scenario::by_name(name).map_err(robot_err)?;
     let kind = parse_parameterisation(parameterisation)?;
     let scheme = parse_scheme(scheme)?;
     let problem = py
         .detach(|| RobotProblem::scenario(&sc, seed, samples, scheme, kind))
         .map_err(tk)?;
-    let opt = OptimiserArgs {
-        metric,
-        budget,
-        n_samples,
-        n_starts,
-        seed: opt_seed,
-    };
-    tune_problem(py, problem, opt, progress)
+    tune_problem(py, problem, metric, &opt, progress)
 }
 
 fn parse_parameterisation(name: &str) -> PyResult<Parameterisation> {
@@ -151,13 +126,38 @@ fn parse_parameterisation(name: &str) -> PyResult<Parameterisation> {
     })
 }
 
-/// The optimiser's arguments as Python gives them.
-struct OptimiserArgs<'a> {
-    metric: &'a str,
+/// The multi-start optimiser's arguments of `tune_raw`, `tune_scenario` and
+/// `identify_raw`, checked as Python gives them.
+pub(crate) struct OptimiserArgs {
     budget: usize,
     n_samples: usize,
     n_starts: usize,
     seed: u64,
+}
+
+impl OptimiserArgs {
+    /// The arguments, each refused with its name if out of range (the seed's is
+    /// `seed_name`), in the order of the signatures.
+    pub(crate) fn new(
+        budget: Int<usize>, n_samples: Int<usize>, n_starts: Int<usize>, seed: Int<u64>,
+        seed_name: &str,
+    ) -> PyResult<Self> {
+        Ok(Self {
+            budget: budget.get("budget")?,
+            n_samples: n_samples.get("n_samples")?,
+            n_starts: n_starts.get("n_starts")?,
+            seed: seed.get(seed_name)?,
+        })
+    }
+
+    /// Set in the optimiser's settings: a budget of at least one evaluation and at least
+    /// one local run.
+    pub(crate) fn apply(&self, optimiser: &mut MultiStartSettings) {
+        optimiser.max_evals = self.budget.max(1);
+        optimiser.n_samples = self.n_samples;
+        optimiser.n_starts = self.n_starts.max(1);
+        optimiser.seed = self.seed;
+    }
 }
 
 /// Run `work` with the GIL released, giving it a progress callback that forwards each
@@ -197,15 +197,9 @@ pub(crate) fn cancellable<T: Send>(
 /// Run the tuner on `problem` (GIL released but for progress calls; Ctrl-C stops it and
 /// returns the best so far) and return its result as a dict.
 fn tune_problem<'py>(
-    py: Python<'py>, mut problem: RobotProblem, opt: OptimiserArgs<'_>, progress: Option<Py<PyAny>>,
+    py: Python<'py>, mut problem: RobotProblem, metric: &str, opt: &OptimiserArgs,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let OptimiserArgs {
-        metric,
-        budget,
-        n_samples,
-        n_starts,
-        seed,
-    } = opt;
     problem.metric = match metric {
         "norm2" => Metric::Norm2,
         "mean" => Metric::Mean,
@@ -217,10 +211,7 @@ fn tune_problem<'py>(
         }
     };
     let mut settings = TuneSettings::default();
-    settings.optimiser.max_evals = budget.max(1);
-    settings.optimiser.n_samples = n_samples;
-    settings.optimiser.n_starts = n_starts.max(1);
-    settings.optimiser.seed = seed;
+    opt.apply(&mut settings.optimiser);
     let (result, interrupted) = cancellable(py, progress.as_ref(), |cb, cancel| {
         tune(&problem, None, &settings, Some(cb), Some(cancel))
     });
