@@ -33,6 +33,23 @@ pub fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     }
 }
 
+/// A workspace that may carry a second one of its own kind for the other half of a batch.
+pub(crate) trait WithHelper: Sized + Send {
+    /// The second workspace (`None` for robots under [`MIN_STATES`] states).
+    fn helper(&mut self) -> &mut Option<Box<Self>>;
+}
+
+/// [`for_each_column`] with `d`'s own helper workspace, which it lends for the batch.
+pub(crate) fn for_each_column_of<D: WithHelper>(
+    d: &mut D, x: &[f64], nx: usize, y: &mut [f64], ny: usize,
+    each: impl Fn(&mut D, &[f64], &mut [f64]) -> Result<()> + Sync,
+) -> Result<()> {
+    let mut helper = d.helper().take();
+    let done = for_each_column(d, helper.as_deref_mut(), x, nx, y, ny, each);
+    *d.helper() = helper;
+    done
+}
+
 /// `each(d, x_j, y_j)` for the columns $x_j$ (length `nx`) of `x` and $y_j$ (length
 /// `ny`) of `y`, in column order on the calling thread, or with the second half on a
 /// second worker with `helper` when there is one, the batch is large enough and the

@@ -140,6 +140,12 @@ pub struct DiscreteData {
     helper: Option<Box<DiscreteData>>,
 }
 
+impl crate::parallel::WithHelper for DiscreteData {
+    fn helper(&mut self) -> &mut Option<Box<Self>> {
+        &mut self.helper
+    }
+}
+
 /// Workspace of [`DiscreteRobot::step_parameter_jacobians`]: the stage torques $S_i$
 /// (2N × p) and stage derivatives $G_i$ (4N × p) of the parameters.
 #[derive(Clone, Debug)]
@@ -292,10 +298,8 @@ impl DiscreteRobot {
         check_len("u", u, r.n_input())?;
         check_finite_named("u", u, |i| r.input_name(i))?;
         let h = self.disc.h();
-        let mut helper = d.helper.take();
-        let done = crate::parallel::for_each_column(
+        crate::parallel::for_each_column_of(
             d,
-            helper.as_deref_mut(),
             x.as_slice(),
             rows,
             x_next.as_mut_slice(),
@@ -309,9 +313,7 @@ impl DiscreteRobot {
                 };
                 self.step_unchecked(d, h, xc, u, w, yc)
             },
-        );
-        d.helper = helper;
-        done?;
+        )?;
         check_finite_named("F(x, u)", x_next.as_slice(), |i| {
             column_entry(|k| r.state_name(k), nx, i)
         })?;

@@ -116,10 +116,8 @@ impl Robot {
         check_shape("z", z, nz, x.ncols())?;
         check_len("u", u, self.n_input())?;
         let (n, na) = (self.n_joints(), self.sensors.n_accelerometer());
-        let mut helper = d.helper.take();
-        let done = crate::parallel::for_each_column(
+        crate::parallel::for_each_column_of(
             d,
-            helper.as_deref_mut(),
             x.as_slice(),
             nx,
             z.as_mut_slice(),
@@ -131,9 +129,7 @@ impl Robot {
                 self.gyro(d, xc, &mut zc[n + na..], None);
                 Ok(())
             },
-        );
-        d.helper = helper;
-        done?;
+        )?;
         check_finite_named("h(x, u)", z.as_slice(), |i| {
             column_entry(|r| self.measurement_name(r), nz, i)
         })?;

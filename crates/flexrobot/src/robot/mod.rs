@@ -82,7 +82,13 @@ pub struct RobotData {
     /// The full tool Jacobian (6 × N), for the pose covariance.
     pose_jac: DMatrix<f64>,
     /// The second thread's workspace for batches of columns ([`crate::parallel`]).
-    pub(crate) helper: Option<Box<RobotData>>,
+    helper: Option<Box<RobotData>>,
+}
+
+impl crate::parallel::WithHelper for RobotData {
+    fn helper(&mut self) -> &mut Option<Box<Self>> {
+        &mut self.helper
+    }
 }
 
 impl Robot {
