@@ -7,7 +7,8 @@ the filter with the identified robot tracks the tool better than the nominal one
 the unmeasured y-axis bias is named as not identifiable. Bad names are named errors.
 The report's section (``reproduce --identification``, quick) identifies sim2's 22
 parameters and sim3's accelerometer from excitation logs against the issue's bars, and
-tracks a friction step online within a second.
+tracks a friction step online within a second. On the six-axis robot the IMU's six
+biases come back from a 3.5 s multisine.
 """
 
 from __future__ import annotations
@@ -210,6 +211,25 @@ def test_a_gyro_bias_is_identified_and_a_robot_without_a_gyro_refuses_one():
         assert abs(est - t) <= 3 * sd and sd < 2e-4, f"{name}: {est:.3g} ± {sd:.2g}, true {t}"
     with pytest.raises(flexrobot.ParameterError, match="no gyro"):
         flexrobot.identify(flexrobot.simulate("sim1").slice(0, 100), ["gyro_bias"], robot=flexrobot.Robot.nominal())
+
+
+def test_the_six_axis_imu_biases_are_calibrated_from_a_multisine_log():
+    # the six-axis default with six3's biases (MODEL6.md): the accelerometer's
+    # (0.08, -0.05, 0.03) m/s² and the gyro's (2e-3, -1e-3, 1.5e-3) rad/s, from a 3.5 s
+    # multisine of all six joints (f0 = 0.4 Hz, highest line 7.2 Hz, below the flexible
+    # modes): each comes back within three of its standard errors, and the tool error falls
+    six = flexrobot.Robot.six_axis()
+    acc_bias, gyro_bias = [0.08, -0.05, 0.03], [2e-3, -1e-3, 1.5e-3]
+    truth = six.with_accelerometer({"bias": acc_bias}).with_gyro({"bias": gyro_bias})
+    excitation = flexrobot.multisine_excitation(six, amplitude=0.15, base_frequency=0.4, seed=3)
+    data = flexrobot.simulate(flexrobot.Scenario.custom("six-axis IMU biases", six, truth), excitation, seed=9)
+    r = flexrobot.identify(data, ["acc_bias", "gyro_bias"], robot=six, budget=60)
+    assert r.not_identifiable == []
+    for name, est, sd, t in zip(r.names, r.estimate, r.std_error, acc_bias + gyro_bias):
+        assert abs(est - t) <= 3 * sd and sd < 0.05 * abs(t), f"{name}: {est:.4g} ± {sd:.2g}, true {t}"
+    before = flexrobot.Filter(six, scheme="rk4", noise="torque").run(data).tool_error(data).mean()
+    after = flexrobot.Filter(r.robot, scheme="rk4", noise="torque").run(data).tool_error(data).mean()
+    assert after < 0.8 * before, f"mean tool error {before * 1e3:.4f} -> {after * 1e3:.4f} mm"
 
 
 def test_noise_levels_are_estimated_in_the_same_likelihood_after_the_parameters():
