@@ -68,6 +68,13 @@ class IdentifyResult:
         group's standard deviations ``scale`` with its ``std_error``, the filter's
         covariances ``Qv`` and ``R`` with the factors applied, the ``log_likelihood``
         after the noise stage, its ``evaluations`` and ``reason``; else None.
+    discretisation_shift : ndarray, shape (n_params,), optional
+        How far each estimate would move, in its standard errors, were the filter's
+        model integrated with twice the sub-steps (one Gauss–Newton step of that
+        likelihood from θ̂); None when not checked or interrupted.
+    discretisation_biased : list of str
+        The parameters it moves by more than one standard error: the filter's
+        discretisation biases them; identify again with more ``substeps``.
     """
 
     names: list[str]
@@ -84,6 +91,8 @@ class IdentifyResult:
     interrupted: bool
     robot: _core.Robot
     noise: Optional[dict[str, Any]] = None
+    discretisation_shift: Optional[NDArray[np.float64]] = None
+    discretisation_biased: list[str] = dataclasses.field(default_factory=list)
 
     def table(self) -> str:
         """The estimates as a Markdown table: parameter, nominal, identified ± σ.
@@ -91,7 +100,8 @@ class IdentifyResult:
         Returns
         -------
         str
-            One row per parameter; those not identifiable are marked.
+            One row per parameter; those not identifiable, or biased by the filter's
+            discretisation, are marked.
 
         Examples
         --------
@@ -103,6 +113,9 @@ class IdentifyResult:
         rows = ["| parameter | nominal | identified ± σ | |", "|---|---|---|---|"]
         for n, v0, v, s in zip(self.names, self.nominal, self.estimate, self.std_error):
             mark = "not identifiable" if n in self.not_identifiable else ""
+            if n in self.discretisation_biased and self.discretisation_shift is not None:
+                shift = self.discretisation_shift[self.names.index(n)]
+                mark = f"discretisation moves it {shift:+.1f}σ: more substeps"
             rows.append(f"| {n} | {v0:.4g} | {v:.4g} ± {s:.3g} | {mark} |")
         return "\n".join(rows)
 
@@ -119,6 +132,7 @@ def identify(
     progress: Optional[Callable[[dict[str, Any]], None]] = None,
     noise: Union[str, Sequence[str], None] = (),
     substeps: int = 1,
+    check_discretisation: bool = True,
 ) -> IdentifyResult:
     """Identify physical parameters of the robot from its logs (no tool truth needed).
 
@@ -180,6 +194,14 @@ def identify(
         RK4 sub-steps per sample of the filter's model: more where the discretisation's
         own error at ts biases the most precisely determined parameters beyond their
         standard errors (each sub-step costs one more filter evaluation per sample).
+    check_discretisation : bool, default True
+        After the search, estimate how far the filter's discretisation moves each
+        estimate (one Gauss–Newton step of the likelihood with twice the sub-steps, 2P
+        runs at twice the cost) into :attr:`IdentifyResult.discretisation_shift`, and
+        name those it moves by more than a standard error in
+        :attr:`IdentifyResult.discretisation_biased`. A fast excitation (one that
+        reaches the flexible modes) can bias the maximum-likelihood estimate by many of
+        its own standard errors at ``substeps=1``.
 
     Returns
     -------
@@ -218,7 +240,7 @@ def identify(
     noise = [noise] if isinstance(noise, str) else list(noise or ())
     out = _core.identify_raw(
         robot, logs, list(params), datasets[0].ts, bound_factor, budget, n_samples, n_starts, seed, progress,
-        [str(n) for n in noise], substeps,
+        [str(n) for n in noise], substeps, check_discretisation,
     )
     if out["noise"] is not None:
         out["noise"] = {k: (np.asarray(v, dtype=float) if k in ("scale", "std_error", "Qv", "R") else v) for k, v in out["noise"].items()}
@@ -228,6 +250,8 @@ def identify(
         log_likelihood=out["log_likelihood"], initial_log_likelihood=out["initial_log_likelihood"],
         evaluations=out["evaluations"], reason=out["reason"], history=out["history"], interrupted=out["interrupted"],
         robot=out["robot"], noise=out["noise"], **arrays,
+        discretisation_shift=np.asarray(out["discretisation_shift"], dtype=float) if out["discretisation_shift"] else None,
+        discretisation_biased=out["discretisation_biased"],
     )
 
 

@@ -66,12 +66,13 @@ pub(crate) fn information_raw<'py>(
 /// released but for progress calls); Ctrl-C stops it with the best so far. Returns a
 /// dict.
 #[pyfunction]
-#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=Int::new(400), n_samples=Int::new(0), n_starts=Int::new(1), seed=Int::new(0), progress=None, noise=Vec::new(), substeps=Int::new(1)))]
+#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=Int::new(400), n_samples=Int::new(0), n_starts=Int::new(1), seed=Int::new(0), progress=None, noise=Vec::new(), substeps=Int::new(1), check_discretisation=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn identify_raw<'py>(
     py: Python<'py>, robot: &PyRobot, logs: &Bound<'py, PyList>, params: Vec<String>, ts: f64,
     bound_factor: f64, budget: Int<usize>, n_samples: Int<usize>, n_starts: Int<usize>,
     seed: Int<u64>, progress: Option<Py<PyAny>>, noise: Vec<String>, substeps: Int<usize>,
+    check_discretisation: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let opt = OptimiserArgs::new(budget, n_samples, n_starts, seed, "seed")?;
     let substeps = substeps.get("substeps")?;
@@ -89,6 +90,7 @@ pub(crate) fn identify_raw<'py>(
         substeps,
         bound_factor,
         noise_groups,
+        check_discretisation,
         ..IdentifySettings::default()
     };
     opt.apply(&mut settings.optimiser);
@@ -124,6 +126,8 @@ pub(crate) fn identify_raw<'py>(
         "history" => result.optimisation.history.clone(),
         "interrupted" => interrupted,
         "robot" => PyRobot { robot: result.robot.clone() },
+        "discretisation_shift" => result.discretisation_shift.clone(),
+        "discretisation_biased" => result.discretisation_biased.clone(),
     })
 }
 

@@ -227,9 +227,32 @@ def test_the_six_axis_imu_biases_are_calibrated_from_a_multisine_log():
     assert r.not_identifiable == []
     for name, est, sd, t in zip(r.names, r.estimate, r.std_error, acc_bias + gyro_bias):
         assert abs(est - t) <= 3 * sd and sd < 0.05 * abs(t), f"{name}: {est:.4g} ± {sd:.2g}, true {t}"
+    # RK4 at Ts is fine for this slow a log: twice the sub-steps would move nothing
+    assert r.discretisation_biased == [] and np.all(np.abs(r.discretisation_shift) < 0.5), r.discretisation_shift
     before = flexrobot.Filter(six, scheme="rk4", noise="torque").run(data).tool_error(data).mean()
     after = flexrobot.Filter(r.robot, scheme="rk4", noise="torque").run(data).tool_error(data).mean()
     assert after < 0.8 * before, f"mean tool error {before * 1e3:.4f} -> {after * 1e3:.4f} mm"
+
+
+def test_a_discretisation_bias_is_measured_and_named_not_presented_as_fine():
+    # the same biases from a fast multisine (f0 = 1 Hz: lines up to 18 Hz, past the
+    # lowest elastic mode at 12 Hz): with RK4 at Ts the maximum of the likelihood lies
+    # tens of standard errors from the truth. The check (one Gauss–Newton step of the
+    # likelihood with twice the sub-steps) names those estimates and predicts their
+    # errors: the shift points back at the truth, to within half its size
+    six = flexrobot.Robot.six_axis()
+    acc_bias, gyro_bias = [0.08, -0.05, 0.03], [2e-3, -1e-3, 1.5e-3]
+    truth = six.with_accelerometer({"bias": acc_bias}).with_gyro({"bias": gyro_bias})
+    fast = flexrobot.multisine_excitation(six, amplitude=0.1, base_frequency=1.0, ramp=0.25, seed=3)
+    data = flexrobot.simulate(flexrobot.Scenario.custom("fast IMU biases", six, truth), fast, seed=9)
+    r = flexrobot.identify(data, ["acc_bias", "gyro_bias"], robot=six, budget=60)
+    error = (r.estimate - np.array(acc_bias + gyro_bias)) / r.std_error
+    far = [n for n, e in zip(r.names, error) if abs(e) > 3]
+    assert far and set(far) <= set(r.discretisation_biased), (far, r.discretisation_biased)
+    for name, e, s in zip(r.names, error, r.discretisation_shift):
+        if abs(e) > 3:
+            assert abs(e + s) <= 0.5 * abs(e), f"{name}: {e:+.1f}σ off, the check says it moves {s:+.1f}σ"
+    assert "discretisation moves it" in r.table()
 
 
 def test_noise_levels_are_estimated_in_the_same_likelihood_after_the_parameters():

@@ -46,7 +46,7 @@ use std::sync::atomic::AtomicBool;
 
 use noise::check_noise_groups;
 pub use noise::{NoiseEstimate, NoiseGroup};
-use problem::setup;
+use problem::{covariance_and_correlation, setup};
 
 pub use flexrobot::physical::{PhysicalParameter, Quantity};
 
@@ -108,6 +108,10 @@ pub struct IdentifySettings {
     /// Noise levels estimated after the physical parameters, in the same likelihood
     /// ([`NoiseGroup`]; empty: none, the filter keeps `noise`).
     pub noise_groups: Vec<NoiseGroup>,
+    /// After the search, estimate how far the filter's discretisation moves $\hat\theta$
+    /// ([`IdentifyResult::discretisation_shift`]: one Gauss–Newton step of the
+    /// likelihood with twice the sub-steps, 2P runs at twice the cost) [true].
+    pub check_discretisation: bool,
 }
 
 impl Default for IdentifySettings {
@@ -134,6 +138,7 @@ impl Default for IdentifySettings {
             max_relative_std: 0.5,
             optimiser,
             noise_groups: Vec::new(),
+            check_discretisation: true,
         }
     }
 }
@@ -164,6 +169,20 @@ pub struct IdentifyResult {
     pub robot: Robot,
     /// The noise levels, if [`IdentifySettings::noise_groups`] asked for them.
     pub noise: Option<NoiseEstimate>,
+    /// With [`IdentifySettings::check_discretisation`], how far each estimate would move,
+    /// in its standard errors, were the filter's model integrated with twice the
+    /// sub-steps: $\delta = -F_2^{-1} (g_2 - g_1)$ at $\hat\varphi$ ($g_2$, $F_2$ the
+    /// gradient and Gauss–Newton matrix of $-\ell/M$ with $2\times$ the sub-steps, $g_1$
+    /// the gradient with the search's own, which a converged search leaves ≈ 0), divided
+    /// by $\sigma(\hat\varphi_i)$. The discretisation's local error is
+    /// $O(h^5)$, so the shift of the present estimate from the exact model's is about
+    /// $16/15\,\delta$ (Richardson). NaN for a parameter with no information, or
+    /// where a run failed; empty when not checked (or after Ctrl-C).
+    pub discretisation_shift: Vec<f64>,
+    /// The parameters whose estimate the discretisation moves by more than one standard
+    /// error ($|\delta_i| > \sigma_i$): identify again with more
+    /// [`IdentifySettings::substeps`], by name.
+    pub discretisation_biased: Vec<String>,
 }
 
 /// How well `logs` determine `params` at the nominal robot, before identifying them: the
@@ -265,13 +284,23 @@ pub fn identify(
     let robot = problem.robot(&phi)?;
     let estimate = problem.theta(&phi);
     let a = problem.accuracy(&phi, settings)?;
-    let noise = if settings.noise_groups.is_empty()
-        || cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
-    {
+    let cancelled = || cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed));
+    let noise = if settings.noise_groups.is_empty() || cancelled() {
         None
     } else {
         Some(problem.noise_stage(&phi, settings, progress, cancel)?)
     };
+    let discretisation_shift = if settings.check_discretisation && !cancelled() {
+        discretisation_shift(nominal, logs, params, settings, &phi, &a)?
+    } else {
+        Vec::new()
+    };
+    let discretisation_biased = params
+        .iter()
+        .zip(&discretisation_shift)
+        .filter(|(_, s)| s.abs() > 1.0)
+        .map(|(p, _)| p.to_string())
+        .collect();
     Ok(IdentifyResult {
         parameters: params.to_vec(),
         nominal: nominal_values,
@@ -284,5 +313,49 @@ pub fn identify(
         optimisation,
         robot,
         noise,
+        discretisation_shift,
+        discretisation_biased,
     })
+}
+
+/// [`IdentifyResult::discretisation_shift`] at `phi` (the estimate), `a` its accuracy
+/// (Fisher information and gradient).
+fn discretisation_shift(
+    nominal: &Robot, logs: &[IdentifyLog], params: &[PhysicalParameter],
+    settings: &IdentifySettings, phi: &[f64], a: &problem::Accuracy,
+) -> Result<Vec<f64>> {
+    let fine = IdentifySettings {
+        substeps: 2 * settings.substeps,
+        ..settings.clone()
+    };
+    let (problem, _, _) = setup(nominal, logs, params, &fine)?;
+    let n = phi.len();
+    let Some((grad, f)) = problem.curvature(phi, settings.score_step) else {
+        return Ok(vec![f64::NAN; n]);
+    };
+    let (Some(step_inverse), _) = covariance_and_correlation(&f) else {
+        return Ok(vec![f64::NAN; n]);
+    };
+    let (cov, _) = covariance_and_correlation(&a.fisher);
+    // the search's own gradient is subtracted (both are of −ℓ/M)
+    let grad: Vec<f64> = grad
+        .iter()
+        .zip(&a.gradient)
+        .map(|(g2, g1)| g2 - g1)
+        .collect();
+    Ok((0..n)
+        .map(|i| {
+            // coordinates with no information have NaN rows and a zero gradient
+            let delta: f64 = (0..n)
+                .filter(|&j| !step_inverse[(i, j)].is_nan())
+                .map(|j| -step_inverse[(i, j)] * grad[j])
+                .sum();
+            let sigma = cov.as_ref().map_or(f64::NAN, |c| c[(i, i)].sqrt());
+            if step_inverse[(i, i)].is_nan() {
+                f64::NAN
+            } else {
+                delta / sigma
+            }
+        })
+        .collect())
 }

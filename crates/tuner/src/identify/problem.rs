@@ -141,14 +141,19 @@ impl Problem<'_> {
     /// $\log\det S_k$ bends) at `phi`, for the SQP's steps (`None` where a run fails).
     pub(super) fn curvature(&self, phi: &[f64], h: f64) -> Option<(Vec<f64>, DMatrix<f64>)> {
         let sens = self.sensitivities(phi, h).ok()?;
-        let m = self.samples as f64;
-        let f = gauss_newton(&sens) / m;
+        let f = gauss_newton(&sens) / self.samples as f64;
+        Some((self.gradient(&sens, &f), f))
+    }
+
+    /// The objective's gradient $-\sum_k g_k/M$ from [`Self::sensitivities`], `f` their
+    /// Gauss–Newton matrix.
+    fn gradient(&self, sens: &[(Vec<f64>, Vec<f64>)], f: &DMatrix<f64>) -> Vec<f64> {
         // a coordinate the innovations do not depend on (an unmeasured sensor axis) has
         // no curvature; its gradient (rounding of the log-determinant's differences)
         // would move it without meaning, so it stays where it is
         let fmax = f.diagonal().amax();
-        let grad = sens
-            .iter()
+        let m = self.samples as f64;
+        sens.iter()
             .enumerate()
             .map(|(i, (g, _))| {
                 if f[(i, i)] <= NO_INFORMATION * fmax {
@@ -157,8 +162,7 @@ impl Problem<'_> {
                     -g.iter().sum::<f64>() / m
                 }
             })
-            .collect();
-        Some((grad, f))
+            .collect()
     }
 
     /// $-\ell/M$ (M samples in all), $+\infty$ where the filter fails.
@@ -284,6 +288,8 @@ pub(super) fn setup<'a>(
 /// Standard errors and what is not identifiable at φ, from the Fisher information there.
 pub(super) struct Accuracy {
     pub(super) fisher: DMatrix<f64>,
+    /// The objective's gradient at the point (≈ 0 at a converged estimate).
+    pub(super) gradient: Vec<f64>,
     pub(super) std_error: Vec<f64>,
     pub(super) correlation: DMatrix<f64>,
     pub(super) not_identifiable: Vec<String>,
@@ -291,7 +297,9 @@ pub(super) struct Accuracy {
 
 impl Problem<'_> {
     pub(super) fn accuracy(&self, phi: &[f64], settings: &IdentifySettings) -> Result<Accuracy> {
-        let fisher = gauss_newton(&self.sensitivities(phi, settings.score_step)?);
+        let sens = self.sensitivities(phi, settings.score_step)?;
+        let fisher = gauss_newton(&sens);
+        let gradient = self.gradient(&sens, &fisher);
         let (cov_phi, correlation) = covariance_and_correlation(&fisher);
         let theta = self.theta(phi);
         let mut std_error = Vec::with_capacity(phi.len());
@@ -315,6 +323,7 @@ impl Problem<'_> {
         }
         Ok(Accuracy {
             fisher,
+            gradient,
             std_error,
             correlation,
             not_identifiable,

@@ -101,6 +101,14 @@ fn stiffness_and_friction_are_recovered_within_their_standard_errors() {
         );
     }
     assert!(r.not_identifiable.is_empty(), "{:?}", r.not_identifiable);
+    // a slow log at Ts = 0.5 ms: twice RK4's sub-steps would move no estimate by a tenth
+    // of its standard error
+    assert_eq!(r.discretisation_shift.len(), 4);
+    assert!(
+        r.discretisation_biased.is_empty() && r.discretisation_shift.iter().all(|s| s.abs() < 0.1),
+        "{:?}",
+        r.discretisation_shift
+    );
     // the identified robot carries the estimates
     assert_eq!(params[0].value(&r.robot), r.estimate[0]);
 }
