@@ -359,7 +359,7 @@ def information_raw(robot: Robot, logs: list[dict[str, ArrayLike]], params: list
 def identify_raw(robot: Robot, logs: list[dict[str, ArrayLike]], params: list[str], ts: float = 5e-4,
                  bound_factor: float = 2.0, budget: int = 400, n_samples: int = 0, n_starts: int = 1, seed: int = 0,
                  progress: Any = None, noise: list[str] = ..., substeps: int = 1,
-                 check_discretisation: bool = True) -> dict[str, Any]:
+                 check_discretisation: bool = True, score_lag: int | None = None) -> dict[str, Any]:
     """Identify physical parameters from logs, each a dict with u (M, N), z (M, nz); see flexrobot.identify."""
 def parameter_values(robot: Robot, params: list[str]) -> tuple[list[str], list[float]]:
     """The values of the physical parameters `params` in `robot`, one name per parameter."""

@@ -43,6 +43,10 @@ class IdentifyResult:
         kg m², kg, m/s²).
     std_error : ndarray, shape (n_params,)
         Standard errors of θ̂ from the Fisher information (NaN where it is singular).
+    robust_std_error : ndarray, shape (n_params,), optional
+        Standard errors that hold when the filter's model is not exactly the truth: the
+        sandwich F⁻¹ J F⁻¹, J the long-run covariance of the per-sample scores
+        (Newey–West). Equal to `std_error` up to sampling error when the model is right.
     correlation : ndarray, shape (n_params, n_params)
         Correlations of the estimates (of log θ for positive parameters).
     not_identifiable : list of str
@@ -92,6 +96,7 @@ class IdentifyResult:
     robot: _core.Robot
     noise: Optional[dict[str, Any]] = None
     discretisation_shift: Optional[NDArray[np.float64]] = None
+    robust_std_error: Optional[NDArray[np.float64]] = None
     discretisation_biased: list[str] = dataclasses.field(default_factory=list)
 
     def table(self) -> str:
@@ -133,6 +138,7 @@ def identify(
     noise: Union[str, Sequence[str], None] = (),
     substeps: int = 1,
     check_discretisation: bool = True,
+    score_lag: Optional[int] = None,
 ) -> IdentifyResult:
     """Identify physical parameters of the robot from its logs (no tool truth needed).
 
@@ -202,6 +208,10 @@ def identify(
         :attr:`IdentifyResult.discretisation_biased`. A fast excitation (one that
         reaches the flexible modes) can bias the maximum-likelihood estimate by many of
         its own standard errors at ``substeps=1``.
+    score_lag : int, optional
+        Lag of the scores' long-run covariance behind
+        :attr:`IdentifyResult.robust_std_error`; default Newey and West's
+        ⌊4 (M/100)^(2/9)⌋ for M samples.
 
     Returns
     -------
@@ -240,7 +250,7 @@ def identify(
     noise = [noise] if isinstance(noise, str) else list(noise or ())
     out = _core.identify_raw(
         robot, logs, list(params), datasets[0].ts, bound_factor, budget, n_samples, n_starts, seed, progress,
-        [str(n) for n in noise], substeps, check_discretisation,
+        [str(n) for n in noise], substeps, check_discretisation, score_lag,
     )
     if out["noise"] is not None:
         out["noise"] = {k: (np.asarray(v, dtype=float) if k in ("scale", "std_error", "Qv", "R") else v) for k, v in out["noise"].items()}
@@ -252,6 +262,7 @@ def identify(
         robot=out["robot"], noise=out["noise"], **arrays,
         discretisation_shift=np.asarray(out["discretisation_shift"], dtype=float) if out["discretisation_shift"] else None,
         discretisation_biased=out["discretisation_biased"],
+        robust_std_error=np.asarray(out["robust_std_error"], dtype=float),
     )
 
 

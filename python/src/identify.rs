@@ -66,13 +66,13 @@ pub(crate) fn information_raw<'py>(
 /// released but for progress calls); Ctrl-C stops it with the best so far. Returns a
 /// dict.
 #[pyfunction]
-#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=Int::new(400), n_samples=Int::new(0), n_starts=Int::new(1), seed=Int::new(0), progress=None, noise=Vec::new(), substeps=Int::new(1), check_discretisation=true))]
+#[pyo3(signature = (robot, logs, params, ts=5e-4, bound_factor=2.0, budget=Int::new(400), n_samples=Int::new(0), n_starts=Int::new(1), seed=Int::new(0), progress=None, noise=Vec::new(), substeps=Int::new(1), check_discretisation=true, score_lag=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn identify_raw<'py>(
     py: Python<'py>, robot: &PyRobot, logs: &Bound<'py, PyList>, params: Vec<String>, ts: f64,
     bound_factor: f64, budget: Int<usize>, n_samples: Int<usize>, n_starts: Int<usize>,
     seed: Int<u64>, progress: Option<Py<PyAny>>, noise: Vec<String>, substeps: Int<usize>,
-    check_discretisation: bool,
+    check_discretisation: bool, score_lag: Option<Int<usize>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let opt = OptimiserArgs::new(budget, n_samples, n_starts, seed, "seed")?;
     let substeps = substeps.get("substeps")?;
@@ -91,6 +91,7 @@ pub(crate) fn identify_raw<'py>(
         bound_factor,
         noise_groups,
         check_discretisation,
+        score_lag: score_lag.map(|l| l.get("score_lag")).transpose()?,
         ..IdentifySettings::default()
     };
     opt.apply(&mut settings.optimiser);
@@ -117,6 +118,7 @@ pub(crate) fn identify_raw<'py>(
         "nominal" => result.nominal.clone(),
         "estimate" => result.estimate.clone(),
         "std_error" => result.std_error.clone(),
+        "robust_std_error" => result.robust_std_error.clone(),
         "correlation" => mat(py, &result.correlation),
         "not_identifiable" => result.not_identifiable.clone(),
         "log_likelihood" => result.log_likelihood,

@@ -255,6 +255,26 @@ def test_a_discretisation_bias_is_measured_and_named_not_presented_as_fine():
     assert "discretisation moves it" in r.table()
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_robust_standard_errors_equal_the_fisher_ones_unless_the_noise_model_is_wrong(seed):
+    # fv 20 % up on both joints, identified from 1.5 s of sim1's path. With the noise the
+    # filter assumes, the scores are white and the sandwich F⁻¹JF⁻¹ equals F⁻¹ (the
+    # information equality): the two standard errors agree within 25 %. With three times
+    # the accelerometer and motor-torque noise in the truth, F⁻¹ is too optimistic: the
+    # sandwich is over 1.3 times larger, and the errors lie within three of it
+    nominal = flexrobot.Robot.nominal()
+    truth = nominal.with_joints([{"viscous_friction": 180.0}, {"viscous_friction": 96.0}])
+    for noise, ratio in [(None, (0.8, 1.25)), ({"accelerometer": 0.15, "motor_torque": 15.0}, (1.3, 4.0))]:
+        sc = flexrobot.Scenario.custom("fv up", nominal, truth, noise=noise)
+        data = flexrobot.simulate(sc, seed=seed).slice(0, 3000)
+        r = flexrobot.identify(data, ["fv"], robot=nominal, budget=40, check_discretisation=False)
+        assert r.robust_std_error is not None
+        q = r.robust_std_error / r.std_error
+        assert np.all((ratio[0] < q) & (q < ratio[1])), f"noise {noise}: sandwich / Fisher {q}"
+        error = r.estimate - np.array([180.0, 96.0])
+        assert np.all(np.abs(error) <= 3 * r.robust_std_error), f"noise {noise}: {error} vs {r.robust_std_error}"
+
+
 def test_noise_levels_are_estimated_in_the_same_likelihood_after_the_parameters():
     # the truth's accelerometer and motor-torque noise twice the robot description's,
     # its friction 20 % up: fv first, then the noise factors come back near 2 (and the

@@ -112,6 +112,10 @@ pub struct IdentifySettings {
     /// ([`IdentifyResult::discretisation_shift`]: one Gauss–Newton step of the
     /// likelihood with twice the sub-steps, 2P runs at twice the cost) [true].
     pub check_discretisation: bool,
+    /// Lag $L$ of the scores' long-run covariance behind
+    /// [`IdentifyResult::robust_std_error`]; `None`: Newey & West's
+    /// $\lfloor 4 (M/100)^{2/9}\rfloor$ [None].
+    pub score_lag: Option<usize>,
 }
 
 impl Default for IdentifySettings {
@@ -139,6 +143,7 @@ impl Default for IdentifySettings {
             optimiser,
             noise_groups: Vec::new(),
             check_discretisation: true,
+            score_lag: None,
         }
     }
 }
@@ -152,6 +157,11 @@ pub struct IdentifyResult {
     pub nominal: Vec<f64>,
     /// Their estimates $\hat\theta$.
     pub estimate: Vec<f64>,
+    /// Standard errors of $\hat\theta$ that hold when the filter's model is not exactly
+    /// the truth: the sandwich $F^{-1}JF^{-1}$ with $J$ the scores' long-run covariance
+    /// (Bartlett weights, lag [`IdentifySettings::score_lag`]); equal to `std_error` to
+    /// sampling error when it is.
+    pub robust_std_error: Vec<f64>,
     /// Standard errors of $\hat\theta$ from the Fisher information (NaN for a parameter
     /// the logs carry no information on).
     pub std_error: Vec<f64>,
@@ -306,6 +316,7 @@ pub fn identify(
         nominal: nominal_values,
         estimate,
         std_error: a.std_error,
+        robust_std_error: a.robust_std_error,
         correlation: a.correlation,
         not_identifiable: a.not_identifiable,
         log_likelihood: -optimisation.f * samples as f64,

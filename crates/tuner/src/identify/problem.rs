@@ -290,6 +290,9 @@ pub(super) struct Accuracy {
     pub(super) fisher: DMatrix<f64>,
     /// The objective's gradient at the point (≈ 0 at a converged estimate).
     pub(super) gradient: Vec<f64>,
+    /// Standard errors of θ̂ from the sandwich $F^{-1} J F^{-1}$ (see
+    /// [`score_covariance`]), which holds when the filter's model is not the truth.
+    pub(super) robust_std_error: Vec<f64>,
     pub(super) std_error: Vec<f64>,
     pub(super) correlation: DMatrix<f64>,
     pub(super) not_identifiable: Vec<String>,
@@ -302,6 +305,29 @@ impl Problem<'_> {
         let gradient = self.gradient(&sens, &fisher);
         let (cov_phi, correlation) = covariance_and_correlation(&fisher);
         let theta = self.theta(phi);
+        let lag = settings
+            .score_lag
+            .unwrap_or_else(|| newey_west_lag(self.samples));
+        let sandwich = cov_phi.as_ref().map(|c| {
+            let j = score_covariance(&sens, lag);
+            c * j * c
+        });
+        let robust_std_error = self
+            .params
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let s_phi = match &sandwich {
+                    Some(c) if !c[(i, i)].is_nan() => c[(i, i)].max(0.0).sqrt(),
+                    _ => f64::NAN,
+                };
+                if p.quantity.is_positive() {
+                    theta[i] * s_phi
+                } else {
+                    s_phi
+                }
+            })
+            .collect();
         let mut std_error = Vec::with_capacity(phi.len());
         let mut not_identifiable = Vec::new();
         for (i, p) in self.params.iter().enumerate() {
@@ -324,6 +350,7 @@ impl Problem<'_> {
         Ok(Accuracy {
             fisher,
             gradient,
+            robust_std_error,
             std_error,
             correlation,
             not_identifiable,
@@ -335,6 +362,41 @@ impl Problem<'_> {
 /// information: the finite differences' rounding, not a sensitivity (an unmeasured
 /// sensor axis, or a second-order effect at exactly zero).
 const NO_INFORMATION: f64 = 1e-14;
+
+/// Newey & West's (1994) rule for the lag of [`score_covariance`]:
+/// $\lfloor 4 (M/100)^{2/9} \rfloor$ for M samples.
+fn newey_west_lag(m: usize) -> usize {
+    (4.0 * (m as f64 / 100.0).powf(2.0 / 9.0)).floor() as usize
+}
+
+/// The long-run covariance of the per-sample scores $s_k = \partial\ell_k/\partial\varphi$
+/// (from [`Problem::sensitivities`]) with Bartlett weights (Newey & West 1987):
+/// $J = \Gamma_0 + \sum_{l=1}^{L} (1 - \tfrac{l}{L+1})(\Gamma_l + \Gamma_l^\top)$,
+/// $\Gamma_l = \sum_k s_k s_{k-l}^\top$. If the filter's model were the truth, the scores
+/// would be uncorrelated and $J = F$ (the information equality), so $F^{-1}JF^{-1} = F^{-1}$;
+/// a model that is not (its noise, its discretisation) makes the innovations, and so the
+/// scores, correlated and $F^{-1}$ too optimistic.
+fn score_covariance(sens: &[(Vec<f64>, Vec<f64>)], lag: usize) -> DMatrix<f64> {
+    let p = sens.len();
+    let m = sens.first().map_or(0, |s| s.0.len());
+    let mut j = DMatrix::zeros(p, p);
+    for l in 0..=lag.min(m.saturating_sub(1)) {
+        let w = 1.0 - l as f64 / (lag + 1) as f64;
+        for a in 0..p {
+            for b in 0..p {
+                let (x, y) = (&sens[a].0, &sens[b].0);
+                let c: f64 = (l..m).map(|k| x[k] * y[k - l]).sum();
+                if l == 0 {
+                    j[(a, b)] += c;
+                } else {
+                    j[(a, b)] += w * c;
+                    j[(b, a)] += w * c;
+                }
+            }
+        }
+    }
+    j
+}
 
 /// $\sum_k (\partial e_k/\partial\varphi)^\top(\partial e_k/\partial\varphi)$ from
 /// [`Problem::sensitivities`]: the Fisher information of the prediction-error method.
@@ -389,4 +451,50 @@ pub(super) fn covariance_and_correlation(f: &DMatrix<f64>) -> (Option<DMatrix<f6
         cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt()
     });
     (Some(cov), corr)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+
+    /// AR(1) scores $s_k = \rho s_{k-1} + \epsilon_k$, $\epsilon \sim \mathcal N(0, 1)$.
+    fn ar1(rho: f64, m: usize, seed: u64) -> Vec<f64> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut s = 0.0;
+        (0..m)
+            .map(|_| {
+                let e: f64 = StandardNormal.sample(&mut rng);
+                s = rho * s + e;
+                s
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_long_run_covariance_of_correlated_scores_is_the_ar1_spectrum_at_zero() {
+        // for AR(1) the long-run variance is σ²/(1 − ρ)², the lag-0 variance σ²/(1 − ρ²):
+        // with ρ = 0.5 that is 4 against 4/3; white scores keep their variance, 1
+        let m = 200_000;
+        for (rho, want) in [(0.0, 1.0), (0.5, 4.0)] {
+            let s = ar1(rho, m, 7);
+            let j = score_covariance(&[(s.clone(), Vec::new())], 100)[(0, 0)] / m as f64;
+            assert!(
+                (j / want - 1.0).abs() < 0.05,
+                "ρ = {rho}: J/M = {j}, want {want}"
+            );
+            let j0 = score_covariance(&[(s, Vec::new())], 0)[(0, 0)] / m as f64;
+            let v = 1.0 / (1.0 - rho * rho);
+            assert!(
+                (j0 / v - 1.0).abs() < 0.03,
+                "ρ = {rho}: Γ0/M = {j0}, want {v}"
+            );
+        }
+        // two scores: J is symmetric, the cross terms counted once per lag each way
+        let (a, b) = (ar1(0.5, 20_000, 1), ar1(0.5, 20_000, 2));
+        let j = score_covariance(&[(a, Vec::new()), (b, Vec::new())], 20);
+        assert!((j[(0, 1)] - j[(1, 0)]).abs() <= 1e-12 * j[(0, 0)], "{j}");
+        assert_eq!(newey_west_lag(12_000), 11);
+    }
 }
