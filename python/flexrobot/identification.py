@@ -46,7 +46,8 @@ class IdentifyResult:
     robust_std_error : ndarray, shape (n_params,), optional
         Standard errors that hold when the filter's model is not exactly the truth: the
         sandwich F⁻¹ J F⁻¹, J the long-run covariance of the per-sample scores
-        (Newey–West). Equal to `std_error` up to sampling error when the model is right.
+        (Newey–West). About `std_error` when the model is right (F, Gauss–Newton, leaves
+        out how log det S bends, so a parameter that moves S much reads somewhat larger).
     correlation : ndarray, shape (n_params, n_params)
         Correlations of the estimates (of log θ for positive parameters).
     not_identifiable : list of str
@@ -117,10 +118,11 @@ class IdentifyResult:
         """
         rows = ["| parameter | nominal | identified ± σ | |", "|---|---|---|---|"]
         for n, v0, v, s in zip(self.names, self.nominal, self.estimate, self.std_error):
-            mark = "not identifiable" if n in self.not_identifiable else ""
+            marks = ["not identifiable"] if n in self.not_identifiable else []
             if n in self.discretisation_biased and self.discretisation_shift is not None:
                 shift = self.discretisation_shift[self.names.index(n)]
-                mark = f"discretisation moves it {shift:+.1f}σ: more substeps"
+                marks.append(f"discretisation moves it {shift:+.1f}σ: more substeps")
+            mark = "; ".join(marks)
             rows.append(f"| {n} | {v0:.4g} | {v:.4g} ± {s:.3g} | {mark} |")
         return "\n".join(rows)
 
@@ -209,9 +211,10 @@ def identify(
         reaches the flexible modes) can bias the maximum-likelihood estimate by many of
         its own standard errors at ``substeps=1``.
     score_lag : int, optional
-        Lag of the scores' long-run covariance behind
-        :attr:`IdentifyResult.robust_std_error`; default Newey and West's
-        ⌊4 (M/100)^(2/9)⌋ for M samples.
+        Lag (samples) of the scores' long-run covariance behind
+        :attr:`IdentifyResult.robust_std_error`; default Newey and West's pilot rule
+        ⌊4 (M/100)^(2/9)⌋ for M samples (11 for 6 s at 2 kHz). Where the noise model is
+        far off near a flexible mode, set it to a mode's period or more.
 
     Returns
     -------

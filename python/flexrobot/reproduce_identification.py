@@ -10,7 +10,7 @@ by EKF-RK4 B(x) with the nominal, the identified and the true robot:
   accelerometer's bias, offset and rotation (22 parameters);
 - sim3: the accelerometer's bias, offset and rotation (9).
 
-With ``six_axis=True`` (about 20 minutes more) also the six-axis scenarios of MODEL6.md
+With ``six_axis=True`` (about 25 minutes more) also the six-axis scenarios of MODEL6.md
 from a 6 s multisine excitation (f0 0.2 Hz, 3 harmonics per joint, 0.15 rad; seed 3,
 simulated with seed 8 + seed), filtered on their reference paths against six1:
 
@@ -225,7 +225,7 @@ def run(
     budget : int, default 400
         Likelihood evaluations per identification.
     six_axis : bool, default False
-        Also six3 and six2 (:func:`identify_six_axis`, about 20 minutes).
+        Also six3 and six2 (:func:`identify_six_axis`, about 25 minutes).
 
     Returns
     -------

@@ -41,6 +41,8 @@ def test_accelerometer_bias_and_link_mass_come_back_within_their_standard_errors
         assert err <= 3 * r.std_error[i], f"{name}: {r.estimate[i]:.5g} ± {r.std_error[i]:.2g}, true {value:.5g}"
     # the two-axis accelerometer measures x and z of its frame: y is not in the data
     assert r.not_identifiable == ["acc_bias[1]"]
+    # the coordinate with no information leaves the others' robust standard errors alone
+    assert np.isnan(r.robust_std_error[1]) and np.all(np.isfinite(r.robust_std_error[[0, 2, 3]]))
     assert "acc_bias[1]" in r.table() and "not identifiable" in r.table()
     # filtering with the identified robot beats the nominal model on the tool error
     before = flexrobot.Filter(nominal, scheme="rk4", noise="torque").run(data).tool_error(data).mean()

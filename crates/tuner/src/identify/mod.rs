@@ -112,9 +112,11 @@ pub struct IdentifySettings {
     /// ([`IdentifyResult::discretisation_shift`]: one Gauss–Newton step of the
     /// likelihood with twice the sub-steps, 2P runs at twice the cost) [true].
     pub check_discretisation: bool,
-    /// Lag $L$ of the scores' long-run covariance behind
-    /// [`IdentifyResult::robust_std_error`]; `None`: Newey & West's
-    /// $\lfloor 4 (M/100)^{2/9}\rfloor$ [None].
+    /// Lag $L$ (samples) of the scores' long-run covariance behind
+    /// [`IdentifyResult::robust_std_error`]; `None`: Newey & West's (1994) pilot rule
+    /// $\lfloor 4 (M/100)^{2/9}\rfloor$ (11 for 6 s at 2 kHz), short beside the
+    /// innovations' correlation time near a flexible mode when the noise model is far
+    /// off: set it to a mode's period or more there [None].
     pub score_lag: Option<usize>,
 }
 
@@ -159,8 +161,10 @@ pub struct IdentifyResult {
     pub estimate: Vec<f64>,
     /// Standard errors of $\hat\theta$ that hold when the filter's model is not exactly
     /// the truth: the sandwich $F^{-1}JF^{-1}$ with $J$ the scores' long-run covariance
-    /// (Bartlett weights, lag [`IdentifySettings::score_lag`]); equal to `std_error` to
-    /// sampling error when it is.
+    /// (Bartlett weights, lag [`IdentifySettings::score_lag`]). When the model is right,
+    /// about `std_error`: $F$ (Gauss–Newton) leaves out how $\log\det S_k$ bends, which
+    /// the scores carry, so a parameter that moves $S_k$ much (a noise level) reads
+    /// somewhat larger here.
     pub robust_std_error: Vec<f64>,
     /// Standard errors of $\hat\theta$ from the Fisher information (NaN for a parameter
     /// the logs carry no information on).
@@ -184,10 +188,11 @@ pub struct IdentifyResult {
     /// sub-steps: $\delta = -F_2^{-1} (g_2 - g_1)$ at $\hat\varphi$ ($g_2$, $F_2$ the
     /// gradient and Gauss–Newton matrix of $-\ell/M$ with $2\times$ the sub-steps, $g_1$
     /// the gradient with the search's own, which a converged search leaves ≈ 0), divided
-    /// by $\sigma(\hat\varphi_i)$. The discretisation's local error is
-    /// $O(h^5)$, so the shift of the present estimate from the exact model's is about
-    /// $16/15\,\delta$ (Richardson). NaN for a parameter with no information, or
-    /// where a run failed; empty when not checked (or after Ctrl-C).
+    /// by $\sigma(\hat\varphi_i)$. RK4's global error is $O(h^4)$, so the exact model's
+    /// estimate lies about $\hat\theta + \tfrac{16}{15}\delta$ (Richardson): a shift of
+    /// $+s\sigma$ says the present estimate is about $s\sigma$ below it. NaN for a
+    /// parameter with no information, or where a run (or the finer discretisation
+    /// itself) failed; empty when not checked (or after Ctrl-C).
     pub discretisation_shift: Vec<f64>,
     /// The parameters whose estimate the discretisation moves by more than one standard
     /// error ($|\delta_i| > \sigma_i$): identify again with more
@@ -225,7 +230,7 @@ pub fn information(
     settings: &IdentifySettings,
 ) -> Result<Information> {
     let (problem, phi0, _) = setup(nominal, logs, params, settings)?;
-    let a = problem.accuracy(&phi0, settings)?;
+    let a = problem.accuracy(&phi0, settings, false)?;
     let d = a.fisher.diagonal();
     let condition = if a.fisher.iter().all(|v| v.is_finite()) && d.iter().all(|&v| v > 0.0) {
         let scaled = DMatrix::from_fn(d.len(), d.len(), |i, j| {
@@ -293,7 +298,7 @@ pub fn identify(
     let phi = optimisation.x.clone();
     let robot = problem.robot(&phi)?;
     let estimate = problem.theta(&phi);
-    let a = problem.accuracy(&phi, settings)?;
+    let a = problem.accuracy(&phi, settings, true)?;
     let cancelled = || cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed));
     let noise = if settings.noise_groups.is_empty() || cancelled() {
         None
@@ -339,8 +344,11 @@ fn discretisation_shift(
         substeps: 2 * settings.substeps,
         ..settings.clone()
     };
-    let (problem, _, _) = setup(nominal, logs, params, &fine)?;
     let n = phi.len();
+    // a discretisation the settings' checks refuse (too many sub-steps) is not measured
+    let Ok((problem, _, _)) = setup(nominal, logs, params, &fine) else {
+        return Ok(vec![f64::NAN; n]);
+    };
     let Some((grad, f)) = problem.curvature(phi, settings.score_step) else {
         return Ok(vec![f64::NAN; n]);
     };

@@ -299,7 +299,11 @@ pub(super) struct Accuracy {
 }
 
 impl Problem<'_> {
-    pub(super) fn accuracy(&self, phi: &[f64], settings: &IdentifySettings) -> Result<Accuracy> {
+    /// The Fisher information, standard errors, correlations and gradient at `phi`, and
+    /// with `robust` the sandwich standard errors (NaN without).
+    pub(super) fn accuracy(
+        &self, phi: &[f64], settings: &IdentifySettings, robust: bool,
+    ) -> Result<Accuracy> {
         let sens = self.sensitivities(phi, settings.score_step)?;
         let fisher = gauss_newton(&sens);
         let gradient = self.gradient(&sens, &fisher);
@@ -308,9 +312,17 @@ impl Problem<'_> {
         let lag = settings
             .score_lag
             .unwrap_or_else(|| newey_west_lag(self.samples));
-        let sandwich = cov_phi.as_ref().map(|c| {
-            let j = score_covariance(&sens, lag);
-            c * j * c
+        let sandwich = cov_phi.as_ref().filter(|_| robust).map(|c| {
+            // a coordinate with no information has NaN rows in C: it takes no part in the
+            // others' variances (its own stays NaN, below)
+            let c0 = c.map(|v| if v.is_nan() { 0.0 } else { v });
+            let mut s = &c0 * score_covariance(&sens, lag) * &c0;
+            for i in 0..s.nrows() {
+                if c[(i, i)].is_nan() {
+                    s[(i, i)] = f64::NAN;
+                }
+            }
+            s
         });
         let robust_std_error = self
             .params
