@@ -297,7 +297,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     tun.set_defaults(run=_tune)
     idn = sub.add_parser("identify", help="identify the robot's physical parameters from data set files (u and z only)")
     idn.add_argument("data", nargs="+", help="data set files (.npz or .csv) of the robot")
-    idn.add_argument("--params", required=True, help="comma-separated: k1, k3, d, fv, fc, jm, mass, com_x, com_y, com_z, acc_bias, acc_offset, acc_rotation, gyro_bias, gyro_rotation, or one of a joint as k1[0]")
+    idn.add_argument("--params", required=True, help="comma-separated: k1, k3, d, fv, fc, jm, mass, com_x, com_y, com_z, inertia_xx, inertia_yy, inertia_zz, acc_bias, acc_offset, acc_rotation, gyro_bias, gyro_rotation, or one of a joint as k1[0]")
     idn.add_argument("--robot", default="two_axis", choices=["two_axis", "six_axis"], help="the embedded robot to start from")
     idn.add_argument("--urdf", help="a URDF file to start from instead")
     idn.add_argument("--flex", help="the joint flexibility file (TOML) for --urdf")

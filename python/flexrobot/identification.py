@@ -167,7 +167,10 @@ def identify(
         (every joint's gear stiffnesses, damping, viscous and Coulomb friction, motor
         inertia), ``"mass"`` (every link's mass, its inertia scaled with it),
         ``"com_x"``, ``"com_y"``, ``"com_z"`` (every link's centre of mass along its
-        frame's axes, m; the planar arm's along the link only), ``"gyro_bias"``,
+        frame's axes, m; the planar arm's along the link only), ``"inertia_xx"``,
+        ``"inertia_yy"``, ``"inertia_zz"`` (every link's moments of inertia about its
+        centre of mass about its frame's axes, kg m²; the planar arm's about y only: a
+        payload that is not a scaled copy of the link needs them), ``"gyro_bias"``,
         ``"gyro_rotation"`` (a robot with a gyro),
         ``"acc_bias"``, ``"acc_offset"``, ``"acc_rotation"`` (the accelerometer's three
         biases, its position in the tool frame and the components of its rotation

@@ -54,6 +54,14 @@ pub enum Quantity {
     CenterOfMassY,
     /// A link's centre of mass along its frame's z axis (m; a chain's links only).
     CenterOfMassZ,
+    /// A link's moment of inertia about its centre of mass, about its frame's x axis
+    /// (kg m²; a chain's links only): the diagonal entry $I_{xx}$ of its inertia tensor.
+    InertiaXX,
+    /// As [`Quantity::InertiaXX`] about the y axis ($I_{yy}$; for the planar two-axis
+    /// arm, the link's inertia about its centre, the one it turns about).
+    InertiaYY,
+    /// As [`Quantity::InertiaXX`] about the z axis ($I_{zz}$; a chain's links only).
+    InertiaZZ,
 }
 
 impl Quantity {
@@ -75,11 +83,14 @@ impl Quantity {
             Quantity::CenterOfMassX => "com_x",
             Quantity::CenterOfMassY => "com_y",
             Quantity::CenterOfMassZ => "com_z",
+            Quantity::InertiaXX => "inertia_xx",
+            Quantity::InertiaYY => "inertia_yy",
+            Quantity::InertiaZZ => "inertia_zz",
         }
     }
 
     /// Every quantity, in the order of the docs.
-    pub const ALL: [Quantity; 15] = [
+    pub const ALL: [Quantity; 18] = [
         Quantity::K1,
         Quantity::K3,
         Quantity::Damping,
@@ -95,6 +106,9 @@ impl Quantity {
         Quantity::CenterOfMassX,
         Quantity::CenterOfMassY,
         Quantity::CenterOfMassZ,
+        Quantity::InertiaXX,
+        Quantity::InertiaYY,
+        Quantity::InertiaZZ,
     ];
 
     /// Whether the quantity is a joint's ($k_1$, $k_3$, $d$, $f_v$, $f_c$, $J_m$): one
@@ -182,6 +196,10 @@ impl PhysicalParameter {
                         Quantity::GyroBias | Quantity::GyroRotation => {
                             format!("{name:?}: the robot has no gyro")
                         }
+                        Quantity::InertiaXX | Quantity::InertiaZZ => format!(
+                            "{name:?}: the planar arm's links turn about y only (inertia_yy \
+                             only)"
+                        ),
                         _ => format!(
                             "{name:?}: the planar arm's links have their centres of mass on \
                              the link (com_x only)"
@@ -235,7 +253,10 @@ impl PhysicalParameter {
                     0
                 }
             }
-            Quantity::CenterOfMassY | Quantity::CenterOfMassZ
+            Quantity::CenterOfMassY
+            | Quantity::CenterOfMassZ
+            | Quantity::InertiaXX
+            | Quantity::InertiaZZ
                 if matches!(robot.arm(), Arm::TwoAxis(_)) =>
             {
                 0
@@ -273,6 +294,9 @@ impl PhysicalParameter {
                 .map_or(f64::NAN, |g| rotation_vector(&g.rotation)[i]),
             Quantity::CenterOfMassX | Quantity::CenterOfMassY | Quantity::CenterOfMassZ => {
                 link_com(robot.arm(), i, self.quantity.com_axis())
+            }
+            Quantity::InertiaXX | Quantity::InertiaYY | Quantity::InertiaZZ => {
+                link_inertia(robot.arm(), i, self.quantity.inertia_axis())
             }
         }
     }
@@ -358,6 +382,28 @@ impl PhysicalParameter {
                 };
                 robot.with_arm(arm)?
             }
+            Quantity::InertiaXX | Quantity::InertiaYY | Quantity::InertiaZZ => {
+                let axis = self.quantity.inertia_axis();
+                let arm = match robot.arm() {
+                    Arm::TwoAxis(a) if axis == 1 => {
+                        let mut p = *a.params();
+                        if i == 0 {
+                            p.i1 = value;
+                        } else {
+                            p.i2 = value;
+                        }
+                        Arm::TwoAxis(TwoAxisArm::new(p)?)
+                    }
+                    Arm::TwoAxis(_) => {
+                        return Err(Error::InvalidSetting {
+                            name: "physical parameter",
+                            reason: format!("{self}: the planar arm's links turn about y only"),
+                        })
+                    }
+                    Arm::Chain(c) => Arm::Chain(c.with_link_inertia(i, axis, value)?),
+                };
+                robot.with_arm(arm)?
+            }
             q => {
                 let mut joints = robot.joints().to_vec();
                 let j = &mut joints[i];
@@ -388,6 +434,30 @@ impl Quantity {
             Quantity::CenterOfMassZ => 2,
             _ => 0,
         }
+    }
+
+    fn inertia_axis(self) -> usize {
+        match self {
+            Quantity::InertiaYY => 1,
+            Quantity::InertiaZZ => 2,
+            _ => 0,
+        }
+    }
+}
+
+/// Link `i`'s moment of inertia about its centre, about `axis` of its frame (the
+/// two-axis arm's about y; NaN about the other two).
+fn link_inertia(arm: &Arm, i: usize, axis: usize) -> f64 {
+    match arm {
+        Arm::TwoAxis(a) => {
+            let p = a.params();
+            match (axis, i) {
+                (1, 0) => p.i1,
+                (1, _) => p.i2,
+                _ => f64::NAN,
+            }
+        }
+        Arm::Chain(c) => c.links()[i].inertia[(axis, axis)],
     }
 }
 

@@ -170,4 +170,36 @@ fn parameter_names_are_checked() {
             assert_eq!(q.value(&changed), q.value(&six), "{p} moved {q}");
         }
     }
+    // a link's moments of inertia: each diagonal entry alone, the rest of the tensor, the
+    // mass and the centre kept; the planar arm's is its i1/i2 about y, and only that
+    let ps =
+        PhysicalParameter::parse_all(&six, &["inertia_xx[5]", "inertia_zz[5]", "mass[5]"]).unwrap();
+    let flexrobot::Arm::Chain(c) = six.arm() else {
+        panic!("a chain")
+    };
+    let before = c.links()[5].clone();
+    let stiffer = ps[0].apply(&six, 0.3).unwrap();
+    let flexrobot::Arm::Chain(c) = stiffer.arm() else {
+        panic!("a chain")
+    };
+    let after = &c.links()[5];
+    assert_eq!(ps[0].value(&stiffer), 0.3);
+    assert_eq!(after.inertia[(0, 0)], 0.3);
+    assert_eq!((after.mass, after.com), (before.mass, before.com));
+    for (i, j) in [(1, 1), (2, 2), (0, 1), (0, 2), (1, 2)] {
+        assert_eq!(after.inertia[(i, j)], before.inertia[(i, j)], "({i}, {j})");
+    }
+    assert_eq!(ps[1].value(&stiffer), ps[1].value(&six));
+    assert!(
+        ps[0].apply(&six, -1.0).is_err(),
+        "a negative moment of inertia"
+    );
+    let planar = PhysicalParameter::parse_all(&nominal, &["inertia_yy[1]"]).unwrap();
+    let turned = planar[0].apply(&nominal, 2.5).unwrap();
+    let flexrobot::Arm::TwoAxis(a) = turned.arm() else {
+        panic!("two-axis")
+    };
+    assert_eq!((a.params().i2, planar[0].value(&turned)), (2.5, 2.5));
+    let e = PhysicalParameter::parse_all(&nominal, &["inertia_xx"]).unwrap_err();
+    assert!(e.to_string().contains("inertia_yy only"), "{e}");
 }

@@ -335,6 +335,22 @@ impl SerialChain {
         self.with_links(links)
     }
 
+    /// The same chain with link `link_index`'s moment of inertia about its centre of mass
+    /// about `axis` (0, 1, 2) of its frame set to `value` (kg m²), the rest of its inertia
+    /// tensor unchanged; validated as a URDF's inertia is.
+    pub fn with_link_inertia(&self, link_index: usize, axis: usize, value: f64) -> Result<Self> {
+        if link_index >= self.links.len() || axis > 2 {
+            return Err(Error::InvalidParameter {
+                name: "link index or axis".into(),
+                value: link_index as f64,
+                reason: "is not a link of the chain (or the axis is not 0, 1, 2)",
+            });
+        }
+        let mut links = self.links.clone();
+        links[link_index].inertia[(axis, axis)] = value;
+        self.with_links(links)
+    }
+
     /// Number of joints N.
     pub fn dof(&self) -> usize {
         self.joints.len()
