@@ -10,8 +10,9 @@ recovers on sim2 and sim3, what that does to the tool error, and what it costs.
   the reference path (seed 1) filtered by EKF-RK4 B(x) with the nominal, identified
   and true robots; sim3's accelerometer from the same moves; the online friction step.
 - Six-axis (``--six-axis``, many minutes): six3's accelerometer and gyro (15
-  parameters) and six2's joints, spindle mass and centre of mass along the flange
-  (com_x[5]: the chain's last link merges the spindle and the tool, flange axis x) (38) from a 6 s
+  parameters) and six2's joints, spindle mass, centre of mass along the flange and moments
+  of inertia (com_x[5], inertia_*[5]: the chain's last link merges the spindle and the
+  tool, flange axis x) (41) from a 6 s
   multisine excitation; the tool error on their reference paths before and after.
 - Speed: ten parameters on logs of 2.5, 5 and 10 s (random moves of sim2), the time of
   one identification and of one likelihood evaluation (linear in the length?).
@@ -68,7 +69,8 @@ def main() -> None:
 def six_axis() -> None:
     """six3 (sensor errors: 15 parameters of the accelerometer and the gyro) and six2
     (model errors: every joint's k1, k3, d, fv, fc, Jm and the spindle's mass and centre
-    of mass along the flange axis, the chain link's x, 38 parameters) from a 6 s multisine
+    of mass along the flange axis, the chain link's x, and its moments of inertia, 41
+    parameters) from a 6 s multisine
     excitation (reproduce_identification.identify_six_axis, the report's six-axis part):
     what identify recovers, and the tool error on each scenario's reference path before
     and after, against six1's."""

@@ -16,8 +16,8 @@ simulated with seed 8 + seed), filtered on their reference paths against six1:
 
 - six3: the accelerometer's and the gyro's bias and rotation and the accelerometer's
   offset (15 parameters);
-- six2: every joint's k1, k3, d, fv, fc, Jm, the spindle's mass and its centre of mass
-  along the flange axis (38).
+- six2: every joint's k1, k3, d, fv, fc, Jm, the spindle's mass, its centre of mass
+  along the flange axis and its three moments of inertia (41).
 
 Online (``Filter(estimate=["fv"])``): sim1's robot whose viscous friction steps up by
 20 % on both joints 0.8 s into the reference path; how soon the estimate follows.
@@ -55,7 +55,9 @@ PARAMETERS = {
 #: What is identified per six-axis scenario (MODEL6.md).
 SIX_PARAMETERS = {
     "six3": ["acc_bias", "acc_offset", "acc_rotation", "gyro_bias", "gyro_rotation"],
-    "six2": ["k1", "k3", "d", "fv", "fc", "jm", "mass[5]", "com_x[5]"],
+    # the last link merges spindle and tool: a heavier tool changes its inertia in ways
+    # its mass and centre of mass alone cannot express
+    "six2": ["k1", "k3", "d", "fv", "fc", "jm", "mass[5]", "com_x[5]", "inertia_xx[5]", "inertia_yy[5]", "inertia_zz[5]"],
 }
 #: The online step: when (s) and by how much the true viscous friction changes.
 STEP_AT, STEP = 0.8, 1.2
