@@ -178,18 +178,18 @@ fn parameter_names_are_checked() {
         panic!("a chain")
     };
     let before = c.links()[5].clone();
-    let stiffer = ps[0].apply(&six, 0.3).unwrap();
-    let flexrobot::Arm::Chain(c) = stiffer.arm() else {
+    let more_inertia = ps[0].apply(&six, 0.3).unwrap();
+    let flexrobot::Arm::Chain(c) = more_inertia.arm() else {
         panic!("a chain")
     };
     let after = &c.links()[5];
-    assert_eq!(ps[0].value(&stiffer), 0.3);
+    assert_eq!(ps[0].value(&more_inertia), 0.3);
     assert_eq!(after.inertia[(0, 0)], 0.3);
     assert_eq!((after.mass, after.com), (before.mass, before.com));
     for (i, j) in [(1, 1), (2, 2), (0, 1), (0, 2), (1, 2)] {
         assert_eq!(after.inertia[(i, j)], before.inertia[(i, j)], "({i}, {j})");
     }
-    assert_eq!(ps[1].value(&stiffer), ps[1].value(&six));
+    assert_eq!(ps[1].value(&more_inertia), ps[1].value(&six));
     assert!(
         ps[0].apply(&six, -1.0).is_err(),
         "a negative moment of inertia"
