@@ -323,22 +323,21 @@ impl SerialChain {
     /// `axis` (0, 1, 2) of its frame, its inertia about the centre unchanged (a payload
     /// mounted further out).
     pub fn with_link_com(&self, link_index: usize, axis: usize, value: f64) -> Result<Self> {
-        if link_index >= self.links.len() || axis > 2 {
-            return Err(Error::InvalidParameter {
-                name: "link index or axis".into(),
-                value: link_index as f64,
-                reason: "is not a link of the chain (or the axis is not 0, 1, 2)",
-            });
-        }
-        let mut links = self.links.clone();
-        links[link_index].com[axis] = value;
-        self.with_links(links)
+        self.with_link_axis_edited(link_index, axis, |link| link.com[axis] = value)
     }
 
     /// The same chain with link `link_index`'s moment of inertia about its centre of mass
     /// about `axis` (0, 1, 2) of its frame set to `value` (kg m²), the rest of its inertia
     /// tensor unchanged; validated as a URDF's inertia is.
     pub fn with_link_inertia(&self, link_index: usize, axis: usize, value: f64) -> Result<Self> {
+        self.with_link_axis_edited(link_index, axis, |link| link.inertia[(axis, axis)] = value)
+    }
+
+    /// The same chain with `edit` applied to link `link_index` (an edit along `axis`,
+    /// 0, 1 or 2 of its frame), validated.
+    fn with_link_axis_edited(
+        &self, link_index: usize, axis: usize, edit: impl FnOnce(&mut ChainLink),
+    ) -> Result<Self> {
         if link_index >= self.links.len() || axis > 2 {
             return Err(Error::InvalidParameter {
                 name: "link index or axis".into(),
@@ -347,7 +346,7 @@ impl SerialChain {
             });
         }
         let mut links = self.links.clone();
-        links[link_index].inertia[(axis, axis)] = value;
+        edit(&mut links[link_index]);
         self.with_links(links)
     }
 
