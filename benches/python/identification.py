@@ -12,8 +12,9 @@ recovers on sim2 and sim3, what that does to the tool error, and what it costs.
 - Six-axis (``--six-axis``, many minutes): six3's accelerometer and gyro (15
   parameters) and six2's joints, spindle mass, centre of mass along the flange and moments
   of inertia (com_x[5], inertia_*[5]: the chain's last link merges the spindle and the
-  tool, flange axis x) (41) from a 6 s
-  multisine excitation; the tool error on their reference paths before and after.
+  tool, flange axis x) (41), from multisine excitations (6 s for six3, 21 s with the
+  wrist at its rate limit for six2); the tool error on their reference paths before
+  and after.
 - Speed: ten parameters on logs of 2.5, 5 and 10 s (random moves of sim2), the time of
   one identification and of one likelihood evaluation (linear in the length?).
 
@@ -70,8 +71,8 @@ def six_axis() -> None:
     """six3 (sensor errors: 15 parameters of the accelerometer and the gyro) and six2
     (model errors: every joint's k1, k3, d, fv, fc, Jm and the spindle's mass and centre
     of mass along the flange axis, the chain link's x, and its moments of inertia, 41
-    parameters) from a 6 s multisine
-    excitation (reproduce_identification.identify_six_axis, the report's six-axis part):
+    parameters) from multisine excitations (6 s; 21 s with the wrist at its rate limit for
+    six2) (reproduce_identification.identify_six_axis, the report's six-axis part):
     what identify recovers, and the tool error on each scenario's reference path before
     and after, against six1's."""
     six = reproduce_identification.identify_six_axis(progress=print)

@@ -283,7 +283,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     rep.add_argument("--identification", action="store_true",
                      help="also identify sim2 and sim3 from excitation logs and track a friction step online (about a minute more)")
     rep.add_argument("--identification-six-axis", action="store_true",
-                     help="the identification section with six2 and six3 too (about 25 minutes more)")
+                     help="the identification section with six2 and six3 too (about 40 minutes more)")
     rep.add_argument("--quiet", action="store_true", help="no progress lines")
     rep.set_defaults(run=_reproduce)
     tun = sub.add_parser("tune", help="tune the EKF's covariances on data set files with a true tool position")

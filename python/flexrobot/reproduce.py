@@ -190,7 +190,7 @@ def run(
         the default report, which fits in one, leaves it out.
     identification_six_axis : bool, default False
         With `identification`, also six3 and six2 identified from a multisine log
-        (:func:`flexrobot.reproduce_identification.identify_six_axis`, about 25 minutes).
+        (:func:`flexrobot.reproduce_identification.identify_six_axis`, about 40 minutes).
 
     Returns
     -------

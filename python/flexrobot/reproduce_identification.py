@@ -10,14 +10,15 @@ by EKF-RK4 B(x) with the nominal, the identified and the true robot:
   accelerometer's bias, offset and rotation (22 parameters);
 - sim3: the accelerometer's bias, offset and rotation (9).
 
-With ``six_axis=True`` (about 25 minutes more) also the six-axis scenarios of MODEL6.md
-from a 6 s multisine excitation (f0 0.2 Hz, 3 harmonics per joint, 0.15 rad; seed 3,
-simulated with seed 8 + seed), filtered on their reference paths against six1:
+With ``six_axis=True`` (about 40 minutes more) also the six-axis scenarios of MODEL6.md
+from multisine excitations (:data:`SIX_EXCITATIONS`: f0 0.2 Hz, 3 harmonics per joint,
+seed 3, simulated with seed 8 + seed), filtered on their reference paths against six1:
 
 - six3: the accelerometer's and the gyro's bias and rotation and the accelerometer's
-  offset (15 parameters);
+  offset (15 parameters), from 6 s at 0.15 rad;
 - six2: every joint's k1, k3, d, fv, fc, Jm, the spindle's mass, its centre of mass
-  along the flange axis and its three moments of inertia (41).
+  along the flange axis and its three moments of inertia (41), from 21 s with the
+  wrist at its rate limit (the wrist's cubic stiffness needs both).
 
 Online (``Filter(estimate=["fv"])``): sim1's robot whose viscous friction steps up by
 20 % on both joints 0.8 s into the reference path; how soon the estimate follows.
@@ -42,7 +43,7 @@ from .estimation import Filter
 from .identification import IdentifyResult, identify, multisine_excitation
 from .simulation import scenario, simulate
 
-__all__ = ["IdentificationSection", "run", "PARAMETERS", "SIX_PARAMETERS", "true_values", "identify_six_axis"]
+__all__ = ["IdentificationSection", "run", "PARAMETERS", "SIX_PARAMETERS", "SIX_EXCITATIONS", "true_values", "identify_six_axis"]
 
 TS = 5e-4
 #: The box of the excitation moves (tool x, z in m), inside the two-axis robot's reach.
@@ -58,6 +59,18 @@ SIX_PARAMETERS = {
     # the last link merges spindle and tool: a heavier tool changes its inertia in ways
     # its mass and centre of mass alone cannot express
     "six2": ["k1", "k3", "d", "fv", "fc", "jm", "mass[5]", "com_x[5]", "inertia_xx[5]", "inertia_yy[5]", "inertia_zz[5]"],
+}
+#: The six-axis URDF's joint rate limits, ``<limit velocity>`` (rad/s).
+SIX_AXIS_VELOCITY_LIMITS = (2.1468, 2.0071, 1.9548, 3.1241, 3.0020, 3.8223)
+#: The multisine excitation per six-axis scenario (:func:`multisine_excitation`'s
+#: arguments; f0 0.2 Hz, 3 harmonics per joint, seed 3). six2's wrist moves 0.24 rad,
+#: which its rate limit allows, over 4 periods (21 s): :func:`excitation_information`
+#: predicts σ(k3 of joint 6) 5.7 % from six3's 6 s log, 2.3 % with the wrist at its
+#: limit and 1.2 % from 4 periods of it.
+SIX_EXCITATIONS = {
+    "six3": {"amplitude": 0.15, "base_frequency": 0.2, "seed": 3},
+    "six2": {"amplitude": [0.15] * 5 + [0.24], "base_frequency": 0.2, "periods": 4, "seed": 3,
+             "velocity_limits": SIX_AXIS_VELOCITY_LIMITS},
 }
 #: The online step: when (s) and by how much the true viscous friction changes.
 STEP_AT, STEP = 0.8, 1.2
@@ -159,7 +172,7 @@ def tracking_time(t: np.ndarray, value: np.ndarray, new: float, step: float, at:
 def identify_six_axis(
     seed: int = 0, budget: int = 1500, progress: Optional[Callable[[str], None]] = None
 ) -> dict[str, dict]:
-    """Identify six3 and six2 (:data:`SIX_PARAMETERS`) from one multisine excitation log each.
+    """Identify six3 and six2 (:data:`SIX_PARAMETERS`) from a multisine excitation log each (:data:`SIX_EXCITATIONS`).
 
     Parameters
     ----------
@@ -179,13 +192,12 @@ def identify_six_axis(
     """
     say = progress or (lambda message: None)
     six = _core.Robot.six_axis()
-    excitation = multisine_excitation(six, amplitude=0.15, base_frequency=0.2, seed=3)
     six1 = simulate("six1", seed=seed)
     out: dict[str, dict] = {k: {} for k in ("results", "truths", "tables", "errors", "seconds", "log_seconds")}
     out["errors"]["six1"] = {"nominal": _tool_error(six, six1)}
     for name, params in SIX_PARAMETERS.items():
         sc = scenario(name)
-        log = simulate(sc, excitation, seed=8 + seed)
+        log = simulate(sc, multisine_excitation(six, **SIX_EXCITATIONS[name]), seed=8 + seed)
         out["log_seconds"][name] = len(log) * TS
         say(f"identification: {name}, {len(params)} kinds of parameter from a {len(log) * TS:.1f} s multisine log")
         t0 = time.perf_counter()
@@ -227,7 +239,7 @@ def run(
     budget : int, default 400
         Likelihood evaluations per identification.
     six_axis : bool, default False
-        Also six3 and six2 (:func:`identify_six_axis`, about 25 minutes).
+        Also six3 and six2 (:func:`identify_six_axis`, about 40 minutes).
 
     Returns
     -------

@@ -201,6 +201,23 @@ def test_multisine_limits_are_kept_or_named():
         flexrobot.multisine_excitation(periods=10**9)
 
 
+def test_six2_excitation_drives_the_wrist_at_the_urdf_rate_limit_and_no_joint_beyond_it():
+    # the report's six2 log: the wrist's k3 needs its rate, the URDF says how much is allowed
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    from flexrobot import reproduce_identification as ri
+
+    urdf = ET.parse(Path(__file__).parents[2] / "crates/flexrobot/robots/six_axis.urdf")
+    limits = [float(j.find("limit").get("velocity")) for j in urdf.getroot().iter("joint") if j.get("type") == "revolute"]
+    assert list(ri.SIX_AXIS_VELOCITY_LIMITS) == limits
+    e = flexrobot.multisine_excitation(flexrobot.Robot.six_axis(), **ri.SIX_EXCITATIONS["six2"])
+    peak = np.abs(e.qd).max(axis=0)
+    assert np.all(peak <= np.asarray(limits) * (1 + 1e-12)), peak
+    assert peak[5] > 0.95 * limits[5], peak  # the wrist at its limit, not scaled away
+    assert 20.0 < len(e) * 5e-4 < 22.0
+
+
 def test_a_gyro_bias_is_identified_and_a_robot_without_a_gyro_refuses_one():
     # the planar robot with a tool gyro whose three axes are biased: each bias comes back
     # within three standard errors from a short log
