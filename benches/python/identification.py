@@ -38,7 +38,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--skip-speed", action="store_true", help="leave out the timing at three log lengths")
     ap.add_argument("--out", default="identification-figures", help="directory of the section's figures")
-    ap.add_argument("--six-axis", action="store_true", help="also six2 and six3 from a multisine excitation (minutes)")
+    ap.add_argument("--six-axis", action="store_true", help="also six2 and six3 from multisine excitations (about 40 minutes)")
     args = ap.parse_args()
     nominal = flexrobot.Robot.nominal()
     s2 = flexrobot.scenario("sim2")

@@ -43,7 +43,7 @@ from .estimation import Filter
 from .identification import IdentifyResult, identify, multisine_excitation
 from .simulation import scenario, simulate
 
-__all__ = ["IdentificationSection", "run", "PARAMETERS", "SIX_PARAMETERS", "SIX_EXCITATIONS", "true_values", "identify_six_axis"]
+__all__ = ["IdentificationSection", "run", "PARAMETERS", "SIX_PARAMETERS", "SIX_EXCITATIONS", "SIX_AXIS_VELOCITY_LIMITS", "true_values", "identify_six_axis"]
 
 TS = 5e-4
 #: The box of the excitation moves (tool x, z in m), inside the two-axis robot's reach.
@@ -64,9 +64,10 @@ SIX_PARAMETERS = {
 SIX_AXIS_VELOCITY_LIMITS = (2.1468, 2.0071, 1.9548, 3.1241, 3.0020, 3.8223)
 #: The multisine excitation per six-axis scenario (:func:`multisine_excitation`'s
 #: arguments; f0 0.2 Hz, 3 harmonics per joint, seed 3). six2's wrist moves 0.24 rad,
-#: which its rate limit allows, over 4 periods (21 s): :func:`excitation_information`
-#: predicts σ(k3 of joint 6) 5.7 % from six3's 6 s log, 2.3 % with the wrist at its
-#: limit and 1.2 % from 4 periods of it.
+#: which its rate limit allows, over 4 periods (21 s with the ramps): at the nominal
+#: robot :func:`excitation_information` predicts σ(k3 of joint 6) 5.7 % from six3's
+#: 6 s excitation simulated on six2, 2.3 % from 6 s with the wrist at its limit and
+#: 1.2 % from 4 periods of it.
 SIX_EXCITATIONS = {
     "six3": {"amplitude": 0.15, "base_frequency": 0.2, "seed": 3},
     "six2": {"amplitude": [0.15] * 5 + [0.24], "base_frequency": 0.2, "periods": 4, "seed": 3,

@@ -209,13 +209,15 @@ def test_six2_excitation_drives_the_wrist_at_the_urdf_rate_limit_and_no_joint_be
     from flexrobot import reproduce_identification as ri
 
     urdf = ET.parse(Path(__file__).parents[2] / "crates/flexrobot/robots/six_axis.urdf")
-    limits = [float(j.find("limit").get("velocity")) for j in urdf.getroot().iter("joint") if j.get("type") == "revolute"]
+    joints = {j.get("name"): j for j in urdf.getroot().iter("joint")}
+    limits = [float(joints[f"joint_a{i}"].find("limit").get("velocity")) for i in range(1, 7)]
     assert list(ri.SIX_AXIS_VELOCITY_LIMITS) == limits
     e = flexrobot.multisine_excitation(flexrobot.Robot.six_axis(), **ri.SIX_EXCITATIONS["six2"])
     peak = np.abs(e.qd).max(axis=0)
-    assert np.all(peak <= np.asarray(limits) * (1 + 1e-12)), peak
-    assert peak[5] > 0.95 * limits[5], peak  # the wrist at its limit, not scaled away
-    assert 20.0 < len(e) * 5e-4 < 22.0
+    # the amplitudes as asked (no joint scaled down), and the wrist then within 5 % of its limit
+    assert e.scale == 1.0 and np.all(peak <= np.asarray(limits)), peak
+    assert peak[5] > 0.95 * limits[5], peak
+    assert len(e) == 42001  # 4 periods of 5 s between two 0.5 s ramps
 
 
 def test_a_gyro_bias_is_identified_and_a_robot_without_a_gyro_refuses_one():
