@@ -67,7 +67,8 @@ SIX_AXIS_VELOCITY_LIMITS = (2.1468, 2.0071, 1.9548, 3.1241, 3.0020, 3.8223)
 #: which its rate limit allows, over 4 periods (21 s with the ramps): at the nominal
 #: robot :func:`excitation_information` predicts σ(k3 of joint 6) 5.7 % from six3's
 #: 6 s excitation simulated on six2, 2.3 % from 6 s with the wrist at its limit and
-#: 1.2 % from 4 periods of it.
+#: 1.2 % from 4 periods of it; at the true robot, 2.53 % from the 4 periods, what the
+#: identification then reports (its k3 came back 0.56 % off).
 SIX_EXCITATIONS = {
     "six3": {"amplitude": 0.15, "base_frequency": 0.2, "seed": 3},
     "six2": {"amplitude": [0.15] * 5 + [0.24], "base_frequency": 0.2, "periods": 4, "seed": 3,
