@@ -28,13 +28,50 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     macro_rules! fixed {
         ($($nn:literal)*) => {
             match n {
-                $($nn => return cholesky_slice(&mut l[..$nn * $nn], $nn),)*
+                $($nn => return cholesky_fixed::<$nn>(l),)*
                 _ => {}
             }
         };
     }
     fixed!(1 2 3 4 5 6 7 8);
     cholesky_slice(l, n)
+}
+
+/// [`cholesky_slice`] for an n × n matrix of a size known at compile time: the same
+/// operations in the same order (each entry's sum over $k$ ascending, then one multiply
+/// by the pivot's reciprocal), so the same factor to the bit, written entry by entry so
+/// that the loops unroll whole and no bound is checked inside (the column version's
+/// splits and zero tests were most of a 6 × 6 factorisation's instructions).
+#[inline(always)]
+fn cholesky_fixed<const N: usize>(l: &mut [f64]) -> Result<(), usize> {
+    let l = &mut l[..N * N];
+    for j in 0..N {
+        let mut d = l[j * N + j];
+        for k in 0..j {
+            let x = l[k * N + j];
+            d -= x * x;
+        }
+        // a failed pivot stays in the matrix, as the column version leaves it, for the
+        // error to report
+        l[j * N + j] = d;
+        if !(d.is_finite() && d > 0.0) {
+            return Err(j);
+        }
+        let d = d.sqrt();
+        let inv = 1.0 / d;
+        l[j * N + j] = d;
+        for i in j + 1..N {
+            let mut x = l[j * N + i];
+            for k in 0..j {
+                x -= l[k * N + j] * l[k * N + i];
+            }
+            l[j * N + i] = x * inv;
+        }
+        for i in 0..j {
+            l[j * N + i] = 0.0;
+        }
+    }
+    Ok(())
 }
 
 /// [`cholesky_in_place`] on a column-major n × n slice.
@@ -135,6 +172,42 @@ pub fn cholesky_solve_vec(l: &DMatrix<f64>, b: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A symmetric n × n matrix $B B^\top + \text{shift}\,E$ of a deterministic $B$.
+    fn spd(n: usize, shift: f64) -> Vec<f64> {
+        let b = DMatrix::from_fn(n, n, |i, j| ((3 * i + 7 * j + 1) % 11) as f64 / 5.0 - 1.0);
+        let a = &b * b.transpose() + DMatrix::identity(n, n) * shift;
+        a.as_slice().to_vec()
+    }
+
+    #[test]
+    fn fixed_size_cholesky_equals_the_column_version_to_the_bit() {
+        macro_rules! each {
+            ($($n:literal)*) => {$(
+                // definite, and (shift −50) failing at a pivot
+                for shift in [0.1, -50.0] {
+                    let a = spd($n, shift);
+                    let (mut fixed, mut column) = (a.clone(), a.clone());
+                    let r_fixed = cholesky_fixed::<$n>(&mut fixed);
+                    let r_column = cholesky_slice(&mut column, $n);
+                    assert_eq!(r_fixed, r_column, "n = {}, shift {shift}", $n);
+                    match r_column {
+                        Ok(()) => {
+                            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                            assert_eq!(bits(&fixed), bits(&column), "n = {}", $n);
+                        }
+                        // the failed pivot is what the error reports
+                        Err(j) => assert_eq!(
+                            fixed[j * $n + j].to_bits(),
+                            column[j * $n + j].to_bits(),
+                            "pivot {j} of n = {}", $n
+                        ),
+                    }
+                }
+            )*};
+        }
+        each!(1 2 3 4 5 6 7 8);
+    }
 
     #[test]
     fn cholesky_solves_a_spd_system() {
