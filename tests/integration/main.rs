@@ -8,6 +8,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod batches_equal_their_columns_alone;
 mod default_noise_and_prior_are_physical;
 mod discretisations_obey_their_theory;
 mod filter_errors_name_robot_states;

@@ -125,6 +125,26 @@ impl Arm {
         }
     }
 
+    /// A chain's [`SerialChain::keep_kinematics`]; `false` (nothing kept) for the
+    /// two-axis arm, whose closed form has nothing worth keeping.
+    pub(crate) fn keep_kinematics(&self, d: &mut ArmData) -> bool {
+        match self {
+            Arm::TwoAxis(_) => false,
+            Arm::Chain(c) => {
+                c.keep_kinematics(d.chain());
+                true
+            }
+        }
+    }
+
+    /// A chain's [`SerialChain::bias_from_kept`] (only after [`Self::keep_kinematics`]
+    /// returned `true`).
+    pub(crate) fn bias_from_kept(&self, d: &mut ArmData, qd: &[f64], tau: &mut [f64]) {
+        if let Arm::Chain(c) = self {
+            c.bias_from_kept(d.chain(), qd, tau);
+        }
+    }
+
     /// Inverse dynamics $\tau = M_a(q)\ddot q + C(q,\dot q)\dot q + G(q)$ (length N).
     pub fn inverse_dynamics(
         &self, d: &mut ArmData, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64],

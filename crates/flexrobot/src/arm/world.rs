@@ -59,7 +59,7 @@
 //! $\dot q_j$ gives $\delta v = S_j$, $\delta a = 2\dot S_j + S_j\times v_N$, $\delta x = 0$;
 //! $\partial f_t/\partial\ddot q_j = R_{wt}^\top z_j\times(x - o_j)$.
 
-use super::chain::{axis_rotation, SerialChain};
+use super::chain::SerialChain;
 use super::SpecificForceDerivatives;
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3, Vector6};
 
@@ -92,6 +92,9 @@ pub(crate) struct WorldPass {
     qd: Vec<f64>,
     /// Whether $a_i$ include $\ddot q$ (else the pass is at $\ddot q = 0$).
     with_qdd: bool,
+    /// Whether `q` and the poses are of a pass made ([`SerialChain::world_kinematics`]),
+    /// not the zeros and identities of [`WorldPass::new`].
+    made: bool,
 }
 
 impl WorldPass {
@@ -116,7 +119,34 @@ impl WorldPass {
             q: vec![0.0; n],
             qd: vec![0.0; n],
             with_qdd: false,
+            made: false,
         }
+    }
+
+    /// The configuration part of `other` (what [`SerialChain::world_kinematics`] writes:
+    /// poses, screws, inertias and $q$), so that this pass is as if made at its $q$.
+    pub(crate) fn copy_kinematics_from(&mut self, other: &WorldPass) {
+        self.rot.copy_from_slice(&other.rot);
+        self.pos.copy_from_slice(&other.pos);
+        self.s.copy_from_slice(&other.s);
+        self.inertia.copy_from_slice(&other.inertia);
+        self.q.copy_from_slice(&other.q);
+        self.made = other.made;
+    }
+
+    /// Whether the poses of this pass are those at `q` (compared bit for bit).
+    pub(crate) fn has_poses_at(&self, q: &[f64]) -> bool {
+        self.made
+            && self
+                .q
+                .iter()
+                .zip(q)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+
+    /// $R_{wi}$ and the world axis $z_i$ of joint $i$ (the angular part of $S_i$).
+    pub(crate) fn rotation_and_axis(&self, i: usize) -> (&Matrix3<f64>, Vector3<f64>) {
+        (&self.rot[i], ang(&self.s[i]))
     }
 
     /// Whether the pass was made at $(q, \dot q)$.
@@ -276,10 +306,11 @@ impl SerialChain {
     /// World poses $R_{wi}, o_i$, joint screws $S_i$ and spatial inertias $I_i$ at `q`.
     pub(crate) fn world_kinematics(&self, w: &mut WorldPass, q: &[f64]) {
         w.q.copy_from_slice(q);
+        w.made = true;
         let (mut r, mut p) = (Matrix3::identity(), Vector3::zeros());
         for (i, (j, l)) in self.joints().iter().zip(self.links()).enumerate() {
             p += r * j.origin_translation;
-            r = r * j.origin_rotation * axis_rotation(&j.axis, q[i]);
+            r = self.link_rotation(i, &r, q[i]);
             w.rot[i] = r;
             w.pos[i] = p;
             let z = r * j.axis;
@@ -357,14 +388,15 @@ impl SerialChain {
     /// $M_{kj} = S_k^\top I^c_{\max(k,j)} S_j$ into `m` after [`Self::world_kinematics`].
     pub(crate) fn world_mass_matrix(&self, w: &mut WorldPass, m: &mut DMatrix<f64>) {
         let n = self.dof();
+        let m = &mut m.as_mut_slice()[..n * n];
         let mut ic = Inertia::ZERO;
         for j in (0..n).rev() {
             ic.add(&w.inertia[j]);
             let f = ic.mul(&w.s[j]);
-            for k in 0..=j {
-                let v = w.s[k].dot(&f);
-                m[(k, j)] = v;
-                m[(j, k)] = v;
+            for (k, sk) in w.s[..=j].iter().enumerate() {
+                let v = sk.dot(&f);
+                m[j * n + k] = v;
+                m[k * n + j] = v;
             }
         }
     }
@@ -544,6 +576,27 @@ mod tests {
                 check(&chain, &mut d, &q, &qd, &qdd);
             }
         }
+    }
+
+    #[test]
+    fn joint_axes_read_from_the_dynamics_pass_equal_a_pass_of_their_own() {
+        // the gyro reads the world pass the dynamics made at q; at another q, or before
+        // any pass, joint_axes makes its own poses
+        at_random_motions(19, |chain, d, q, qd, _| {
+            let n = chain.dof();
+            let (mut m, mut tau) = (DMatrix::zeros(n, n), vec![0.0; n]);
+            let (mut axes, mut axes_ref) = (Matrix3xX::zeros(n), Matrix3xX::zeros(n));
+            let r_ref = chain.joint_axes(&mut chain.new_data(), q, &mut axes_ref);
+            chain.mass_matrix_and_bias(d, q, qd, &mut m, &mut tau);
+            let r = chain.joint_axes(d, q, &mut axes);
+            assert_eq!(r, r_ref);
+            assert_eq!(axes, axes_ref);
+            let other: Vec<f64> = q.iter().map(|v| v + 0.25).collect();
+            let r_other = chain.joint_axes(d, &other, &mut axes);
+            let r_other_ref = chain.joint_axes(&mut chain.new_data(), &other, &mut axes_ref);
+            assert_eq!(r_other, r_other_ref);
+            assert_eq!(axes, axes_ref);
+        });
     }
 
     #[test]

@@ -140,6 +140,16 @@ pub struct DiscreteData {
     helper: Option<Box<DiscreteData>>,
 }
 
+impl DiscreteData {
+    /// [`RobotData::share_configuration`] for this workspace and its helper.
+    fn share_configuration(&mut self, q: Option<&[f64]>) {
+        self.robot.share_configuration(q);
+        if let Some(h) = self.helper.as_deref_mut() {
+            h.share_configuration(q);
+        }
+    }
+}
+
 impl crate::parallel::WithHelper for DiscreteData {
     fn helper(&mut self) -> &mut Option<Box<Self>> {
         &mut self.helper
@@ -298,7 +308,10 @@ impl DiscreteRobot {
         check_len("u", u, r.n_input())?;
         check_finite_named("u", u, |i| r.input_name(i))?;
         let h = self.disc.h();
-        crate::parallel::for_each_column_of(
+        // the first column's q_a, which a UKF's points share by half at their first stage
+        let n = r.n_joints();
+        d.share_configuration(x.as_slice().get(..n));
+        let done = crate::parallel::for_each_column_of(
             d,
             x.as_slice(),
             rows,
@@ -313,7 +326,9 @@ impl DiscreteRobot {
                 };
                 self.step_unchecked(d, h, xc, u, w, yc)
             },
-        )?;
+        );
+        d.share_configuration(None);
+        done?;
         check_finite_named("F(x, u)", x_next.as_slice(), |i| {
             column_entry(|k| r.state_name(k), nx, i)
         })?;

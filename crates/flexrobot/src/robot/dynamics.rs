@@ -6,6 +6,75 @@ use super::{Robot, RobotData};
 use crate::error::{Error, Result};
 use ekf::check::{check_finite_named, check_len};
 use ekf::linalg::{cholesky_in_place, cholesky_solve_vec};
+use nalgebra::DMatrix;
+
+/// The arm configuration $q_a$ that many columns of a batch share, and what
+/// [`Robot::arm_acceleration`] computes there from $q_a$ alone: the chain's poses, screws
+/// and inertias, $M_a$ and its Cholesky factor (some two thirds of $f$ on the six-axis
+/// robot).
+///
+/// A UKF's sigma points $\hat x \pm \gamma L_{:,i}$ of a lower-triangular $L$ leave
+/// $q_a$ untouched, bit for bit, in every column $i$ past the $q_a$ rows: with the state
+/// ordered $(q_a, q_m, \dot q_a, \dot q_m)$ that is three quarters of the points, whose
+/// first RK4 stage and measurement are at the mean's $q_a$. A batch names the first column's $q_a$
+/// ([`RobotData::share_configuration`]); the first evaluation there keeps what it
+/// computed, and each later one at the same $q_a$ (compared bit for bit) copies it back
+/// instead: the same numbers, so results do not change, only their cost.
+#[derive(Clone, Debug)]
+pub(crate) struct SharedConfiguration {
+    state: Shared,
+    q: Vec<f64>,
+    chol: DMatrix<f64>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Shared {
+    /// No batch is running, or the arm keeps nothing (the two-axis closed form).
+    Off,
+    /// `q` is named; nothing is kept yet.
+    Named,
+    /// The kinematics and the factor at `q` are kept.
+    Kept,
+}
+
+impl SharedConfiguration {
+    pub(super) fn new(n: usize) -> Self {
+        Self {
+            state: Shared::Off,
+            q: vec![0.0; n],
+            chol: DMatrix::zeros(n, n),
+        }
+    }
+
+    /// Whether `q` is the named configuration, bit for bit (−0 is not +0: their sines
+    /// differ in sign).
+    #[inline]
+    fn is(&self, q: &[f64]) -> bool {
+        self.q
+            .iter()
+            .zip(q)
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+}
+
+impl RobotData {
+    /// Name `q` (length N) as the configuration the columns of the coming batch share,
+    /// in this workspace and its helper; `None` ends the batch. Robots of two joints
+    /// ignore it.
+    pub(crate) fn share_configuration(&mut self, q: Option<&[f64]>) {
+        let s = &mut self.shared;
+        match q {
+            Some(q) if s.q.len() > 2 && q.len() == s.q.len() => {
+                s.q.copy_from_slice(q);
+                s.state = Shared::Named;
+            }
+            _ => s.state = Shared::Off,
+        }
+        if let Some(h) = self.helper.as_deref_mut() {
+            h.share_configuration(q);
+        }
+    }
+}
 
 impl Robot {
     /// Gear torque $A(x)$ into `d.gear` and its stiffness $k_1 + 3k_3\delta^2$ into
@@ -34,13 +103,26 @@ impl Robot {
     ) -> Result<()> {
         let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
         self.gear_torque(d, x, n);
-        self.arm
-            .mass_matrix_and_bias(&mut d.arm, q, qd, &mut d.chol, d.tau.as_mut_slice());
-        if n == 2 {
-            Self::invert_2x2(d)?;
+        if n != 2 && d.shared.state == Shared::Kept && d.shared.is(q) {
+            d.chol.copy_from(&d.shared.chol);
+            self.arm
+                .bias_from_kept(&mut d.arm, qd, d.tau.as_mut_slice());
         } else {
-            cholesky_in_place(&mut d.chol)
-                .map_err(|pivot| Error::MassMatrixNotPositiveDefinite { pivot })?;
+            self.arm
+                .mass_matrix_and_bias(&mut d.arm, q, qd, &mut d.chol, d.tau.as_mut_slice());
+            if n == 2 {
+                Self::invert_2x2(d)?;
+            } else {
+                cholesky_in_place(&mut d.chol)
+                    .map_err(|pivot| Error::MassMatrixNotPositiveDefinite { pivot })?;
+                if d.shared.state == Shared::Named
+                    && d.shared.is(q)
+                    && self.arm.keep_kinematics(&mut d.arm)
+                {
+                    d.shared.chol.copy_from(&d.chol);
+                    d.shared.state = Shared::Kept;
+                }
+            }
         }
         for i in 0..n {
             d.qdd_a[i] = -d.tau[i] - d.gear[i] + va.map_or(0.0, |v| v[i]);

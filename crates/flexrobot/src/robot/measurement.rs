@@ -116,7 +116,9 @@ impl Robot {
         check_shape("z", z, nz, x.ncols())?;
         check_len("u", u, self.n_input())?;
         let (n, na) = (self.n_joints(), self.sensors.n_accelerometer());
-        crate::parallel::for_each_column_of(
+        // the first column's q_a, which a UKF's points share by half
+        d.share_configuration(x.as_slice().get(..n));
+        let done = crate::parallel::for_each_column_of(
             d,
             x.as_slice(),
             nx,
@@ -129,7 +131,9 @@ impl Robot {
                 self.gyro(d, xc, &mut zc[n + na..], None);
                 Ok(())
             },
-        )?;
+        );
+        d.share_configuration(None);
+        done?;
         check_finite_named("h(x, u)", z.as_slice(), |i| {
             column_entry(|r| self.measurement_name(r), nz, i)
         })?;

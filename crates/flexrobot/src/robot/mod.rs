@@ -81,6 +81,8 @@ pub struct RobotData {
     axes_w: Matrix3xX<f64>,
     /// The full tool Jacobian (6 × N), for the pose covariance.
     pose_jac: DMatrix<f64>,
+    /// The configuration a batch of columns shares ([`dynamics::SharedConfiguration`]).
+    shared: dynamics::SharedConfiguration,
     /// The second thread's workspace for batches of columns ([`crate::parallel`]).
     helper: Option<Box<RobotData>>,
 }
@@ -287,6 +289,7 @@ impl Robot {
             jac: Matrix3xX::zeros(n),
             axes_w: Matrix3xX::zeros(n),
             pose_jac: DMatrix::zeros(6, n),
+            shared: dynamics::SharedConfiguration::new(n),
             helper: None,
         }
     }

@@ -45,7 +45,9 @@ use super::SpecificForceDerivatives;
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
 use num_dual::Dual64;
-pub(super) use rnea::axis_rotation;
+#[cfg(test)]
+use rnea::axis_rotation;
+use rnea::axis_rotation_sc;
 #[cfg(test)]
 use rnea::lift_m;
 use rnea::Pass;
@@ -77,10 +79,78 @@ pub struct ChainLink {
     pub inertia: Matrix3<f64>,
 }
 
+/// How the frame of a joint turns with it, $R_o\,\mathrm{Rot}(a, q)$, sorted once from
+/// the joint so that a pose pass skips what a zero or a one would undo. Industrial
+/// URDFs mostly have $R_o = E$ and $a = \pm e_k$ (all six joints of the embedded
+/// six-axis robot): then $R\,\mathrm{Rot}(\pm e_k, q)$ keeps column $k$ of $R$ and turns
+/// the other two, 12 products where the general $R R_o \mathrm{Rot}(a, q)$ takes 54 and
+/// the building of Rot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct JointTurn {
+    /// $R_o = E$ exactly (the product with it is skipped; it would change nothing).
+    origin_is_identity: bool,
+    /// `Some((k, ±1))` for $a = \pm e_k$ exactly.
+    principal: Option<(usize, f64)>,
+}
+
+impl JointTurn {
+    fn of(j: &ChainJoint) -> Self {
+        let principal = (0..3).find_map(|k| {
+            let others_zero = (0..3).all(|i| i == k || j.axis[i] == 0.0);
+            let a = j.axis[k];
+            (others_zero && (a == 1.0 || a == -1.0)).then_some((k, a))
+        });
+        Self {
+            origin_is_identity: j.origin_rotation == Matrix3::identity(),
+            principal,
+        }
+    }
+
+    /// $R\,R_o\,\mathrm{Rot}(a, q)$ of the joint `j` this turn was made from, given
+    /// $\sin q$ and $\cos q$.
+    #[inline(always)]
+    fn apply(&self, j: &ChainJoint, r: &Matrix3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
+        let ro = if self.origin_is_identity {
+            *r
+        } else {
+            r * j.origin_rotation
+        };
+        match self.principal {
+            // Rot(e_k, θ) takes e_a to c e_a + s e_b and e_b to −s e_a + c e_b, with
+            // (k, a, b) cyclic; Rot(−e_k, q) = Rot(e_k, −q)
+            Some((k, sign)) => {
+                let s = sign * s;
+                match k {
+                    0 => turn_columns::<1, 2>(&ro, s, c),
+                    1 => turn_columns::<2, 0>(&ro, s, c),
+                    _ => turn_columns::<0, 1>(&ro, s, c),
+                }
+            }
+            None => ro * axis_rotation_sc(&j.axis, s, c),
+        }
+    }
+}
+
+/// $R\,\mathrm{Rot}(e_k, \theta)$ for $(k, A, B)$ cyclic, given $\sin\theta$ and $\cos\theta$:
+/// column $A$ becomes $c R_A + s R_B$, column $B$ becomes $c R_B - s R_A$.
+#[inline(always)]
+fn turn_columns<const A: usize, const B: usize>(r: &Matrix3<f64>, s: f64, c: f64) -> Matrix3<f64> {
+    let mut out = *r;
+    let (m, o) = (r.as_slice(), out.as_mut_slice());
+    for row in 0..3 {
+        let (xa, xb) = (m[3 * A + row], m[3 * B + row]);
+        o[3 * A + row] = c * xa + s * xb;
+        o[3 * B + row] = c * xb - s * xa;
+    }
+    out
+}
+
 /// A serial chain of $N \ge 1$ revolute joints on a fixed base (see the module docs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SerialChain {
     joints: Vec<ChainJoint>,
+    /// How each joint's frame turns, from `joints` (see [`JointTurn`]).
+    turns: Vec<JointTurn>,
     links: Vec<ChainLink>,
     tool_rotation: Matrix3<f64>,
     tool_translation: Vector3<f64>,
@@ -99,6 +169,8 @@ pub struct ChainData {
     y: DMatrix<f64>,
     /// The world-frame pass of the mass matrix and the analytic derivatives.
     world: WorldPass,
+    /// The kinematics of a configuration kept by [`SerialChain::keep_kinematics`].
+    kept: WorldPass,
     /// Torques of that pass (length N).
     tau_w: Vec<f64>,
 }
@@ -255,8 +327,10 @@ impl SerialChain {
                 reason: "must be finite and >= 0",
             });
         }
+        let turns = joints.iter().map(JointTurn::of).collect();
         Ok(Self {
             joints,
+            turns,
             links,
             tool_rotation,
             tool_translation,
@@ -355,6 +429,12 @@ impl SerialChain {
         self.joints.len()
     }
 
+    /// $R_{w,i} = R_{w,i-1}\,R_{o,i}\,\mathrm{Rot}(a_i, q_i)$ from `r` $= R_{w,i-1}$.
+    #[inline(always)]
+    pub(super) fn link_rotation(&self, i: usize, r: &Matrix3<f64>, q: f64) -> Matrix3<f64> {
+        self.turns[i].apply(&self.joints[i], r, q.sin_cos())
+    }
+
     /// A workspace for this chain.
     pub fn new_data(&self) -> ChainData {
         let n = self.dof();
@@ -365,6 +445,7 @@ impl SerialChain {
             pos_w: vec![Vector3::zeros(); n],
             y: DMatrix::zeros(n, n),
             world: WorldPass::new(n),
+            kept: WorldPass::new(n),
             tau_w: vec![0.0; n],
         }
     }
@@ -379,7 +460,7 @@ impl SerialChain {
         let (mut r, mut p) = (Matrix3::identity(), Vector3::zeros());
         for (i, j) in self.joints.iter().enumerate() {
             p += r * j.origin_translation;
-            r = r * j.origin_rotation * axis_rotation(&j.axis, q[i]);
+            r = self.link_rotation(i, &r, q[i]);
             d.rot_w[i] = r;
             d.pos_w[i] = p;
         }
@@ -421,6 +502,20 @@ impl SerialChain {
         self.world_kinematics(w, q);
         self.world_mass_matrix(w, m);
         self.world_dynamics(w, qd, None, tau);
+    }
+
+    /// Keep the kinematics of the last world pass (after [`Self::mass_matrix_and_bias`]
+    /// at some $q$) for [`Self::bias_from_kept`].
+    pub(crate) fn keep_kinematics(&self, d: &mut ChainData) {
+        d.kept.copy_kinematics_from(&d.world);
+    }
+
+    /// The bias torque of [`Self::mass_matrix_and_bias`] at $(q, \dot q)$ into `tau`, the
+    /// pass continued from the kinematics kept at this same $q$ (the caller has checked
+    /// that it is): the same numbers without the poses, screws and inertias again.
+    pub(crate) fn bias_from_kept(&self, d: &mut ChainData, qd: &[f64], tau: &mut [f64]) {
+        d.world.copy_kinematics_from(&d.kept);
+        self.world_dynamics(&mut d.world, qd, None, tau);
     }
 
     /// Mass matrix by N RNEA passes ($\dot q = 0$, $\ddot q = e_j$, no gravity): an
@@ -595,6 +690,15 @@ impl SerialChain {
         &self, d: &mut ChainData, q: &[f64], axes: &mut Matrix3xX<f64>,
     ) -> Matrix3<f64> {
         self.check_sizes(q, &[], &[]);
+        let w = &d.world;
+        if w.has_poses_at(q) {
+            // the world pass of the dynamics at this q (the gyro after the accelerometer)
+            // holds the same rotations and axes, computed the same way
+            for i in 0..self.dof() {
+                axes.set_column(i, &w.rotation_and_axis(i).1);
+            }
+            return w.rotation_and_axis(self.dof() - 1).0 * self.tool_rotation;
+        }
         self.world_poses(d, q);
         for (i, joint) in self.joints.iter().enumerate() {
             axes.set_column(i, &(d.rot_w[i] * joint.axis));
@@ -721,6 +825,58 @@ impl SerialChain {
             derivs
                 .dqdd
                 .set_column(j, &(r_tw * z.cross(&(point - d.pos_w[j]))));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rotation that is none of the principal ones.
+    fn some_rotation(t: f64) -> Matrix3<f64> {
+        axis_rotation(&Vector3::new(0.6, -0.48, 0.64), 0.7 + t)
+            * axis_rotation(&Vector3::z(), -0.3 * t)
+    }
+
+    fn joint(origin_rotation: Matrix3<f64>, axis: Vector3<f64>) -> ChainJoint {
+        ChainJoint {
+            name: "j".into(),
+            origin_rotation,
+            origin_translation: Vector3::zeros(),
+            axis,
+        }
+    }
+
+    #[test]
+    fn a_joint_turn_is_the_origin_rotation_times_the_axis_rotation() {
+        let axes = [
+            Vector3::x(),
+            -Vector3::x(),
+            Vector3::y(),
+            -Vector3::y(),
+            Vector3::z(),
+            -Vector3::z(),
+            Vector3::new(0.0, 0.6, 0.8),
+        ];
+        for (k, a) in axes.iter().enumerate() {
+            for origin in [Matrix3::identity(), some_rotation(1.0)] {
+                let j = joint(origin, *a);
+                let turn = JointTurn::of(&j);
+                assert_eq!(turn.origin_is_identity, origin == Matrix3::identity());
+                assert_eq!(turn.principal.is_some(), k < 6, "axis {a:?}");
+                for q in [-2.5, -0.3, 0.0, 1.1, 3.0] {
+                    let r = some_rotation(q);
+                    let fast = turn.apply(&j, &r, f64::sin_cos(q));
+                    // R R_o Rot(a, q) by the general formula
+                    let full = r * origin * axis_rotation(a, q);
+                    assert!(
+                        (fast - full).amax() <= 4.0 * f64::EPSILON,
+                        "axis {a:?}, q {q}: {}",
+                        (fast - full).amax()
+                    );
+                }
+            }
         }
     }
 }

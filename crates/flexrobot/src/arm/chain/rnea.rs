@@ -26,6 +26,12 @@ pub(super) fn lift_m<T: Scalar>(m: &Matrix3<f64>) -> Matrix3<T> {
 #[inline]
 pub(in crate::arm) fn axis_rotation<T: Scalar>(a: &Vector3<f64>, theta: T) -> Matrix3<T> {
     let (s, c) = theta.sin_cos();
+    axis_rotation_sc(a, s, c)
+}
+
+/// [`axis_rotation`] from $\sin\theta$ and $\cos\theta$.
+#[inline]
+pub(in crate::arm) fn axis_rotation_sc<T: Scalar>(a: &Vector3<f64>, s: T, c: T) -> Matrix3<T> {
     let v = T::one() - c;
     let (x, y, z) = (T::from(a.x), T::from(a.y), T::from(a.z));
     Matrix3::new(

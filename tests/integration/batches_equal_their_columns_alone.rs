@@ -1,0 +1,142 @@
+//! A batch of columns (a UKF's sigma points) evaluates each column as it would be
+//! alone, to the bit, although the columns that share the first column's arm
+//! configuration reuse its kinematics, mass matrix and factor
+//! (`flexrobot::robot::dynamics::SharedConfiguration`): on the calling thread and split
+//! over a two-thread pool, for the RK4 step (with and without noise columns) and for the
+//! measurement.
+
+use crate::common::{random_state, rng};
+use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
+use nalgebra::DMatrix;
+use rand::Rng;
+
+/// Sigma-point-like columns of `x` with a random lower-triangular spread: the first
+/// column is `x`, the columns of the last 3N rows leave q_a as it is, bit for bit. Then
+/// columns made to fool a cache: q_a one ulp off the first column's, and one with −0
+/// where the first column has +0 (the caller puts a +0 into `x[1]`).
+fn sigma_columns(robot: &Robot, x: &[f64], seed: u64) -> DMatrix<f64> {
+    let nx = robot.n_state();
+    let mut r = rng(seed);
+    let l = DMatrix::from_fn(nx, nx, |i, j| {
+        if i >= j {
+            r.random_range(-1e-3..1e-3)
+        } else {
+            0.0
+        }
+    });
+    let mut cols = vec![x.to_vec()];
+    for sign in [1.0, -1.0] {
+        for j in 0..nx {
+            cols.push((0..nx).map(|i| x[i] + sign * l[(i, j)]).collect());
+        }
+    }
+    let mut ulp = x.to_vec();
+    ulp[0] = f64::from_bits(ulp[0].to_bits() + 1);
+    cols.push(ulp);
+    let mut negative_zero = x.to_vec();
+    negative_zero[1] = -0.0;
+    cols.push(negative_zero);
+    cols.push(x.to_vec());
+    DMatrix::from_fn(nx, cols.len(), |i, j| cols[j][i])
+}
+
+fn check_batches(robot: &Robot, seed: u64, pool: Option<&rayon::ThreadPool>) {
+    let (nx, nw, nz) = (
+        robot.n_state(),
+        robot.n_disturbance(),
+        robot.n_measurement(),
+    );
+    let (mut x, u) = random_state(robot, &mut rng(seed));
+    x[1] = 0.0;
+    let cols = sigma_columns(robot, &x, seed + 1);
+    let m = cols.ncols();
+    let model = DiscreteRobot::new(
+        robot.clone(),
+        Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap(),
+    )
+    .unwrap();
+    // noise columns (x; w): the last 2N rows of w are the augmented UKF's own spread
+    let mut r = rng(seed + 2);
+    let xw = DMatrix::from_fn(nx + nw, m, |i, j| {
+        if i < nx {
+            cols[(i, j)]
+        } else if j % 3 == 0 {
+            r.random_range(-1.0..1.0)
+        } else {
+            0.0
+        }
+    });
+    let (mut next, mut next_w, mut z) = (
+        DMatrix::zeros(nx, m),
+        DMatrix::zeros(nx, m),
+        DMatrix::zeros(nz, m),
+    );
+    let mut batch = || {
+        let (mut dd, mut rd) = (model.new_data(), robot.new_data());
+        model.step_columns(&mut dd, &cols, &u, &mut next).unwrap();
+        model
+            .step_noise_columns(&mut dd, &xw, &u, &mut next_w)
+            .unwrap();
+        robot
+            .measurement_columns(&mut rd, &cols, &u, &mut z)
+            .unwrap();
+    };
+    match pool {
+        Some(p) => p.install(batch),
+        None => batch(),
+    }
+    let where_ = if pool.is_some() { "on a pool" } else { "alone" };
+    for j in 0..m {
+        // each column with a workspace of its own, which has seen nothing else
+        let (mut dd, mut rd) = (model.new_data(), robot.new_data());
+        let (mut y, mut y_w, mut zj) = (vec![0.0; nx], vec![0.0; nx], vec![0.0; nz]);
+        let xj = cols.column(j).into_owned();
+        model
+            .step(&mut dd, xj.as_slice(), &u, None, &mut y)
+            .unwrap();
+        let wj = xw.view((nx, j), (nw, 1)).into_owned();
+        model
+            .step(&mut dd, xj.as_slice(), &u, Some(wj.as_slice()), &mut y_w)
+            .unwrap();
+        robot
+            .measurement(&mut rd, xj.as_slice(), &u, &mut zj)
+            .unwrap();
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(p, q)| p.to_bits() == q.to_bits());
+        assert!(
+            same(next.column(j).as_slice(), &y),
+            "F of column {j} ({where_})"
+        );
+        assert!(
+            same(next_w.column(j).as_slice(), &y_w),
+            "F(x, w) of column {j} ({where_})"
+        );
+        assert!(
+            same(z.column(j).as_slice(), &zj),
+            "h of column {j} ({where_})"
+        );
+    }
+}
+
+#[test]
+fn six_axis_batches_equal_each_column_alone_to_the_bit() {
+    let robot = Robot::six_axis();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    for seed in [1, 2] {
+        check_batches(&robot, seed, None);
+        check_batches(&robot, seed, Some(&pool));
+    }
+}
+
+#[test]
+fn two_axis_batches_equal_each_column_alone_to_the_bit() {
+    // the closed-form arm shares nothing; the URDF chain of the same robot does
+    for robot in [
+        Robot::two_axis_nominal(),
+        Robot::two_axis_from_urdf().unwrap(),
+    ] {
+        check_batches(&robot, 3, None);
+    }
+}
