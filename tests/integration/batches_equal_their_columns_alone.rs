@@ -132,7 +132,8 @@ fn six_axis_batches_equal_each_column_alone_to_the_bit() {
 
 #[test]
 fn two_axis_batches_equal_each_column_alone_to_the_bit() {
-    // the closed-form arm shares nothing; the URDF chain of the same robot does
+    // robots of two joints share nothing (the closed form caches its own trigonometry):
+    // the batches still equal their columns alone, for the closed form and for the chain
     for robot in [
         Robot::two_axis_nominal(),
         Robot::two_axis_from_urdf().unwrap(),

@@ -37,43 +37,6 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     cholesky_slice(l, n)
 }
 
-/// [`cholesky_slice`] for an n × n matrix of a size known at compile time: the same
-/// operations in the same order (each entry's sum over $k$ ascending, then one multiply
-/// by the pivot's reciprocal), so the same factor to the bit, written entry by entry so
-/// that the loops unroll whole and no bound is checked inside (the column version's
-/// splits and zero tests were most of a 6 × 6 factorisation's instructions).
-#[inline(always)]
-fn cholesky_fixed<const N: usize>(l: &mut [f64]) -> Result<(), usize> {
-    let l = &mut l[..N * N];
-    for j in 0..N {
-        let mut d = l[j * N + j];
-        for k in 0..j {
-            let x = l[k * N + j];
-            d -= x * x;
-        }
-        // a failed pivot stays in the matrix, as the column version leaves it, for the
-        // error to report
-        l[j * N + j] = d;
-        if !(d.is_finite() && d > 0.0) {
-            return Err(j);
-        }
-        let d = d.sqrt();
-        let inv = 1.0 / d;
-        l[j * N + j] = d;
-        for i in j + 1..N {
-            let mut x = l[j * N + i];
-            for k in 0..j {
-                x -= l[k * N + j] * l[k * N + i];
-            }
-            l[j * N + i] = x * inv;
-        }
-        for i in 0..j {
-            l[j * N + i] = 0.0;
-        }
-    }
-    Ok(())
-}
-
 /// [`cholesky_in_place`] on a column-major n × n slice.
 #[inline(always)]
 fn cholesky_slice(l: &mut [f64], n: usize) -> Result<(), usize> {
@@ -99,6 +62,41 @@ fn cholesky_slice(l: &mut [f64], n: usize) -> Result<(), usize> {
         col[j] = d;
         let inv = 1.0 / d;
         col[j + 1..].iter_mut().for_each(|x| *x *= inv);
+    }
+    Ok(())
+}
+
+/// [`cholesky_slice`] for an n × n matrix of a size known at compile time: the same
+/// operations in the same order (column $j$ less $L_{jk}$ times column $k$ for each
+/// $k < j$ with $L_{jk} \ne 0$, then one multiply by the pivot's reciprocal), so the same
+/// factor and the same failed pivot to the bit, on indices a constant $N$ bounds, so the
+/// loops unroll whole and no bound is checked inside (the column version's slice splits
+/// were most of a 6 × 6 factorisation's instructions).
+#[inline(always)]
+fn cholesky_fixed<const N: usize>(l: &mut [f64]) -> Result<(), usize> {
+    let l = &mut l[..N * N];
+    for j in 0..N {
+        for k in 0..j {
+            let ljk = l[k * N + j];
+            if ljk != 0.0 {
+                for i in j..N {
+                    l[j * N + i] -= ljk * l[k * N + i];
+                }
+            }
+        }
+        let d = l[j * N + j];
+        if !(d.is_finite() && d > 0.0) {
+            return Err(j);
+        }
+        let d = d.sqrt();
+        for i in 0..j {
+            l[j * N + i] = 0.0;
+        }
+        l[j * N + j] = d;
+        let inv = 1.0 / d;
+        for i in j + 1..N {
+            l[j * N + i] *= inv;
+        }
     }
     Ok(())
 }
@@ -184,13 +182,33 @@ mod tests {
     fn fixed_size_cholesky_equals_the_column_version_to_the_bit() {
         macro_rules! each {
             ($($n:literal)*) => {$(
-                // definite, and (shift −50) failing at a pivot
-                for shift in [0.1, -50.0] {
-                    let a = spd($n, shift);
+                // definite; failing at the first pivot; failing at the last (its
+                // diagonal entry zeroed: the Schur complement there is negative); and
+                // block-diagonal, whose exact zeros the column version skips
+                for case in ["definite", "first", "last", "blocks"] {
+                    let mut a = spd($n, if case == "first" { -50.0 } else { 0.1 });
+                    if case == "last" {
+                        a[$n * $n - 1] = 0.0;
+                    }
+                    if case == "blocks" {
+                        for c in 0..$n {
+                            for r in 0..$n {
+                                if (r < $n / 2) != (c < $n / 2) {
+                                    a[c * $n + r] = 0.0;
+                                }
+                            }
+                        }
+                    }
                     let (mut fixed, mut column) = (a.clone(), a.clone());
                     let r_fixed = cholesky_fixed::<$n>(&mut fixed);
                     let r_column = cholesky_slice(&mut column, $n);
-                    assert_eq!(r_fixed, r_column, "n = {}, shift {shift}", $n);
+                    assert_eq!(r_fixed, r_column, "n = {}, {case}", $n);
+                    let expected = match case {
+                        "first" => Err(0),
+                        "last" => Err($n - 1),
+                        _ => Ok(()),
+                    };
+                    assert_eq!(r_column, expected, "n = {}, {case}", $n);
                     match r_column {
                         Ok(()) => {
                             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();

@@ -203,6 +203,14 @@ impl Arm {
         dispatch!(self, d, a => a.joint_axes(d, q, axes), c => c.joint_axes(d, q, axes))
     }
 
+    /// [`Self::joint_axes`] right after an evaluation of the dynamics at `q`, which a
+    /// chain reads its rotations and axes from.
+    pub(crate) fn joint_axes_after_dynamics(
+        &self, d: &mut ArmData, q: &[f64], axes: &mut Matrix3xX<f64>,
+    ) -> Matrix3<f64> {
+        dispatch!(self, d, a => a.joint_axes(d, q, axes), c => c.joint_axes_after_dynamics(d, q, axes))
+    }
+
     /// Linear Jacobian $J_r = \partial p_r/\partial q$ (3 × N, world frame) of the point
     /// fixed at `r` in the tool frame ($r = 0$: the tool centre point).
     pub fn point_jacobian(

@@ -137,6 +137,7 @@ impl WorldPass {
     /// Whether the poses of this pass are those at `q` (compared bit for bit).
     pub(crate) fn has_poses_at(&self, q: &[f64]) -> bool {
         self.made
+            && self.q.len() == q.len()
             && self
                 .q
                 .iter()
@@ -388,6 +389,7 @@ impl SerialChain {
     /// $M_{kj} = S_k^\top I^c_{\max(k,j)} S_j$ into `m` after [`Self::world_kinematics`].
     pub(crate) fn world_mass_matrix(&self, w: &mut WorldPass, m: &mut DMatrix<f64>) {
         let n = self.dof();
+        assert_eq!(m.shape(), (n, n), "the mass matrix is N × N");
         let m = &mut m.as_mut_slice()[..n * n];
         let mut ic = Inertia::ZERO;
         for j in (0..n).rev() {
@@ -579,20 +581,20 @@ mod tests {
     }
 
     #[test]
-    fn joint_axes_read_from_the_dynamics_pass_equal_a_pass_of_their_own() {
-        // the gyro reads the world pass the dynamics made at q; at another q, or before
-        // any pass, joint_axes makes its own poses
+    fn joint_axes_after_the_dynamics_equal_a_pass_of_their_own() {
+        // the gyro reads the world pass the dynamics made at q; at another q it makes
+        // its own poses
         at_random_motions(19, |chain, d, q, qd, _| {
             let n = chain.dof();
             let (mut m, mut tau) = (DMatrix::zeros(n, n), vec![0.0; n]);
             let (mut axes, mut axes_ref) = (Matrix3xX::zeros(n), Matrix3xX::zeros(n));
             let r_ref = chain.joint_axes(&mut chain.new_data(), q, &mut axes_ref);
             chain.mass_matrix_and_bias(d, q, qd, &mut m, &mut tau);
-            let r = chain.joint_axes(d, q, &mut axes);
+            let r = chain.joint_axes_after_dynamics(d, q, &mut axes);
             assert_eq!(r, r_ref);
             assert_eq!(axes, axes_ref);
             let other: Vec<f64> = q.iter().map(|v| v + 0.25).collect();
-            let r_other = chain.joint_axes(d, &other, &mut axes);
+            let r_other = chain.joint_axes_after_dynamics(d, &other, &mut axes);
             let r_other_ref = chain.joint_axes(&mut chain.new_data(), &other, &mut axes_ref);
             assert_eq!(r_other, r_other_ref);
             assert_eq!(axes, axes_ref);

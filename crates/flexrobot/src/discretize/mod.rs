@@ -308,7 +308,8 @@ impl DiscreteRobot {
         check_len("u", u, r.n_input())?;
         check_finite_named("u", u, |i| r.input_name(i))?;
         let h = self.disc.h();
-        // the first column's q_a, which a UKF's points share by half at their first stage
+        // the first column's q_a, which three quarters of a UKF's points share at their
+        // first stage
         let n = r.n_joints();
         d.share_configuration(x.as_slice().get(..n));
         let done = crate::parallel::for_each_column_of(

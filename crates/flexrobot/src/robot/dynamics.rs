@@ -29,7 +29,7 @@ pub(crate) struct SharedConfiguration {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Shared {
-    /// No batch is running, or the arm keeps nothing (the two-axis closed form).
+    /// No batch is running, or the robot has at most two joints.
     Off,
     /// `q` is named; nothing is kept yet.
     Named,
@@ -59,8 +59,8 @@ impl SharedConfiguration {
 
 impl RobotData {
     /// Name `q` (length N) as the configuration the columns of the coming batch share,
-    /// in this workspace and its helper; `None` ends the batch. Robots of two joints
-    /// ignore it.
+    /// in this workspace and its helper; `None` ends the batch. Robots of at most two
+    /// joints ignore it.
     pub(crate) fn share_configuration(&mut self, q: Option<&[f64]>) {
         let s = &mut self.shared;
         match q {
@@ -222,5 +222,52 @@ impl Robot {
         let kappa = -(j.viscous_friction * qmd + j.coulomb_friction * t);
         let vm = w.map_or(0.0, |w| w[n + i]);
         (d.gear[i] + kappa + u[i] + vm) * self.inv_motor_inertia[i]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Shared;
+    use crate::Robot;
+
+    #[test]
+    fn a_shared_configuration_is_kept_at_its_first_evaluation_and_used_after() {
+        let robot = Robot::six_axis();
+        let n = robot.n_joints();
+        let mut d = robot.new_serial_data();
+        let mut x = vec![0.0; 4 * n];
+        for i in 0..n {
+            x[i] = 0.2 + 0.1 * i as f64;
+            x[n + i] = x[i] + 1e-4;
+            x[2 * n + i] = 0.3;
+            x[3 * n + i] = 0.31;
+        }
+        let u = vec![0.0; n];
+        let f = |d: &mut super::RobotData, x: &[f64]| {
+            let mut xdot = vec![0.0; 4 * n];
+            robot.dynamics(d, x, &u, None, &mut xdot).unwrap();
+            xdot
+        };
+        d.share_configuration(Some(&x[..n]));
+        assert_eq!(d.shared.state, Shared::Named);
+        f(&mut d, &x);
+        assert_eq!(d.shared.state, Shared::Kept);
+        // the same q_a at other velocities: what was kept, equal to a fresh evaluation
+        x[2 * n] = -0.7;
+        x[3 * n + 1] = 0.9;
+        let fresh = f(&mut robot.new_data(), &x);
+        assert_eq!(f(&mut d, &x), fresh);
+        // a kept factor made wrong on purpose changes the result: it is what was used
+        let good = d.shared.chol.clone();
+        d.shared.chol *= 1.5;
+        assert_ne!(f(&mut d, &x), fresh);
+        // at another q_a, and after the batch, nothing kept is used
+        let mut other = x.clone();
+        other[0] += 0.1;
+        assert_eq!(f(&mut d, &other), f(&mut robot.new_data(), &other));
+        d.share_configuration(None);
+        assert_eq!(d.shared.state, Shared::Off);
+        assert_eq!(f(&mut d, &x), fresh);
+        d.shared.chol = good;
     }
 }

@@ -64,7 +64,9 @@ impl Robot {
         };
         let n = self.n_joints();
         let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
-        let r_wt = self.arm.joint_axes(&mut d.arm, q, &mut d.axes_w);
+        let r_wt = self
+            .arm
+            .joint_axes_after_dynamics(&mut d.arm, q, &mut d.axes_w);
         let omega_w = &d.axes_w * nalgebra::DVectorView::from_slice(qd, n);
         let omega_s = (r_wt * gyro.rotation).transpose() * omega_w + gyro.bias;
         for (k, &axis) in gyro.axes.iter().enumerate() {
@@ -116,7 +118,7 @@ impl Robot {
         check_shape("z", z, nz, x.ncols())?;
         check_len("u", u, self.n_input())?;
         let (n, na) = (self.n_joints(), self.sensors.n_accelerometer());
-        // the first column's q_a, which a UKF's points share by half
+        // the first column's q_a, which three quarters of a UKF's points share
         d.share_configuration(x.as_slice().get(..n));
         let done = crate::parallel::for_each_column_of(
             d,

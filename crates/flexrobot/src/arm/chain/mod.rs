@@ -486,6 +486,9 @@ impl SerialChain {
 
     /// Mass matrix $M(q)$ into `m` (N × N, symmetric positive definite) by the
     /// composite-rigid-body algorithm (`arm/world.rs`).
+    ///
+    /// # Panics
+    /// If `m` is not N × N.
     pub fn mass_matrix(&self, d: &mut ChainData, q: &[f64], m: &mut DMatrix<f64>) {
         self.check_sizes(q, &[], &[]);
         self.world_kinematics(&mut d.world, q);
@@ -690,20 +693,27 @@ impl SerialChain {
         &self, d: &mut ChainData, q: &[f64], axes: &mut Matrix3xX<f64>,
     ) -> Matrix3<f64> {
         self.check_sizes(q, &[], &[]);
-        let w = &d.world;
-        if w.has_poses_at(q) {
-            // the world pass of the dynamics at this q (the gyro after the accelerometer)
-            // holds the same rotations and axes, computed the same way
-            for i in 0..self.dof() {
-                axes.set_column(i, &w.rotation_and_axis(i).1);
-            }
-            return w.rotation_and_axis(self.dof() - 1).0 * self.tool_rotation;
-        }
         self.world_poses(d, q);
         for (i, joint) in self.joints.iter().enumerate() {
             axes.set_column(i, &(d.rot_w[i] * joint.axis));
         }
         d.rot_w[self.dof() - 1] * self.tool_rotation
+    }
+
+    /// [`Self::joint_axes`] read from the world pass of the dynamics if it was made at
+    /// this same `q` (the gyro right after the accelerometer), which holds the same
+    /// rotations and axes computed the same way; else as [`Self::joint_axes`].
+    pub(crate) fn joint_axes_after_dynamics(
+        &self, d: &mut ChainData, q: &[f64], axes: &mut Matrix3xX<f64>,
+    ) -> Matrix3<f64> {
+        let w = &d.world;
+        if !w.has_poses_at(q) {
+            return self.joint_axes(d, q, axes);
+        }
+        for i in 0..self.dof() {
+            axes.set_column(i, &w.rotation_and_axis(i).1);
+        }
+        w.rotation_and_axis(self.dof() - 1).0 * self.tool_rotation
     }
 
     /// Linear Jacobian $J_r$ (3 × N, world frame) of the point fixed at `r` in the tool
