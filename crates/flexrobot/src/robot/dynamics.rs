@@ -10,7 +10,7 @@ use nalgebra::DMatrix;
 
 /// The arm configuration $q_a$ that many columns of a batch share, and what
 /// [`Robot::arm_acceleration`] computes there from $q_a$ alone: the chain's poses, screws
-/// and inertias, $M_a$ and its Cholesky factor (some two thirds of $f$ on the six-axis
+/// and inertias, $M_a$ and its Cholesky factor (more than half of $f$ on the six-axis
 /// robot).
 ///
 /// A UKF's sigma points $\hat x \pm \gamma L_{:,i}$ of a lower-triangular $L$ leave
@@ -258,7 +258,6 @@ mod tests {
         let fresh = f(&mut robot.new_data(), &x);
         assert_eq!(f(&mut d, &x), fresh);
         // a kept factor made wrong on purpose changes the result: it is what was used
-        let good = d.shared.chol.clone();
         d.shared.chol *= 1.5;
         assert_ne!(f(&mut d, &x), fresh);
         // at another q_a, and after the batch, nothing kept is used
@@ -268,6 +267,5 @@ mod tests {
         d.share_configuration(None);
         assert_eq!(d.shared.state, Shared::Off);
         assert_eq!(f(&mut d, &x), fresh);
-        d.shared.chol = good;
     }
 }
