@@ -28,7 +28,7 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     macro_rules! fixed {
         ($($nn:literal)*) => {
             match n {
-                $($nn => return cholesky_fixed::<$nn>(l),)*
+                $($nn => return cholesky_slice(l, $nn),)*
                 _ => {}
             }
         };
@@ -37,18 +37,20 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     cholesky_slice(l, n)
 }
 
-/// [`cholesky_in_place`] on a column-major n × n slice.
+/// [`cholesky_in_place`] on a column-major n × n slice: left-looking, column $j$ less
+/// $L_{jk}$ times column $k$ for each $k < j$ with $L_{jk} \ne 0$, then one multiply by
+/// the pivot's reciprocal. On indices rather than slice splits, so that for a constant
+/// $n$ the loops unroll whole and no bound is checked inside (the splits were most of a
+/// 6 × 6 factorisation's instructions).
 #[inline(always)]
 fn cholesky_slice(l: &mut [f64], n: usize) -> Result<(), usize> {
-    // column-major, left-looking: column j -= Σ_{k<j} L[j,k] · column k
+    let l = &mut l[..n * n];
     for j in 0..n {
         for k in 0..j {
             let ljk = l[k * n + j];
             if ljk != 0.0 {
-                let (head, tail) = l.split_at_mut(j * n);
-                let ck = &head[k * n + j..(k + 1) * n];
-                for (x, y) in tail[j..n].iter_mut().zip(ck) {
-                    *x -= ljk * y;
+                for i in j..n {
+                    l[j * n + i] -= ljk * l[k * n + i];
                 }
             }
         }
@@ -57,45 +59,13 @@ fn cholesky_slice(l: &mut [f64], n: usize) -> Result<(), usize> {
             return Err(j);
         }
         let d = d.sqrt();
-        let col = &mut l[j * n..(j + 1) * n];
-        col[..j].fill(0.0);
-        col[j] = d;
-        let inv = 1.0 / d;
-        col[j + 1..].iter_mut().for_each(|x| *x *= inv);
-    }
-    Ok(())
-}
-
-/// [`cholesky_slice`] for an n × n matrix of a size known at compile time: the same
-/// operations in the same order (column $j$ less $L_{jk}$ times column $k$ for each
-/// $k < j$ with $L_{jk} \ne 0$, then one multiply by the pivot's reciprocal), so the same
-/// factor and the same failed pivot to the bit, on indices a constant $N$ bounds, so the
-/// loops unroll whole and no bound is checked inside (the column version's slice splits
-/// were most of a 6 × 6 factorisation's instructions).
-#[inline(always)]
-fn cholesky_fixed<const N: usize>(l: &mut [f64]) -> Result<(), usize> {
-    let l = &mut l[..N * N];
-    for j in 0..N {
-        for k in 0..j {
-            let ljk = l[k * N + j];
-            if ljk != 0.0 {
-                for i in j..N {
-                    l[j * N + i] -= ljk * l[k * N + i];
-                }
-            }
-        }
-        let d = l[j * N + j];
-        if !(d.is_finite() && d > 0.0) {
-            return Err(j);
-        }
-        let d = d.sqrt();
         for i in 0..j {
-            l[j * N + i] = 0.0;
+            l[j * n + i] = 0.0;
         }
-        l[j * N + j] = d;
+        l[j * n + j] = d;
         let inv = 1.0 / d;
-        for i in j + 1..N {
-            l[j * N + i] *= inv;
+        for i in j + 1..n {
+            l[j * n + i] *= inv;
         }
     }
     Ok(())
@@ -179,52 +149,78 @@ mod tests {
     }
 
     #[test]
-    fn fixed_size_cholesky_equals_the_column_version_to_the_bit() {
-        macro_rules! each {
-            ($($n:literal)*) => {$(
-                // definite; failing at the first pivot; failing at the last (its
-                // diagonal entry zeroed: the Schur complement there is negative); and
-                // block-diagonal, whose exact zeros the column version skips
-                for case in ["definite", "first", "last", "blocks"] {
-                    let mut a = spd($n, if case == "first" { -50.0 } else { 0.1 });
-                    if case == "last" {
-                        a[$n * $n - 1] = 0.0;
+    fn cholesky_factors_or_reports_the_failed_pivot_at_every_size() {
+        // 1..=8 take the constant-size path, 12 the general one. Cases: definite;
+        // failing at the first pivot; failing at the last (its diagonal entry zeroed:
+        // the Schur complement there is negative); block-diagonal, whose exact zeros
+        // the factorisation skips and keeps
+        for n in (1..=8).chain([12]) {
+            for case in ["definite", "first", "last", "blocks"] {
+                let mut a = DMatrix::from_column_slice(
+                    n,
+                    n,
+                    &spd(n, if case == "first" { -50.0 } else { 0.1 }),
+                );
+                if case == "last" {
+                    a[(n - 1, n - 1)] = 0.0;
+                }
+                let half = n / 2;
+                let off_block = |r: usize, c: usize| (r < half) != (c < half);
+                if case == "blocks" {
+                    a = DMatrix::from_fn(
+                        n,
+                        n,
+                        |r, c| if off_block(r, c) { 0.0 } else { a[(r, c)] },
+                    );
+                }
+                let mut l = a.clone();
+                let result = cholesky_in_place(&mut l);
+                let what = format!("n = {n}, {case}");
+                match case {
+                    "first" => {
+                        assert_eq!(result, Err(0), "{what}");
+                        assert_eq!(l[(0, 0)], a[(0, 0)], "{what}: the pivot reported");
                     }
-                    if case == "blocks" {
-                        for c in 0..$n {
-                            for r in 0..$n {
-                                if (r < $n / 2) != (c < $n / 2) {
-                                    a[c * $n + r] = 0.0;
+                    "last" => {
+                        assert_eq!(result, Err(n - 1), "{what}");
+                        // the pivot is the Schur complement of the leading block
+                        let m = n - 1;
+                        let schur = if m == 0 {
+                            a[(0, 0)]
+                        } else {
+                            let lead = a.view((0, 0), (m, m)).into_owned().cholesky().unwrap();
+                            let col = a.view((0, m), (m, 1)).into_owned();
+                            a[(m, m)] - (col.transpose() * lead.solve(&col))[(0, 0)]
+                        };
+                        // (n = 1: the zeroed entry itself)
+                        assert!(schur <= 0.0, "{what}: {schur}");
+                        assert!(
+                            (l[(m, m)] - schur).abs() <= 1e-12 * a.amax(),
+                            "{what}: {} vs {schur}",
+                            l[(m, m)]
+                        );
+                    }
+                    _ => {
+                        assert_eq!(result, Ok(()), "{what}");
+                        let lower = l.lower_triangle();
+                        assert_eq!(l, lower, "{what}: the upper triangle is zero");
+                        assert!(
+                            (&l * l.transpose() - &a).amax() <= 1e-13 * a.amax(),
+                            "{what}"
+                        );
+                        if case == "blocks" {
+                            for r in 0..n {
+                                for c in 0..n {
+                                    if off_block(r, c) {
+                                        assert_eq!(l[(r, c)], 0.0, "{what}: L[{r},{c}]");
+                                    }
                                 }
                             }
                         }
                     }
-                    let (mut fixed, mut column) = (a.clone(), a.clone());
-                    let r_fixed = cholesky_fixed::<$n>(&mut fixed);
-                    let r_column = cholesky_slice(&mut column, $n);
-                    assert_eq!(r_fixed, r_column, "n = {}, {case}", $n);
-                    let expected = match case {
-                        "first" => Err(0),
-                        "last" => Err($n - 1),
-                        _ => Ok(()),
-                    };
-                    assert_eq!(r_column, expected, "n = {}, {case}", $n);
-                    match r_column {
-                        Ok(()) => {
-                            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                            assert_eq!(bits(&fixed), bits(&column), "n = {}", $n);
-                        }
-                        // the failed pivot is what the error reports
-                        Err(j) => assert_eq!(
-                            fixed[j * $n + j].to_bits(),
-                            column[j * $n + j].to_bits(),
-                            "pivot {j} of n = {}", $n
-                        ),
-                    }
                 }
-            )*};
+            }
         }
-        each!(1 2 3 4 5 6 7 8);
     }
 
     #[test]

@@ -27,6 +27,13 @@ use two_axis::TwoAxisTrig;
 
 use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
 
+/// Whether `a` and `b` are the same configuration bit for bit (−0 is not +0: their sines
+/// differ in sign), as the caches of what depends on $q$ alone compare it.
+#[inline]
+pub(crate) fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// Partial derivatives of the specific force $f_t(q,\dot q,\ddot q)$ (3 × N each).
 pub struct SpecificForceDerivatives<'a> {
     /// $\partial f_t / \partial q$.

@@ -134,15 +134,9 @@ impl WorldPass {
         self.made = other.made;
     }
 
-    /// Whether the poses of this pass are those at `q` (compared bit for bit).
+    /// Whether the poses of this pass are those at `q` ([`super::same_bits`]).
     pub(crate) fn has_poses_at(&self, q: &[f64]) -> bool {
-        self.made
-            && self.q.len() == q.len()
-            && self
-                .q
-                .iter()
-                .zip(q)
-                .all(|(a, b)| a.to_bits() == b.to_bits())
+        self.made && super::same_bits(&self.q, q)
     }
 
     /// $R_{wi}$ and the world axis $z_i$ of joint $i$ (the angular part of $S_i$).

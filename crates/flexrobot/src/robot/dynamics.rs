@@ -46,14 +46,10 @@ impl SharedConfiguration {
         }
     }
 
-    /// Whether `q` is the named configuration, bit for bit (−0 is not +0: their sines
-    /// differ in sign).
+    /// Whether `q` is the named configuration ([`crate::arm::same_bits`]).
     #[inline]
     fn is(&self, q: &[f64]) -> bool {
-        self.q
-            .iter()
-            .zip(q)
-            .all(|(a, b)| a.to_bits() == b.to_bits())
+        crate::arm::same_bits(&self.q, q)
     }
 }
 
