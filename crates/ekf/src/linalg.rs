@@ -39,33 +39,34 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
 
 /// [`cholesky_in_place`] on a column-major n × n slice: left-looking, column $j$ less
 /// $L_{jk}$ times column $k$ for each $k < j$ with $L_{jk} \ne 0$, then one multiply by
-/// the pivot's reciprocal. On indices rather than slice splits, so that for a constant
-/// $n$ the loops unroll whole and no bound is checked inside (the splits were most of a
-/// 6 × 6 factorisation's instructions).
+/// the pivot's reciprocal. Column $j$ and the columns before it are split once per $j$
+/// into slices of length $n$, indexed from there: for a constant $n$ the loops unroll
+/// whole, and for any $n$ no bound is checked inside, so the column updates vectorise
+/// (checked indices into the whole matrix kept the 24 × 24 factor scalar).
 #[inline(always)]
 fn cholesky_slice(l: &mut [f64], n: usize) -> Result<(), usize> {
     let l = &mut l[..n * n];
     for j in 0..n {
-        for k in 0..j {
-            let ljk = l[k * n + j];
+        let (done, rest) = l.split_at_mut(j * n);
+        let cj = &mut rest[..n];
+        for ck in done.chunks_exact(n) {
+            let ljk = ck[j];
             if ljk != 0.0 {
                 for i in j..n {
-                    l[j * n + i] -= ljk * l[k * n + i];
+                    cj[i] -= ljk * ck[i];
                 }
             }
         }
-        let d = l[j * n + j];
+        let d = cj[j];
         if !(d.is_finite() && d > 0.0) {
             return Err(j);
         }
         let d = d.sqrt();
-        for i in 0..j {
-            l[j * n + i] = 0.0;
-        }
-        l[j * n + j] = d;
+        cj[..j].fill(0.0);
+        cj[j] = d;
         let inv = 1.0 / d;
-        for i in j + 1..n {
-            l[j * n + i] *= inv;
+        for x in &mut cj[j + 1..] {
+            *x *= inv;
         }
     }
     Ok(())

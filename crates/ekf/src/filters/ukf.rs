@@ -323,7 +323,7 @@ impl<S: SystemModel, M: MeasurementModel> Estimator for Ukf<S, M> {
                 wzc[i] = wc * zc[i];
             }
             let xc = &mut ws.chi.as_mut_slice()[c * nx..(c + 1) * nx];
-            for (v, m) in xc.iter_mut().zip(est.x.iter()) {
+            for (v, m) in xc.iter_mut().zip(est.x.as_slice()) {
                 *v -= m;
             }
         }

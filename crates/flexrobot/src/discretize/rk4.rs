@@ -40,14 +40,9 @@ pub(crate) fn step(
         }
         robot.dynamics_unchecked(&mut d.robot, stage, u, w, next[0].as_mut_slice())?;
     }
-    let [k1, k2, k3, k4] = &d.k;
-    for ((((x, a), b), c), e) in s
-        .iter_mut()
-        .zip(k1.iter())
-        .zip(k2.iter())
-        .zip(k3.iter())
-        .zip(k4.iter())
-    {
+    // as slices: nalgebra's own iterators step by strides and do not vectorise
+    let [k1, k2, k3, k4] = d.k.each_ref().map(|k| k.as_slice());
+    for ((((x, a), b), c), e) in s.iter_mut().zip(k1).zip(k2).zip(k3).zip(k4) {
         // the same sum, in the same order, as four axpys
         *x += B[0] * h / 6.0 * a;
         *x += B[1] * h / 6.0 * b;
