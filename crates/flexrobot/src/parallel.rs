@@ -71,7 +71,9 @@ pub(crate) fn for_each_column<D: Send>(
     let on_a_pool = rayon::current_thread_index().is_some() && rayon::current_num_threads() > 1;
     match helper {
         Some(h) if m >= MIN_COLUMNS && on_a_pool => {
-            let half = m / 2;
+            // the caller keeps the larger half: it starts at once, the other half only
+            // when a worker has stolen it
+            let half = m - m / 2;
             let (x0, x1) = x.split_at(half * nx);
             let (y0, y1) = y.split_at_mut(half * ny);
             let (r0, r1) = rayon::join(|| run(d, x0, y0), || run(h, x1, y1));

@@ -208,6 +208,22 @@ fn force_bar_matrix(h: &Vector6<f64>) -> Matrix6<f64> {
     x
 }
 
+/// $R I R^\top$ of a symmetric $I$: $T = RI$, then the lower triangle of $TR^\top$
+/// mirrored (45 products where the two full products take 54; exactly symmetric).
+#[inline(always)]
+fn rotate_symmetric(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
+    let t = r * i;
+    let mut out = Matrix3::zeros();
+    for a in 0..3 {
+        for b in 0..=a {
+            let v = t[(a, 0)] * r[(b, 0)] + t[(a, 1)] * r[(b, 1)] + t[(a, 2)] * r[(b, 2)];
+            out[(a, b)] = v;
+            out[(b, a)] = v;
+        }
+    }
+    out
+}
+
 /// A spatial inertia about the world origin in 10 numbers: mass $m$, first moment
 /// $h = mc$ ($c$ the centre of mass) and the rotational inertia about the origin
 /// $\bar I = I_c + m(|c|^2E - cc^\top)$; as a matrix
@@ -308,10 +324,10 @@ impl SerialChain {
             r = self.link_rotation(i, &r, q[i]);
             w.rot[i] = r;
             w.pos[i] = p;
-            let z = r * j.axis;
+            let z = self.world_axis(i, &r);
             w.s[i] = join(z, p.cross(&z));
             let c = p + r * l.com;
-            w.inertia[i] = Inertia::new(l.mass, &c, &(r * l.inertia * r.transpose()));
+            w.inertia[i] = Inertia::new(l.mass, &c, &rotate_symmetric(&r, &l.inertia));
         }
     }
 

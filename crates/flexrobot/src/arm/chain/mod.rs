@@ -435,6 +435,17 @@ impl SerialChain {
         self.turns[i].apply(&self.joints[i], r, q.sin_cos())
     }
 
+    /// The world axis $z_i = R_{wi}\,a_i$ of joint `i` from its link's world rotation `r`:
+    /// for a principal axis $a = \pm e_k$ that is $\pm$ column $k$ of `r`, with no
+    /// product (the same values; a zero may differ in its sign).
+    #[inline(always)]
+    pub(super) fn world_axis(&self, i: usize, r: &Matrix3<f64>) -> Vector3<f64> {
+        match self.turns[i].principal {
+            Some((k, sign)) => r.column(k) * sign,
+            None => r * self.joints[i].axis,
+        }
+    }
+
     /// A workspace for this chain.
     pub fn new_data(&self) -> ChainData {
         let n = self.dof();
@@ -694,8 +705,8 @@ impl SerialChain {
     ) -> Matrix3<f64> {
         self.check_sizes(q, &[], &[]);
         self.world_poses(d, q);
-        for (i, joint) in self.joints.iter().enumerate() {
-            axes.set_column(i, &(d.rot_w[i] * joint.axis));
+        for i in 0..self.dof() {
+            axes.set_column(i, &self.world_axis(i, &d.rot_w[i]));
         }
         d.rot_w[self.dof() - 1] * self.tool_rotation
     }
