@@ -34,6 +34,10 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
         };
     }
     fixed!(1 2 3 4 5 6 7 8);
+    #[cfg(target_arch = "x86_64")]
+    if let Some(done) = fma::cholesky_slice(l, n) {
+        return done;
+    }
     cholesky_slice(l, n)
 }
 
@@ -239,18 +243,55 @@ mod tests {
 
     #[test]
     fn right_solve_gives_x_with_x_s_equal_b() {
+        // 3 takes the constant-size path, 12 and 24 the general one
+        for n in [3, 12, 24] {
+            let a = DMatrix::from_column_slice(n, n, &spd(n, 0.5));
+            let mut l = a.clone();
+            cholesky_in_place(&mut l).unwrap();
+            let b = DMatrix::from_fn(7, n, |i, j| (i as f64) - 0.5 * j as f64 + 0.3);
+            let mut x = b.clone();
+            cholesky_solve_right(&l, &mut x);
+            let scale = a.amax() * x.amax();
+            assert!((&x * &a - &b).amax() < 1e-12 * scale, "n = {n}");
+        }
         let a = DMatrix::from_row_slice(3, 3, &[4.0, 2.0, 0.4, 2.0, 5.0, 1.0, 0.4, 1.0, 3.0]);
         let mut l = a.clone();
         cholesky_in_place(&mut l).unwrap();
-        let b = DMatrix::from_fn(5, 3, |i, j| (i as f64) - 0.5 * j as f64 + 0.3);
-        let mut x = b.clone();
-        cholesky_solve_right(&l, &mut x);
-        assert!((&x * &a - &b).amax() < 1e-13);
         let mut c = DMatrix::from_fn(6, 2, |i, j| (i + j) as f64);
         let col = DMatrix::from_fn(3, 1, |i, _| i as f64 + 1.0);
         c.view_mut((2, 1), (3, 1)).copy_from(&col);
         cholesky_solve_column(&l, &mut c, 2, 1);
         assert!((&a * c.view((2, 1), (3, 1)) - col).amax() < 1e-13);
+    }
+
+    /// The AVX2 builds run the same operations in the same order as the baseline, so
+    /// they must give its bits exactly, including a failed pivot.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_builds_of_the_factor_and_solve_give_the_baseline_bits() {
+        if !std::is_x86_feature_detected!("avx2") {
+            return; // nothing to compare on this processor
+        }
+        for n in [9, 12, 24] {
+            for shift in [0.5, -50.0] {
+                let a = spd(n, shift);
+                let (mut base, mut wide) = (a.clone(), a.clone());
+                let r_base = cholesky_slice(&mut base, n);
+                let r_wide = fma::cholesky_slice(&mut wide, n).unwrap();
+                assert_eq!(r_base, r_wide, "n = {n}, shift {shift}");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&base), bits(&wide), "n = {n}, shift {shift}");
+                if r_base.is_err() {
+                    continue;
+                }
+                let m = 7;
+                let b: Vec<f64> = (0..m * n).map(|k| (k % 13) as f64 * 0.37 - 2.0).collect();
+                let (mut x_base, mut x_wide) = (b.clone(), b);
+                solve_right(&base, n, &mut x_base, m);
+                assert!(fma::solve_right(&base, n, &mut x_wide, m));
+                assert_eq!(bits(&x_base), bits(&x_wide), "solve, n = {n}");
+            }
+        }
     }
 
     #[test]
@@ -386,12 +427,48 @@ fn gemm_dispatch<const TRANS_B: bool>(
     gemm_panels::<2, false, TRANS_B>(c, a, b, &panel);
 }
 
-/// The AVX-512 and AVX2 + FMA builds of the kernels: the crate's only `unsafe`, the call
-/// of a function compiled for instructions that are checked to exist first.
+/// The AVX-512 and AVX2 + FMA builds of the kernels, and AVX2 builds of the Cholesky
+/// factorisation and solve past the sizes that unroll: the crate's only `unsafe`, the
+/// call of a function compiled for instructions that are checked to exist first.
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod fma {
     use super::Panel;
+
+    /// [`super::cholesky_slice`] compiled for AVX2, when this processor has it: its
+    /// column updates four wide instead of SSE2's two, the same operations in the same
+    /// order (no fused multiply–add), so the same result. `None`, having done nothing,
+    /// without AVX2.
+    #[inline]
+    pub(super) fn cholesky_slice(l: &mut [f64], n: usize) -> Option<Result<(), usize>> {
+        if !std::is_x86_feature_detected!("avx2") {
+            return None;
+        }
+        // SAFETY: the processor has the instruction set the function is compiled for
+        Some(unsafe { cholesky_slice_avx2(l, n) })
+    }
+
+    #[target_feature(enable = "avx2")]
+    unsafe fn cholesky_slice_avx2(l: &mut [f64], n: usize) -> Result<(), usize> {
+        super::cholesky_slice(l, n)
+    }
+
+    /// [`super::solve_right`] compiled for AVX2, as [`cholesky_slice`] is; `false`,
+    /// having done nothing, without AVX2.
+    #[inline]
+    pub(super) fn solve_right(ls: &[f64], n: usize, bs: &mut [f64], m: usize) -> bool {
+        if !std::is_x86_feature_detected!("avx2") {
+            return false;
+        }
+        // SAFETY: the processor has the instruction set the function is compiled for
+        unsafe { solve_right_avx2(ls, n, bs, m) };
+        true
+    }
+
+    #[target_feature(enable = "avx2")]
+    unsafe fn solve_right_avx2(ls: &[f64], n: usize, bs: &mut [f64], m: usize) {
+        super::solve_right(ls, n, bs, m)
+    }
 
     /// [`super::gemm_panels`] with AVX-512, else AVX2 + FMA, when this processor has
     /// them (the standard library caches the answer, so asking costs a load); `false`,
@@ -686,6 +763,10 @@ pub fn cholesky_solve_right(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
         };
     }
     fixed!(1 2 3 4 5 6);
+    #[cfg(target_arch = "x86_64")]
+    if fma::solve_right(ls, n, bs, m) {
+        return;
+    }
     solve_right(ls, n, bs, m)
 }
 
