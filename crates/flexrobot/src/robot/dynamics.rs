@@ -77,11 +77,17 @@ impl Robot {
     /// `d.stiffness`.
     #[inline(always)]
     fn gear_torque(&self, d: &mut RobotData, x: &[f64], n: usize) {
+        // on slices of length n, so that nothing is bound-checked inside the loop
+        let (qa, qm, qad, qmd) = (&x[..n], &x[n..2 * n], &x[2 * n..3 * n], &x[3 * n..4 * n]);
+        let (gear, stiffness) = (
+            &mut d.gear.as_mut_slice()[..n],
+            &mut d.stiffness.as_mut_slice()[..n],
+        );
         for (i, j) in self.joints[..n].iter().enumerate() {
-            let delta = x[i] - x[n + i];
-            let rate = x[2 * n + i] - x[3 * n + i];
-            d.gear[i] = j.damping * rate + j.k1 * delta + j.k3 * delta * delta * delta;
-            d.stiffness[i] = j.k1 + 3.0 * j.k3 * delta * delta;
+            let delta = qa[i] - qm[i];
+            let rate = qad[i] - qmd[i];
+            gear[i] = j.damping * rate + j.k1 * delta + j.k3 * delta * delta * delta;
+            stiffness[i] = j.k1 + 3.0 * j.k3 * delta * delta;
         }
     }
 
@@ -120,8 +126,13 @@ impl Robot {
                 }
             }
         }
+        let (qdd, tau, gear) = (
+            &mut d.qdd_a.as_mut_slice()[..n],
+            &d.tau.as_slice()[..n],
+            &d.gear.as_slice()[..n],
+        );
         for i in 0..n {
-            d.qdd_a[i] = -d.tau[i] - d.gear[i] + va.map_or(0.0, |v| v[i]);
+            qdd[i] = -tau[i] - gear[i] + va.map_or(0.0, |v| v[i]);
         }
         if n == 2 {
             let (m, b) = (d.minv.as_slice(), d.qdd_a.as_mut_slice());
