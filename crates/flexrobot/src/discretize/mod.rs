@@ -126,9 +126,6 @@ pub struct DiscreteData {
     pub(crate) d_next: DMatrix<f64>,
     pub(crate) e_prev: DMatrix<f64>,
     pub(crate) e_next: DMatrix<f64>,
-    /// The arm rows of $K_i D_{i-1}$ and $K_i E_{i-1}$ (N × 4N, N × 2N).
-    pub(crate) arm_x: DMatrix<f64>,
-    pub(crate) arm_w: DMatrix<f64>,
     /// One sub-step's $\Phi$ and $\Gamma$ (from the second sub-step on).
     pub(crate) phi_step: DMatrix<f64>,
     pub(crate) gam_step: DMatrix<f64>,
@@ -166,8 +163,6 @@ pub struct ParameterData {
     pub(crate) s: DMatrix<f64>,
     pub(crate) g_prev: DMatrix<f64>,
     pub(crate) g_next: DMatrix<f64>,
-    /// The arm rows of $K_i G_{i-1}$ (N × p).
-    pub(crate) arm: DMatrix<f64>,
     step: DMatrix<f64>,
     tmp: DMatrix<f64>,
 }
@@ -236,8 +231,6 @@ impl DiscreteRobot {
             d_next: DMatrix::zeros(nx, nx),
             e_prev: DMatrix::zeros(nx, nw),
             e_next: DMatrix::zeros(nx, nw),
-            arm_x: DMatrix::zeros(self.robot.n_joints(), nx),
-            arm_w: DMatrix::zeros(self.robot.n_joints(), nw),
             phi_step: DMatrix::zeros(nx, nx),
             gam_step: DMatrix::zeros(nx, nw),
             tmp_x: DMatrix::zeros(nx, nx),
@@ -380,7 +373,6 @@ impl DiscreteRobot {
             s: DMatrix::zeros(nw, p),
             g_prev: DMatrix::zeros(nx, p),
             g_next: DMatrix::zeros(nx, p),
-            arm: DMatrix::zeros(self.robot.n_joints(), p),
             step: DMatrix::zeros(nx, p),
             tmp: DMatrix::zeros(nx, p),
         }

@@ -17,7 +17,7 @@
 
 use super::{DiscreteData, ParameterStep};
 use crate::error::Result;
-use crate::robot::{Robot, RobotData};
+use crate::robot::Robot;
 use ekf::linalg::{add_scaled, gemm};
 use nalgebra::DMatrix;
 
@@ -100,16 +100,13 @@ fn step_fixed<const NX: usize>(
 /// stage Jacobian $K_i$, $W_i$ or $W_i S_i$); add $c_i h\,K_i\,$`prev` to it (after the
 /// first stage), accumulate $b_i h/6$ of it into `out`, and keep it as the next stage's
 /// `prev`.
-/// `rd` holds the stage's $\partial\ddot q_a/\partial x$ and `arm` is scratch for its
-/// product (N × the columns of `prev`).
 #[inline]
-#[allow(clippy::too_many_arguments)]
 fn stage_sensitivity(
-    robot: &Robot, rd: &RobotData, fx: &DMatrix<f64>, i: usize, h: f64, prev: &mut DMatrix<f64>,
-    next: &mut DMatrix<f64>, out: &mut DMatrix<f64>, arm: &mut DMatrix<f64>,
+    robot: &Robot, fx: &DMatrix<f64>, i: usize, h: f64, prev: &mut DMatrix<f64>,
+    next: &mut DMatrix<f64>, out: &mut DMatrix<f64>,
 ) {
     if i > 0 {
-        robot.add_state_jacobian_times(rd, fx, C[i] * h, prev, next, arm);
+        robot.add_state_jacobian_times(fx, C[i] * h, prev, next);
     }
     add_scaled(out, B[i] * h / 6.0, next);
     std::mem::swap(prev, next);
@@ -147,48 +144,17 @@ pub(crate) fn step_jacobians(
         )?;
         // D_i = K_i + c_i K_i D_{i-1},  E_i = W_i + c_i K_i E_{i-1}
         d.d_next.copy_from(&d.fx);
-        let rd = &d.robot;
-        stage_sensitivity(
-            robot,
-            rd,
-            &d.fx,
-            i,
-            h,
-            &mut d.d_prev,
-            &mut d.d_next,
-            phi,
-            &mut d.arm_x,
-        );
+        stage_sensitivity(robot, &d.fx, i, h, &mut d.d_prev, &mut d.d_next, phi);
         if let Some(gam) = gam.as_deref_mut() {
             d.e_next.copy_from(&d.fw);
-            stage_sensitivity(
-                robot,
-                rd,
-                &d.fx,
-                i,
-                h,
-                &mut d.e_prev,
-                &mut d.e_next,
-                gam,
-                &mut d.arm_w,
-            );
+            stage_sensitivity(robot, &d.fx, i, h, &mut d.e_prev, &mut d.e_next, gam);
         }
         if let Some(p) = par.as_mut() {
             // G_i = W_i S_i + c_i K_i G_{i-1}
             let pd = &mut *p.data;
             robot.parameter_torques(d.stage.as_slice(), d.k[i].as_slice(), p.params, &mut pd.s);
             gemm(&mut pd.g_next, 1.0, &d.fw, &pd.s, 0.0);
-            stage_sensitivity(
-                robot,
-                &d.robot,
-                &d.fx,
-                i,
-                h,
-                &mut pd.g_prev,
-                &mut pd.g_next,
-                p.out,
-                &mut pd.arm,
-            );
+            stage_sensitivity(robot, &d.fx, i, h, &mut pd.g_prev, &mut pd.g_next, p.out);
         }
     }
     for i in 0..phi.nrows() {
