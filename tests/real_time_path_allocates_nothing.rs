@@ -219,8 +219,8 @@ fn six_axis_filters_with_the_imu_allocate_nothing_per_step() {
 /// On a worker of a two-thread rayon pool the six-axis UKFs split their sigma points
 /// over both threads (`flexrobot::parallel`): the stepping thread still allocates
 /// nothing (the other thread runs the same per-column code, allocation-free above, and
-/// steals its half without allocating), and every estimate equals the one-thread run's
-/// to the bit.
+/// takes columns from the batch without allocating), and every estimate equals the
+/// one-thread run's to the bit.
 #[test]
 fn six_axis_ukf_on_a_pool_allocates_nothing_and_equals_one_thread() {
     let set = FilterSet::with_default_noise(Robot::six_axis(), &SIX_AXIS_QA, 0.2);

@@ -265,7 +265,10 @@ mod tests {
     }
 
     /// The AVX2 builds run the same operations in the same order as the baseline, so
-    /// they must give its bits exactly, including a failed pivot.
+    /// they must give its bits exactly: definite, block-diagonal (the skipped zeros),
+    /// and failing at the last pivot after every column before it was computed. (Under
+    /// a plain `cargo test`, at opt-level 1, neither build is vectorised; the release
+    /// profiles of the benches and CI are.)
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx2_builds_of_the_factor_and_solve_give_the_baseline_bits() {
@@ -273,15 +276,31 @@ mod tests {
             return; // nothing to compare on this processor
         }
         for n in [9, 12, 24] {
-            for shift in [0.5, -50.0] {
-                let a = spd(n, shift);
+            for case in ["definite", "blocks", "last"] {
+                let mut a = spd(n, 0.5);
+                match case {
+                    "blocks" => {
+                        let half = n / 2;
+                        for c in 0..n {
+                            for r in 0..n {
+                                if (r < half) != (c < half) {
+                                    a[c * n + r] = 0.0;
+                                }
+                            }
+                        }
+                    }
+                    "last" => a[n * n - 1] = 0.0,
+                    _ => {}
+                }
                 let (mut base, mut wide) = (a.clone(), a.clone());
                 let r_base = cholesky_slice(&mut base, n);
                 let r_wide = fma::cholesky_slice(&mut wide, n).unwrap();
-                assert_eq!(r_base, r_wide, "n = {n}, shift {shift}");
+                assert_eq!(r_base, r_wide, "n = {n}, {case}");
+                assert_eq!(r_base.is_err(), case == "last", "n = {n}, {case}");
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&base), bits(&wide), "n = {n}, shift {shift}");
+                assert_eq!(bits(&base), bits(&wide), "n = {n}, {case}");
                 if r_base.is_err() {
+                    assert_eq!(r_base, Err(n - 1), "n = {n}: the last pivot fails");
                     continue;
                 }
                 let m = 7;
@@ -289,7 +308,7 @@ mod tests {
                 let (mut x_base, mut x_wide) = (b.clone(), b);
                 solve_right(&base, n, &mut x_base, m);
                 assert!(fma::solve_right(&base, n, &mut x_wide, m));
-                assert_eq!(bits(&x_base), bits(&x_wide), "solve, n = {n}");
+                assert_eq!(bits(&x_base), bits(&x_wide), "solve, n = {n}, {case}");
             }
         }
     }

@@ -7,7 +7,8 @@
 //! evaluated **on a rayon worker thread** runs on two threads under [`rayon::join`],
 //! each taking the next column left: the caller starts at once, the second task goes
 //! to the worker's own queue, an idle worker steals it and takes columns from then on,
-//! and if none does the caller takes them all. Nothing allocates. Off a rayon pool (a plain
+//! and if none does the caller takes them all. Nothing allocates (on Linux and Windows;
+//! see [`for_each_column`]). Off a rayon pool (a plain
 //! thread, a controller's real-time loop that did not enter one) batches run on the
 //! calling thread alone; [`on_pool`] enters the global pool for a whole batch of work
 //! (a filter run over a log), `ThreadPool::install` a chosen pool. Every column is
@@ -70,7 +71,9 @@ pub(crate) fn for_each_column<D: Send>(
     let on_a_pool = rayon::current_thread_index().is_some() && rayon::current_num_threads() > 1;
     match helper {
         Some(h) if m >= MIN_COLUMNS && on_a_pool => {
-            // the columns not yet taken (a futex lock: nothing allocates)
+            // the columns not yet taken (std's lock is a futex on Linux and an SRW lock
+            // on Windows: nothing allocates; on Apple targets std boxes its pthread
+            // mutex, one allocation per batch)
             let columns = Mutex::new(x.chunks_exact(nx).zip(y.chunks_exact_mut(ny)).enumerate());
             let take = |d: &mut D| -> Option<(usize, Error)> {
                 loop {

@@ -208,8 +208,11 @@ fn force_bar_matrix(h: &Vector6<f64>) -> Matrix6<f64> {
     x
 }
 
-/// $R I R^\top$ of a symmetric $I$: $T = RI$, then the lower triangle of $TR^\top$
-/// mirrored (45 products where the two full products take 54; exactly symmetric).
+/// $R I R^\top$ of a symmetric $I$ (a chain's link inertias are, validated to 1e-9):
+/// $T = RI$, then the lower triangle of $TR^\top$ mirrored (45 products where the two
+/// full products take 54). The lower triangle has the bits of the full product; the
+/// upper one is now its mirror, where the full product rounded it on its own, so the
+/// result is exactly symmetric and what follows from it changes at rounding level.
 #[inline(always)]
 fn rotate_symmetric(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
     let t = r * i;

@@ -437,7 +437,9 @@ impl SerialChain {
 
     /// The world axis $z_i = R_{wi}\,a_i$ of joint `i` from its link's world rotation `r`:
     /// for a principal axis $a = \pm e_k$ that is $\pm$ column $k$ of `r`, with no
-    /// product (the same values; a zero may differ in its sign).
+    /// product (the same values; a zero may differ in its sign). That column is the one
+    /// the joint's own turn leaves alone, so it stays finite for a non-finite $q_i$,
+    /// where the product would be NaN.
     #[inline(always)]
     pub(super) fn world_axis(&self, i: usize, r: &Matrix3<f64>) -> Vector3<f64> {
         match self.turns[i].principal {
