@@ -153,31 +153,39 @@ mod tests {
         a.as_slice().to_vec()
     }
 
+    /// Whether entry (r, c) of an n × n matrix is outside the two diagonal blocks of
+    /// [`case_matrix`]'s "blocks".
+    fn off_block(n: usize, r: usize, c: usize) -> bool {
+        (r < n / 2) != (c < n / 2)
+    }
+
+    /// The test matrices of the factorisation, by case: "definite" ([`spd`]); "first",
+    /// failing at the first pivot; "last", failing at the last (its diagonal entry
+    /// zeroed: the Schur complement there is negative); "blocks", block-diagonal, whose
+    /// exact zeros the factorisation skips and keeps.
+    fn case_matrix(n: usize, case: &str) -> DMatrix<f64> {
+        let mut a =
+            DMatrix::from_column_slice(n, n, &spd(n, if case == "first" { -50.0 } else { 0.1 }));
+        match case {
+            "last" => a[(n - 1, n - 1)] = 0.0,
+            "blocks" => {
+                a = DMatrix::from_fn(
+                    n,
+                    n,
+                    |r, c| if off_block(n, r, c) { 0.0 } else { a[(r, c)] },
+                )
+            }
+            _ => {}
+        }
+        a
+    }
+
     #[test]
     fn cholesky_factors_or_reports_the_failed_pivot_at_every_size() {
-        // 1..=8 take the constant-size path, 12 the general one. Cases: definite;
-        // failing at the first pivot; failing at the last (its diagonal entry zeroed:
-        // the Schur complement there is negative); block-diagonal, whose exact zeros
-        // the factorisation skips and keeps
+        // 1..=8 take the constant-size path, 12 the general one ([`case_matrix`])
         for n in (1..=8).chain([12]) {
             for case in ["definite", "first", "last", "blocks"] {
-                let mut a = DMatrix::from_column_slice(
-                    n,
-                    n,
-                    &spd(n, if case == "first" { -50.0 } else { 0.1 }),
-                );
-                if case == "last" {
-                    a[(n - 1, n - 1)] = 0.0;
-                }
-                let half = n / 2;
-                let off_block = |r: usize, c: usize| (r < half) != (c < half);
-                if case == "blocks" {
-                    a = DMatrix::from_fn(
-                        n,
-                        n,
-                        |r, c| if off_block(r, c) { 0.0 } else { a[(r, c)] },
-                    );
-                }
+                let a = case_matrix(n, case);
                 let mut l = a.clone();
                 let result = cholesky_in_place(&mut l);
                 let what = format!("n = {n}, {case}");
@@ -216,7 +224,7 @@ mod tests {
                         if case == "blocks" {
                             for r in 0..n {
                                 for c in 0..n {
-                                    if off_block(r, c) {
+                                    if off_block(n, r, c) {
                                         assert_eq!(l[(r, c)], 0.0, "{what}: L[{r},{c}]");
                                     }
                                 }
@@ -277,22 +285,8 @@ mod tests {
         }
         for n in [9, 12, 24] {
             for case in ["definite", "blocks", "last"] {
-                let mut a = spd(n, 0.5);
-                match case {
-                    "blocks" => {
-                        let half = n / 2;
-                        for c in 0..n {
-                            for r in 0..n {
-                                if (r < half) != (c < half) {
-                                    a[c * n + r] = 0.0;
-                                }
-                            }
-                        }
-                    }
-                    "last" => a[n * n - 1] = 0.0,
-                    _ => {}
-                }
-                let (mut base, mut wide) = (a.clone(), a.clone());
+                let a = case_matrix(n, case).as_slice().to_vec();
+                let (mut base, mut wide) = (a.clone(), a);
                 let r_base = cholesky_slice(&mut base, n);
                 let r_wide = fma::cholesky_slice(&mut wide, n).unwrap();
                 assert_eq!(r_base, r_wide, "n = {n}, {case}");
