@@ -1,7 +1,8 @@
 //! A batch of columns (a UKF's sigma points) evaluates each column as it would be
 //! alone, to the bit, although the columns that share the first column's arm
-//! configuration reuse its kinematics, mass matrix and factor
-//! (`flexrobot::robot::dynamics::SharedConfiguration`): on the calling thread and split
+//! configuration reuse its kinematics, mass matrix and factor, and those that share its
+//! q̇_a too its bias torque and pass (at the first RK4 stage; the kinematics also at the
+//! second) (`flexrobot::robot::dynamics::SharedConfiguration`): on the calling thread and split
 //! over a two-thread pool, for the RK4 step (with and without noise columns) and for the
 //! measurement.
 
@@ -11,9 +12,10 @@ use nalgebra::DMatrix;
 use rand::Rng;
 
 /// Sigma-point-like columns of `x` with a random lower-triangular spread: the first
-/// column is `x`, the columns of the last 3N rows leave q_a as it is, bit for bit. Then
-/// columns made to fool a cache: q_a one ulp off the first column's, and one with −0
-/// where the first column has +0 (the caller puts a +0 into `x[1]`).
+/// column is `x`, the columns of the last 3N rows leave q_a as it is, bit for bit, and
+/// those of the last N rows q̇_a too (and the second RK4 stage's q_a). Then columns made
+/// to fool a cache: q_a one ulp off the first column's, and one with −0 where the first
+/// column has +0 (the caller puts a +0 into `x[1]`); the same for q̇_a.
 fn sigma_columns(robot: &Robot, x: &[f64], seed: u64) -> DMatrix<f64> {
     let nx = robot.n_state();
     let mut r = rng(seed);
@@ -36,6 +38,15 @@ fn sigma_columns(robot: &Robot, x: &[f64], seed: u64) -> DMatrix<f64> {
     let mut negative_zero = x.to_vec();
     negative_zero[1] = -0.0;
     cols.push(negative_zero);
+    // the same q_a with q̇_a one ulp off, and with −0 where the first column has +0 (the
+    // caller puts it into q̇_a's second entry): the kept bias torque must not serve them
+    let n = robot.n_joints();
+    let mut ulp_rate = x.to_vec();
+    ulp_rate[2 * n] = f64::from_bits(ulp_rate[2 * n].to_bits() + 1);
+    cols.push(ulp_rate);
+    let mut negative_zero_rate = x.to_vec();
+    negative_zero_rate[2 * n + 1] = -0.0;
+    cols.push(negative_zero_rate);
     cols.push(x.to_vec());
     DMatrix::from_fn(nx, cols.len(), |i, j| cols[j][i])
 }
@@ -48,6 +59,7 @@ fn check_batches(robot: &Robot, seed: u64, pool: Option<&rayon::ThreadPool>) {
     );
     let (mut x, u) = random_state(robot, &mut rng(seed));
     x[1] = 0.0;
+    x[2 * robot.n_joints() + 1] = 0.0;
     let cols = sigma_columns(robot, &x, seed + 1);
     let m = cols.ncols();
     let model = DiscreteRobot::new(

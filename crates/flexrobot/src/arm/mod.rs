@@ -18,6 +18,7 @@ mod chain;
 mod two_axis;
 mod world;
 
+pub(crate) use chain::KEPT_PASSES;
 pub use chain::{
     ChainData, ChainJoint, ChainLink, SerialChain, INERTIA_LIMIT, LENGTH_LIMIT, MASS_LIMIT,
 };
@@ -132,23 +133,31 @@ impl Arm {
         }
     }
 
-    /// A chain's [`SerialChain::keep_kinematics`]; `false` (nothing kept) for the
-    /// two-axis arm, whose closed form has nothing worth keeping.
-    pub(crate) fn keep_kinematics(&self, d: &mut ArmData) -> bool {
+    /// A chain's [`SerialChain::keep_pass`] into `slot` ($<$ [`KEPT_PASSES`]); `false`
+    /// (nothing kept) for the two-axis arm, whose closed form has nothing worth keeping.
+    pub(crate) fn keep_pass(&self, d: &mut ArmData, slot: usize) -> bool {
         match self {
             Arm::TwoAxis(_) => false,
             Arm::Chain(c) => {
-                c.keep_kinematics(d.chain());
+                c.keep_pass(d.chain(), slot);
                 true
             }
         }
     }
 
-    /// A chain's [`SerialChain::bias_from_kept`] (only after [`Self::keep_kinematics`]
-    /// returned `true`).
-    pub(crate) fn bias_from_kept(&self, d: &mut ArmData, qd: &[f64], tau: &mut [f64]) {
+    /// A chain's [`SerialChain::bias_from_kept`] (only after [`Self::keep_pass`] into
+    /// `slot` returned `true`).
+    pub(crate) fn bias_from_kept(&self, d: &mut ArmData, slot: usize, qd: &[f64], tau: &mut [f64]) {
         if let Arm::Chain(c) = self {
-            c.bias_from_kept(d.chain(), qd, tau);
+            c.bias_from_kept(d.chain(), slot, qd, tau);
+        }
+    }
+
+    /// A chain's [`SerialChain::restore_kept`] (only after [`Self::keep_pass`] into `slot`
+    /// returned `true`).
+    pub(crate) fn restore_kept(&self, d: &mut ArmData, slot: usize) {
+        if let Arm::Chain(c) = self {
+            c.restore_kept(d.chain(), slot);
         }
     }
 

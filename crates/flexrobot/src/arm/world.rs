@@ -134,6 +134,27 @@ impl WorldPass {
         self.made = other.made;
     }
 
+    /// The whole pass of `other` that [`SerialChain::world_dynamics`] at $\ddot q = 0$
+    /// leaves (what [`Self::copy_kinematics_from`] copies, and $\dot S_i$, $v_i$, $a_i$,
+    /// $F_i$, $\dot q$), so that this pass is as if made at its $(q, \dot q)$: the
+    /// kinematics only where this pass does not have them already.
+    pub(crate) fn copy_motion_from(&mut self, other: &WorldPass) {
+        if !self.has_poses_of(other) {
+            self.copy_kinematics_from(other);
+        }
+        self.sd.copy_from_slice(&other.sd);
+        self.v.copy_from_slice(&other.v);
+        self.a.copy_from_slice(&other.a);
+        self.force.copy_from_slice(&other.force);
+        self.qd.copy_from_slice(&other.qd);
+        self.with_qdd = other.with_qdd;
+    }
+
+    /// Whether this pass has the poses that `other` has (both made at the same $q$).
+    pub(crate) fn has_poses_of(&self, other: &WorldPass) -> bool {
+        other.made && self.has_poses_at(&other.q)
+    }
+
     /// Whether the poses of this pass are those at `q` ([`super::same_bits`]).
     pub(crate) fn has_poses_at(&self, q: &[f64]) -> bool {
         self.made && super::same_bits(&self.q, q)

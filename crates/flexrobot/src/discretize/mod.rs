@@ -141,11 +141,23 @@ pub struct DiscreteData {
 }
 
 impl DiscreteData {
-    /// [`RobotData::share_configuration`] for this workspace and its helper.
-    fn share_configuration(&mut self, q: Option<&[f64]>) {
-        self.robot.share_configuration(q);
+    /// [`RobotData::share_configuration`] for this workspace and its helper, of a batch
+    /// whose first column begins with the state `x0` (`None` ends the batch): its $q_a$,
+    /// and with `rk4_h` also the $q_a$ of its second RK4 stage of size $h$, which the
+    /// columns that change only $\dot q_m$ share too.
+    fn share_configuration(&mut self, x0: Option<&[f64]>, rk4_h: Option<f64>) {
+        let n = self.stage.len() / 4;
+        match (x0.and_then(|x| x.get(..4 * n)), rk4_h) {
+            (Some(x), Some(h)) => {
+                let second = &mut self.stage.as_mut_slice()[..n];
+                rk4::second_stage_configuration(h, x, second);
+                self.robot.share_configuration(&[&x[..n], second]);
+            }
+            (Some(x), None) => self.robot.share_configuration(&[&x[..n]]),
+            (None, _) => self.robot.share_configuration(&[]),
+        }
         if let Some(h) = self.helper.as_deref_mut() {
-            h.share_configuration(q);
+            h.share_configuration(x0, rk4_h);
         }
     }
 }
@@ -309,9 +321,9 @@ impl DiscreteRobot {
         check_finite_named("u", u, |i| r.input_name(i))?;
         let h = self.disc.h();
         // the first column's q_a, which three quarters of a UKF's points share at their
-        // first stage
-        let n = r.n_joints();
-        d.share_configuration(x.as_slice().get(..n));
+        // first stage, and its second-stage q_a, which a quarter share at their second
+        let rk4_h = (self.disc.scheme == Scheme::Rk4).then_some(h);
+        d.share_configuration(Some(x.as_slice()), rk4_h);
         let done = crate::parallel::for_each_column_of(
             d,
             x.as_slice(),
@@ -328,7 +340,7 @@ impl DiscreteRobot {
                 self.step_unchecked(d, h, xc, u, w, yc)
             },
         );
-        d.share_configuration(None);
+        d.share_configuration(None, None);
         done?;
         check_finite_named("F(x, u)", x_next.as_slice(), |i| {
             column_entry(|k| r.state_name(k), nx, i)

@@ -24,6 +24,16 @@ use nalgebra::DMatrix;
 const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
 const B: [f64; 4] = [1.0, 2.0, 2.0, 1.0];
 
+/// $q_a$ of the second stage of [`step`] from `x` (length 4N) into `q` (length N):
+/// $q_a + C_2 h\,\dot q_a$, the sum [`step`] forms from $k_1$'s first rows (a copy of
+/// $\dot q_a$), in the same order, so to the bit the configuration that stage evaluates.
+pub(crate) fn second_stage_configuration(h: f64, x: &[f64], q: &mut [f64]) {
+    let n = q.len();
+    for ((qi, x), k) in q.iter_mut().zip(&x[..n]).zip(&x[2 * n..3 * n]) {
+        *qi = x + C[1] * h * k;
+    }
+}
+
 /// Advance `d.s` by one RK4 step of size `h` (lengths checked by the caller).
 pub(crate) fn step(
     robot: &Robot, d: &mut DiscreteData, h: f64, u: &[f64], w: Option<&[f64]>,

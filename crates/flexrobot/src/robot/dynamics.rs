@@ -3,28 +3,45 @@
 //! joints), the motors' acceleration.
 
 use super::{Robot, RobotData};
+use crate::arm::KEPT_PASSES;
 use crate::error::{Error, Result};
 use ekf::check::{check_finite_named, check_len};
 use ekf::linalg::{cholesky_in_place, cholesky_solve_vec};
 use nalgebra::DMatrix;
 
-/// The arm configuration $q_a$ that many columns of a batch share, and what
-/// [`Robot::arm_acceleration`] computes there from $q_a$ alone: the chain's poses, screws
-/// and inertias, $M_a$ and its Cholesky factor (more than half of $f$ on the six-axis
-/// robot).
+/// The arm configurations $q_a$ that many columns of a batch share, and what
+/// [`Robot::arm_acceleration`] computes there: the chain's poses, screws and inertias,
+/// $M_a$ and its Cholesky factor (more than half of $f$ on the six-axis robot), and the
+/// bias torque at the first evaluation's $\dot q_a$.
 ///
 /// A UKF's sigma points $\hat x \pm \gamma L_{:,i}$ of a lower-triangular $L$ leave
-/// $q_a$ untouched, bit for bit, in every column $i$ past the $q_a$ rows: with the state
-/// ordered $(q_a, q_m, \dot q_a, \dot q_m)$ that is three quarters of the points, whose
-/// first RK4 stage and measurement are at the mean's $q_a$. A batch names the first column's $q_a$
-/// ([`RobotData::share_configuration`]); the first evaluation there keeps what it
+/// the rows before $i$ untouched, bit for bit. With the state ordered
+/// $(q_a, q_m, \dot q_a, \dot q_m)$:
+/// - every column $i$ past the $q_a$ rows (three quarters of the points) has the mean's
+///   $q_a$, at its first RK4 stage and in the measurement;
+/// - every column $i$ of the $\dot q_m$ rows (a quarter) has the mean's $q_a$ and
+///   $\dot q_a$ there, so the bias torque too is the mean's; and at the second stage,
+///   $q_a + \tfrac h2\dot q_a$ is the mean's second-stage $q_a$.
+///
+/// A batch names up to [`KEPT_PASSES`] configurations
+/// ([`RobotData::share_configuration`]); the first evaluation at each keeps what it
 /// computed, and each later one at the same $q_a$ (compared bit for bit) copies it back
-/// instead: the same numbers, so results do not change, only their cost.
+/// instead, and the bias torque and the motion of the pass as well at the same
+/// $\dot q_a$: the same numbers, so results do not change, only their cost.
 #[derive(Clone, Debug)]
 pub(crate) struct SharedConfiguration {
+    slots: [Slot; KEPT_PASSES],
+}
+
+/// One shared configuration, kept in the arm workspace's pass of the same index.
+#[derive(Clone, Debug)]
+struct Slot {
     state: Shared,
     q: Vec<f64>,
     chol: DMatrix<f64>,
+    /// $\dot q_a$ of the evaluation kept, and its bias torque.
+    qd: Vec<f64>,
+    tau: Vec<f64>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,41 +50,52 @@ enum Shared {
     Off,
     /// `q` is named; nothing is kept yet.
     Named,
-    /// The kinematics and the factor at `q` are kept.
+    /// The kinematics, the factor and the bias torque at `q` are kept.
     Kept,
 }
 
 impl SharedConfiguration {
     pub(super) fn new(n: usize) -> Self {
         Self {
-            state: Shared::Off,
-            q: vec![0.0; n],
-            chol: DMatrix::zeros(n, n),
+            slots: std::array::from_fn(|_| Slot {
+                state: Shared::Off,
+                q: vec![0.0; n],
+                chol: DMatrix::zeros(n, n),
+                qd: vec![0.0; n],
+                tau: vec![0.0; n],
+            }),
         }
     }
 
-    /// Whether `q` is the named configuration ([`crate::arm::same_bits`]).
+    /// The slot named at `q` ([`crate::arm::same_bits`]), if any.
     #[inline]
-    fn is(&self, q: &[f64]) -> bool {
-        crate::arm::same_bits(&self.q, q)
+    fn at(&self, q: &[f64]) -> Option<usize> {
+        self.slots
+            .iter()
+            .position(|s| s.state != Shared::Off && crate::arm::same_bits(&s.q, q))
     }
 }
 
 impl RobotData {
-    /// Name `q` (length N) as the configuration the columns of the coming batch share,
-    /// in this workspace and its helper; `None` ends the batch. Robots of at most two
-    /// joints ignore it.
-    pub(crate) fn share_configuration(&mut self, q: Option<&[f64]>) {
-        let s = &mut self.shared;
-        match q {
-            Some(q) if s.q.len() > 2 && q.len() == s.q.len() => {
-                s.q.copy_from_slice(q);
-                s.state = Shared::Named;
+    /// Name the configurations `qs` (each of length N, at most [`KEPT_PASSES`]) that the
+    /// columns of the coming batch share, in this workspace and its helper; an empty
+    /// `qs` ends the batch. Robots of at most two joints ignore it.
+    pub(crate) fn share_configuration(&mut self, qs: &[&[f64]]) {
+        debug_assert!(
+            qs.len() <= KEPT_PASSES,
+            "at most {KEPT_PASSES} shared configurations"
+        );
+        for (k, s) in self.shared.slots.iter_mut().enumerate() {
+            match qs.get(k) {
+                Some(q) if s.q.len() > 2 && q.len() == s.q.len() => {
+                    s.q.copy_from_slice(q);
+                    s.state = Shared::Named;
+                }
+                _ => s.state = Shared::Off,
             }
-            _ => s.state = Shared::Off,
         }
         if let Some(h) = self.helper.as_deref_mut() {
-            h.share_configuration(q);
+            h.share_configuration(qs);
         }
     }
 }
@@ -105,24 +133,35 @@ impl Robot {
     ) -> Result<()> {
         let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
         self.gear_torque(d, x, n);
-        if n != 2 && d.shared.state == Shared::Kept && d.shared.is(q) {
-            d.chol.copy_from(&d.shared.chol);
-            self.arm
-                .bias_from_kept(&mut d.arm, qd, d.tau.as_mut_slice());
-        } else {
-            self.arm
-                .mass_matrix_and_bias(&mut d.arm, q, qd, &mut d.chol, d.tau.as_mut_slice());
-            if n == 2 {
-                Self::invert_2x2(d)?;
-            } else {
-                cholesky_in_place(&mut d.chol)
-                    .map_err(|pivot| Error::MassMatrixNotPositiveDefinite { pivot })?;
-                if d.shared.state == Shared::Named
-                    && d.shared.is(q)
-                    && self.arm.keep_kinematics(&mut d.arm)
-                {
-                    d.shared.chol.copy_from(&d.chol);
-                    d.shared.state = Shared::Kept;
+        let slot = if n != 2 { d.shared.at(q) } else { None };
+        match slot.map(|k| (k, &d.shared.slots[k])) {
+            Some((k, kept)) if kept.state == Shared::Kept => {
+                d.chol.copy_from(&kept.chol);
+                if crate::arm::same_bits(&kept.qd, qd) {
+                    d.tau.as_mut_slice()[..n].copy_from_slice(&kept.tau);
+                    self.arm.restore_kept(&mut d.arm, k);
+                } else {
+                    self.arm
+                        .bias_from_kept(&mut d.arm, k, qd, d.tau.as_mut_slice());
+                }
+            }
+            _ => {
+                self.arm
+                    .mass_matrix_and_bias(&mut d.arm, q, qd, &mut d.chol, d.tau.as_mut_slice());
+                if n == 2 {
+                    Self::invert_2x2(d)?;
+                } else {
+                    cholesky_in_place(&mut d.chol)
+                        .map_err(|pivot| Error::MassMatrixNotPositiveDefinite { pivot })?;
+                    if let Some(k) = slot {
+                        if self.arm.keep_pass(&mut d.arm, k) {
+                            let s = &mut d.shared.slots[k];
+                            s.chol.copy_from(&d.chol);
+                            s.qd.copy_from_slice(qd);
+                            s.tau.copy_from_slice(&d.tau.as_slice()[..n]);
+                            s.state = Shared::Kept;
+                        }
+                    }
                 }
             }
         }
@@ -255,24 +294,67 @@ mod tests {
             robot.dynamics(d, x, &u, None, &mut xdot).unwrap();
             xdot
         };
-        d.share_configuration(Some(&x[..n]));
-        assert_eq!(d.shared.state, Shared::Named);
+        let fresh = |x: &[f64]| f(&mut robot.new_data(), x);
+        // a second configuration, named in the second slot
+        let mut second = x.clone();
+        second[2] -= 0.05;
+        d.share_configuration(&[&x[..n], &second[..n]]);
+        let states = |d: &super::RobotData| d.shared.slots.each_ref().map(|s| s.state);
+        assert_eq!(states(&d), [Shared::Named; 2]);
         f(&mut d, &x);
-        assert_eq!(d.shared.state, Shared::Kept);
-        // the same q_a at other velocities: what was kept, equal to a fresh evaluation
-        x[2 * n] = -0.7;
+        assert_eq!(states(&d), [Shared::Kept, Shared::Named]);
+        f(&mut d, &second);
+        assert_eq!(states(&d), [Shared::Kept; 2]);
+        // the same q_a at other motor velocities (the same q̇_a): the kept bias torque,
+        // equal to a fresh evaluation; made wrong on purpose, it changes the result
         x[3 * n + 1] = 0.9;
-        let fresh = f(&mut robot.new_data(), &x);
-        assert_eq!(f(&mut d, &x), fresh);
-        // a kept factor made wrong on purpose changes the result: it is what was used
-        d.shared.chol *= 1.5;
-        assert_ne!(f(&mut d, &x), fresh);
+        assert_eq!(f(&mut d, &x), fresh(&x));
+        d.shared.slots[0].tau[3] += 1.0;
+        assert_ne!(f(&mut d, &x), fresh(&x));
+        d.shared.slots[0].tau[3] -= 1.0;
+        // the same q_a at another q̇_a: the kept kinematics and factor, the bias anew
+        // (the wrong bias is not used), equal to a fresh evaluation; a wrong factor is used
+        x[2 * n] = -0.7;
+        d.shared.slots[0].tau[3] += 1.0;
+        assert_eq!(f(&mut d, &x), fresh(&x));
+        d.shared.slots[0].chol *= 1.5;
+        assert_ne!(f(&mut d, &x), fresh(&x));
+        // the second slot serves its own configuration, between those of the first
+        second[3 * n] = 0.4;
+        assert_eq!(f(&mut d, &second), fresh(&second));
+        second[2 * n] = 0.1;
+        assert_eq!(f(&mut d, &second), fresh(&second));
         // at another q_a, and after the batch, nothing kept is used
         let mut other = x.clone();
         other[0] += 0.1;
-        assert_eq!(f(&mut d, &other), f(&mut robot.new_data(), &other));
-        d.share_configuration(None);
-        assert_eq!(d.shared.state, Shared::Off);
-        assert_eq!(f(&mut d, &x), fresh);
+        assert_eq!(f(&mut d, &other), fresh(&other));
+        d.share_configuration(&[]);
+        assert_eq!(states(&d), [Shared::Off; 2]);
+        assert_eq!(f(&mut d, &x), fresh(&x));
+    }
+
+    #[test]
+    fn a_kept_pass_restored_gives_the_measurement_of_a_pass_of_its_own() {
+        // h reads the arm's pass after the dynamics (specific force, joint axes): after
+        // the kept bias torque, and after an evaluation elsewhere in between
+        let robot = Robot::six_axis();
+        let (n, nz) = (robot.n_joints(), robot.n_measurement());
+        let mut d = robot.new_serial_data();
+        let x: Vec<f64> = (0..4 * n).map(|i| 0.1 + 0.05 * i as f64).collect();
+        let h = |d: &mut super::RobotData, x: &[f64]| {
+            let mut z = vec![0.0; nz];
+            robot.measurement(d, x, &[0.0; 6], &mut z).unwrap();
+            z
+        };
+        let (mut y, mut other) = (x.clone(), x.clone());
+        y[3 * n + 2] += 0.3;
+        other[1] += 0.2;
+        d.share_configuration(&[&x[..n]]);
+        h(&mut d, &x);
+        assert_eq!(d.shared.slots[0].state, Shared::Kept);
+        assert_eq!(h(&mut d, &y), h(&mut robot.new_data(), &y));
+        h(&mut d, &other);
+        assert_eq!(h(&mut d, &y), h(&mut robot.new_data(), &y));
+        d.share_configuration(&[]);
     }
 }

@@ -118,8 +118,9 @@ impl Robot {
         check_shape("z", z, nz, x.ncols())?;
         check_len("u", u, self.n_input())?;
         let (n, na) = (self.n_joints(), self.sensors.n_accelerometer());
-        // the first column's q_a, which three quarters of a UKF's points share
-        d.share_configuration(x.as_slice().get(..n));
+        // the first column's q_a, which three quarters of a UKF's points share (and a
+        // quarter its q̇_a too)
+        d.share_configuration(x.as_slice().get(..n).as_slice());
         let done = crate::parallel::for_each_column_of(
             d,
             x.as_slice(),
@@ -134,7 +135,7 @@ impl Robot {
                 Ok(())
             },
         );
-        d.share_configuration(None);
+        d.share_configuration(&[]);
         done?;
         check_finite_named("h(x, u)", z.as_slice(), |i| {
             column_entry(|r| self.measurement_name(r), nz, i)

@@ -157,6 +157,11 @@ pub struct SerialChain {
     gravity: f64,
 }
 
+/// How many world passes a [`ChainData`] keeps for a batch's shared configurations
+/// ([`SerialChain::keep_pass`]): a UKF's sigma points share the mean's $q_a$ at their
+/// first RK4 stage and, some of them, at their second.
+pub(crate) const KEPT_PASSES: usize = 2;
+
 /// Scratch space for [`SerialChain`] evaluations, sized once by [`SerialChain::new_data`].
 #[derive(Clone, Debug)]
 pub struct ChainData {
@@ -169,8 +174,8 @@ pub struct ChainData {
     y: DMatrix<f64>,
     /// The world-frame pass of the mass matrix and the analytic derivatives.
     world: WorldPass,
-    /// The kinematics of a configuration kept by [`SerialChain::keep_kinematics`].
-    kept: WorldPass,
+    /// The passes kept by [`SerialChain::keep_pass`].
+    kept: [WorldPass; KEPT_PASSES],
     /// Torques of that pass (length N).
     tau_w: Vec<f64>,
 }
@@ -458,7 +463,7 @@ impl SerialChain {
             pos_w: vec![Vector3::zeros(); n],
             y: DMatrix::zeros(n, n),
             world: WorldPass::new(n),
-            kept: WorldPass::new(n),
+            kept: std::array::from_fn(|_| WorldPass::new(n)),
             tau_w: vec![0.0; n],
         }
     }
@@ -520,18 +525,32 @@ impl SerialChain {
         self.world_dynamics(w, qd, None, tau);
     }
 
-    /// Keep the kinematics of the last world pass (after [`Self::mass_matrix_and_bias`]
-    /// at some $q$) for [`Self::bias_from_kept`].
-    pub(crate) fn keep_kinematics(&self, d: &mut ChainData) {
-        d.kept.copy_kinematics_from(&d.world);
+    /// Keep the last world pass (after [`Self::mass_matrix_and_bias`] at some
+    /// $(q, \dot q)$) as pass `slot` ($<$ [`KEPT_PASSES`]) for [`Self::bias_from_kept`]
+    /// and [`Self::restore_kept`].
+    pub(crate) fn keep_pass(&self, d: &mut ChainData, slot: usize) {
+        d.kept[slot].copy_motion_from(&d.world);
     }
 
     /// The bias torque of [`Self::mass_matrix_and_bias`] at $(q, \dot q)$ into `tau`, the
-    /// pass continued from the kinematics kept at this same $q$ (the caller has checked
-    /// that it is): the same numbers without the poses, screws and inertias again.
-    pub(crate) fn bias_from_kept(&self, d: &mut ChainData, qd: &[f64], tau: &mut [f64]) {
-        d.world.copy_kinematics_from(&d.kept);
+    /// pass continued from the kinematics kept in `slot` at this same $q$ (the caller
+    /// has checked that it is): the same numbers without the poses, screws and inertias
+    /// again (nor their copy, when the last pass was at this $q$ too).
+    pub(crate) fn bias_from_kept(
+        &self, d: &mut ChainData, slot: usize, qd: &[f64], tau: &mut [f64],
+    ) {
+        if !d.world.has_poses_of(&d.kept[slot]) {
+            d.world.copy_kinematics_from(&d.kept[slot]);
+        }
         self.world_dynamics(&mut d.world, qd, None, tau);
+    }
+
+    /// The pass kept in `slot` back as the last world pass, for an evaluation at the
+    /// same $(q, \dot q)$ (the caller has checked that it is, and keeps its torques):
+    /// what reads the pass after the dynamics (the specific force, the joint axes) then
+    /// reads the numbers a pass of its own would have made.
+    pub(crate) fn restore_kept(&self, d: &mut ChainData, slot: usize) {
+        d.world.copy_motion_from(&d.kept[slot]);
     }
 
     /// Mass matrix by N RNEA passes ($\dot q = 0$, $\ddot q = e_j$, no gravity): an
