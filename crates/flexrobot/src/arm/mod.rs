@@ -15,6 +15,7 @@
 //! them allocates.
 
 mod chain;
+mod trig;
 mod two_axis;
 mod world;
 

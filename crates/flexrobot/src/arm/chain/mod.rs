@@ -434,10 +434,11 @@ impl SerialChain {
         self.joints.len()
     }
 
-    /// $R_{w,i} = R_{w,i-1}\,R_{o,i}\,\mathrm{Rot}(a_i, q_i)$ from `r` $= R_{w,i-1}$.
+    /// $R_{w,i} = R_{w,i-1}\,R_{o,i}\,\mathrm{Rot}(a_i, q_i)$ from `r` $= R_{w,i-1}$ (the sine
+    /// and cosine inlined, [`super::trig`]).
     #[inline(always)]
     pub(super) fn link_rotation(&self, i: usize, r: &Matrix3<f64>, q: f64) -> Matrix3<f64> {
-        self.turns[i].apply(&self.joints[i], r, q.sin_cos())
+        self.turns[i].apply(&self.joints[i], r, super::trig::sin_cos(q))
     }
 
     /// The world axis $z_i = R_{wi}\,a_i$ of joint `i` from its link's world rotation `r`:
