@@ -21,6 +21,9 @@ maturin develop --profile ci --quiet
 echo "== cargo tests (Rust workspace, profile ci)"
 cargo test --profile ci --workspace --exclude flexrobot-python --no-fail-fast
 
+echo "== rustdoc (the crates' docs build, every link resolving)"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet -p ekf -p flexrobot -p tuner
+
 echo "== pytest (Python package)"
 python -m pytest -q
 

@@ -8,7 +8,7 @@
 //! each taking the next column left: the caller starts at once, the second task goes
 //! to the worker's own queue, an idle worker steals it and takes columns from then on,
 //! and if none does the caller takes them all. Nothing allocates (on Linux and Windows;
-//! see [`for_each_column`]). Off a rayon pool (a plain
+//! see `for_each_column`). Off a rayon pool (a plain
 //! thread, a controller's real-time loop that did not enter one) batches run on the
 //! calling thread alone; [`on_pool`] enters the global pool for a whole batch of work
 //! (a filter run over a log), `ThreadPool::install` a chosen pool. Every column is

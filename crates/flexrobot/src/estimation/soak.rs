@@ -3,7 +3,7 @@
 //!
 //! [`soak`] runs a [`RobotFilter`] against a truth that is exactly its own model: the
 //! robot discretised as the filter discretises it ([`RobotFilter`]'s
-//! [`Discretization`]), driven by the motor-side PD + feedforward controller of the
+//! [`Discretization`](crate::Discretization)), driven by the motor-side PD + feedforward controller of the
 //! simulator ([`crate::sim::Controller`], from the measured encoders) along the robot's
 //! reference path over and over (the path is closed and at rest at its ends), with
 //! torque disturbances $w_k \sim \mathcal N(0, Q_v)$ and sensor noise
