@@ -43,18 +43,25 @@
 //! ## Cost per sample
 //!
 //! One measurement update and one time update, from the criterion benches
-//! (`cargo bench --bench filters`, `cargo bench --bench filters_scaling`), on the
-//! project's 2-core x86_64 machine, medians of one run on 2026-12-15 (two-axis rows at a
-//! load of 1, URDF-chain rows at a load of 3; expect ±10 %). The work grows with the
-//! state length $n$ roughly as $n^3$ for the covariance products and, for the UKF, as
-//! $2n+1$ model evaluations; the robot's own $f$ and Jacobians dominate for a URDF chain
-//! (the RNEA with dual numbers).
+//! (`cargo bench --bench filters` for the closed-form row, `cargo bench --bench
+//! filters_scaling` for the URDF rows), on the project's 2-core x86_64 VM, medians of
+//! one run of each at 19:13 on 2026-12-21 (load 1.5; expect ±20 % between runs on this
+//! shared machine, which was slower that day than on 2026-12-15: the benches of that
+//! day's code, rebuilt, took 3.4–4.8× the times this table showed then). The work grows
+//! with the state length $n$ roughly as $n^3$ for the covariance products and, for the
+//! UKF, as $2n+1$ model evaluations; for a URDF chain the robot's own $f$ and its
+//! analytic Jacobians dominate.
 //!
 //! | model | $n$ | EKF-Euler, additive | EKF-RK4, B(x) (4.2) | UKF-RK4, additive | UKF-RK4, augmented |
 //! |---|---|---|---|---|---|
-//! | two-axis robot, closed form | 8 | 1.0 µs | 2.4 µs | 6.2 µs | 9.1 µs |
-//! | two-axis robot, URDF chain | 8 | | 9.5 µs | 27 µs | |
-//! | six-axis KR 210-like URDF chain | 24 | | 84 µs | 426 µs | |
+//! | two-axis robot, closed form | 8 | 2.9 µs | 6.3 µs | 20 µs | 28 µs |
+//! | two-axis robot, URDF chain | 8 | | 15 µs | 56 µs | |
+//! | six-axis KR 210-like URDF chain | 24 | | 75 µs | 404 µs (248 µs on two threads) | |
+//!
+//! The six-axis UKF splits its sigma points over two threads when it runs on a rayon
+//! pool (`flexrobot::parallel`). In instructions, which do not depend on the load
+//! (callgrind), the six-axis UKF-RK4 takes 1.80 M per sample and the EKF-RK4 B(x) 415 k,
+//! against 33 k for the two-axis EKF-RK4 B(x) (`filters_scaling`'s `two-axis`).
 //!
 //! At 2 kHz the budget is 500 µs per sample.
 

@@ -81,7 +81,7 @@ pub struct RobotData {
     axes_w: Matrix3xX<f64>,
     /// The full tool Jacobian (6 × N), for the pose covariance.
     pose_jac: DMatrix<f64>,
-    /// The configuration a batch of columns shares ([`dynamics::SharedConfiguration`]).
+    /// The configurations a batch of columns shares ([`dynamics::SharedConfiguration`]).
     shared: dynamics::SharedConfiguration,
     /// The second thread's workspace for batches of columns ([`crate::parallel`]).
     helper: Option<Box<RobotData>>,
