@@ -142,10 +142,15 @@ impl WorldPass {
         if !self.has_poses_of(other) {
             self.copy_kinematics_from(other);
         }
-        self.sd.copy_from_slice(&other.sd);
-        self.v.copy_from_slice(&other.v);
-        self.a.copy_from_slice(&other.a);
-        self.force.copy_from_slice(&other.force);
+        let motion = [
+            (&mut self.sd, &other.sd),
+            (&mut self.v, &other.v),
+            (&mut self.a, &other.a),
+            (&mut self.force, &other.force),
+        ];
+        for (to, from) in motion {
+            to.copy_from_slice(from);
+        }
         self.qd.copy_from_slice(&other.qd);
         self.with_qdd = other.with_qdd;
     }

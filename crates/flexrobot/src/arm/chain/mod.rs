@@ -39,6 +39,8 @@
 //! [`ChainData`].
 
 mod rnea;
+mod turn;
+mod validate;
 
 use super::world::WorldPass;
 use super::SpecificForceDerivatives;
@@ -46,11 +48,11 @@ use crate::error::{Error, Result};
 use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
 use num_dual::Dual64;
 #[cfg(test)]
-use rnea::axis_rotation;
-use rnea::axis_rotation_sc;
-#[cfg(test)]
 use rnea::lift_m;
 use rnea::Pass;
+use turn::JointTurn;
+use validate::{check_length_vec, check_rotation};
+pub use validate::{INERTIA_LIMIT, LENGTH_LIMIT, MASS_LIMIT};
 
 /// A revolute joint of a [`SerialChain`].
 #[derive(Clone, Debug, PartialEq)]
@@ -77,72 +79,6 @@ pub struct ChainLink {
     /// Inertia tensor $I$ about the centre of mass, in link-frame axes (kg m²):
     /// symmetric positive semi-definite.
     pub inertia: Matrix3<f64>,
-}
-
-/// How the frame of a joint turns with it, $R_o\,\mathrm{Rot}(a, q)$, sorted once from
-/// the joint so that a pose pass skips what a zero or a one would undo. Industrial
-/// URDFs mostly have $R_o = E$ and $a = \pm e_k$ (all six joints of the embedded
-/// six-axis robot): then $R\,\mathrm{Rot}(\pm e_k, q)$ keeps column $k$ of $R$ and turns
-/// the other two, 12 products where the general $R R_o \mathrm{Rot}(a, q)$ takes 54 and
-/// the building of Rot.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct JointTurn {
-    /// $R_o = E$ exactly (the product with it is skipped; it would change nothing).
-    origin_is_identity: bool,
-    /// `Some((k, ±1))` for $a = \pm e_k$ exactly.
-    principal: Option<(usize, f64)>,
-}
-
-impl JointTurn {
-    fn of(j: &ChainJoint) -> Self {
-        let principal = (0..3).find_map(|k| {
-            let others_zero = (0..3).all(|i| i == k || j.axis[i] == 0.0);
-            let a = j.axis[k];
-            (others_zero && (a == 1.0 || a == -1.0)).then_some((k, a))
-        });
-        Self {
-            origin_is_identity: j.origin_rotation == Matrix3::identity(),
-            principal,
-        }
-    }
-
-    /// $R\,R_o\,\mathrm{Rot}(a, q)$ of the joint `j` this turn was made from, given
-    /// $\sin q$ and $\cos q$.
-    #[inline(always)]
-    fn apply(&self, j: &ChainJoint, r: &Matrix3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
-        let ro = if self.origin_is_identity {
-            *r
-        } else {
-            r * j.origin_rotation
-        };
-        match self.principal {
-            // Rot(e_k, θ) takes e_a to c e_a + s e_b and e_b to −s e_a + c e_b, with
-            // (k, a, b) cyclic; Rot(−e_k, q) = Rot(e_k, −q)
-            Some((k, sign)) => {
-                let s = sign * s;
-                match k {
-                    0 => turn_columns::<1, 2>(&ro, s, c),
-                    1 => turn_columns::<2, 0>(&ro, s, c),
-                    _ => turn_columns::<0, 1>(&ro, s, c),
-                }
-            }
-            None => ro * axis_rotation_sc(&j.axis, s, c),
-        }
-    }
-}
-
-/// $R\,\mathrm{Rot}(e_k, \theta)$ for $(k, A, B)$ cyclic, given $\sin\theta$ and $\cos\theta$:
-/// column $A$ becomes $c R_A + s R_B$, column $B$ becomes $c R_B - s R_A$.
-#[inline(always)]
-fn turn_columns<const A: usize, const B: usize>(r: &Matrix3<f64>, s: f64, c: f64) -> Matrix3<f64> {
-    let mut out = *r;
-    let (m, o) = (r.as_slice(), out.as_mut_slice());
-    for row in 0..3 {
-        let (xa, xb) = (m[3 * A + row], m[3 * B + row]);
-        o[3 * A + row] = c * xa + s * xb;
-        o[3 * B + row] = c * xb - s * xa;
-    }
-    out
 }
 
 /// A serial chain of $N \ge 1$ revolute joints on a fixed base (see the module docs).
@@ -178,120 +114,6 @@ pub struct ChainData {
     kept: [WorldPass; KEPT_PASSES],
     /// Torques of that pass (length N).
     tau_w: Vec<f64>,
-}
-
-fn check_rotation(name: String, r: &Matrix3<f64>) -> Result<()> {
-    let err = (r.transpose() * r - Matrix3::identity()).norm();
-    if !r.iter().all(|v| v.is_finite()) || err > 1e-9 || r.determinant() <= 0.0 {
-        return Err(Error::InvalidParameter {
-            name,
-            value: err,
-            reason: "must be a finite proper rotation matrix (RᵀR = I, det R = +1)",
-        });
-    }
-    Ok(())
-}
-
-/// `Ok` if `ok`, else [`Error::InvalidParameter`] for the parameter `name()` (named only
-/// on failure) with `value`.
-fn require(
-    ok: bool, name: impl FnOnce() -> String, value: f64, reason: &'static str,
-) -> Result<()> {
-    if ok {
-        Ok(())
-    } else {
-        Err(Error::InvalidParameter {
-            name: name(),
-            value,
-            reason,
-        })
-    }
-}
-
-/// The largest link mass a chain accepts (kg): a thousand tonnes, beyond any robot. A
-/// larger one is a typo or a corrupted file, and near the range of `f64` it overflows
-/// the dynamics (a URDF mass of 1e308 loaded and gave NaN equilibrium torques).
-pub const MASS_LIMIT: f64 = 1e6;
-/// The largest magnitude of an inertia tensor entry a chain accepts (kg m²).
-pub const INERTIA_LIMIT: f64 = 1e6;
-/// The largest magnitude of a length a chain accepts (m): a coordinate of a joint
-/// origin, a centre of mass or the tool frame.
-pub const LENGTH_LIMIT: f64 = 1e3;
-
-/// `v`, a position (m), finite and within ±[`LENGTH_LIMIT`].
-fn check_length_vec(name: String, v: &Vector3<f64>) -> Result<()> {
-    match v
-        .iter()
-        .find(|x| !(x.is_finite() && x.abs() <= LENGTH_LIMIT))
-    {
-        None => Ok(()),
-        Some(&value) => Err(Error::InvalidParameter {
-            name,
-            value,
-            reason: "must be finite and within ±1e3 m",
-        }),
-    }
-}
-
-impl ChainJoint {
-    fn validate(&self) -> Result<()> {
-        let j = &self.name;
-        check_rotation(
-            format!("joint '{j}' origin rotation"),
-            &self.origin_rotation,
-        )?;
-        check_length_vec(
-            format!("joint '{j}' origin translation"),
-            &self.origin_translation,
-        )?;
-        let norm = self.axis.norm();
-        require(
-            norm.is_finite() && (norm - 1.0).abs() <= 1e-9,
-            || format!("joint '{j}' axis norm"),
-            norm,
-            "the axis must be a finite unit vector",
-        )
-    }
-}
-
-impl ChainLink {
-    pub(crate) fn validate(&self) -> Result<()> {
-        let l = &self.name;
-        require(
-            self.mass.is_finite() && self.mass > 0.0 && self.mass <= MASS_LIMIT,
-            || format!("link '{l}' mass"),
-            self.mass,
-            "must be finite, > 0 and at most 1e6 kg",
-        )?;
-        check_length_vec(format!("link '{l}' centre of mass"), &self.com)?;
-        let i = &self.inertia;
-        if let Some(&value) = i
-            .iter()
-            .find(|x| !(x.is_finite() && x.abs() <= INERTIA_LIMIT))
-        {
-            return Err(Error::InvalidParameter {
-                name: format!("link '{l}' inertia"),
-                value,
-                reason: "must be finite and within ±1e6 kg m²",
-            });
-        }
-        let scale = i.norm().max(f64::MIN_POSITIVE);
-        let asym = (i - i.transpose()).norm();
-        // the entries are finite here, so these comparisons see no NaN
-        require(
-            asym <= 1e-9 * scale,
-            || format!("link '{l}' inertia asymmetry ‖I − Iᵀ‖"),
-            asym,
-            "the inertia tensor must be symmetric",
-        )?;
-        let min_eig = i.symmetric_eigenvalues().min();
-        require(
-            min_eig >= -1e-9 * scale,
-            || format!("link '{l}' inertia smallest eigenvalue"),
-            min_eig,
-            "the inertia tensor must be positive semi-definite",
-        )
-    }
 }
 
 impl SerialChain {
@@ -868,58 +690,6 @@ impl SerialChain {
             derivs
                 .dqdd
                 .set_column(j, &(r_tw * z.cross(&(point - d.pos_w[j]))));
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A rotation that is none of the principal ones.
-    fn some_rotation(t: f64) -> Matrix3<f64> {
-        axis_rotation(&Vector3::new(0.6, -0.48, 0.64), 0.7 + t)
-            * axis_rotation(&Vector3::z(), -0.3 * t)
-    }
-
-    fn joint(origin_rotation: Matrix3<f64>, axis: Vector3<f64>) -> ChainJoint {
-        ChainJoint {
-            name: "j".into(),
-            origin_rotation,
-            origin_translation: Vector3::zeros(),
-            axis,
-        }
-    }
-
-    #[test]
-    fn a_joint_turn_is_the_origin_rotation_times_the_axis_rotation() {
-        let axes = [
-            Vector3::x(),
-            -Vector3::x(),
-            Vector3::y(),
-            -Vector3::y(),
-            Vector3::z(),
-            -Vector3::z(),
-            Vector3::new(0.0, 0.6, 0.8),
-        ];
-        for (k, a) in axes.iter().enumerate() {
-            for origin in [Matrix3::identity(), some_rotation(1.0)] {
-                let j = joint(origin, *a);
-                let turn = JointTurn::of(&j);
-                assert_eq!(turn.origin_is_identity, origin == Matrix3::identity());
-                assert_eq!(turn.principal.is_some(), k < 6, "axis {a:?}");
-                for q in [-2.5, -0.3, 0.0, 1.1, 3.0] {
-                    let r = some_rotation(q);
-                    let fast = turn.apply(&j, &r, f64::sin_cos(q));
-                    // R R_o Rot(a, q) by the general formula
-                    let full = r * origin * axis_rotation(a, q);
-                    assert!(
-                        (fast - full).amax() <= 4.0 * f64::EPSILON,
-                        "axis {a:?}, q {q}: {}",
-                        (fast - full).amax()
-                    );
-                }
-            }
         }
     }
 }
