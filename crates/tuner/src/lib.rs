@@ -8,9 +8,9 @@
 //!   $\tilde R_\lambda = \mathrm{blockdiag}(\lambda_5 I_N, I_{n_a})\tilde R$; a free diagonal;
 //!   torque noise $Q_v$; a log-Cholesky full $Q$), the EKF is run over data sets with a
 //!   known truth, and a norm of the tool error is minimised in $\log\lambda$.
-//! - [`identify`](mod@identify): grey-box identification of the robot's physical parameters (gear
-//!   stiffness, damping, friction, motor inertia, link mass, accelerometer bias) from its
-//!   own logs, by maximum likelihood on the EKF's innovations, with standard errors.
+//! - [`identify`](mod@identify): grey-box identification of the robot's physical parameters
+//!   (gear stiffness, damping, friction, motor inertia, link mass, accelerometer bias) from
+//!   its own logs, by maximum likelihood on the EKF's innovations, with standard errors.
 //! - [`optim`]: the minimiser, a bounded quasi-Newton SQP (damped BFGS, Clarabel QPs,
 //!   Armijo line search, parallel finite differences) with a seeded multi-start.
 //! - [`tuning::als`]: autocovariance least squares (Odelson, Rajamani & Rawlings 2006) for

@@ -1,15 +1,15 @@
 //! Long runs: does a filter stay numerically sound and statistically consistent over
 //! millions of steps?
 //!
-//! [`soak`] runs a [`RobotFilter`] against a truth that is exactly its own model: the
-//! robot discretised as the filter discretises it ([`RobotFilter`]'s
-//! [`Discretization`](crate::Discretization)), driven by the motor-side PD + feedforward controller of the
-//! simulator ([`crate::sim::Controller`], from the measured encoders) along the robot's
-//! reference path over and over (the path is closed and at rest at its ends), with
-//! torque disturbances $w_k \sim \mathcal N(0, Q_v)$ and sensor noise
-//! $v_k \sim \mathcal N(0, R)$ of the filter's own covariances. Since model and truth
-//! agree, the NEES $(x_k - \hat x_{k|k})^\top P_{k|k}^{-1}(x_k - \hat x_{k|k})$ is, up to
-//! linearisation, $\chi^2$ with $n_x$ degrees of freedom. At every step it checks:
+//! [`soak`] runs a [`RobotFilter`] against a truth that is exactly its own model: the robot
+//! discretised as the filter discretises it ([`RobotFilter`]'s
+//! [`Discretization`](crate::Discretization)), driven by the motor-side PD + feedforward
+//! controller of the simulator ([`crate::sim::Controller`], from the measured encoders)
+//! along the robot's reference path over and over (the path is closed and at rest at its
+//! ends), with torque disturbances $w_k \sim \mathcal N(0, Q_v)$ and sensor noise $v_k \sim
+//! \mathcal N(0, R)$ of the filter's own covariances. Since model and truth agree, the NEES
+//! $(x_k - \hat x_{k|k})^\top P_{k|k}^{-1}(x_k - \hat x_{k|k})$ is, up to linearisation,
+//! $\chi^2$ with $n_x$ degrees of freedom. At every step it checks:
 //!
 //! - $P_{k|k}$ finite, symmetric (to $10^{-9}$ of its largest entry, the filters'
 //!   own tolerance) and positive definite (its Cholesky factor exists): the first step

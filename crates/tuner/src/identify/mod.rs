@@ -83,7 +83,9 @@ pub struct IdentifySettings {
     /// parameters beyond their standard errors.
     pub substeps: usize,
     /// The filter's torque noise $Q_v$ and measurement noise $R$; `None`: the robot
-    /// description's levels ([`DefaultNoise::for_robot`](flexrobot::estimation::DefaultNoise::for_robot) of the nominal robot).
+    /// description's levels ([`DefaultNoise::for_robot`] of the nominal robot).
+    ///
+    /// [`DefaultNoise::for_robot`]: flexrobot::estimation::DefaultNoise::for_robot
     pub noise: Option<(DMatrix<f64>, DMatrix<f64>)>,
     /// Positive parameters are searched within `[θ₀ / f, θ₀ f]` of the nominal θ₀ [2.0].
     pub bound_factor: f64,

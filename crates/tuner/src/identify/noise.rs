@@ -13,10 +13,10 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
 
-/// A group of the filter's noise standard deviations that [`identify`](fn@super::identify) can scale by one
-/// factor $s$ (its variances by $s^2$), after the physical parameters: the torque noise
-/// $Q_v$ on the arm or motor side, the measurement noise $R$ of the encoders, the
-/// accelerometer or the gyro.
+/// A group of the filter's noise standard deviations that [`identify`](fn@super::identify)
+/// can scale by one factor $s$ (its variances by $s^2$), after the physical parameters: the
+/// torque noise $Q_v$ on the arm or motor side, the measurement noise $R$ of the encoders,
+/// the accelerometer or the gyro.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum NoiseGroup {
     /// $v_a$, the first N rows of $Q_v$.
@@ -103,7 +103,8 @@ pub(super) fn check_noise_groups(robot: &Robot, groups: &[NoiseGroup]) -> Result
     Ok(())
 }
 
-/// The noise levels [`identify`](fn@super::identify) estimated ([`IdentifySettings::noise_groups`]).
+/// The noise levels [`identify`](fn@super::identify) estimated
+/// ([`IdentifySettings::noise_groups`]).
 #[derive(Clone, Debug)]
 pub struct NoiseEstimate {
     /// The groups, in order.

@@ -24,21 +24,21 @@ pub enum Sampling {
 /// Settings of [`minimize`] (defaults in brackets).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MultiStartSettings {
-    /// Samples of the global phase (default 32).
+    /// Samples of the global phase \[32\].
     pub n_samples: usize,
-    /// Local runs (default 4).
+    /// Local runs \[4\].
     pub n_starts: usize,
-    /// Seed of the sampling (default 0).
+    /// Seed of the sampling \[0\].
     pub seed: u64,
     /// Sampling design [`Sampling::LatinHypercube`].
     pub sampling: Sampling,
-    /// Total evaluation budget (global phase and all local runs) (default 4000); each local run
+    /// Total evaluation budget (global phase and all local runs) \[4000\]; each local run
     /// gets an equal share of what the global phase leaves (and at most `local.max_evals`).
     pub max_evals: usize,
     /// Starts closer than this (scaled $\infty$-norm, see [`Bounds::scaled_distance`])
-    /// to a better start are skipped (default 0.1).
+    /// to a better start are skipped [0.1].
     pub start_separation: f64,
-    /// Local minima closer than this (scaled) are the same minimum (default 1e-3).
+    /// Local minima closer than this (scaled) are the same minimum [1e-3].
     pub distinct_tol: f64,
     /// The local SQP.
     pub local: SqpSettings,

@@ -35,25 +35,25 @@ pub enum FiniteDifference {
 /// Settings of the local SQP (defaults in brackets).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SqpSettings {
-    /// Iterations (default 100).
+    /// Iterations \[100\].
     pub max_iter: usize,
-    /// Evaluations of the objective, gradients included (default 2000).
+    /// Evaluations of the objective, gradients included \[2000\].
     pub max_evals: usize,
-    /// Stop when $\lVert x - P(x - g)\rVert_\infty \le$ `grad_tol` $(1 + |f|)$ (default 1e-6).
+    /// Stop when $\lVert x - P(x - g)\rVert_\infty \le$ `grad_tol` $(1 + |f|)$ [1e-6].
     pub grad_tol: f64,
-    /// Stop when the QP step is shorter than this ($\infty$-norm) (default 1e-8).
+    /// Stop when the QP step is shorter than this ($\infty$-norm) [1e-8].
     pub step_tol: f64,
-    /// Stop when $|Δf| \le$ `f_tol` $(1 + |f|)$ on two iterations in a row (default 1e-10).
+    /// Stop when $|Δf| \le$ `f_tol` $(1 + |f|)$ on two iterations in a row [1e-10].
     pub f_tol: f64,
     /// Gradient approximation [`FiniteDifference::Central`].
     pub fd: FiniteDifference,
-    /// Difference step $h = $ `fd_step` $\max(1, |x_i|)$ (default 1e-5).
+    /// Difference step $h = $ `fd_step` $\max(1, |x_i|)$ [1e-5].
     pub fd_step: f64,
-    /// Length ($\infty$-norm) of the first step, which sets the scale of $B_0$ (default 1.0).
+    /// Length ($\infty$-norm) of the first step, which sets the scale of $B_0$ [1.0].
     pub initial_step: f64,
-    /// Armijo constant $c_1$ (default 1e-4).
+    /// Armijo constant $c_1$ [1e-4].
     pub armijo: f64,
-    /// Backtracking steps before giving up on a direction (default 30).
+    /// Backtracking steps before giving up on a direction \[30\].
     pub max_backtracks: usize,
 }
 
@@ -142,10 +142,10 @@ pub struct LocalResult {
 ///
 /// ```
 /// use tuner::optim::{sqp::{minimize_local, SqpSettings}, Bounds, StopReason};
-/// let f = |x: &[f64]| (x(default 0) - 3.0).powi(2) + (x(default 1) + 0.5).powi(2);
+/// let f = |x: &[f64]| (x[0] - 3.0).powi(2) + (x[1] + 0.5).powi(2);
 /// let b = Bounds::uniform(2, -1.0, 1.0)?;
 /// let r = minimize_local(&f, &b, &[0.0, 0.0], &SqpSettings::default(), None, None)?;
-/// assert!((r.x(default 0) - 1.0).abs() < 1e-6 && (r.x(default 1) + 0.5).abs() < 1e-5);
+/// assert!((r.x[0] - 1.0).abs() < 1e-6 && (r.x[1] + 0.5).abs() < 1e-5);
 /// # Ok::<(), tuner::Error>(())
 /// ```
 pub fn minimize_local<F: Fn(&[f64]) -> f64 + Sync + ?Sized>(

@@ -127,7 +127,7 @@ pub struct EkfProblem<S: LinearizedSystemModel, M: LinearizedMeasurementModel, O
     noise: NoiseModel,
     /// The norm minimised [`Metric::Norm2`].
     pub metric: Metric,
-    /// Errors are multiplied by this (1000 reports metres as mm) (default 1).
+    /// Errors are multiplied by this (1000 reports metres as mm) \[1\].
     pub error_scale: f64,
     /// A per-sample error above this (output units) counts as divergence: $+\infty$ [∞].
     pub divergence_threshold: f64,

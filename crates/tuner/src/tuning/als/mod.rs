@@ -55,18 +55,18 @@ pub use vech::{unvech, vech};
 /// Settings of [`als_diagonal`] and [`als_psd`] (defaults in brackets).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AlsSettings {
-    /// Lags $N$ (default 15).
+    /// Lags $N$ \[15\].
     pub lags: usize,
-    /// Innovations dropped at the start (the filter's transient) (default 100).
+    /// Innovations dropped at the start (the filter's transient) \[100\].
     pub burn_in: usize,
-    /// $\rho$ of the penalty $\rho\,\mathrm{tr}\,Q_w$ on the column-scaled problem (default 0).
+    /// $\rho$ of the penalty $\rho\,\mathrm{tr}\,Q_w$ on the column-scaled problem \[0\].
     pub trace_penalty: f64,
     /// Singular values below `rank_tol` $\sigma_{max}$ of the column-scaled $\mathcal A$
-    /// count as zero (default 1e-8).
+    /// count as zero [1e-8].
     pub rank_tol: f64,
     /// [`als_psd`] stops when both the step and the fixed-point residual
     /// $\lVert z - \Pi(z - \nabla f(z)/L)\rVert$ of the scaled problem are below
-    /// `psd_tol` $\max(1, \lVert z\rVert)$ (default 1e-10).
+    /// `psd_tol` $\max(1, \lVert z\rVert)$ [1e-10].
     pub psd_tol: f64,
     /// Iteration cap of [`als_psd`]'s accelerated projected gradient [100 000].
     pub psd_max_iter: usize,

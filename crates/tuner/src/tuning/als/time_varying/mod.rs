@@ -44,16 +44,16 @@ use std::collections::VecDeque;
 /// package's `flexrobot.als`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AlsTimeVaryingSettings {
-    /// Lags $N \ge 1$ of the products $e_{k+j}e_k^\top$, $j < N$ (default 15).
+    /// Lags $N \ge 1$ of the products $e_{k+j}e_k^\top$, $j < N$ \[15\].
     pub lags: usize,
-    /// Samples before the first product: the filter's transient (default 200).
+    /// Samples before the first product: the filter's transient \[200\].
     pub burn_in: usize,
-    /// $\gamma > 0$: the EKF runs with $\gamma Q_{v0}$, $\gamma R_0$ (default 10).
+    /// $\gamma > 0$: the EKF runs with $\gamma Q_{v0}$, $\gamma R_0$ \[10\].
     pub guess: f64,
-    /// $\rho \ge 0$ of the penalty on the scaled $Q_v$ (default 0).
+    /// $\rho \ge 0$ of the penalty on the scaled $Q_v$ \[0\].
     pub trace_penalty: f64,
     /// Eigenvalues of the scaled normal matrix $H$ at most `rank_tol` $\lambda_{max}$ count
-    /// as zero (default 1e-12) (singular values of the scaled least-squares matrix below
+    /// as zero [1e-12] (singular values of the scaled least-squares matrix below
     /// $10^{-6}\sigma_{max}$).
     pub rank_tol: f64,
 }
@@ -149,13 +149,13 @@ struct Window {
 /// use ekf::Gaussian;
 /// use nalgebra::{dmatrix, DMatrix};
 /// use tuner::tuning::als::{als_time_varying, AlsTimeVaryingSettings};
-/// let sys = LinearSystem::new(dmatrix!(default 0.9), DMatrix::zeros(1, 0), dmatrix!(default 1.0))?;
-/// let meas = LinearMeasurement::new(dmatrix!(default 1.0), DMatrix::zeros(1, 0))?;
+/// let sys = LinearSystem::new(dmatrix![0.9], DMatrix::zeros(1, 0), dmatrix![1.0])?;
+/// let meas = LinearMeasurement::new(dmatrix![1.0], DMatrix::zeros(1, 0))?;
 /// // a log of y = x + v, x⁺ = 0.9 x + w (a deterministic stand-in for the example)
 /// let z: Vec<f64> = (0..2000).map(|k| ((k * 7919) % 1000) as f64 / 500.0 - 1.0).collect();
-/// let prior = Gaussian::new(&(default 0.0), dmatrix!(default 1.0))?;
+/// let prior = Gaussian::new(&[0.0], dmatrix![1.0])?;
 /// let s = AlsTimeVaryingSettings { lags: 5, burn_in: 50, ..Default::default() };
-/// let est = als_time_varying(&sys, &meas, &[], &z, &prior, &dmatrix!(default 1.0), &dmatrix!(default 1.0), &s)?;
+/// let est = als_time_varying(&sys, &meas, &[], &z, &prior, &dmatrix![1.0], &dmatrix![1.0], &s)?;
 /// assert_eq!((est.qv.nrows(), est.r.nrows(), est.samples), (1, 1, 2000 - 5 + 1 - 50));
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
