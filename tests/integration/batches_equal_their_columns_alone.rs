@@ -2,9 +2,9 @@
 //! alone, to the bit, although the columns that share the first column's arm
 //! configuration reuse its kinematics, mass matrix and factor, and those that share its
 //! q̇_a too its bias torque and pass (at the first RK4 stage; the kinematics also at the
-//! second) (`flexrobot::robot::dynamics::SharedConfiguration`): on the calling thread and split
-//! over a two-thread pool, for the RK4 step (with and without noise columns) and for the
-//! measurement.
+//! second) (`flexrobot::robot::dynamics::SharedConfiguration`): on the calling thread
+//! and split over a two-thread pool, for the RK4 step (with and without noise columns;
+//! one and two sub-steps), the Euler step, and the measurement.
 
 use crate::common::{random_state, rng};
 use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
@@ -51,7 +51,12 @@ fn sigma_columns(robot: &Robot, x: &[f64], seed: u64) -> DMatrix<f64> {
     DMatrix::from_fn(nx, cols.len(), |i, j| cols[j][i])
 }
 
-fn check_batches(robot: &Robot, seed: u64, pool: Option<&rayon::ThreadPool>) {
+/// RK4 at Ts = 0.5 ms in `substeps` sub-steps.
+fn rk4(substeps: usize) -> Discretization {
+    Discretization::new(Scheme::Rk4, 5e-4, substeps).unwrap()
+}
+
+fn check_batches(robot: &Robot, disc: Discretization, seed: u64, pool: Option<&rayon::ThreadPool>) {
     let (nx, nw, nz) = (
         robot.n_state(),
         robot.n_disturbance(),
@@ -62,11 +67,7 @@ fn check_batches(robot: &Robot, seed: u64, pool: Option<&rayon::ThreadPool>) {
     x[2 * robot.n_joints() + 1] = 0.0;
     let cols = sigma_columns(robot, &x, seed + 1);
     let m = cols.ncols();
-    let model = DiscreteRobot::new(
-        robot.clone(),
-        Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap(),
-    )
-    .unwrap();
+    let model = DiscreteRobot::new(robot.clone(), disc).unwrap();
     // noise columns (x; w): the last 2N rows of w are the augmented UKF's own spread
     let mut r = rng(seed + 2);
     let xw = DMatrix::from_fn(nx + nw, m, |i, j| {
@@ -137,9 +138,13 @@ fn six_axis_batches_equal_each_column_alone_to_the_bit() {
         .build()
         .unwrap();
     for seed in [1, 2] {
-        check_batches(&robot, seed, None);
-        check_batches(&robot, seed, Some(&pool));
+        check_batches(&robot, rk4(1), seed, None);
+        check_batches(&robot, rk4(1), seed, Some(&pool));
     }
+    // sub-steps (only the first has the shared second stage) and Euler (no second stage)
+    check_batches(&robot, rk4(2), 3, Some(&pool));
+    let euler = Discretization::new(Scheme::Euler, 5e-4, 2).unwrap();
+    check_batches(&robot, euler, 4, Some(&pool));
 }
 
 #[test]
@@ -150,6 +155,6 @@ fn two_axis_batches_equal_each_column_alone_to_the_bit() {
         Robot::two_axis_nominal(),
         Robot::two_axis_from_urdf().unwrap(),
     ] {
-        check_batches(&robot, 3, None);
+        check_batches(&robot, rk4(1), 3, None);
     }
 }

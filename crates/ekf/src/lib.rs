@@ -44,26 +44,27 @@
 //!
 //! One measurement update and one time update, from the criterion benches
 //! (`cargo bench --bench filters` for the closed-form row, `cargo bench --bench
-//! filters_scaling` for the URDF rows), on the project's 2-core x86_64 VM, medians of
-//! one run of each at 19:13 on 2026-12-21 (load 1.5; expect ±20 % between runs on this
-//! shared machine, which was slower that day than on 2026-12-15: the benches of that
-//! day's code, rebuilt, took 3.4–4.8× the times this table showed then). The work grows
-//! with the state length $n$ roughly as $n^3$ for the covariance products and, for the
-//! UKF, as $2n+1$ model evaluations; for a URDF chain the robot's own $f$ and its
-//! analytic Jacobians dominate.
+//! filters_scaling` for the URDF rows), on the project's 2-core x86_64 VM: medians of one
+//! run of each at 19:13 on 2026-12-21 (load 1.5), but for the six-axis UKF on two
+//! threads, the median of 17 runs at 19:09–19:21. On this shared machine one bench's
+//! runs spread from −15 % to +50 % about their median, and the machine was slower that
+//! day than on 2026-12-15: the benches of that day's code, rebuilt, took 3.4–4.8× the
+//! times this table showed then. The work grows with the state length $n$ roughly as
+//! $n^3$ for the covariance products and, for the UKF, as $2n+1$ model evaluations; for a
+//! URDF chain the robot's own $f$ and its analytic Jacobians dominate.
 //!
 //! | model | $n$ | EKF-Euler, additive | EKF-RK4, B(x) (4.2) | UKF-RK4, additive | UKF-RK4, augmented |
 //! |---|---|---|---|---|---|
 //! | two-axis robot, closed form | 8 | 2.9 µs | 6.3 µs | 20 µs | 28 µs |
 //! | two-axis robot, URDF chain | 8 | | 15 µs | 56 µs | |
-//! | six-axis KR 210-like URDF chain | 24 | | 75 µs | 404 µs (248 µs on two threads) | |
+//! | six-axis KR 210-like URDF chain | 24 | | 75 µs | 404 µs; on two threads 272 µs (231–403) | |
 //!
 //! The six-axis UKF splits its sigma points over two threads when it runs on a rayon
 //! pool (`flexrobot::parallel`). In instructions, which do not depend on the load
 //! (callgrind), the six-axis UKF-RK4 takes 1.80 M per sample and the EKF-RK4 B(x) 415 k,
 //! against 33 k for the two-axis EKF-RK4 B(x) (`filters_scaling`'s `two-axis`).
 //!
-//! At 2 kHz the budget is 500 µs per sample.
+//! At 2 kHz a sample lasts 500 µs; the project's budget for a filter there is 250 µs.
 
 pub mod bias;
 pub mod bound;

@@ -5,20 +5,23 @@
 //! # Method
 //! Reduction by $\pi/2$ (Cody & Waite, *Software Manual for the Elementary Functions*,
 //! 1980, ch. 8): $k = \mathrm{round}(2q/\pi)$ and $r = q - k\pi/2$ with $\pi/2$ in three
-//! parts, the first two of 33 significant bits, so that $kP_1$ and $kP_2$ are exact for
+//! parts, the first two of at most 33 significant bits, so that $kP_1$ and $kP_2$ are exact for
 //! $|k| < 2^{20}$ and $q - kP_1$ is exact (Sterbenz); $|r| \le \pi/4$, to within its last
 //! rounding. Then the Taylor series on $|r| \le \pi/4$, through $r^{17}$ for the sine and
 //! $r^{18}$ for the cosine, whose first omitted terms are below $10^{-19}$, and the
 //! quadrant $k \bmod 4$ swaps and negates them.
 //!
-//! The result is within 1 ulp of the library's for $|q| < 64$ (ten turns either way)
-//! and 2 ulp up to $10^5$ (the tests measure it on random and edge angles); the library's
+//! The result is within 1 ulp of glibc's for $|q| < 64$ (ten turns either way) and 2 ulp
+//! up to $10^5$ (the tests measure it against the platform's C library on random and edge
+//! angles; glibc's own error is about half an ulp, so this one's is about 1.4 ulp at
+//! most: $r$ is rounded once, where fdlibm carries it as two doubles); the library's
 //! own result is used for $|q| > 10^5$ (past every joint's range, where the reduction
 //! would need more parts of $\pi/2$), for non-finite $q$, and $\sin q = q$, $\cos q = 1$
 //! for $|q| < 10^{-8}$, where they are the correctly rounded values (and the sign of a
 //! zero is kept).
 
-/// $\pi/2 = P_1 + P_2 + P_3$ to about 120 bits; $P_1$, $P_2$ of 33 significant bits.
+/// $\pi/2 = P_1 + P_2 + P_3$ to about 120 bits; $P_1$, $P_2$ of at most 33 significant
+/// bits (31 and 32).
 const PIO2_1: f64 = 1.570_796_326_734_125_6;
 const PIO2_2: f64 = 6.077_100_506_303_966e-11;
 const PIO2_3: f64 = 2.022_266_248_795_950_6e-21;
@@ -133,6 +136,12 @@ mod tests {
                 .flat_map(|q| [q, -q]),
         );
         assert!(e <= 1.0, "{e} ulp at q = {q:e} (small)");
+        // below the cut-off, the correctly rounded values themselves
+        let tiny = (0..800)
+            .map(|i| 1e-300 * 2.5_f64.powi(i))
+            .filter(|q| *q < 1e-8);
+        let (e, q) = worst(tiny.flat_map(|q| [q, -q]));
+        assert_eq!(e, 0.0, "at q = {q:e} (below the cut-off)");
     }
 
     #[test]

@@ -545,3 +545,35 @@ impl DiscreteRobot {
         })?)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{DiscreteRobot, Discretization, Scheme};
+    use crate::Robot;
+    use nalgebra::DMatrix;
+
+    #[test]
+    fn columns_that_change_only_the_motor_rates_are_served_at_both_shared_stages() {
+        // the mean and two columns that differ from it in q̇_m alone: at their first RK4
+        // stage they share the mean's (q_a, q̇_a), at their second its second-stage q_a;
+        // a stage sum that no longer matched rk4::second_stage_configuration would leave
+        // the second slot unserved (and the results unchanged)
+        let robot = Robot::six_axis();
+        let (n, nx) = (robot.n_joints(), robot.n_state());
+        let model = DiscreteRobot::new(
+            robot.clone(),
+            Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap(),
+        )
+        .unwrap();
+        let x: Vec<f64> = (0..nx).map(|i| 0.1 + 0.03 * i as f64).collect();
+        let cols = DMatrix::from_fn(nx, 3, |i, j| {
+            x[i] + if j > 0 && i == 3 * n + j { 0.2 } else { 0.0 }
+        });
+        let mut d = model.new_data();
+        let mut next = DMatrix::zeros(nx, 3);
+        model
+            .step_columns(&mut d, &cols, &[0.0; 6], &mut next)
+            .unwrap();
+        assert_eq!(d.robot.shared_hits(), [2, 2]);
+    }
+}

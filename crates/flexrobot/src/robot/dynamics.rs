@@ -31,6 +31,9 @@ use nalgebra::DMatrix;
 #[derive(Clone, Debug)]
 pub(crate) struct SharedConfiguration {
     slots: [Slot; KEPT_PASSES],
+    /// Evaluations served from each slot since the workspace was made (for the tests).
+    #[cfg(test)]
+    hits: [usize; KEPT_PASSES],
 }
 
 /// One shared configuration, kept in the arm workspace's pass of the same index.
@@ -64,6 +67,8 @@ impl SharedConfiguration {
                 qd: vec![0.0; n],
                 tau: vec![0.0; n],
             }),
+            #[cfg(test)]
+            hits: [0; KEPT_PASSES],
         }
     }
 
@@ -77,6 +82,18 @@ impl SharedConfiguration {
 }
 
 impl RobotData {
+    /// Evaluations served from each shared slot so far, this workspace and its helper.
+    #[cfg(test)]
+    pub(crate) fn shared_hits(&self) -> [usize; KEPT_PASSES] {
+        let mut hits = self.shared.hits;
+        if let Some(h) = self.helper.as_deref() {
+            for (a, b) in hits.iter_mut().zip(h.shared_hits()) {
+                *a += b;
+            }
+        }
+        hits
+    }
+
     /// Name the configurations `qs` (each of length N, at most [`KEPT_PASSES`]) that the
     /// columns of the coming batch share, in this workspace and its helper; an empty
     /// `qs` ends the batch. Robots of at most two joints ignore it.
@@ -136,6 +153,11 @@ impl Robot {
         let slot = if n != 2 { d.shared.at(q) } else { None };
         match slot.map(|k| (k, &d.shared.slots[k])) {
             Some((k, kept)) if kept.state == Shared::Kept => {
+                #[cfg(test)]
+                {
+                    d.shared.hits[k] += 1;
+                }
+                let kept = &d.shared.slots[k];
                 d.chol.copy_from(&kept.chol);
                 if crate::arm::same_bits(&kept.qd, qd) {
                     d.tau.as_mut_slice()[..n].copy_from_slice(&kept.tau);
@@ -324,6 +346,8 @@ mod tests {
         assert_eq!(f(&mut d, &second), fresh(&second));
         second[2 * n] = 0.1;
         assert_eq!(f(&mut d, &second), fresh(&second));
+        d.shared.slots[1].chol *= 1.5;
+        assert_ne!(f(&mut d, &second), fresh(&second));
         // at another q_a, and after the batch, nothing kept is used
         let mut other = x.clone();
         other[0] += 0.1;

@@ -95,7 +95,7 @@ pub struct SerialChain {
 
 /// How many world passes a [`ChainData`] keeps for a batch's shared configurations
 /// ([`SerialChain::keep_pass`]): a UKF's sigma points share the mean's $q_a$ at their
-/// first RK4 stage and, some of them, at their second.
+/// first RK4 stage and, some of them, the mean's second-stage $q_a$ at their second.
 pub(crate) const KEPT_PASSES: usize = 2;
 
 /// Scratch space for [`SerialChain`] evaluations, sized once by [`SerialChain::new_data`].
@@ -352,6 +352,9 @@ impl SerialChain {
     /// $(q, \dot q)$) as pass `slot` ($<$ [`KEPT_PASSES`]) for [`Self::bias_from_kept`]
     /// and [`Self::restore_kept`].
     pub(crate) fn keep_pass(&self, d: &mut ChainData, slot: usize) {
+        // the kinematics always (a pass kept by an earlier batch at the same q must not
+        // stand in for this one's), then the motion
+        d.kept[slot].copy_kinematics_from(&d.world);
         d.kept[slot].copy_motion_from(&d.world);
     }
 
