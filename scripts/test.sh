@@ -22,7 +22,9 @@ echo "== cargo tests (Rust workspace, profile ci)"
 cargo test --profile ci --workspace --exclude flexrobot-python --no-fail-fast
 
 echo "== rustdoc (the crates' docs build, every link resolving)"
-RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --quiet -p ekf -p flexrobot -p tuner
+# the ci profile, whose dependencies the tests built (the default profile would check
+# them all again: four minutes against one)
+RUSTDOCFLAGS="-D warnings" cargo doc --profile ci --no-deps --quiet -p ekf -p flexrobot -p tuner
 
 echo "== pytest (Python package)"
 python -m pytest -q
