@@ -134,14 +134,10 @@ impl WorldPass {
         self.made = other.made;
     }
 
-    /// The whole pass of `other` that [`SerialChain::world_dynamics`] at $\ddot q = 0$
-    /// leaves (what [`Self::copy_kinematics_from`] copies, and $\dot S_i$, $v_i$, $a_i$,
-    /// $F_i$, $\dot q$), so that this pass is as if made at its $(q, \dot q)$: the
-    /// kinematics only where this pass does not have them already.
+    /// The motion part of `other` that [`SerialChain::world_dynamics`] at $\ddot q = 0$
+    /// writes ($\dot S_i$, $v_i$, $a_i$, $F_i$, $\dot q$): with the kinematics of the same
+    /// $q$, this pass is then as if made at `other`'s $(q, \dot q)$.
     pub(crate) fn copy_motion_from(&mut self, other: &WorldPass) {
-        if !self.has_poses_of(other) {
-            self.copy_kinematics_from(other);
-        }
         let motion = [
             (&mut self.sd, &other.sd),
             (&mut self.v, &other.v),

@@ -149,6 +149,7 @@ impl DiscreteData {
         let n = self.stage.len() / 4;
         match (x0.and_then(|x| x.get(..4 * n)), rk4_h) {
             (Some(x), Some(h)) => {
+                // the stage vector as scratch: the batch's own steps overwrite it after
                 let second = &mut self.stage.as_mut_slice()[..n];
                 rk4::second_stage_configuration(h, x, second);
                 self.robot.share_configuration(&[&x[..n], second]);

@@ -150,9 +150,10 @@ impl Robot {
     ) -> Result<()> {
         let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
         self.gear_torque(d, x, n);
+        // a named slot at q: kept already (serve it) or not yet (keep this evaluation)
         let slot = if n != 2 { d.shared.at(q) } else { None };
-        match slot.map(|k| (k, &d.shared.slots[k])) {
-            Some((k, kept)) if kept.state == Shared::Kept => {
+        match slot.filter(|&k| d.shared.slots[k].state == Shared::Kept) {
+            Some(k) => {
                 #[cfg(test)]
                 {
                     d.shared.hits[k] += 1;
@@ -167,7 +168,7 @@ impl Robot {
                         .bias_from_kept(&mut d.arm, k, qd, d.tau.as_mut_slice());
                 }
             }
-            _ => {
+            None => {
                 self.arm
                     .mass_matrix_and_bias(&mut d.arm, q, qd, &mut d.chol, d.tau.as_mut_slice());
                 if n == 2 {

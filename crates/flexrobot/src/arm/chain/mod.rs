@@ -353,9 +353,17 @@ impl SerialChain {
     /// and [`Self::restore_kept`].
     pub(crate) fn keep_pass(&self, d: &mut ChainData, slot: usize) {
         // the kinematics always (a pass kept by an earlier batch at the same q must not
-        // stand in for this one's), then the motion
+        // stand in for this one's)
         d.kept[slot].copy_kinematics_from(&d.world);
         d.kept[slot].copy_motion_from(&d.world);
+    }
+
+    /// The kinematics kept in `slot` into the last world pass, unless it has them
+    /// already (the last evaluation was at the same $q$).
+    fn kinematics_from_kept(d: &mut ChainData, slot: usize) {
+        if !d.world.has_poses_of(&d.kept[slot]) {
+            d.world.copy_kinematics_from(&d.kept[slot]);
+        }
     }
 
     /// The bias torque of [`Self::mass_matrix_and_bias`] at $(q, \dot q)$ into `tau`, the
@@ -365,9 +373,7 @@ impl SerialChain {
     pub(crate) fn bias_from_kept(
         &self, d: &mut ChainData, slot: usize, qd: &[f64], tau: &mut [f64],
     ) {
-        if !d.world.has_poses_of(&d.kept[slot]) {
-            d.world.copy_kinematics_from(&d.kept[slot]);
-        }
+        Self::kinematics_from_kept(d, slot);
         self.world_dynamics(&mut d.world, qd, None, tau);
     }
 
@@ -376,6 +382,7 @@ impl SerialChain {
     /// what reads the pass after the dynamics (the specific force, the joint axes) then
     /// reads the numbers a pass of its own would have made.
     pub(crate) fn restore_kept(&self, d: &mut ChainData, slot: usize) {
+        Self::kinematics_from_kept(d, slot);
         d.world.copy_motion_from(&d.kept[slot]);
     }
 
