@@ -1,7 +1,8 @@
 //! A batch of columns (a UKF's sigma points) evaluates each column as it would be
 //! alone, to the bit, although the columns that share the first column's arm
-//! configuration reuse its kinematics, mass matrix and factor, and those that share its
-//! q̇_a too its bias torque and pass (at the first RK4 stage; the kinematics also at the
+//! configuration reuse its kinematics (the closed-form two-axis arm: its sines and
+//! cosines), mass matrix and factor, and those that share its q̇_a too its bias torque
+//! and pass (at the first RK4 stage; the kinematics also at the
 //! second) (`flexrobot::robot::dynamics::SharedConfiguration`): on the calling thread
 //! and split over a two-thread pool, for the RK4 step (with and without noise columns;
 //! one and two sub-steps), the Euler step, and the measurement.
@@ -149,12 +150,22 @@ fn six_axis_batches_equal_each_column_alone_to_the_bit() {
 
 #[test]
 fn two_axis_batches_equal_each_column_alone_to_the_bit() {
-    // robots of two joints share nothing (the closed form caches its own trigonometry):
-    // the batches still equal their columns alone, for the closed form and for the chain
+    // the closed form shares its sines and cosines, M_a and its inverse, and the bias
+    // torque (the chain: its pass and factor), in the same slots as the six-axis chain
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
     for robot in [
         Robot::two_axis_nominal(),
         Robot::two_axis_from_urdf().unwrap(),
     ] {
-        check_batches(&robot, rk4(1), 3, None);
+        for seed in [3, 5] {
+            check_batches(&robot, rk4(1), seed, None);
+            check_batches(&robot, rk4(1), seed, Some(&pool));
+        }
+        check_batches(&robot, rk4(2), 7, Some(&pool));
+        let euler = Discretization::new(Scheme::Euler, 5e-4, 2).unwrap();
+        check_batches(&robot, euler, 8, None);
     }
 }

@@ -61,6 +61,9 @@ pub struct ArmData {
     chain: Option<ChainData>,
     /// The two-axis arm's sines and cosines of the last configuration.
     trig: TwoAxisTrig,
+    /// The two-axis arm's sines and cosines kept at each shared configuration
+    /// ([`Arm::keep_pass`]).
+    kept_trig: [TwoAxisTrig; KEPT_PASSES],
 }
 
 impl ArmData {
@@ -103,6 +106,7 @@ impl Arm {
                 Arm::Chain(c) => Some(c.new_data()),
             },
             trig: TwoAxisTrig::new(),
+            kept_trig: [TwoAxisTrig::new(); KEPT_PASSES],
         }
     }
 
@@ -134,31 +138,41 @@ impl Arm {
         }
     }
 
-    /// A chain's [`SerialChain::keep_pass`] into `slot` ($<$ [`KEPT_PASSES`]); `false`
-    /// (nothing kept) for the two-axis arm, whose closed form has nothing worth keeping.
-    pub(crate) fn keep_pass(&self, d: &mut ArmData, slot: usize) -> bool {
+    /// Keep what the last [`Self::mass_matrix_and_bias`] computed at its $q$ into `slot`
+    /// ($<$ [`KEPT_PASSES`]): a chain's [`SerialChain::keep_pass`], the two-axis arm's
+    /// sines and cosines (two `sin_cos`, most of the closed form's cost).
+    #[inline]
+    pub(crate) fn keep_pass(&self, d: &mut ArmData, slot: usize) {
         match self {
-            Arm::TwoAxis(_) => false,
-            Arm::Chain(c) => {
-                c.keep_pass(d.chain(), slot);
-                true
-            }
+            Arm::TwoAxis(_) => d.kept_trig[slot] = d.trig,
+            Arm::Chain(c) => c.keep_pass(d.chain(), slot),
         }
     }
 
-    /// A chain's [`SerialChain::bias_from_kept`] (only after [`Self::keep_pass`] into
-    /// `slot` returned `true`).
+    /// The bias torque $C(q,\dot q)\dot q + G(q)$ at the $q$ kept in `slot` (after
+    /// [`Self::keep_pass`] into it) and a new `qd`, leaving the arm's workspace as a
+    /// fresh [`Self::mass_matrix_and_bias`] there would: a chain's
+    /// [`SerialChain::bias_from_kept`], the two-axis arm's closed form on its kept
+    /// sines and cosines.
+    #[inline]
     pub(crate) fn bias_from_kept(&self, d: &mut ArmData, slot: usize, qd: &[f64], tau: &mut [f64]) {
-        if let Arm::Chain(c) = self {
-            c.bias_from_kept(d.chain(), slot, qd, tau);
+        match self {
+            Arm::TwoAxis(a) => {
+                d.trig = d.kept_trig[slot];
+                a.bias_from(&d.trig, qd, tau);
+            }
+            Arm::Chain(c) => c.bias_from_kept(d.chain(), slot, qd, tau),
         }
     }
 
-    /// A chain's [`SerialChain::restore_kept`] (only after [`Self::keep_pass`] into `slot`
-    /// returned `true`).
+    /// The arm's workspace as the evaluation kept in `slot` left it (after
+    /// [`Self::keep_pass`] into it): a chain's [`SerialChain::restore_kept`], the two-axis
+    /// arm's sines and cosines.
+    #[inline]
     pub(crate) fn restore_kept(&self, d: &mut ArmData, slot: usize) {
-        if let Arm::Chain(c) = self {
-            c.restore_kept(d.chain(), slot);
+        match self {
+            Arm::TwoAxis(_) => d.trig = d.kept_trig[slot],
+            Arm::Chain(c) => c.restore_kept(d.chain(), slot),
         }
     }
 

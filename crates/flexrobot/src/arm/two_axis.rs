@@ -110,7 +110,7 @@ pub struct TwoAxisArm {
 /// times per sample, and sigma points differing only in velocities share $q$.
 ///
 /// Keyed on the bits of $q$, so a hit returns exactly what a fresh evaluation would.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct TwoAxisTrig {
     key: [u64; 2],
     s1: f64,
@@ -138,8 +138,9 @@ impl TwoAxisTrig {
     }
 
     fn refresh(&mut self, q: &[f64]) {
-        (self.s1, self.c1) = q[0].sin_cos();
-        (self.s2, self.c2) = q[1].sin_cos();
+        // inlined (super::trig): the library calls were a fifth of a UKF step
+        (self.s1, self.c1) = super::trig::sin_cos(q[0]);
+        (self.s2, self.c2) = super::trig::sin_cos(q[1]);
         // angle addition rather than a third sin_cos (a third of the time of a refresh);
         // it differs from sin_cos(q1 + q2) by a few ulp
         self.sphi = self.s1 * self.c2 + self.c1 * self.s2;
@@ -239,13 +240,19 @@ impl TwoAxisArm {
         &self, t: &mut TwoAxisTrig, q: &[f64], qd: &[f64], m: &mut DMatrix<f64>, tau: &mut [f64],
     ) {
         let t = t.at(q);
-        let h = -self.a * t.c2;
         let m12 = self.b - self.a * t.s2;
         let m = m.as_mut_slice();
         m[0] = self.a1 + self.b - 2.0 * self.a * t.s2;
         m[1] = m12;
         m[2] = m12;
         m[3] = self.b;
+        self.bias_from(t, qd, tau);
+    }
+
+    /// The bias torque $C(q,\dot q)\dot q + G(q)$ from the sines and cosines at $q$.
+    #[inline(always)]
+    pub(super) fn bias_from(&self, t: &TwoAxisTrig, qd: &[f64], tau: &mut [f64]) {
+        let h = -self.a * t.c2;
         self.gravity_from(t, tau);
         tau[0] += h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]);
         tau[1] -= h * qd[0] * qd[0];

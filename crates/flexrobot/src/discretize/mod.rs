@@ -559,22 +559,27 @@ mod tests {
         // stage they share the mean's (q_a, q̇_a), at their second its second-stage q_a;
         // a stage sum that no longer matched rk4::second_stage_configuration would leave
         // the second slot unserved (and the results unchanged)
-        let robot = Robot::six_axis();
-        let (n, nx) = (robot.n_joints(), robot.n_state());
-        let model = DiscreteRobot::new(
-            robot.clone(),
-            Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap(),
-        )
-        .unwrap();
-        let x: Vec<f64> = (0..nx).map(|i| 0.1 + 0.03 * i as f64).collect();
-        let cols = DMatrix::from_fn(nx, 3, |i, j| {
-            x[i] + if j > 0 && i == 3 * n + j { 0.2 } else { 0.0 }
-        });
-        let mut d = model.new_data();
-        let mut next = DMatrix::zeros(nx, 3);
-        model
-            .step_columns(&mut d, &cols, &[0.0; 6], &mut next)
+        for robot in [Robot::six_axis(), Robot::two_axis_nominal()] {
+            let (n, nx) = (robot.n_joints(), robot.n_state());
+            let model = DiscreteRobot::new(
+                robot.clone(),
+                Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap(),
+            )
             .unwrap();
-        assert_eq!(d.robot.shared_hits(), [2, 2]);
+            let x: Vec<f64> = (0..nx).map(|i| 0.1 + 0.03 * i as f64).collect();
+            let cols = DMatrix::from_fn(nx, 3, |i, j| {
+                x[i] + if j > 0 && i == 3 * n + j - 1 {
+                    0.2
+                } else {
+                    0.0
+                }
+            });
+            let mut d = model.new_data();
+            let mut next = DMatrix::zeros(nx, 3);
+            model
+                .step_columns(&mut d, &cols, &vec![0.0; n], &mut next)
+                .unwrap();
+            assert_eq!(d.robot.shared_hits(), [2, 2], "{n} joints");
+        }
     }
 }

@@ -11,8 +11,9 @@ use nalgebra::DMatrix;
 
 /// The arm configurations $q_a$ that many columns of a batch share, and what
 /// [`Robot::arm_acceleration`] computes there: the chain's poses, screws and inertias,
-/// $M_a$ and its Cholesky factor (more than half of $f$ on the six-axis robot), and the
-/// bias torque at the first evaluation's $\dot q_a$.
+/// $M_a$ and its Cholesky factor (more than half of $f$ on the six-axis robot), or the
+/// two-axis arm's sines and cosines, $M_a$ and $M_a^{-1}$ (two `sin_cos`, about a
+/// third of its $f$), and the bias torque at the first evaluation's $\dot q_a$.
 ///
 /// A UKF's sigma points $\hat x \pm \gamma L_{:,i}$ of a lower-triangular $L$ leave
 /// the rows before $i$ untouched, bit for bit. With the state ordered
@@ -41,7 +42,10 @@ pub(crate) struct SharedConfiguration {
 struct Slot {
     state: Shared,
     q: Vec<f64>,
+    /// The Cholesky factor of $M_a$; for two joints $M_a$ itself, and `minv` its inverse
+    /// (empty for more joints).
     chol: DMatrix<f64>,
+    minv: DMatrix<f64>,
     /// $\dot q_a$ of the evaluation kept, and its bias torque.
     qd: Vec<f64>,
     tau: Vec<f64>,
@@ -49,7 +53,7 @@ struct Slot {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Shared {
-    /// No batch is running, or the robot has at most two joints.
+    /// No batch is running.
     Off,
     /// `q` is named; nothing is kept yet.
     Named,
@@ -64,6 +68,11 @@ impl SharedConfiguration {
                 state: Shared::Off,
                 q: vec![0.0; n],
                 chol: DMatrix::zeros(n, n),
+                minv: if n == 2 {
+                    DMatrix::zeros(2, 2)
+                } else {
+                    DMatrix::zeros(0, 0)
+                },
                 qd: vec![0.0; n],
                 tau: vec![0.0; n],
             }),
@@ -72,12 +81,13 @@ impl SharedConfiguration {
         }
     }
 
-    /// The slot named at `q` ([`crate::arm::same_bits`]), if any.
-    #[inline]
-    fn at(&self, q: &[f64]) -> Option<usize> {
+    /// The slot named at `q` (length `n`, compared by [`crate::arm::same_bits`]), if any.
+    #[inline(always)]
+    fn at(&self, q: &[f64], n: usize) -> Option<usize> {
+        // on slices of length n: for a constant n (two joints) the comparison unrolls
         self.slots
             .iter()
-            .position(|s| s.state != Shared::Off && crate::arm::same_bits(&s.q, q))
+            .position(|s| s.state != Shared::Off && crate::arm::same_bits(&s.q[..n], &q[..n]))
     }
 }
 
@@ -96,7 +106,7 @@ impl RobotData {
 
     /// Name the configurations `qs` (each of length N, at most [`KEPT_PASSES`]) that the
     /// columns of the coming batch share, in this workspace and its helper; an empty
-    /// `qs` ends the batch. Robots of at most two joints ignore it.
+    /// `qs` ends the batch.
     pub(crate) fn share_configuration(&mut self, qs: &[&[f64]]) {
         debug_assert!(
             qs.len() <= KEPT_PASSES,
@@ -104,7 +114,7 @@ impl RobotData {
         );
         for (k, s) in self.shared.slots.iter_mut().enumerate() {
             match qs.get(k) {
-                Some(q) if s.q.len() > 2 && q.len() == s.q.len() => {
+                Some(q) if q.len() == s.q.len() => {
                     s.q.copy_from_slice(q);
                     s.state = Shared::Named;
                 }
@@ -151,7 +161,7 @@ impl Robot {
         let (q, qd) = (&x[..n], &x[2 * n..3 * n]);
         self.gear_torque(d, x, n);
         // a named slot at q: kept already (serve it) or not yet (keep this evaluation)
-        let slot = if n != 2 { d.shared.at(q) } else { None };
+        let slot = d.shared.at(q, n);
         match slot.filter(|&k| d.shared.slots[k].state == Shared::Kept) {
             Some(k) => {
                 #[cfg(test)]
@@ -159,9 +169,13 @@ impl Robot {
                     d.shared.hits[k] += 1;
                 }
                 let kept = &d.shared.slots[k];
-                d.chol.copy_from(&kept.chol);
-                if crate::arm::same_bits(&kept.qd, qd) {
-                    d.tau.as_mut_slice()[..n].copy_from_slice(&kept.tau);
+                // copies of constant length for two joints
+                d.chol.as_mut_slice()[..n * n].copy_from_slice(&kept.chol.as_slice()[..n * n]);
+                if n == 2 {
+                    d.minv.as_mut_slice()[..4].copy_from_slice(&kept.minv.as_slice()[..4]);
+                }
+                if crate::arm::same_bits(&kept.qd[..n], qd) {
+                    d.tau.as_mut_slice()[..n].copy_from_slice(&kept.tau[..n]);
                     self.arm.restore_kept(&mut d.arm, k);
                 } else {
                     self.arm
@@ -176,15 +190,17 @@ impl Robot {
                 } else {
                     cholesky_in_place(&mut d.chol)
                         .map_err(|pivot| Error::MassMatrixNotPositiveDefinite { pivot })?;
-                    if let Some(k) = slot {
-                        if self.arm.keep_pass(&mut d.arm, k) {
-                            let s = &mut d.shared.slots[k];
-                            s.chol.copy_from(&d.chol);
-                            s.qd.copy_from_slice(qd);
-                            s.tau.copy_from_slice(&d.tau.as_slice()[..n]);
-                            s.state = Shared::Kept;
-                        }
+                }
+                if let Some(k) = slot {
+                    self.arm.keep_pass(&mut d.arm, k);
+                    let s = &mut d.shared.slots[k];
+                    s.chol.as_mut_slice()[..n * n].copy_from_slice(&d.chol.as_slice()[..n * n]);
+                    if n == 2 {
+                        s.minv.as_mut_slice()[..4].copy_from_slice(&d.minv.as_slice()[..4]);
                     }
+                    s.qd[..n].copy_from_slice(qd);
+                    s.tau[..n].copy_from_slice(&d.tau.as_slice()[..n]);
+                    s.state = Shared::Kept;
                 }
             }
         }
@@ -301,8 +317,28 @@ mod tests {
 
     #[test]
     fn a_shared_configuration_is_kept_at_its_first_evaluation_and_used_after() {
-        let robot = Robot::six_axis();
+        check_shared_configuration(Robot::six_axis());
+    }
+
+    #[test]
+    fn the_two_axis_closed_form_shares_its_configuration_as_a_chain_does() {
+        check_shared_configuration(Robot::two_axis_nominal());
+        check_shared_configuration(Robot::two_axis_from_urdf().unwrap());
+    }
+
+    /// What `M_a`'s inverse is served from: the factor of a chain, or for two joints the
+    /// inverse kept beside `M_a` (the two-axis `chol` slot holds `M_a` itself).
+    fn served_inverse(s: &mut super::Slot) -> &mut nalgebra::DMatrix<f64> {
+        if s.q.len() == 2 {
+            &mut s.minv
+        } else {
+            &mut s.chol
+        }
+    }
+
+    fn check_shared_configuration(robot: Robot) {
         let n = robot.n_joints();
+        let last = n - 1;
         let mut d = robot.new_serial_data();
         let mut x = vec![0.0; 4 * n];
         for i in 0..n {
@@ -320,7 +356,7 @@ mod tests {
         let fresh = |x: &[f64]| f(&mut robot.new_data(), x);
         // a second configuration, named in the second slot
         let mut second = x.clone();
-        second[2] -= 0.05;
+        second[last] -= 0.05;
         d.share_configuration(&[&x[..n], &second[..n]]);
         let states = |d: &super::RobotData| d.shared.slots.each_ref().map(|s| s.state);
         assert_eq!(states(&d), [Shared::Named; 2]);
@@ -330,24 +366,24 @@ mod tests {
         assert_eq!(states(&d), [Shared::Kept; 2]);
         // the same q_a at other motor velocities (the same q̇_a): the kept bias torque,
         // equal to a fresh evaluation; made wrong on purpose, it changes the result
-        x[3 * n + 1] = 0.9;
+        x[3 * n + last] = 0.9;
         assert_eq!(f(&mut d, &x), fresh(&x));
-        d.shared.slots[0].tau[3] += 1.0;
+        d.shared.slots[0].tau[last] += 1.0;
         assert_ne!(f(&mut d, &x), fresh(&x));
-        d.shared.slots[0].tau[3] -= 1.0;
+        d.shared.slots[0].tau[last] -= 1.0;
         // the same q_a at another q̇_a: the kept kinematics and factor, the bias anew
         // (the wrong bias is not used), equal to a fresh evaluation; a wrong factor is used
         x[2 * n] = -0.7;
-        d.shared.slots[0].tau[3] += 1.0;
+        d.shared.slots[0].tau[last] += 1.0;
         assert_eq!(f(&mut d, &x), fresh(&x));
-        d.shared.slots[0].chol *= 1.5;
+        *served_inverse(&mut d.shared.slots[0]) *= 1.5;
         assert_ne!(f(&mut d, &x), fresh(&x));
         // the second slot serves its own configuration, between those of the first
         second[3 * n] = 0.4;
         assert_eq!(f(&mut d, &second), fresh(&second));
         second[2 * n] = 0.1;
         assert_eq!(f(&mut d, &second), fresh(&second));
-        d.shared.slots[1].chol *= 1.5;
+        *served_inverse(&mut d.shared.slots[1]) *= 1.5;
         assert_ne!(f(&mut d, &second), fresh(&second));
         // at another q_a, and after the batch, nothing kept is used
         let mut other = x.clone();
