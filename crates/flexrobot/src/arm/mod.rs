@@ -140,7 +140,7 @@ impl Arm {
 
     /// Keep what the last [`Self::mass_matrix_and_bias`] computed at its $q$ into `slot`
     /// ($<$ [`KEPT_PASSES`]): a chain's [`SerialChain::keep_pass`], the two-axis arm's
-    /// sines and cosines (two `sin_cos`, most of the closed form's cost).
+    /// sines and cosines (two `sin_cos`, most of what its mass matrix and bias cost).
     #[inline]
     pub(crate) fn keep_pass(&self, d: &mut ArmData, slot: usize) {
         match self {

@@ -1,7 +1,6 @@
 //! $\sin q$ and $\cos q$ of a joint angle, inlined where the chain's kinematics turn
-//! each joint and where the two-axis closed form refreshes its sines and cosines: the
-//! library call (glibc's `sincos`, about 110 instructions behind a call) was a fifth of
-//! the world-frame kinematics of the six-axis robot, and of a two-axis UKF step.
+//! each joint: the library call (glibc's `sincos`, about 110 instructions behind a call)
+//! was a fifth of the world-frame kinematics of the six-axis robot.
 //!
 //! # Method
 //! Reduction by $\pi/2$ (Cody & Waite, *Software Manual for the Elementary Functions*,

@@ -138,9 +138,10 @@ impl TwoAxisTrig {
     }
 
     fn refresh(&mut self, q: &[f64]) {
-        // inlined (super::trig): the library calls were a fifth of a UKF step
-        (self.s1, self.c1) = super::trig::sin_cos(q[0]);
-        (self.s2, self.c2) = super::trig::sin_cos(q[1]);
+        // the library's, not super::trig's: that one takes 4 % fewer instructions per
+        // two-axis UKF step but its longer series no less time (criterion, 2026-12-21)
+        (self.s1, self.c1) = q[0].sin_cos();
+        (self.s2, self.c2) = q[1].sin_cos();
         // angle addition rather than a third sin_cos (a third of the time of a refresh);
         // it differs from sin_cos(q1 + q2) by a few ulp
         self.sphi = self.s1 * self.c2 + self.c1 * self.s2;
