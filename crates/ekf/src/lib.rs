@@ -61,8 +61,11 @@
 //!
 //! The six-axis UKF splits its sigma points over two threads when it runs on a rayon
 //! pool (`flexrobot::parallel`). In instructions, which do not depend on the load
-//! (callgrind), the six-axis UKF-RK4 takes 1.80 M per sample and the EKF-RK4 B(x) 415 k,
-//! against 33 k for the two-axis EKF-RK4 B(x) (`filters_scaling`'s `two-axis`).
+//! (callgrind, `filters_scaling`, 2026-12-21 22:00), the six-axis UKF-RK4 takes 1.79 M
+//! per sample and the EKF-RK4 B(x) 414 k; the two-axis robot's closed form 94 k and
+//! 33 k, and its URDF chain 220 k and 65 k. The UKF's sigma points that keep the mean's
+//! arm configuration reuse what the robot computed there (the two-axis UKFs took 98 k
+//! and 257 k before its closed form and two-joint chains did too; the same numbers).
 //!
 //! At 2 kHz a sample lasts 500 µs; the project's budget for a filter there is 250 µs.
 
