@@ -2,10 +2,11 @@
 //! alone, to the bit, although the columns that share the first column's arm
 //! configuration reuse its kinematics (the closed-form two-axis arm: its sines and
 //! cosines), mass matrix and factor, and those that share its q̇_a too its bias torque
-//! and pass (at the first RK4 stage; the kinematics also at the
-//! second) (`flexrobot::robot::dynamics::SharedConfiguration`): on the calling thread
-//! and split over a two-thread pool, for the RK4 step (with and without noise columns;
-//! one and two sub-steps), the Euler step, and the measurement.
+//! and pass (at the first RK4 stage; the kinematics also at the second)
+//! (`flexrobot::robot::dynamics::SharedConfiguration`): on the calling thread and on a
+//! two-thread pool (which splits the six-axis robot's columns), for the RK4 step (with
+//! and without noise columns; one and two sub-steps), the Euler step, and the
+//! measurement.
 
 use crate::common::{random_state, rng};
 use flexrobot::{DiscreteRobot, Discretization, Robot, Scheme};
@@ -151,7 +152,9 @@ fn six_axis_batches_equal_each_column_alone_to_the_bit() {
 #[test]
 fn two_axis_batches_equal_each_column_alone_to_the_bit() {
     // the closed form shares its sines and cosines, M_a and its inverse, and the bias
-    // torque (the chain: its pass and factor), in the same slots as the six-axis chain
+    // torque (the two-joint chain: its pass, M_a and its inverse), in the same slots as
+    // the six-axis chain; at 8 states a batch stays on one thread (flexrobot::parallel
+    // splits from 16), so the pool runs check that it does so and changes nothing
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(2)
         .build()

@@ -61,7 +61,7 @@
 //!
 //! The six-axis UKF splits its sigma points over two threads when it runs on a rayon
 //! pool (`flexrobot::parallel`). In instructions, which do not depend on the load
-//! (callgrind, `filters_scaling`, 2026-12-21 22:00), the six-axis UKF-RK4 takes 1.79 M
+//! (callgrind, `filters_scaling`, 2026-12-21 22:00), the six-axis UKF-RK4 takes 1.80 M
 //! per sample and the EKF-RK4 B(x) 414 k; the two-axis robot's closed form 94 k and
 //! 33 k, and its URDF chain 220 k and 65 k. The UKF's sigma points that keep the mean's
 //! arm configuration reuse what the robot computed there (the two-axis UKFs took 98 k

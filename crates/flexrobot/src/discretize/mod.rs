@@ -559,7 +559,11 @@ mod tests {
         // stage they share the mean's (q_a, q̇_a), at their second its second-stage q_a;
         // a stage sum that no longer matched rk4::second_stage_configuration would leave
         // the second slot unserved (and the results unchanged)
-        for robot in [Robot::six_axis(), Robot::two_axis_nominal()] {
+        for robot in [
+            Robot::six_axis(),
+            Robot::two_axis_nominal(),
+            Robot::two_axis_from_urdf().unwrap(),
+        ] {
             let (n, nx) = (robot.n_joints(), robot.n_state());
             let model = DiscreteRobot::new(
                 robot.clone(),

@@ -10,10 +10,11 @@ use ekf::linalg::{cholesky_in_place, cholesky_solve_vec};
 use nalgebra::DMatrix;
 
 /// The arm configurations $q_a$ that many columns of a batch share, and what
-/// [`Robot::arm_acceleration`] computes there: the chain's poses, screws and inertias,
-/// $M_a$ and its Cholesky factor (more than half of $f$ on the six-axis robot), or the
-/// two-axis arm's sines and cosines, $M_a$ and $M_a^{-1}$ (two `sin_cos`, about a
-/// third of its $f$), and the bias torque at the first evaluation's $\dot q_a$.
+/// [`Robot::arm_acceleration`] computes there: a chain's poses, screws and inertias or
+/// the closed-form two-axis arm's sines and cosines (two `sin_cos`, about a third of its
+/// $f$); $M_a$'s Cholesky factor (with the chain's pass, more than half of $f$ on the
+/// six-axis robot), or for two joints $M_a$ and its inverse; and the bias torque at the
+/// first evaluation's $\dot q_a$.
 ///
 /// A UKF's sigma points $\hat x \pm \gamma L_{:,i}$ of a lower-triangular $L$ leave
 /// the rows before $i$ untouched, bit for bit. With the state ordered
@@ -37,7 +38,8 @@ pub(crate) struct SharedConfiguration {
     hits: [usize; KEPT_PASSES],
 }
 
-/// One shared configuration, kept in the arm workspace's pass of the same index.
+/// One shared configuration; what the arm computed there is kept in its workspace under
+/// the same index (a chain's pass, the two-axis arm's sines and cosines).
 #[derive(Clone, Debug)]
 struct Slot {
     state: Shared,
@@ -57,7 +59,8 @@ enum Shared {
     Off,
     /// `q` is named; nothing is kept yet.
     Named,
-    /// The kinematics, the factor and the bias torque at `q` are kept.
+    /// The kinematics, the factor (two joints: $M_a$ and $M_a^{-1}$) and the bias torque
+    /// at `q` are kept.
     Kept,
 }
 
@@ -146,7 +149,8 @@ impl Robot {
         }
     }
 
-    /// Arm acceleration $\ddot q_a$ into `d.qdd_a`, factorising $M_a$ into `d.chol`.
+    /// Arm acceleration $\ddot q_a$ into `d.qdd_a`, with $M_a$'s Cholesky factor in
+    /// `d.chol` (two joints: $M_a$ in `d.chol`, $M_a^{-1}$ in `d.minv`).
     pub(super) fn arm_acceleration(
         &self, d: &mut RobotData, x: &[f64], va: Option<&[f64]>,
     ) -> Result<()> {
@@ -354,6 +358,21 @@ mod tests {
             xdot
         };
         let fresh = |x: &[f64]| f(&mut robot.new_data(), x);
+        // f, and what the workspace holds after it (the factor or, for two joints, M_a and
+        // its inverse; the bias torque), bit for bit those of a workspace of its own
+        let bits = |m: &[f64]| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let held = |d: &super::RobotData| {
+            [
+                bits(d.chol.as_slice()),
+                bits(d.minv.as_slice()),
+                bits(&d.tau.as_slice()[..n]),
+            ]
+        };
+        let same_as_fresh = |d: &mut super::RobotData, x: &[f64]| {
+            let mut alone = robot.new_data();
+            let (served, own) = (f(d, x), f(&mut alone, x));
+            bits(&served) == bits(&own) && held(d) == held(&alone)
+        };
         // a second configuration, named in the second slot
         let mut second = x.clone();
         second[last] -= 0.05;
@@ -367,7 +386,7 @@ mod tests {
         // the same q_a at other motor velocities (the same q̇_a): the kept bias torque,
         // equal to a fresh evaluation; made wrong on purpose, it changes the result
         x[3 * n + last] = 0.9;
-        assert_eq!(f(&mut d, &x), fresh(&x));
+        assert!(same_as_fresh(&mut d, &x));
         d.shared.slots[0].tau[last] += 1.0;
         assert_ne!(f(&mut d, &x), fresh(&x));
         d.shared.slots[0].tau[last] -= 1.0;
@@ -375,40 +394,50 @@ mod tests {
         // (the wrong bias is not used), equal to a fresh evaluation; a wrong factor is used
         x[2 * n] = -0.7;
         d.shared.slots[0].tau[last] += 1.0;
-        assert_eq!(f(&mut d, &x), fresh(&x));
+        assert!(same_as_fresh(&mut d, &x));
         *served_inverse(&mut d.shared.slots[0]) *= 1.5;
         assert_ne!(f(&mut d, &x), fresh(&x));
         // the second slot serves its own configuration, between those of the first
         second[3 * n] = 0.4;
-        assert_eq!(f(&mut d, &second), fresh(&second));
+        assert!(same_as_fresh(&mut d, &second));
         second[2 * n] = 0.1;
-        assert_eq!(f(&mut d, &second), fresh(&second));
+        assert!(same_as_fresh(&mut d, &second));
         *served_inverse(&mut d.shared.slots[1]) *= 1.5;
         assert_ne!(f(&mut d, &second), fresh(&second));
         // at another q_a, and after the batch, nothing kept is used
         let mut other = x.clone();
         other[0] += 0.1;
-        assert_eq!(f(&mut d, &other), fresh(&other));
+        assert!(same_as_fresh(&mut d, &other));
         d.share_configuration(&[]);
         assert_eq!(states(&d), [Shared::Off; 2]);
-        assert_eq!(f(&mut d, &x), fresh(&x));
+        assert!(same_as_fresh(&mut d, &x));
     }
 
     #[test]
     fn a_kept_pass_restored_gives_the_measurement_of_a_pass_of_its_own() {
-        // h reads the arm's pass after the dynamics (specific force, joint axes): after
-        // the kept bias torque, and after an evaluation elsewhere in between
-        let robot = Robot::six_axis();
+        // h reads the arm's pass (the two-axis arm: its sines and cosines) after the
+        // dynamics (specific force, joint axes): after the kept bias torque, and after an
+        // evaluation elsewhere in between
+        for robot in [
+            Robot::six_axis(),
+            Robot::two_axis_nominal(),
+            Robot::two_axis_from_urdf().unwrap(),
+        ] {
+            check_restored_measurement(robot);
+        }
+    }
+
+    fn check_restored_measurement(robot: Robot) {
         let (n, nz) = (robot.n_joints(), robot.n_measurement());
         let mut d = robot.new_serial_data();
         let x: Vec<f64> = (0..4 * n).map(|i| 0.1 + 0.05 * i as f64).collect();
         let h = |d: &mut super::RobotData, x: &[f64]| {
             let mut z = vec![0.0; nz];
-            robot.measurement(d, x, &[0.0; 6], &mut z).unwrap();
+            robot.measurement(d, x, &vec![0.0; n], &mut z).unwrap();
             z
         };
         let (mut y, mut other) = (x.clone(), x.clone());
-        y[3 * n + 2] += 0.3;
+        y[3 * n + n - 1] += 0.3;
         other[1] += 0.2;
         d.share_configuration(&[&x[..n]]);
         h(&mut d, &x);
