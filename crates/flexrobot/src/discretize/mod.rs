@@ -550,7 +550,6 @@ impl DiscreteRobot {
 #[cfg(test)]
 mod tests {
     use super::{DiscreteRobot, Discretization, Scheme};
-    use crate::Robot;
     use nalgebra::DMatrix;
 
     #[test]
@@ -559,11 +558,7 @@ mod tests {
         // stage they share the mean's (q_a, q̇_a), at their second its second-stage q_a;
         // a stage sum that no longer matched rk4::second_stage_configuration would leave
         // the second slot unserved (and the results unchanged)
-        for robot in [
-            Robot::six_axis(),
-            Robot::two_axis_nominal(),
-            Robot::two_axis_from_urdf().unwrap(),
-        ] {
+        for robot in crate::robot::one_of_each_arm() {
             let (n, nx) = (robot.n_joints(), robot.n_state());
             let model = DiscreteRobot::new(
                 robot.clone(),

@@ -321,13 +321,10 @@ mod tests {
 
     #[test]
     fn a_shared_configuration_is_kept_at_its_first_evaluation_and_used_after() {
-        check_shared_configuration(Robot::six_axis());
-    }
-
-    #[test]
-    fn the_two_axis_closed_form_shares_its_configuration_as_a_chain_does() {
-        check_shared_configuration(Robot::two_axis_nominal());
-        check_shared_configuration(Robot::two_axis_from_urdf().unwrap());
+        // a chain's pass and factor; the closed form's sines and cosines, M_a and M_a⁻¹
+        for robot in crate::robot::one_of_each_arm() {
+            check_shared_configuration(robot);
+        }
     }
 
     /// What `M_a`'s inverse is served from: the factor of a chain, or for two joints the
@@ -418,11 +415,7 @@ mod tests {
         // h reads the arm's pass (the two-axis arm: its sines and cosines) after the
         // dynamics (specific force, joint axes): after the kept bias torque, and after an
         // evaluation elsewhere in between
-        for robot in [
-            Robot::six_axis(),
-            Robot::two_axis_nominal(),
-            Robot::two_axis_from_urdf().unwrap(),
-        ] {
+        for robot in crate::robot::one_of_each_arm() {
             check_restored_measurement(robot);
         }
     }

@@ -303,3 +303,15 @@ impl Robot {
         Ok(())
     }
 }
+
+/// One robot of each kind of arm, for tests that a mechanism holds for all of them: the
+/// six-axis chain, the closed-form two-axis arm, and the same two-axis arm as a URDF
+/// chain of two joints.
+#[cfg(test)]
+pub(crate) fn one_of_each_arm() -> [Robot; 3] {
+    [
+        Robot::six_axis(),
+        Robot::two_axis_nominal(),
+        Robot::two_axis_from_urdf().unwrap(),
+    ]
+}
