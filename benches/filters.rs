@@ -65,7 +65,7 @@ fn joint_parameter_filters(c: &mut Criterion, set: &FilterSet) {
             )
             .unwrap();
             let mut x0 = set.x0.clone();
-            x0.extend(params.iter().map(|p| p.value(robot).ln()));
+            x0.extend(params.iter().map(|p| p.value(robot).unwrap().ln()));
             cycle(
                 c,
                 &format!("{kind}-rk4/bx/estimate-{label}"),

@@ -338,7 +338,7 @@ fn joint_parameter_filters_allocate_nothing_per_step() {
         let walk = ParameterWalk::relative(params.clone(), 0.05, 0.2, 5e-4);
         let f = robot_filter(robot, kind, bias, Some(walk));
         let mut x0 = set.x0.clone();
-        x0.extend(params.iter().map(|p| p.value(robot).ln()));
+        x0.extend(params.iter().map(|p| p.value(robot).unwrap().ln()));
         x0.resize(f.nx(), 0.0);
         exercise(
             &format!("{kind:?} estimating {names:?} (bias states: {bias})"),

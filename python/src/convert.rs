@@ -152,10 +152,12 @@ fn batch_shape(inputs: &[Input<'_>]) -> PyResult<(bool, usize)> {
             _ => false,
         };
         if !ok {
-            let expected = if batched {
-                format!("({rows}, {}) like {}", i.width, first.name)
-            } else {
+            let expected = if !batched {
                 format!("({},) or (M, {})", i.width, i.width)
+            } else if std::ptr::eq(i, first) {
+                format!("(M, {})", i.width)
+            } else {
+                format!("({rows}, {}), as many rows as {}", i.width, first.name)
             };
             return Err(ShapeError(format!(
                 "{} has shape {}, expected {expected}",
@@ -489,8 +491,7 @@ macro_rules! int_get {
                 pub(crate) fn get(self, name: &str) -> PyResult<$t> {
                     self.0.map_err(|v| {
                         ParameterError(format!(
-                            "{name} must be an integer from {} to {}, got {v}",
-                            <$t>::MIN,
+                            "{name} = {v} is out of range: it is negative or above {}",
                             <$t>::MAX
                         ))
                     })

@@ -237,7 +237,7 @@ impl PyFilter {
         self.filter.nx()
     }
 
-    /// Filter a whole log in one call (GIL released): u (M, N), z (M, N + n_a) with NaN
+    /// Filter a whole log in one call (GIL released): u (M, N), z (M, N + n_a + n_g) with NaN
     /// for samples not measured, prior x0 (n,), P0 (n, n); truth (M, n) gives the NEES.
     /// Returns a dict: x (M, n) = x̂_{k|k}, p_diag, p (if store_covariance), tool (M,
     /// n_task) = p(q̂a), tool_cov (M, n_task, n_task) = J P Jᵀ, innovation, nis, n_active,
@@ -281,17 +281,10 @@ impl PyFilter {
         let nx = self.n_state();
         let (_, u, z) = log_of(&self.robot, &u, &z)?;
         let prior = self.prior(&x0, &p0)?;
-        let opts = RunOptions {
-            store_covariance: false,
-            store_for_smoother: true,
-            divergence: None,
-        };
         let (xs, ps, tool) = py
             .detach(|| -> ekf::Result<_> {
-                let output = self.filter.output();
-                let out = self.filter.run(&prior, &u, &z, None, opts, false)?;
-                let s = ekf::smoother::rts_smooth(&out)?;
-                let (tool, p_diag) = (s.outputs(&output)?, s.p_diag());
+                let (s, tool) = self.filter.smooth(&prior, &u, &z)?;
+                let p_diag = s.p_diag();
                 Ok((s.x, p_diag, tool))
             })
             .map_err(ek)?;
@@ -371,7 +364,7 @@ impl PyFilter {
     }
 
     /// One sample online (`flexrobot::estimation::OnlineFilter::step`): the update with
-    /// z (N + n_a,) and u (N,), the divergence check (and its recovery), then the time
+    /// z (N + n_a + n_g,) and u (N,), the divergence check (and its recovery), then the time
     /// update; returns (x̂_{k|k}, nis). Call `reset` first.
     fn step<'py>(
         &self, py: Python<'py>, z: Arr<'py>, u: Arr<'py>,
@@ -384,7 +377,7 @@ impl PyFilter {
     }
 
     /// `step` over a block of samples in one call (`OnlineFilter::step_batch`, the GIL
-    /// released): z (n, N + n_a) and u (n, N), checked whole before the first step;
+    /// released): z (n, N + n_a + n_g) and u (n, N), checked whole before the first step;
     /// returns (x̂_{k|k} (n, n_state), nis (n,)).
     fn step_batch<'py>(
         &self, py: Python<'py>, z: Arr<'py>, u: Arr<'py>,

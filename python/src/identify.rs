@@ -50,9 +50,15 @@ pub(crate) fn information_raw<'py>(
     let info = py
         .detach(|| information(r, &data, &params, &settings))
         .map_err(tk)?;
+    let nominal = info
+        .parameters
+        .iter()
+        .map(|p| p.value(r))
+        .collect::<flexrobot::Result<Vec<_>>>()
+        .map_err(robot_err)?;
     py_dict!(py, {
         "names" => info.parameters.iter().map(|p| p.to_string()).collect::<Vec<_>>(),
-        "nominal" => info.parameters.iter().map(|p| p.value(r)).collect::<Vec<_>>(),
+        "nominal" => nominal,
         "fisher" => mat(py, &info.fisher),
         "condition" => info.condition,
         "std_error" => info.std_error.clone(),
@@ -152,7 +158,10 @@ pub(crate) fn parameter_values(
     let ps = PhysicalParameter::parse_all(r, &names).map_err(robot_err)?;
     Ok((
         ps.iter().map(|p| p.to_string()).collect(),
-        ps.iter().map(|p| p.value(r)).collect(),
+        ps.iter()
+            .map(|p| p.value(r))
+            .collect::<flexrobot::Result<Vec<_>>>()
+            .map_err(robot_err)?,
     ))
 }
 

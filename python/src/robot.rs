@@ -99,7 +99,7 @@ robot_pymethods! {
         n_input,
         /// Torque disturbance length 2N: w = (va, vm).
         n_disturbance,
-        /// Measurement length N + accelerometer axes.
+        /// Measurement length N + n_a + n_g: encoders, accelerometer axes, gyro axes.
         n_measurement,
         /// Length of the reported tool position.
         n_task,
@@ -287,7 +287,7 @@ robot_pymethods! {
         )
     }
 
-    /// h(x, u) and H = ∂h/∂x: returns (z, H (…, N + n_a, 4N)).
+    /// h(x, u) and H = ∂h/∂x: returns (z, H (…, N + n_a + n_g, 4N)).
     fn measurement_jacobian<'py>(
         &self, py: Python<'py>, x: Arr<'py>, u: Arr<'py>,
     ) -> PyResult<(Out<'py>, Out<'py>)> {

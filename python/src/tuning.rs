@@ -142,20 +142,30 @@ impl OptimiserArgs {
         budget: Int<usize>, n_samples: Int<usize>, n_starts: Int<usize>, seed: Int<u64>,
         seed_name: &str,
     ) -> PyResult<Self> {
-        Ok(Self {
+        let args = Self {
             budget: budget.get("budget")?,
             n_samples: n_samples.get("n_samples")?,
             n_starts: n_starts.get("n_starts")?,
             seed: seed.get(seed_name)?,
-        })
+        };
+        if args.budget <= args.n_samples {
+            return Err(ParameterError(format!(
+                "budget = {} must be more than n_samples = {}: the global search spends \
+                 n_samples evaluations before the local runs get any",
+                args.budget, args.n_samples
+            )));
+        }
+        if args.n_starts == 0 {
+            return Err(ParameterError("n_starts must be at least 1".to_string()));
+        }
+        Ok(args)
     }
 
-    /// Set in the optimiser's settings: a budget of at least one evaluation and at least
-    /// one local run.
+    /// Set in the optimiser's settings.
     pub(crate) fn apply(&self, optimiser: &mut MultiStartSettings) {
-        optimiser.max_evals = self.budget.max(1);
+        optimiser.max_evals = self.budget;
         optimiser.n_samples = self.n_samples;
-        optimiser.n_starts = self.n_starts.max(1);
+        optimiser.n_starts = self.n_starts;
         optimiser.seed = self.seed;
     }
 }
@@ -181,7 +191,7 @@ pub(crate) fn cancellable<T: Send>(
                 let d = py_dict!(py, {
                     "evaluations" => p.evaluations,
                     "best" => p.best,
-                    "phase" => format!("{:?}", p.phase),
+                    "phase" => p.phase.to_string(),
                 });
                 if let Err(e) = d.and_then(|d| f.call1(py, (d,))) {
                     e.print(py);

@@ -158,7 +158,7 @@ def test_arrays_that_are_not_real_numbers_are_dtype_errors_naming_them(robot):
 
 def test_integers_out_of_range_are_parameter_errors_naming_them(robot):
     # pyo3 raised OverflowError ("can't convert negative int to unsigned"), without the name
-    with pytest.raises(ParameterError, match="substeps must be an integer from 0"):
+    with pytest.raises(ParameterError, match=r"substeps = -1 is out of range: it is negative or above 18446744073709551615"):
         flexrobot.DiscreteModel(robot, "rk4", 1e-3, -1)
     with pytest.raises(ParameterError, match="seed"):
         flexrobot.simulate("sim1", seed=-1)

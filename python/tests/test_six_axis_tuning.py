@@ -80,4 +80,4 @@ def test_a_log_of_no_embedded_robot_is_a_named_error(corner):
     with pytest.raises(flexrobot.ParameterError, match="6 joints and 10 measurement rows"):
         flexrobot.tune(odd, budget=4)
     with pytest.raises(flexrobot.ShapeError, match="Q̃v"):
-        flexrobot.tune(data, noise="torque", budget=4, initial=(np.eye(4), None))
+        flexrobot.tune(data, noise="torque", budget=4, n_samples=2, initial=(np.eye(4), None))

@@ -184,19 +184,35 @@ fn a_negative_variance_names_the_robot_state() {
         "P0 is not positive semi-definite: the variance of q̇a of joint 1 (entry 4) is -1e-5"
     );
 
-    // one left by an update (from a P given with a tiny negative variance)
-    let (mut est, u) = at_rest(&f);
-    let z = z_of(&est, &u);
-    est.p[(4, 4)] = -1e-12;
-    let e = f
-        .update(&mut est, &mut f.new_workspace(), &z, &u)
-        .unwrap_err();
-    assert!(
-        e.to_string().starts_with(
-            "P after the update is not positive semi-definite: the variance of q̇a of joint 1 (entry 4) is -"
-        ),
-        "{e}"
-    );
+    // one in the P a step is given, named there by the EKF and the UKF alike — not as
+    // the innovation covariance or the predicted P it would spoil
+    for kind in [EKF, ukf()] {
+        let f = filter(kind, false);
+        let (mut est, u) = at_rest(&f);
+        let z = z_of(&est, &u);
+        est.p[(5, 5)] = -1.0;
+        let mut ws = f.new_workspace();
+        for e in [
+            f.update(&mut est.clone(), &mut ws, &z, &u).unwrap_err(),
+            f.predict(&mut est.clone(), &mut ws, &u).unwrap_err(),
+        ] {
+            assert_eq!(
+                e.to_string(),
+                "P is not positive semi-definite: the variance of q̇a of joint 2 (entry 5) is -1e0"
+            );
+        }
+        // a rounding-sized one is left to the step's own checks: the EKF's products take
+        // it, the UKF's factor of P does not (and names it)
+        est.p[(5, 5)] = -1e-22;
+        let r = f.predict(&mut est, &mut ws, &u);
+        match kind {
+            FilterKind::Ekf { .. } => assert!(r.is_ok(), "{r:?}"),
+            _ => assert!(r
+                .unwrap_err()
+                .to_string()
+                .ends_with("the Cholesky pivot of q̇a of joint 2 (entry 5) is -1e-22")),
+        }
+    }
 
     // the torque noise's covariance names the disturbance
     let robot = robot();
@@ -331,9 +347,32 @@ fn unphysical_priors_and_online_misuse_are_named_errors() {
         ..OnlineSettings::default()
     };
     assert!(matches!(
-        OnlineFilter::new(f, bad),
+        OnlineFilter::new(f.clone(), bad),
         Err(Error::InvalidSetting { .. })
     ));
+    // a re-initialisation prior is checked when the filter is made, not at its first use
+    let nan_prior = OnlineSettings {
+        recovery: Recovery::Reinitialize {
+            prior: flexrobot::estimation::PriorSettings {
+                angle_variance: f64::NAN,
+                ..Default::default()
+            },
+        },
+        ..OnlineSettings::default()
+    };
+    match OnlineFilter::new(f, nan_prior) {
+        Err(Error::InvalidSetting { name, reason }) => {
+            assert_eq!(
+                (name, reason.as_str()),
+                (
+                    "recovery prior",
+                    "angle_variance = NaN is not a variance > 0"
+                )
+            )
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("a NaN prior variance was taken"),
+    }
 }
 
 /// Bad input to an online step is the caller's error, not a divergence: a non-finite

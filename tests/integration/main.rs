@@ -23,6 +23,7 @@ mod pose_bound_floors_position_and_orientation;
 mod pose_ik_round_trips;
 mod rigid_arm_obeys_lagrangian_mechanics;
 mod robot_filter_equals_the_filter_it_wraps;
+mod robot_helpers_return_errors_not_panics;
 mod sim_controller_is_stable_in_discrete_time;
 mod sim_trajectory_respects_limits;
 mod simulated_data_follow_the_true_robot;

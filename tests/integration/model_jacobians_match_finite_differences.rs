@@ -160,7 +160,7 @@ fn fd_over_parameters(
     let mut j = DMatrix::zeros(m, params.len());
     let (mut fp, mut fm) = (vec![0.0; m], vec![0.0; m]);
     for (c, p) in params.iter().enumerate() {
-        let v = p.value(robot);
+        let v = p.value(robot).unwrap();
         // the parameters enter nearly linearly, and tiny steps drown in the rounding of
         // F and h (the accelerometer's terms cancel to ~1e-12 of their size)
         let h = 1e-3 * v.abs();
@@ -319,7 +319,7 @@ fn joint_parameter_models_linearise_their_own_transition_and_measurement() {
         let (n, na, nz) = (robot.n_state(), sys.nx(), robot.n_measurement());
         // ln θ off the robot's values, so the workspace copy has to follow the state
         let mut xa = x.to_vec();
-        xa.extend(params.iter().map(|p| (1.1 * p.value(robot)).ln()));
+        xa.extend(params.iter().map(|p| (1.1 * p.value(robot).unwrap()).ln()));
         let (mut d, mut md) = (sys.new_data(), meas.new_data());
         let (mut x_next, mut a, mut b) = (
             vec![0.0; na],
@@ -352,6 +352,9 @@ fn joint_parameter_models_linearise_their_own_transition_and_measurement() {
         });
         close("H of (x, ln θ)", &h, &fd);
         // the robot the models were built from is untouched
-        assert_eq!(params[0].value(sys.model().robot()), params[0].value(robot));
+        assert_eq!(
+            params[0].value(sys.model().robot()).unwrap(),
+            params[0].value(robot).unwrap()
+        );
     });
 }

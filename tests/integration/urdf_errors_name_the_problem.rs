@@ -217,6 +217,72 @@ fn unknown_fields_are_named() {
 }
 
 #[test]
+fn sensor_vectors_of_other_than_three_numbers_are_refused() {
+    use flexrobot::urdf::{SIX_AXIS_FLEX, SIX_AXIS_URDF};
+    // serde's arrays took the first three of four and dropped the rest
+    let two = (TWO_AXIS_URDF, TWO_AXIS_FLEX);
+    for ((urdf, flex), from, to, found) in [
+        (
+            two,
+            "offset = [0.0, 0.0, 0.0]  # position",
+            "offset = [0.01, 0.02, 0.03, 9.0]  # position",
+            "expected 3 numbers, found 4",
+        ),
+        (
+            two,
+            "bias = [0.0, 0.0, 0.0]    # in sensor axes (m/s^2)",
+            "bias = [0.1, 0.2]    # in sensor axes (m/s^2)",
+            "expected 3 numbers, found 2",
+        ),
+        (
+            two,
+            "rpy = [0.0, 0.0, 0.0]     # sensor axes in the tool frame, R",
+            "rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [7.0, 7.0, 7.0]]\n# R",
+            "expected 3 rows, found 4",
+        ),
+        (
+            two,
+            "rpy = [0.0, 0.0, 0.0]     # sensor axes in the tool frame, R",
+            "rotation = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n# R",
+            "expected 3 numbers, found 4",
+        ),
+        // the gyro's table, of the same kind
+        (
+            (SIX_AXIS_URDF, SIX_AXIS_FLEX),
+            "bias = [0.0, 0.0, 0.0]    # in sensor axes (rad/s)",
+            "bias = [0.1, 0.2, 0.3, 0.4]    # in sensor axes (rad/s)",
+            "expected 3 numbers, found 4",
+        ),
+    ] {
+        let bad = edit(flex, from, to);
+        let line = to.split(['#', '\n']).next().unwrap().trim();
+        match robot_from_urdf_str(urdf, &bad) {
+            // the message shows the line of the file, with the vector underlined
+            Err(e @ Error::Toml(_)) => expect_message(e.to_string(), &[found, "at line ", line]),
+            other => panic!("expected Error::Toml ({found}), got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn repeated_task_axes_are_refused() {
+    let bad = edit(
+        TWO_AXIS_FLEX,
+        r#"task_axes = ["x", "z"]"#,
+        r#"task_axes = ["x", "x"]"#,
+    );
+    match robot_from_urdf_str(TWO_AXIS_URDF, &bad) {
+        Err(Error::InvalidSetting {
+            name: "task_axes",
+            reason,
+        }) => {
+            assert_eq!(reason, "[0, 0]: axis 0 is repeated")
+        }
+        other => panic!("expected the repeated axis, got {other:?}"),
+    }
+}
+
+#[test]
 fn bad_axis_names_are_named() {
     for (from, to, field, name) in [
         (

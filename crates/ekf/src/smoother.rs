@@ -52,8 +52,15 @@ impl Smoothed {
     }
 }
 
-/// Run the backward pass over a forward run.
+/// Run the backward pass over a forward run; an error names state `i` as `x[i]`
+/// ([`rts_smooth_named`] takes the model's names).
 pub fn rts_smooth(run: &RunOutput) -> Result<Smoothed> {
+    rts_smooth_named(run, |i| format!("x[{i}]"))
+}
+
+/// [`rts_smooth`], with `name(i)` saying what state `i` is in its errors (e.g. the
+/// estimator's [`crate::Estimator::state_name`]).
+pub fn rts_smooth_named(run: &RunOutput, name: impl Fn(usize) -> String) -> Result<Smoothed> {
     let s = run.smoother.as_ref().ok_or(Error::InvalidSetting {
         name: "smoother",
         reason: "the run was made without store_for_smoother".into(),
@@ -85,7 +92,7 @@ pub fn rts_smooth(run: &RunOutput) -> Result<Smoothed> {
         let chol = p_pred
             .clone()
             .cholesky()
-            .ok_or_else(|| not_positive_definite("P_{k+1|k} (smoother)", &p_pred))?;
+            .ok_or_else(|| not_positive_definite("P_{k+1|k} (smoother)", &p_pred, &name))?;
         let g = chol.solve(&(&a * &p_f)).transpose();
         let dx: Vec<f64> = (0..n)
             .map(|i| xs[(k + 1) * n + i] - s.x_pred[k * n + i])
@@ -113,10 +120,12 @@ pub fn rts_smooth(run: &RunOutput) -> Result<Smoothed> {
 /// Why nalgebra's Cholesky factorisation of `p` failed: the pivot at which ours fails
 /// too ([`Error::CholeskyFailed`]), or, where rounding lets ours through, the smallest
 /// eigenvalue ([`Error::NotPositiveDefinite`]). For the error path only: it allocates.
-fn not_positive_definite(what: &'static str, p: &DMatrix<f64>) -> Error {
+fn not_positive_definite(
+    what: &'static str, p: &DMatrix<f64>, name: &impl Fn(usize) -> String,
+) -> Error {
     let mut l = p.clone();
     match crate::linalg::cholesky_in_place(&mut l) {
-        Err(pivot) => cholesky_failed(what, &l, pivot, |i| format!("x[{i}]")),
+        Err(pivot) => cholesky_failed(what, &l, pivot, name),
         Ok(()) => Error::NotPositiveDefinite {
             what,
             kind: "",

@@ -1,7 +1,8 @@
 //! Batches of columns (a filter's sigma points) split over two threads.
 //!
 //! A six-axis UKF propagates 2·24 + 1 = 49 sigma points per sample through four RK4
-//! stages each (61 for the augmented UKF), and measures them: some 250 evaluations of
+//! stages each (2·36 + 1 = 73 for the augmented UKF, whose 12 torque noises join the
+//! state), and measures them: some 250 evaluations of
 //! $f$, independent of one another. For robots of at least [`MIN_STATES`] states the
 //! workspaces carry a second workspace, and a batch of at least [`MIN_COLUMNS`] columns
 //! evaluated **on a rayon worker thread** runs on two threads under [`rayon::join`],

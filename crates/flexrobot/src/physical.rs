@@ -265,8 +265,31 @@ impl PhysicalParameter {
         }
     }
 
-    /// Its value in `robot`.
-    pub fn value(&self, robot: &Robot) -> f64 {
+    /// That `robot` has this parameter: its index below [`Self::count`] of its quantity
+    /// (the fields are public, so a parameter need not come from [`Self::parse_all`]).
+    pub fn check(&self, robot: &Robot) -> Result<()> {
+        let count = Self::count(robot, self.quantity);
+        if self.index < count {
+            Ok(())
+        } else {
+            Err(Error::InvalidSetting {
+                name: "physical parameter",
+                reason: format!(
+                    "{self}: index {} out of range, the robot has {count} (0-based)",
+                    self.index
+                ),
+            })
+        }
+    }
+
+    /// Its value in `robot`; an error if the robot does not have it ([`Self::check`]).
+    pub fn value(&self, robot: &Robot) -> Result<f64> {
+        self.check(robot)?;
+        Ok(self.value_of(robot))
+    }
+
+    /// [`Self::value`] of a parameter already checked against `robot`.
+    pub(crate) fn value_of(&self, robot: &Robot) -> f64 {
         let i = self.index;
         let j = &robot.joints()[i.min(robot.n_joints() - 1)];
         match self.quantity {
@@ -302,8 +325,9 @@ impl PhysicalParameter {
     }
 
     /// `robot` with this parameter set to `value` (validated as the robot's constructors
-    /// validate it).
+    /// validate it); an error if the robot does not have the parameter ([`Self::check`]).
     pub fn apply(&self, robot: &Robot, value: f64) -> Result<Robot> {
+        self.check(robot)?;
         let i = self.index;
         Ok(match self.quantity {
             Quantity::LinkMass => {

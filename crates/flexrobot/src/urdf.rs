@@ -208,17 +208,54 @@ fn default_gravity() -> f64 {
     9.81
 }
 
-/// An `[accelerometer]` or `[gyro]` table.
+/// An `[accelerometer]` or `[gyro]` table. Its vectors hold exactly three numbers and
+/// `rotation` exactly three rows of three (serde's arrays would drop a fourth).
 #[derive(Debug, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SensorEntry {
+    #[serde(default, deserialize_with = "some_three")]
     offset: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "some_three")]
     rpy: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "some_three_by_three")]
     rotation: Option<[[f64; 3]; 3]>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "three")]
     bias: [f64; 3],
     axes: Vec<String>,
     noise_std: f64,
+}
+
+/// A list of exactly three numbers, or a serde error that says how many there were.
+fn three_of<E: serde::de::Error>(v: Vec<f64>) -> std::result::Result<[f64; 3], E> {
+    <[f64; 3]>::try_from(v.as_slice())
+        .map_err(|_| E::custom(format!("expected 3 numbers, found {}", v.len())))
+}
+
+fn three<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<[f64; 3], D::Error> {
+    three_of(serde::Deserialize::deserialize(d)?)
+}
+
+fn some_three<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<Option<[f64; 3]>, D::Error> {
+    three(d).map(Some)
+}
+
+fn some_three_by_three<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<Option<[[f64; 3]; 3]>, D::Error> {
+    let rows: Vec<Vec<f64>> = serde::Deserialize::deserialize(d)?;
+    if rows.len() != 3 {
+        return Err(serde::de::Error::custom(format!(
+            "expected 3 rows, found {}",
+            rows.len()
+        )));
+    }
+    let mut m = [[0.0; 3]; 3];
+    for (out, row) in m.iter_mut().zip(rows) {
+        *out = three_of(row)?;
+    }
+    Ok(Some(m))
 }
 
 impl SensorEntry {

@@ -325,13 +325,29 @@ pub(crate) const AFTER_UPDATE: (&str, &str) = ("x̂ after the update", "P after 
 pub(crate) const AFTER_PREDICTION: (&str, &str) =
     ("x̂ after the prediction", "P after the prediction");
 
-/// The estimate a step is given: sizes of the system, finite (its fields are public, so
-/// it may not be what the last step left).
+/// The estimate a step is given: sizes of the system, finite, no negative variance (its
+/// fields are public, so it may not be what the last step left).
 pub(crate) fn check_given<S: SystemModel>(est: &Gaussian, sys: &S) -> Result<()> {
     let nx = sys.nx();
     check_len("x̂", est.x.as_slice(), nx)?;
     check_shape("P", &est.p, nx, nx)?;
-    check_finite_estimate(est, sys, ("x̂", "P"))
+    check_finite_estimate(est, sys, ("x̂", "P"))?;
+    // a negative variance named at its state, before the products it would spoil blame
+    // a measurement row (n comparisons; the tolerance of `crate::error::check_covariance`)
+    if (0..nx).all(|i| est.p[(i, i)] >= 0.0) {
+        return Ok(());
+    }
+    let scale = (0..nx).fold(f64::MIN_POSITIVE, |m, i| m.max(est.p[(i, i)].abs()));
+    match (0..nx).find(|&i| est.p[(i, i)] < -1e-12 * scale) {
+        None => Ok(()),
+        Some(index) => Err(Error::NegativeVariance {
+            what: "P",
+            kind: "semi-",
+            index,
+            name: sys.state_name(index),
+            value: est.p[(index, index)],
+        }),
+    }
 }
 
 /// The input a step is given: of the system's length, finite.

@@ -183,16 +183,49 @@ fn a_negative_variance_is_reported_as_one() {
         e.to_string(),
         "Qv is not positive semi-definite: the variance of w[0] (entry 0) is -2e0"
     );
-    // and a filter step that leaves one (here from a P given with one) says which step
+    // a P given with one is named as given, before the step's products spoil it
     let mut est = prior();
-    est.p[(1, 1)] = -0.5; // more than the prediction's B Qv Bᵀ = 1e-4 adds
+    est.p[(1, 1)] = -0.5;
+    assert_eq!(
+        predict_error(&ekf(), &mut est),
+        "P is not positive semi-definite: the variance of x[1] (entry 1) is -5e-1"
+    );
+    // and a step that leaves one (from an indefinite P whose diagonal is positive: the
+    // position's variance 1e-8 + 2 T_s (−1) < 0 after A P Aᵀ) says which step
+    let mut est = prior();
+    est.p = dmatrix![1e-8, -1.0; -1.0, 1e-8];
     let e = predict_error(&ekf(), &mut est);
     assert!(
         e.starts_with(
-            "P after the prediction is not positive semi-definite: the variance of x[1] (entry 1) is -"
+            "P after the prediction is not positive semi-definite: the variance of x[0] (entry 0) is -"
         ),
         "{e}"
     );
+    // and the update: measuring the position alone, P⁺₁₁ = P₁₁ − P₀₁²/S = 1 − 4/(1 + r)
+    // of the indefinite P (with the Joseph form as without)
+    let position = LinearMeasurement::new(dmatrix![1.0, 0.0], DMatrix::zeros(1, 1)).unwrap();
+    for joseph in [true, false] {
+        let f = Ekf::new(
+            system(),
+            position.clone(),
+            ProcessNoise::Input(dmatrix![1.0]),
+            dmatrix![1e-6],
+            EkfSettings { joseph },
+        )
+        .unwrap();
+        let mut est = prior();
+        est.p = indefinite();
+        let e = f
+            .update(&mut est, &mut f.new_workspace(), &[0.0], &[0.0])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(
+                "P after the update is not positive semi-definite: the variance of x[1] (entry 1) is -2.99"
+            ),
+            "{e}"
+        );
+    }
 }
 
 #[test]
@@ -291,6 +324,13 @@ fn singular_covariances_of_a_run_name_their_pivot() {
     assert_eq!(
         e.to_string(),
         "P_{k+1|k} (smoother) is not positive definite: the Cholesky pivot of x[0] (entry 0) is 0e0"
+    );
+    // with the model's names, as a robot filter gives them
+    let e =
+        ekf::smoother::rts_smooth_named(&out, |i| ["position", "velocity"][i].into()).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "P_{k+1|k} (smoother) is not positive definite: the Cholesky pivot of position (entry 0) is 0e0"
     );
 }
 

@@ -18,7 +18,7 @@
 pub mod euler;
 pub mod rk4;
 
-use crate::error::{Error, Result};
+use crate::error::{check_covariance_entries, Error, Result};
 use crate::robot::{Robot, RobotData};
 use ekf::check::{
     check_finite_named, check_len, check_shape, column_entry, covariance_entry, jacobian_entry,
@@ -506,17 +506,16 @@ impl DiscreteRobot {
 
     /// Discrete process noise of the torque disturbances, the paper's (4.2):
     /// $Q = B(x)\,Q_v\,B(x)^\top$ (4N × 4N) with $B = \partial F/\partial w$ at $(x, u)$ and
-    /// $Q_v$ (2N × 2N) the covariance of $w = (v_a, v_m)$ held over the sample.
+    /// $Q_v$ (2N × 2N) the covariance of $w = (v_a, v_m)$ held over the sample: finite,
+    /// symmetric, with variances ≥ 0 and correlations at most one (checked without
+    /// allocating, [`crate::error`]'s covariance check), else [`Error::InvalidSetting`].
     pub fn process_noise(
         &self, d: &mut DiscreteData, x: &[f64], u: &[f64], qv: &DMatrix<f64>, q: &mut DMatrix<f64>,
     ) -> Result<()> {
         let nx = self.robot.n_state();
         let nw = self.robot.n_disturbance();
-        check_shape("Qv", qv, nw, nw)?;
+        check_covariance_entries("Qv", qv, nw, |k| self.robot.disturbance_name(k))?;
         check_shape("Q", q, nx, nx)?;
-        check_finite_named("Qv", qv.as_slice(), |i| {
-            covariance_entry(|k| self.robot.disturbance_name(k), nw, i)
-        })?;
         let mut x_next = std::mem::take(&mut d.x_next);
         let mut fx = std::mem::take(&mut d.a);
         let mut b = std::mem::take(&mut d.b);
@@ -551,6 +550,46 @@ impl DiscreteRobot {
 mod tests {
     use super::{DiscreteRobot, Discretization, Scheme};
     use nalgebra::DMatrix;
+
+    #[test]
+    fn process_noise_refuses_a_qv_that_is_no_covariance() {
+        let model = DiscreteRobot::new(
+            crate::Robot::two_axis_nominal(),
+            Discretization::new(Scheme::Rk4, 5e-4, 1).unwrap(),
+        )
+        .unwrap();
+        let mut d = model.new_data();
+        let (x, u) = ([0.3, -0.2, 0.3, -0.2, 0.1, 0.0, 0.1, 0.0], [0.0, 0.0]);
+        let mut q = DMatrix::zeros(8, 8);
+        let mut refused = |qv: DMatrix<f64>| {
+            let e = model
+                .process_noise(&mut d, &x, &u, &qv, &mut q)
+                .unwrap_err();
+            match e {
+                crate::Error::InvalidSetting { name: "Qv", reason } => reason,
+                other => panic!("{other}"),
+            }
+        };
+        let negative = -DMatrix::<f64>::identity(4, 4);
+        assert!(refused(negative).contains("the variance of va of joint 1 (entry 0) is -1e0"));
+        let mut lopsided = DMatrix::<f64>::identity(4, 4);
+        lopsided[(0, 3)] = 0.5;
+        assert!(
+            refused(lopsided).starts_with("not symmetric: entry (0, 3) is 5e-1 but (3, 0) is 0e0")
+        );
+        let mut too_correlated = DMatrix::<f64>::identity(4, 4);
+        too_correlated[(1, 2)] = 1.5;
+        too_correlated[(2, 1)] = 1.5;
+        assert!(
+            refused(too_correlated).contains("the covariance of va of joint 2 and vm of joint 1")
+        );
+        // a covariance with the largest correlation there can be (one) passes, and gives a
+        // symmetric Q
+        let mut full = DMatrix::from_element(4, 4, 2.0);
+        full.fill_diagonal(2.0);
+        model.process_noise(&mut d, &x, &u, &full, &mut q).unwrap();
+        assert_eq!(q, q.transpose());
+    }
 
     #[test]
     fn columns_that_change_only_the_motor_rates_are_served_at_both_shared_stages() {

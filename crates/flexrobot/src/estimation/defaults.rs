@@ -45,8 +45,10 @@ impl NoiseLevels {
 
 /// The untuned covariances of a filter on a robot.
 ///
-/// - $Q_v = \mathrm{diag}(\sigma_a^2 I_N, \sigma_m^2 I_N)$, the torque noise of (4.1)
-///   ($2N × 2N$);
+/// - $Q_v = \mathrm{diag}(\sigma_{a,1}^2, \ldots, \sigma_{a,N}^2, \sigma_{m,1}^2, \ldots,
+///   \sigma_{m,N}^2)$, the torque noise of (4.1) ($2N × 2N$), with the σ's per axis of
+///   the robot's class (one pair for the two-axis robot of MODEL.md; 5, 5, 5, 1, 1, 1 Nm
+///   on the arm side and 10, 10, 10, 2, 2, 2 Nm on the motor side for MODEL6.md's);
 /// - $\tilde Q = \mathrm{diag}\big(\max(\mathrm{diag}(B Q_v B^\top), 10^{-18})\big)$ with
 ///   $B = \partial F/\partial w$ of one RK4 step of $T_s$ at rest at
 ///   [`DefaultNoise::linearisation_pose`] (holding torque): the additive stand-in of
@@ -169,7 +171,8 @@ impl PriorSettings {
     /// measurements `z` ($M × n_z$, row-major, NaN where not measured): the mean is
     /// [`initial_state`] at the first sample whose motor encoders are all measured
     /// (zero bias), $P_0 = \mathrm{diag}(\sigma_q^2 I_{2N}, \sigma_{\dot q}^2 I_{2N},
-    /// \sigma_b^2 I_{n_b})$. An empty log, or one where no sample has all encoders, is
+    /// \sigma_b^2 I_{n_a}, \sigma_{b,g}^2 I_{n_g})$ with `bias_variance` on the
+    /// accelerometer's bias states and `gyro_bias_variance` on the gyro's. An empty log, or one where no sample has all encoders, is
     /// [`Error::MissingData`].
     pub fn prior(&self, robot: &Robot, z: &[f64], n_bias: usize) -> Result<Gaussian> {
         let (n, nz) = (robot.n_joints(), robot.n_measurement());
@@ -205,8 +208,9 @@ impl PriorSettings {
         })
     }
 
-    /// $P_0 = \mathrm{diag}(\sigma_q^2 I_{2N}, \sigma_{\dot q}^2 I_{2N}, \sigma_b^2 I_{n_b})$,
-    /// $(4N + n_b) × (4N + n_b)$.
+    /// $P_0 = \mathrm{diag}(\sigma_q^2 I_{2N}, \sigma_{\dot q}^2 I_{2N}, \sigma_b^2 I_{n_a},
+    /// \sigma_{b,g}^2 I_{n_b - n_a})$, $(4N + n_b) × (4N + n_b)$: `bias_variance` on the
+    /// accelerometer's bias states, `gyro_bias_variance` on the gyro's after them.
     pub fn covariance(&self, robot: &Robot, n_bias: usize) -> DMatrix<f64> {
         let (n, na) = (robot.n_joints(), robot.sensors().n_accelerometer());
         DMatrix::from_diagonal(&DVector::from_iterator(

@@ -470,7 +470,7 @@ impl RobotFilter {
         let mut x0 = vec![0.0; n + np + self.n_bias];
         x0[..n].copy_from_slice(&g.x.as_slice()[..n]);
         for (i, p) in self.parameters().iter().enumerate() {
-            x0[n + i] = p.value(&self.robot).ln();
+            x0[n + i] = p.value_of(&self.robot).ln();
         }
         Gaussian::new_named(&x0, self.default_prior_covariance(prior), |i| {
             self.state_name(i)
@@ -510,6 +510,31 @@ impl RobotFilter {
         } else {
             here()
         }
+    }
+}
+
+impl RobotFilter {
+    /// The extended RTS smoother over a log (an EKF only; `u` M × N, `z` M × $n_z$): the
+    /// forward run from `prior` kept for the backward pass of
+    /// [`ekf::smoother::rts_smooth_named`], its errors naming the states, and the tool
+    /// positions of the smoothed states (M × $n_{task}$, row-major).
+    pub fn smooth(
+        &self, prior: &Gaussian, u: &[f64], z: &[f64],
+    ) -> Result<(ekf::smoother::Smoothed, Vec<f64>)> {
+        if !self.is_ekf() {
+            return Err(Error::InvalidSetting {
+                name: "kind",
+                reason: "the RTS smoother needs the EKF's linearisation (kind ekf)".into(),
+            });
+        }
+        let opts = RunOptions {
+            store_for_smoother: true,
+            ..RunOptions::default()
+        };
+        let out = self.run(prior, u, z, None, opts, false)?;
+        let s = ekf::smoother::rts_smooth_named(&out, |i| self.state_name(i))?;
+        let tool = s.outputs(&self.output())?;
+        Ok((s, tool))
     }
 }
 

@@ -92,16 +92,19 @@ fn check_params(robot: &Robot, params: &[PhysicalParameter]) -> Result<()> {
             ),
         });
     }
+    for p in params {
+        p.check(robot)?;
+    }
     if let Some(p) = params
         .iter()
-        .find(|p| p.value(robot).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
+        .find(|p| p.value_of(robot).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
     {
         return Err(Error::InvalidSetting {
             name: "estimated parameters",
             reason: format!(
                 "{p} is {} in the robot: a parameter is estimated as its logarithm, so it \
                  must start > 0",
-                p.value(robot)
+                p.value_of(robot)
             ),
         });
     }
@@ -121,7 +124,7 @@ fn check_params(robot: &Robot, params: &[PhysicalParameter]) -> Result<()> {
 fn set_parameters(robot: &mut Robot, params: &[PhysicalParameter], phi: &[f64]) -> Result<()> {
     for (p, &v) in params.iter().zip(phi) {
         let theta = v.exp();
-        if p.value(robot) != theta {
+        if p.value_of(robot) != theta {
             robot.set_joint_quantity(p.quantity, p.index, theta)?;
         }
     }

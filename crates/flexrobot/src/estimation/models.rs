@@ -166,6 +166,16 @@ impl OutputModel for ToolPosition {
         &self, d: &mut ToolData, x: &[f64], y: &mut [f64], jac: Option<&mut DMatrix<f64>>,
     ) -> ekf::Result<()> {
         let n = self.0.n_joints();
+        if x.len() < n {
+            return Err(ekf::Error::DimensionMismatch {
+                what: "x",
+                expected: format!("length ≥ {n} (q_a first)"),
+                got: format!("length {}", x.len()),
+            });
+        }
+        if let Some(jac) = jac.as_deref() {
+            ekf::check::check_shape("∂p/∂x", jac, self.0.n_task(), x.len())?;
+        }
         self.0.tool_position(&mut d.robot, &x[..n], y)?;
         if let Some(jac) = jac {
             self.0.tool_jacobian(&mut d.robot, &x[..n], &mut d.j)?;

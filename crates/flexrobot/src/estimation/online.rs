@@ -118,7 +118,9 @@ impl OnlineFilter {
     /// The filter, not yet started ([`Self::reset`] gives it its prior).
     ///
     /// # Errors
-    /// Divergence settings out of range, or an inflation factor that is not > 1.
+    /// Divergence settings out of range, an inflation factor that is not > 1, or a
+    /// re-initialisation prior whose variances (of the states the filter has) are not
+    /// finite and > 0.
     pub fn new(filter: RobotFilter, settings: OnlineSettings) -> Result<Self> {
         let monitor = settings
             .divergence
@@ -130,6 +132,28 @@ impl OnlineFilter {
                     name: "recovery inflation factor",
                     reason: format!("{factor} is not a factor > 1"),
                 });
+            }
+        }
+        if let Recovery::Reinitialize { prior } = settings.recovery {
+            // checked here, not at the first recovery inside the loop; the bias variances
+            // only where the filter has bias states
+            let bias = filter.n_bias() > 0;
+            let gyro = bias && filter.robot().sensors().gyro.is_some();
+            for (name, v, used) in [
+                ("angle_variance", prior.angle_variance, true),
+                ("rate_variance", prior.rate_variance, true),
+                ("bias_variance", prior.bias_variance, bias),
+                ("gyro_bias_variance", prior.gyro_bias_variance, gyro),
+            ] {
+                if !used {
+                    continue;
+                }
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(Error::InvalidSetting {
+                        name: "recovery prior",
+                        reason: format!("{name} = {v} is not a variance > 0"),
+                    });
+                }
             }
         }
         Ok(Self {

@@ -97,6 +97,8 @@ impl Robot {
     ) -> Result<()> {
         self.check_x_u(x, u, None)?;
         check_len("z", z, self.n_measurement())?;
+        // a NaN state named as such, not as the mass matrix it would break
+        check_finite_named("x", x, |i| self.state_name(i))?;
         let n = self.n_joints();
         self.arm_acceleration(d, x, None)?;
         let na = self.sensors.n_accelerometer();
@@ -149,6 +151,7 @@ impl Robot {
     ) -> Result<()> {
         self.check_x_u(x, u, None)?;
         check_len("z", z, self.n_measurement())?;
+        check_finite_named("x", x, |i| self.state_name(i))?;
         let n = self.n_joints();
         check_shape("hx", hx, self.n_measurement(), 4 * n)?;
         self.arm_acceleration(d, x, None)?;

@@ -117,6 +117,12 @@ impl Robot {
                 reason: format!("{task_axes:?}: need 1 to 3 of the axes 0, 1, 2"),
             });
         }
+        if let Some(k) = (1..task_axes.len()).find(|&k| task_axes[..k].contains(&task_axes[k])) {
+            return Err(Error::InvalidSetting {
+                name: "task_axes",
+                reason: format!("{task_axes:?}: axis {} is repeated", task_axes[k]),
+            });
+        }
         let inv_motor_inertia = joints
             .iter()
             .map(|j| 1.0 / j.arm_side_motor_inertia())

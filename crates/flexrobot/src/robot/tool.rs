@@ -3,8 +3,8 @@
 //! 6 × N pose Jacobian; and the pose error between two tool poses.
 
 use super::{Robot, RobotData};
-use crate::error::Result;
-use ekf::check::{check_finite, check_len, check_shape};
+use crate::error::{check_covariance_entries, Result};
+use ekf::check::{check_finite, check_finite_named, check_len, check_shape};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 impl Robot {
@@ -12,6 +12,7 @@ impl Robot {
     pub fn tool_position(&self, d: &mut RobotData, qa: &[f64], p: &mut [f64]) -> Result<()> {
         check_len("qa", qa, self.n_joints())?;
         check_len("p", p, self.n_task())?;
+        check_finite_named("qa", qa, |i| self.state_name(i))?;
         let (_, pw) = self.arm.tool_pose(&mut d.arm, qa);
         for (k, &a) in self.task_axes.iter().enumerate() {
             p[k] = pw[a];
@@ -53,6 +54,7 @@ impl Robot {
     /// The tool frame's world pose $(R_{wt}(q_a), p(q_a))$, all three position components.
     pub fn tool_pose(&self, d: &mut RobotData, qa: &[f64]) -> Result<(Matrix3<f64>, Vector3<f64>)> {
         check_len("qa", qa, self.n_joints())?;
+        check_finite_named("qa", qa, |i| self.state_name(i))?;
         Ok(self.arm.tool_pose(&mut d.arm, qa))
     }
 
@@ -89,14 +91,24 @@ impl Robot {
     /// The covariance of the tool pose (6 × 6: position in m², then the small rotation
     /// $\theta$ in rad², world axes) implied by the covariance `p` of a filter's state
     /// (at least N × N; its leading N × N block is that of $q_a$): $J P_{q_a} J^\top$ with
-    /// the full tool Jacobian of [`Self::tool_pose_jacobian`] at `qa`.
+    /// the full tool Jacobian of [`Self::tool_pose_jacobian`] at `qa`. `p` must look like
+    /// a covariance — square, finite, symmetric, variances ≥ 0, correlations at most one
+    /// (checked without allocating) — else [`crate::Error::InvalidSetting`].
     pub fn tool_pose_covariance(
         &self, d: &mut RobotData, qa: &[f64], p: &DMatrix<f64>, cov: &mut DMatrix<f64>,
     ) -> Result<()> {
         let n = self.n_joints();
-        if p.nrows() < n || p.ncols() < n {
-            check_shape("P", p, n, n)?;
+        if p.nrows() < n || p.ncols() != p.nrows() {
+            check_shape("P", p, n.max(p.nrows()), n.max(p.nrows()))?;
         }
+        let nx = self.n_state();
+        check_covariance_entries("P", p, p.nrows(), |i| {
+            if i < nx {
+                self.state_name(i)
+            } else {
+                format!("state {i}")
+            }
+        })?;
         check_shape("pose covariance", cov, 6, 6)?;
         let mut j = std::mem::take(&mut d.pose_jac);
         let result = self.tool_pose_jacobian(d, qa, &mut j);

@@ -133,6 +133,9 @@ pub fn inverse_kinematics(robot: &Robot, p: [f64; 2], guess: Option<&[f64]>) -> 
         }
     }
     let n = robot.n_joints();
+    if let Some(g) = guess {
+        ekf::check::check_finite("IK guess", g)?;
+    }
     let mut q = match guess {
         Some(g) if g.len() == n => DVector::from_column_slice(g),
         Some(g) => {

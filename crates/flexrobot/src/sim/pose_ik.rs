@@ -158,6 +158,9 @@ pub(crate) fn pose_inverse_kinematics_with(
         return Err(unreachable(&p, "the pose is not finite".into()));
     }
     super::spatial::check_rotation(r)?;
+    if let Some(g) = guess {
+        ekf::check::check_finite("pose IK guess", g)?;
+    }
     let mut q = match guess {
         Some(g) if g.len() == 6 => DVector::from_column_slice(g),
         Some(g) => {

@@ -496,17 +496,29 @@ impl Series {
         }
     }
 
-    /// Row `k`.
+    /// Row `k`, as a slice is indexed: it panics if `k` is not below [`Self::shape`]'s rows
+    /// (use [`Self::get_row`] for an `Option`).
     pub fn row(&self, k: usize) -> &[f64] {
+        assert!(k < self.rows, "row {k} of a series of {} rows", self.rows);
         &self.data[k * self.cols..(k + 1) * self.cols]
+    }
+
+    /// Row `k`, or `None` past the last.
+    pub fn get_row(&self, k: usize) -> Option<&[f64]> {
+        (k < self.rows).then(|| self.row(k))
     }
 
     fn row_mut(&mut self, k: usize) -> &mut [f64] {
         &mut self.data[k * self.cols..(k + 1) * self.cols]
     }
 
-    /// Entry (k, c).
+    /// Entry (k, c); it panics if `k` or `c` is out of [`Self::shape`], as indexing does.
     pub fn at(&self, k: usize, c: usize) -> f64 {
+        assert!(
+            c < self.cols,
+            "column {c} of a series of {} columns",
+            self.cols
+        );
         self.data[k * self.cols + c]
     }
 
@@ -751,7 +763,7 @@ pub fn simulate_reference(
         std::mem::swap(&mut x, &mut x_next);
     }
     out.description = format!(
-        "scenario {}: true robot differs by {}{}; noise σ encoder {} rad, accelerometer {} m/s², \
+        "scenario {}: true robot differs by {}{}; noise σ encoder {} rad, accelerometer {} m/s²{}, \
          motor torque {} Nm, arm torque {} Nm; seed {seed}; truth RK4 with {} sub-steps per Ts = {} s; \
          controller Kp {:?} Nm/rad, Kd {:?} Nm s/rad; trajectory: {}; {} samples",
         scenario.name,
@@ -762,6 +774,11 @@ pub fn simulate_reference(
             .map_or(String::new(), |c| format!(", and changes at t = {} s", c.at)),
         noise.encoder,
         noise.accelerometer,
+        if truth.sensors().n_gyro() > 0 {
+            format!(", gyro {} rad/s", noise.gyro)
+        } else {
+            String::new()
+        },
         noise.motor_torque,
         noise.arm_torque,
         scenario.substeps,

@@ -271,7 +271,10 @@ pub fn identify(
 ) -> Result<IdentifyResult> {
     let (problem, phi0, bounds) = setup(nominal, logs, params, settings)?;
     check_noise_groups(nominal, &settings.noise_groups)?;
-    let nominal_values: Vec<f64> = params.iter().map(|p| p.value(nominal)).collect();
+    let nominal_values = params
+        .iter()
+        .map(|p| p.value(nominal))
+        .collect::<flexrobot::Result<Vec<f64>>>()?;
     let samples = problem.samples;
     let initial = problem.objective(&phi0);
     if !initial.is_finite() {

@@ -257,7 +257,10 @@ pub(super) fn setup<'a>(
         r,
         samples,
     };
-    let nominal_values: Vec<f64> = params.iter().map(|p| p.value(nominal)).collect();
+    let nominal_values = params
+        .iter()
+        .map(|p| p.value(nominal))
+        .collect::<flexrobot::Result<Vec<f64>>>()?;
     let mut phi0 = Vec::with_capacity(params.len());
     let (mut lo, mut hi) = (Vec::new(), Vec::new());
     for (p, &v) in params.iter().zip(&nominal_values) {

@@ -128,6 +128,18 @@ pub enum Phase {
     },
 }
 
+/// "global search", or "local run 2, iteration 5": what a progress line says.
+impl std::fmt::Display for Phase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Phase::Global => write!(f, "global search"),
+            Phase::Local { start, iteration } => {
+                write!(f, "local run {start}, iteration {iteration}")
+            }
+        }
+    }
+}
+
 /// Reported to the `progress` callback after each batch of evaluations.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Progress {
@@ -198,5 +210,20 @@ impl<'a, F: Fn(&[f64]) -> f64 + Sync + ?Sized> Context<'a, F> {
                 phase,
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Phase;
+
+    #[test]
+    fn a_phase_reads_as_words() {
+        assert_eq!(Phase::Global.to_string(), "global search");
+        let local = Phase::Local {
+            start: 2,
+            iteration: 5,
+        };
+        assert_eq!(local.to_string(), "local run 2, iteration 5");
     }
 }

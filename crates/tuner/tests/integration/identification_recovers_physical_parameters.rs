@@ -75,7 +75,7 @@ fn stiffness_and_friction_are_recovered_within_their_standard_errors() {
         r.log_likelihood
     );
     for (i, p) in params.iter().enumerate() {
-        let (est, sd, want) = (r.estimate[i], r.std_error[i], p.value(&truth));
+        let (est, sd, want) = (r.estimate[i], r.std_error[i], p.value(&truth).unwrap());
         let rel = (est - want).abs() / want;
         println!(
             "{p}: nominal {:.4e}, true {want:.4e}, identified {est:.4e} ± {sd:.2e} ({:.2} %, {:.2} σ)",
@@ -110,7 +110,7 @@ fn stiffness_and_friction_are_recovered_within_their_standard_errors() {
         r.discretisation_shift
     );
     // the identified robot carries the estimates
-    assert_eq!(params[0].value(&r.robot), r.estimate[0]);
+    assert_eq!(params[0].value(&r.robot).unwrap(), r.estimate[0]);
 }
 
 #[test]
@@ -129,13 +129,16 @@ fn parameter_names_are_checked() {
     assert_eq!(ps.len(), 4);
     // setting a parameter sets that parameter only
     let heavier = ps[0].apply(&nominal, 30.0).unwrap();
-    assert_eq!(ps[0].value(&heavier), 30.0);
-    assert_eq!(ps[1].value(&heavier), ps[1].value(&nominal));
+    assert_eq!(ps[0].value(&heavier).unwrap(), 30.0);
+    assert_eq!(
+        ps[1].value(&heavier).unwrap(),
+        ps[1].value(&nominal).unwrap()
+    );
     // a sensor rotation is set through its rotation vector, and reads back
     let rot =
         PhysicalParameter::parse_all(&nominal, &["acc_rotation[1]", "acc_offset[2]"]).unwrap();
     let tilted = rot[0].apply(&nominal, 0.01).unwrap();
-    assert!((rot[0].value(&tilted) - 0.01).abs() < 1e-12);
+    assert!((rot[0].value(&tilted).unwrap() - 0.01).abs() < 1e-12);
     let r = tilted.sensors().accelerometer.rotation;
     assert!(
         (r[(0, 2)] - 0.01f64.sin()).abs() < 1e-15,
@@ -143,7 +146,7 @@ fn parameter_names_are_checked() {
     );
     let moved = rot[1].apply(&tilted, -0.004).unwrap();
     assert_eq!(moved.sensors().accelerometer.offset[2], -0.004);
-    assert!((rot[0].value(&moved) - 0.01).abs() < 1e-12);
+    assert!((rot[0].value(&moved).unwrap() - 0.01).abs() < 1e-12);
     // a gyro quantity needs a gyro, a planar link's centre of mass lies on the link
     for bad in ["gyro_bias", "gyro_rotation[1]"] {
         let e = PhysicalParameter::parse_all(&nominal, &[bad]).unwrap_err();
@@ -154,7 +157,7 @@ fn parameter_names_are_checked() {
     // the planar arm's centre along the link, in metres, reads back (MODEL.md: c2 l2)
     let com = PhysicalParameter::parse_all(&nominal, &["com_x[1]"]).unwrap();
     let further = com[0].apply(&nominal, 0.6).unwrap();
-    assert!((com[0].value(&further) - 0.6).abs() < 1e-12);
+    assert!((com[0].value(&further).unwrap() - 0.6).abs() < 1e-12);
     let flexrobot::Arm::TwoAxis(a) = further.arm() else {
         panic!("two-axis")
     };
@@ -165,9 +168,13 @@ fn parameter_names_are_checked() {
         .unwrap();
     for (p, v) in ps.iter().zip([0.09, 0.01, 2e-3]) {
         let changed = p.apply(&six, v).unwrap();
-        assert!((p.value(&changed) - v).abs() < 1e-12, "{p}");
+        assert!((p.value(&changed).unwrap() - v).abs() < 1e-12, "{p}");
         for q in ps.iter().filter(|q| *q != p) {
-            assert_eq!(q.value(&changed), q.value(&six), "{p} moved {q}");
+            assert_eq!(
+                q.value(&changed).unwrap(),
+                q.value(&six).unwrap(),
+                "{p} moved {q}"
+            );
         }
     }
     // a link's moments of inertia: each diagonal entry alone, the rest of the tensor, the
@@ -183,13 +190,16 @@ fn parameter_names_are_checked() {
         panic!("a chain")
     };
     let after = &c.links()[5];
-    assert_eq!(ps[0].value(&more_inertia), 0.3);
+    assert_eq!(ps[0].value(&more_inertia).unwrap(), 0.3);
     assert_eq!(after.inertia[(0, 0)], 0.3);
     assert_eq!((after.mass, after.com), (before.mass, before.com));
     for (i, j) in [(1, 1), (2, 2), (0, 1), (0, 2), (1, 2)] {
         assert_eq!(after.inertia[(i, j)], before.inertia[(i, j)], "({i}, {j})");
     }
-    assert_eq!(ps[1].value(&more_inertia), ps[1].value(&six));
+    assert_eq!(
+        ps[1].value(&more_inertia).unwrap(),
+        ps[1].value(&six).unwrap()
+    );
     assert!(
         ps[0].apply(&six, -1.0).is_err(),
         "a negative moment of inertia"
@@ -199,7 +209,10 @@ fn parameter_names_are_checked() {
     let flexrobot::Arm::TwoAxis(a) = turned.arm() else {
         panic!("two-axis")
     };
-    assert_eq!((a.params().i2, planar[0].value(&turned)), (2.5, 2.5));
+    assert_eq!(
+        (a.params().i2, planar[0].value(&turned).unwrap()),
+        (2.5, 2.5)
+    );
     let e = PhysicalParameter::parse_all(&nominal, &["inertia_xx"]).unwrap_err();
     assert!(e.to_string().contains("inertia_yy only"), "{e}");
 }
