@@ -45,7 +45,8 @@ Examples
 True
 """
 
-from __future__ import annotations
+import importlib as _importlib
+from types import ModuleType as _ModuleType
 
 from . import errors
 from ._core import (
@@ -122,3 +123,14 @@ __all__ = [
 ]
 # and every exception, as flexrobot.errors lists them
 __all__ += errors.__all__
+
+# submodules that the package does not import itself (the figures, the reports, the
+# command line, the studies' tables): loaded on first use, so that ``flexrobot.plots``
+# works after a plain ``import flexrobot``
+_LAZY_SUBMODULES = ("cli", "plots", "reproduce", "reproduce_identification", "reproduce_six", "studies")
+
+
+def __getattr__(name: str) -> _ModuleType:
+    if name in _LAZY_SUBMODULES:
+        return _importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'flexrobot' has no attribute {name!r}")

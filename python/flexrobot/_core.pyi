@@ -2,7 +2,8 @@
 
 Sizes: N joints; state x = (qa, qm, qa_dot, qm_dot) of length 4N; input u of length
 N (motor torques, arm side); torque disturbance w = (va, vm) of length 2N;
-measurement z = (qm, a_s) of length N + n_a (n_a accelerometer axes); tool position
+measurement z = (qm, a_s, ω_s) of length N + n_a + n_g (n_a accelerometer and n_g gyro
+axes; n_g = 0 without a gyro, as on the two-axis robot); tool position
 of length n_task. Every array function takes one sample (1-D arrays) or a batch
 (2-D arrays, M rows); outputs gain a leading M axis for batches. Inputs are anything
 NumPy converts to float64 without losing a value (strings, complex values and other
@@ -87,7 +88,8 @@ class Robot:
     @property
     def n_disturbance(self) -> int: ...
     @property
-    def n_measurement(self) -> int: ...
+    def n_measurement(self) -> int:
+        """Measurement length N + n_a + n_g: encoders, accelerometer axes, gyro axes."""
     @property
     def n_task(self) -> int: ...
     @property
@@ -309,7 +311,7 @@ class Scenario:
 
 def simulate_raw(scenario: Scenario, trajectory: Trajectory | SpatialTrajectory | Excitation | None = None,
                  seed: int = 0) -> dict[str, Any]:
-    """t (M,), u (M, N), z (M, N + n_a), x_true (M, 4N), p_true, a_true, p_ref, w, ts, description."""
+    """t (M,), u (M, N), z (M, N + n_a + n_g), x_true (M, 4N), p_true, a_true (M, n_a + n_g), p_ref, w, ts, description."""
 
 class Filter:
     """The native estimator behind flexrobot.Filter (see estimation.py)."""

@@ -61,7 +61,9 @@ class Estimate(_ToolEstimate):
     Attributes
     ----------
     x : ndarray, shape (n_samples, n_state)
-        x̂_{k|k}: (qa, qm, qa_dot, qm_dot) in rad and rad/s, then any bias states (m/s²).
+        x̂_{k|k}: (qa, qm, qa_dot, qm_dot) in rad and rad/s, then any estimated
+        parameters (ln θ) and bias states (accelerometer axes in m/s², then gyro axes in
+        rad/s).
     p_diag : ndarray, shape (n_samples, n_state)
         The diagonal of P_{k|k}.
     tool : ndarray, shape (n_samples, n_task)
@@ -69,7 +71,7 @@ class Estimate(_ToolEstimate):
     tool_cov : ndarray, shape (n_samples, n_task, n_task)
         Its covariance J P_{k|k} Jᵀ (m²), J = ∂p/∂qa.
     innovation : ndarray, shape (n_samples, n_joints + n_acc)
-        Innovations z_k − h(x̂_{k|k−1}, u_k) (rad, m/s²); NaN where not measured.
+        Innovations z_k − h(x̂_{k|k−1}, u_k) (rad, m/s², rad/s); NaN where not measured.
     nis : ndarray, shape (n_samples,)
         Normalised innovation squared, χ²(n_active) for a consistent filter.
     n_active : ndarray, shape (n_samples,)
@@ -109,7 +111,8 @@ class Estimate(_ToolEstimate):
         Returns
         -------
         ndarray, shape (n_samples, n_acc), or None
-            The bias estimate (m/s²), or None without bias states.
+            The bias estimate (accelerometer axes in m/s², then gyro axes in rad/s), or
+            None without bias states.
         """
         start = 4 * n_joints + n_parameters
         return self.x[:, start:] if self.x.shape[1] > start else None
@@ -125,7 +128,9 @@ class Smoothed(_ToolEstimate):
     Attributes
     ----------
     x : ndarray, shape (n_samples, n_state)
-        x̂_{k|M}: (qa, qm, qa_dot, qm_dot) in rad and rad/s, then any bias states (m/s²).
+        x̂_{k|M}: (qa, qm, qa_dot, qm_dot) in rad and rad/s, then any estimated
+        parameters (ln θ) and bias states (accelerometer axes in m/s², then gyro axes in
+        rad/s).
     p_diag : ndarray, shape (n_samples, n_state)
         The diagonal of the smoothed covariance P_{k|M}.
     tool : ndarray, shape (n_samples, n_task)

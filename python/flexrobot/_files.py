@@ -12,6 +12,8 @@ def write_atomically(path: str, mode: str, write: Callable[[IO[Any]], Any]) -> N
     renames it over ``path`` (:func:`os.replace`, atomic on POSIX and Windows). On any
     error the temporary file is removed and ``path`` is untouched."""
     directory = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(directory):
+        raise FileNotFoundError(f"cannot write {path}: no directory {directory}")
     # unique per process and thread, so that concurrent saves never share a temporary
     tmp = os.path.join(directory, f".{os.path.basename(path)}.{os.getpid()}.{threading.get_ident()}.tmp")
     try:

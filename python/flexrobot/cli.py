@@ -95,12 +95,18 @@ def _filter(args: argparse.Namespace) -> int:
     from .data import DataSet
     from .estimation import Filter
 
+    from .tuning import robot_of
+
     data = DataSet.load(args.data)
-    robot = _core.Robot.six_axis() if args.robot == "six_axis" else _core.Robot.nominal()
+    if args.robot is None:
+        robot = robot_of(data)  # the embedded robot of the data's sizes
+    else:
+        robot = _core.Robot.six_axis() if args.robot == "six_axis" else _core.Robot.nominal()
     f = Filter(robot, kind=args.kind, scheme=args.scheme, substeps=args.substeps, noise=args.noise, ts=data.ts, bias=args.bias)
     est = f.run(data)
-    np.savez(args.out, x=est.x, p_diag=est.p_diag, tool=est.tool, tool_cov=est.tool_cov, innovation=est.innovation, nis=est.nis)
-    print(f"{f!r} on {args.data}: {len(data)} samples, estimates written to {args.out}")
+    out = args.out if args.out.endswith(".npz") else args.out + ".npz"  # as np.savez names it
+    np.savez(out, x=est.x, p_diag=est.p_diag, tool=est.tool, tool_cov=est.tool_cov, innovation=est.innovation, nis=est.nis)
+    print(f"{f!r} on {args.data}: {len(data)} samples, estimates written to {out}")
     if data.p_true is not None:
         e = 1e3 * est.tool_error(data)
         print(f"  tool error: max {e.max():.4f} mm, mean {e.mean():.4f} mm")
@@ -146,16 +152,29 @@ def _identify(args: argparse.Namespace) -> int:
 
     if bool(args.urdf) != bool(args.flex):
         raise ValueError("--urdf and --flex go together")
+    from .errors import ParameterError
+    from .tuning import robot_of
+
+    data = [DataSet.load(p) for p in args.data]
+    six = args.robot == "six_axis"
+    if args.robot is None and not args.urdf:
+        # the embedded robot of the logs' sizes
+        of_logs = robot_of(data)
+        six = of_logs.n_joints == 6
+        if six and of_logs.n_measurement != _core.Robot.six_axis().n_measurement:
+            raise ParameterError(
+                "the command line identifies the six-axis robot from logs with its gyro (12 measurement rows); "
+                "for logs without it call flexrobot.identify(..., robot=Robot.six_axis().with_gyro(None))"
+            )
     if args.urdf:
         robot = _core.Robot.from_urdf(args.urdf, args.flex)
         with open(args.flex) as f:
             flex = f.read()
-    elif args.robot == "six_axis":
+    elif six:
         robot, flex = _core.Robot.six_axis(), _core.Robot.six_axis_description()[1]
     else:
         # the embedded two-axis robot as its URDF chain, so that it has a file to write
         robot, flex = _core.Robot.two_axis_from_urdf(), _core.Robot.two_axis_description()[1]
-    data = [DataSet.load(p) for p in args.data]
     progress = _every_50_evaluations("-log-likelihood per sample {:.4f}")
     params = [p.strip() for p in args.params.split(",") if p.strip()]
     r = identify(data, params, robot=robot, budget=args.budget, seed=args.seed, progress=progress)
@@ -298,7 +317,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     idn = sub.add_parser("identify", help="identify the robot's physical parameters from data set files (u and z only)")
     idn.add_argument("data", nargs="+", help="data set files (.npz or .csv) of the robot")
     idn.add_argument("--params", required=True, help="comma-separated: k1, k3, d, fv, fc, jm, mass, com_x, com_y, com_z, inertia_xx, inertia_yy, inertia_zz, acc_bias, acc_offset, acc_rotation, gyro_bias, gyro_rotation, or one of a joint as k1[0]")
-    idn.add_argument("--robot", default="two_axis", choices=["two_axis", "six_axis"], help="the embedded robot to start from")
+    idn.add_argument("--robot", choices=["two_axis", "six_axis"],
+                     help="the embedded robot to start from (default: the one with the logs' number of joints)")
     idn.add_argument("--urdf", help="a URDF file to start from instead")
     idn.add_argument("--flex", help="the joint flexibility file (TOML) for --urdf")
     idn.add_argument("--budget", type=int, default=400)
@@ -324,7 +344,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sim.add_argument("--scenario", default="sim1", choices=["sim1", "sim2", "sim3", "six1", "six2", "six3"])
     sim.add_argument("--seed", type=int, default=0)
     sim.add_argument("--out", default="data.npz", help="data set file (.npz or .csv)")
-    sim.add_argument("--plot", metavar="DIR", help="also write the path and deflection figures to DIR")
+    sim.add_argument("--plot", metavar="DIR",
+                     help="also write figures to DIR: the tool deflection and, for sim1–sim3, the reference path")
     sim.set_defaults(run=_simulate)
     flt = sub.add_parser("filter", help="run a filter on a data set file and write the estimates")
     flt.add_argument("data", help="data set file (.npz or .csv): t, u, z and optionally the truth")
@@ -333,8 +354,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     flt.add_argument("--substeps", type=int, default=1)
     flt.add_argument("--noise", default="torque", choices=["additive", "torque"])
     flt.add_argument("--bias", action="store_true", help="estimate the IMU (accelerometer and gyro) biases")
-    flt.add_argument("--robot", default="two_axis", choices=["two_axis", "six_axis"], help="the embedded robot the data set is of")
-    flt.add_argument("--out", default="estimates.npz")
+    flt.add_argument("--robot", choices=["two_axis", "six_axis"],
+                     help="the embedded robot the data set is of (default: the one of its sizes; six-axis without "
+                     "its gyro for 9 measurement rows)")
+    flt.add_argument("--out", default="estimates.npz", help="the estimates' file (.npz is added if missing)")
     flt.set_defaults(run=_filter)
     args = parser.parse_args(None if argv is None else list(argv))
     try:

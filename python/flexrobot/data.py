@@ -40,7 +40,7 @@ import csv
 import dataclasses
 import os
 import re
-from typing import Optional, Union
+from typing import Optional, Sequence, Union
 
 import numpy as np
 from numpy.typing import NDArray
@@ -71,6 +71,16 @@ def _real_array(name: str, v: object) -> NDArray[np.float64]:
         return np.asarray(a, dtype=np.float64)
     except (TypeError, ValueError, OverflowError) as e:
         raise DataError(f"{name} holds values that are not real numbers ({e})") from None
+
+
+def _common_ts(datasets: Sequence[DataSet]) -> float:
+    """The one sample time (s) of the logs `datasets` (to a relative 1e-9, as a filter
+    compares its own with a log's), the first log's; a DataError if they differ."""
+    ts = datasets[0].ts
+    times = sorted({d.ts for d in datasets if abs(d.ts - ts) > 1e-9 * ts} | {ts})
+    if len(times) > 1:
+        raise DataError(f"the logs have different sample times {times} (s); give logs of one ts")
+    return ts
 
 
 def _comment_line(path: str, line: str) -> tuple[Optional[float], str]:
@@ -104,8 +114,9 @@ class DataSet:
     u : array_like, shape (n_samples, n_joints)
         Applied motor torques, arm side, without disturbances (Nm).
     z : array_like, shape (n_samples, n_joints + n_acc)
-        Measured motor angles (rad) and accelerometer axes (m/s²); NaN marks a value
-        not measured in that sample.
+        Measured motor angles (rad), then the IMU rows: accelerometer axes (m/s²) and,
+        where the robot has a gyro, its axes (rad/s); NaN marks a value not measured in
+        that sample.
     ts : float
         Sample time (s), > 0.
     x_true : array_like, shape (n_samples, 4 * n_joints), optional
@@ -113,9 +124,10 @@ class DataSet:
     p_true : array_like, shape (n_samples, n_task), optional
         True tool position (m).
     a_true : array_like, shape (n_samples, n_acc), optional
-        Accelerometer signal without noise (m/s²).
-    p_ref : array_like, shape (n_samples, 2), optional
-        Reference tool path (m).
+        The IMU rows of `z` without noise: accelerometer axes (m/s²), then any gyro axes
+        (rad/s).
+    p_ref : array_like, shape (n_samples, n_task), optional
+        Reference tool path (m): (x, z) for the planar robot, (x, y, z) in space.
     w : array_like, shape (n_samples, 2 * n_joints), optional
         Torque disturbances (va, vm) that were drawn (Nm).
     description : str, default ""
@@ -181,6 +193,8 @@ class DataSet:
             if name == "z" and np.any(np.isinf(v)):
                 raise DataError("z has ±inf entries (NaN marks a missing measurement)")
             object.__setattr__(self, name, v)
+        if isinstance(self.ts, (bool, np.bool_)) or not isinstance(self.ts, (int, float, np.integer, np.floating)):
+            raise DataError(f"ts must be a number of seconds, got {self.ts!r}")
         if not (np.isfinite(self.ts) and self.ts > 0):
             raise DataError(f"ts must be finite and > 0, got {self.ts}")
         if not isinstance(self.description, str):

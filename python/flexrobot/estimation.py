@@ -63,7 +63,7 @@ def default_noise(
     Q : ndarray, shape (4 * n_joints, 4 * n_joints)
         Diagonal additive process covariance per sample (rad², (rad/s)²).
     R : ndarray, shape (n_joints + n_acc, n_joints + n_acc)
-        Measurement covariance: encoders (rad²), then accelerometer axes ((m/s²)²).
+        Measurement covariance: encoders (rad²), then the IMU rows ((m/s²)², then (rad/s)² for a gyro).
 
     Raises
     ------
@@ -120,6 +120,27 @@ def initial_state(robot: _core.Robot, z0: ArrayLike) -> NDArray[np.float64]:
     return _core.initial_state(robot, z0)
 
 
+def _divergence_pair(divergence: object, name: str = "divergence") -> Optional[tuple[float, int]]:
+    """`divergence` as (NIS threshold, samples), or None; a ParameterError naming it otherwise."""
+    if divergence is None:
+        return None
+    if not isinstance(divergence, (tuple, list)) or len(divergence) != 2:
+        raise ParameterError(f"{name} is None or a pair (NIS threshold, samples), got {divergence!r}")
+    threshold, samples = divergence
+    try:
+        threshold = float(threshold)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name}'s NIS threshold is a number, got {threshold!r}") from None
+    return threshold, _count(samples, f"{name}'s samples")
+
+
+def _count(v: object, name: str) -> int:
+    """`v` as a whole number, or a ParameterError naming it."""
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise ParameterError(f"{name} is a whole number, got {v!r}")
+    return int(v)
+
+
 class Filter:
     """An EKF or UKF on a robot model, for whole logs and for online use.
 
@@ -152,7 +173,7 @@ class Filter:
         Torque covariance (Nm²), arm side first; only with ``noise="torque"``.
         Default: :func:`default_noise`'s Qv.
     R : array_like, shape (n_joints + n_acc, n_joints + n_acc), optional
-        Measurement covariance: encoders (rad²), then accelerometer axes ((m/s²)²).
+        Measurement covariance: encoders (rad²), then the IMU rows ((m/s²)², then (rad/s)² for a gyro).
         Default: :func:`default_noise`'s R.
     joseph : bool, default True
         Use the Joseph form of the EKF's covariance update (numerically symmetric).
@@ -263,14 +284,22 @@ class Filter:
         self.settings = dict(kind=kind, scheme=scheme, ts=ts, substeps=substeps, noise=noise, joseph=joseph, bias=bias)
         if isinstance(estimate, str):
             estimate = [estimate]
+        elif estimate is not None:
+            if not isinstance(estimate, (list, tuple)) or not all(isinstance(e, str) for e in estimate):
+                raise ParameterError(f"estimate is a list of parameter names such as ['fv[0]'], got {estimate!r}")
+        divergence = _divergence_pair(divergence)
+        try:
+            inflation = float(inflation)
+        except (TypeError, ValueError):
+            raise ParameterError(f"inflation is a number (> 1), got {inflation!r}") from None
         # the core checks the covariances (shape, real and finite values, a covariance)
         # before they are kept as arrays here
         self._f = _core.Filter(
             self.robot, kind, scheme, ts, substeps, noise, Q if noise == "additive" else Qv, R, joseph,
             bias_walk if bias else None, gyro_bias_walk if bias else None, alpha, beta, kappa,
             list(estimate) if estimate is not None else None, parameter_walk, parameter_prior,
-            None if divergence is None else float(divergence[0]),
-            100 if divergence is None else int(divergence[1]), str(on_divergence), float(inflation),
+            None if divergence is None else divergence[0],
+            100 if divergence is None else divergence[1], str(on_divergence), inflation,
         )
         self.Qv, self.Q, self.R = (np.asarray(a, dtype=float) for a in (Qv, Q, R))
         if estimate is not None:
@@ -335,8 +364,9 @@ class Filter:
         By default the robot is at rest at the first sample whose motor encoders are all
         measured (:func:`initial_state`), any estimated parameters at the robot's values
         (their states ln θ), with zero bias; P0 is diagonal with variances 1e-10 rad² on
-        the angles, 1e-6 (rad/s)² on the velocities, parameter_prior² on the ln θ and
-        0.01 (m/s²)² on any bias states.
+        the angles, 1e-6 (rad/s)² on the velocities, parameter_prior² on the ln θ,
+        0.01 (m/s²)² on any accelerometer bias states and 1e-4 (rad/s)² on any gyro bias
+        states.
 
         Parameters
         ----------
@@ -381,9 +411,27 @@ class Filter:
         return self._f.checked_prior(x0, P0 if P0 is not None else P0_default)
 
     def _check_ts(self, data: DataSet) -> None:
+        if not isinstance(data, DataSet):
+            raise DataError(
+                f"data is a flexrobot.DataSet, got {type(data).__name__} "
+                "(make one with flexrobot.DataSet(u=..., z=..., ts=...))"
+            )
         ts = self.settings["ts"]
         if abs(data.ts - ts) > 1e-9 * ts:
             raise ParameterError(f"the data set is sampled at {data.ts} s but the filter's model at ts = {ts} s")
+
+    def _robot_truth(self, data: DataSet, full: bool = False) -> Optional[NDArray[np.float64]]:
+        """`data.x_true`, checked to be of this filter's robot (4 N columns or, with `full`,
+        the filter's whole state), or None."""
+        if data.x_true is None:
+            return None
+        nx = 4 * self.robot.n_joints
+        if data.x_true.shape[1] != nx and not (full and data.x_true.shape[1] == self.n_state):
+            raise ShapeError(
+                f"data.x_true has {data.x_true.shape[1]} columns, but this filter's robot of "
+                f"{self.robot.n_joints} joints has a state of {nx}"
+            )
+        return data.x_true
 
     def run(
         self,
@@ -407,7 +455,9 @@ class Filter:
         x0 : array_like, shape (n_state,), optional
             Prior mean; see :meth:`prior` for the default.
         P0 : array_like, shape (n_state, n_state), optional
-            Prior covariance; see :meth:`prior` for the default.
+            Prior covariance, positive semi-definite; see :meth:`prior` for the default.
+            The UKF's sigma points and the NEES against a true state need it positive
+            definite (a singular P0, such as zero, is a DivergenceError there).
         store_covariance : bool, default False
             Also return the full P_{k|k} per sample (``Estimate.p``).
         parallel : bool, default True
@@ -449,14 +499,12 @@ class Filter:
         """
         self._check_ts(data)
         x0, P0 = self.prior(data, x0, P0)
-        truth = None
-        if data.x_true is not None:
-            truth = data.x_true
-            if self.n_state > truth.shape[1]:  # parameter or bias states: not in the truth
-                truth = None
-        nis, samples = divergence if divergence is not None else (None, 100)
+        truth = self._robot_truth(data, full=True)
+        if truth is not None and self.n_state > truth.shape[1]:  # parameter or bias states: not in the truth
+            truth = None
+        nis, samples = _divergence_pair(divergence) or (None, 100)
         out = self._f.run(data.u, data.z, x0, P0, truth, store_covariance, parallel,
-                          None if nis is None else float(nis), int(samples))
+                          nis, samples)
         return Estimate(**out)
 
     def smooth(self, data: DataSet, x0: Optional[ArrayLike] = None, P0: Optional[ArrayLike] = None) -> Smoothed:
@@ -473,7 +521,9 @@ class Filter:
         x0 : array_like, shape (n_state,), optional
             Prior mean; see :meth:`prior` for the default.
         P0 : array_like, shape (n_state, n_state), optional
-            Prior covariance; see :meth:`prior` for the default.
+            Prior covariance; see :meth:`prior` for the default. The backward pass needs
+            every predicted covariance P_{k+1|k} positive definite (a ParameterError
+            names the state where one is not).
 
         Returns
         -------
@@ -541,12 +591,19 @@ class Filter:
         >>> bool(b.tool_rms.mean() < 1e-4)   # below 0.1 mm
         True
         """
-        if data.x_true is None:
+        self._check_ts(data)
+        truth = self._robot_truth(data)
+        if truth is None:
             raise DataError("the bound needs the true state (a simulated data set)")
         if len(data) == 0:
             raise DataError("the data set is empty")
-        self._check_ts(data)
-        _, P0 = self.prior(data, data.x_true[0], P0)
+        if self.n_state != truth.shape[1]:
+            raise ShapeError(
+                f"the bound is on the robot's {truth.shape[1]} states, but this filter has "
+                f"{self.n_state - truth.shape[1]} parameter or bias states more (the true state has none): "
+                "make the filter without bias= and estimate="
+            )
+        _, P0 = self.prior(data, truth[0], P0)
         out = self._f.crb(data.x_true, data.u, P0)
         return CramerRaoBound(**out)
 
@@ -575,7 +632,7 @@ class Filter:
         Parameters
         ----------
         z : array_like, shape (n_joints + n_acc,)
-            Measurement (rad, m/s²); NaN marks an entry not measured this sample.
+            Measurement (rad, m/s², rad/s); NaN marks an entry not measured this sample.
         u : array_like, shape (n_joints,)
             Applied motor torque, arm side (Nm).
 

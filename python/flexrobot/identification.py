@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
-from .data import DataSet
+from .data import DataSet, _common_ts
 from .errors import DataError
 from .tuning import robot_of
 
@@ -190,8 +190,9 @@ def identify(
     seed : int, default 0
         Seed of the global sampling.
     progress : callable, optional
-        Called with a dict (``evaluations``, ``best`` = −ℓ per sample, ``phase``) as the
-        search goes; if it raises, the search stops with the best so far.
+        Called with a dict (``evaluations``, ``best`` = −ℓ per sample, ``phase``: "global
+        search", or "local run 0, iteration 3") as the search goes; if it raises, the
+        search stops with the best so far.
     noise : str or sequence of str, optional
         Noise levels to estimate too, in the same likelihood after the physical
         parameters (which stay at their estimates): a factor on the standard deviations
@@ -249,13 +250,12 @@ def identify(
         datasets = [datasets]
     if not datasets:
         raise DataError("no data sets to identify from")
-    if len({d.ts for d in datasets}) > 1:
-        raise DataError(f"the logs have different sample times {sorted({d.ts for d in datasets})}")
+    ts = _common_ts(datasets)
     robot = robot if robot is not None else robot_of(datasets)
     logs = [dict(u=d.u, z=d.z) for d in datasets]
     noise = [noise] if isinstance(noise, str) else list(noise or ())
     out = _core.identify_raw(
-        robot, logs, list(params), datasets[0].ts, bound_factor, budget, n_samples, n_starts, seed, progress,
+        robot, logs, list(params), ts, bound_factor, budget, n_samples, n_starts, seed, progress,
         [str(n) for n in noise], substeps, check_discretisation, score_lag,
     )
     if out["noise"] is not None:
@@ -309,8 +309,10 @@ class ExcitationInfo:
 def excitation_information(
     datasets: Union[Sequence[DataSet], DataSet], params: Sequence[str], robot: Optional[_core.Robot] = None,
 ) -> ExcitationInfo:
-    """How well logs determine `params` of the nominal robot: the Fisher information
-    of the prediction-error method at the nominal values, without a search.
+    """How well logs determine `params` of the nominal robot, without a search.
+
+    The measure is the Fisher information of the prediction-error method at the nominal
+    values.
 
     Parameters
     ----------
@@ -342,7 +344,11 @@ def excitation_information(
     if not datasets:
         raise DataError("no data sets")
     robot = robot if robot is not None else robot_of(datasets)
-    out = _core.information_raw(robot, [dict(u=d.u, z=d.z) for d in datasets], list(params), datasets[0].ts)
+    ts = _common_ts(datasets)
+    empty = [i for i, d in enumerate(datasets) if len(d) == 0]
+    if empty:
+        raise DataError(f"data set(s) {empty} have no samples")
+    out = _core.information_raw(robot, [dict(u=d.u, z=d.z) for d in datasets], list(params), ts)
     return ExcitationInfo(
         names=out["names"], condition=float(out["condition"]), std_error=np.asarray(out["std_error"], dtype=float),
         not_identifiable=out["not_identifiable"], fisher=np.asarray(out["fisher"], dtype=float),
@@ -421,7 +427,7 @@ def multisine_excitation(
     --------
     >>> import flexrobot
     >>> e = flexrobot.multisine_excitation(torque_limits=[3000.0, 1500.0])
-    >>> len(e) == len(e.t), round(e.t[-1], 3), e.scale < 1.0   # 5 s at full amplitude, two 0.5 s ramps
+    >>> len(e) == len(e.t), round(float(e.t[-1]), 3), bool(e.scale < 1.0)   # 5 s at full amplitude, two 0.5 s ramps
     (True, 6.0, True)
     >>> bool(max(u / l for u, l in zip(e.peak_torque, [3000.0, 1500.0])) <= 1.0)
     True
@@ -449,10 +455,11 @@ def plan_excitation(
     kind: Optional[str] = None,
     **multisine: Any,
 ) -> ExcitationInfo:
-    """An identification experiment: of `candidates` candidate experiments, the one
-    whose simulated log (the nominal robot, the robot's noise levels) determines
-    `params` best — the smallest condition number, then the smallest largest relative
-    standard error.
+    """The candidate identification experiment whose simulated log determines `params` best.
+
+    Of `candidates` candidate experiments, simulated on the nominal robot with the
+    robot's noise levels, the one with the smallest condition number wins, then the one
+    with the smallest largest relative standard error.
 
     The candidates are random rest-to-rest trajectories of the planar robot (`moves`
     moves each, between reachable, well-conditioned points of `box`; ``kind="moves"``,

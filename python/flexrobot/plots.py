@@ -29,6 +29,8 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional, Sequence, Un
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .errors import DataError, ShapeError
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -37,6 +39,15 @@ if TYPE_CHECKING:
 PathLike = Union[str, "os.PathLike[str]"]
 
 __all__ = ["plot_path", "plot_deflection", "plot_tool_errors", "plot_paths_magnified", "plot_paths_3d", "plot_error_vs_cost", "plot_parameter_tracks"]
+
+
+def _planar(name: str, p: ArrayLike) -> NDArray[np.float64]:
+    """`p` as (n_samples, 2) tool positions (x, z), or a ShapeError naming it."""
+    a = np.asarray(p, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 2:
+        hint = "; a 3-D path (x, y, z) goes to plot_paths_3d" if a.ndim == 2 and a.shape[1] == 3 else ""
+        raise ShapeError(f"{name} has shape {a.shape}, expected (n_samples, 2): the planar (x, z) path{hint}")
+    return a
 
 
 def _plt() -> Any:
@@ -106,6 +117,12 @@ def plot_path(
     -------
     matplotlib.figure.Figure
 
+    Raises
+    ------
+    ShapeError
+        If the trajectory is not a planar (x, z) path (a SpatialTrajectory is drawn by
+        :func:`plot_paths_3d`).
+
     Examples
     --------
     >>> import matplotlib.pyplot as plt
@@ -116,8 +133,8 @@ def plot_path(
     'Reference path'
     >>> plt.close(fig)
     """
+    p = _planar("trajectory.position", trajectory.position)
     plt = _plt()
-    p = np.asarray(trajectory.position)
     fig, ax = plt.subplots(figsize=(5.5, 4.5))
     ax.plot(p[:, 0], p[:, 1], "k-", lw=1, label="reference path")
     if magnified is not None:
@@ -247,7 +264,14 @@ def plot_paths_magnified(
     Returns
     -------
     matplotlib.figure.Figure
+
+    Raises
+    ------
+    ShapeError
+        If a path is not of shape (n_samples, 2) (3-D paths go to :func:`plot_paths_3d`).
     """
+    true_path = _planar("true_path", true_path)
+    estimates = {k: _planar(f"estimate {k!r}", e) for k, e in estimates.items()}
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 4.5))
     _plot_magnified(ax, true_path, estimates, window)
@@ -352,6 +376,11 @@ def plot_error_vs_cost(
     -------
     matplotlib.figure.Figure
 
+    Raises
+    ------
+    DataError
+        If `rows` is empty.
+
     Examples
     --------
     >>> import matplotlib.pyplot as plt
@@ -362,6 +391,8 @@ def plot_error_vs_cost(
     ['Euler', 'RK4']
     >>> plt.close(fig)
     """
+    if not rows:
+        raise DataError("no schemes to plot (rows is empty)")
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for r in rows:
@@ -410,6 +441,11 @@ def plot_parameter_tracks(
     -------
     matplotlib.figure.Figure
 
+    Raises
+    ------
+    DataError
+        If `tracks` is empty, or `truth` lacks one of its parameters.
+
     Examples
     --------
     >>> import numpy as np
@@ -421,6 +457,11 @@ def plot_parameter_tracks(
     ['estimate', 'truth']
     >>> plt.close(fig)
     """
+    if not tracks:
+        raise DataError("no parameter tracks to plot")
+    missing = [name for name in tracks if name not in truth]
+    if missing:
+        raise DataError(f"no true value for {missing} (truth has {sorted(truth)})")
     plt = _plt()
     fig, axes = plt.subplots(len(tracks), 1, figsize=(8, 2.2 * len(tracks) + 0.6), sharex=True, squeeze=False)
     t = np.asarray(t)

@@ -43,7 +43,10 @@ from .estimation import Filter
 from .identification import IdentifyResult, identify, multisine_excitation
 from .simulation import scenario, simulate
 
-__all__ = ["IdentificationSection", "run", "PARAMETERS", "SIX_PARAMETERS", "SIX_EXCITATIONS", "SIX_AXIS_VELOCITY_LIMITS", "true_values", "identify_six_axis"]
+__all__ = [
+    "IdentificationSection", "run", "PARAMETERS", "SIX_PARAMETERS", "SIX_EXCITATIONS", "SIX_AXIS_VELOCITY_LIMITS",
+    "true_values", "parameter_table", "tracking_time", "identify_six_axis",
+]
 
 TS = 5e-4
 #: The box of the excitation moves (tool x, z in m), inside the two-axis robot's reach.
@@ -147,7 +150,21 @@ def true_values(robot: _core.Robot, names: list[str]) -> dict[str, float]:
 
 
 def parameter_table(r: IdentifyResult, truth: dict[str, float]) -> str:
-    """Parameter, true, nominal, identified ± σ, error and error/σ as a Markdown table."""
+    """Parameter, true, nominal, identified ± σ, error and error/σ as a Markdown table.
+
+    Parameters
+    ----------
+    r : IdentifyResult
+        What :func:`flexrobot.identify` returned.
+    truth : dict of str to float
+        The true value of every parameter of `r` (:func:`true_values`).
+
+    Returns
+    -------
+    str
+        The table, one row per parameter; the error in % of the true value (absolute
+        where that is zero), and "not identifiable" where the logs do not determine it.
+    """
     rows = ["| parameter | true | nominal | identified ± σ | error | error/σ |", "|---|---|---|---|---|---|"]
     for n, v0, v, s in zip(r.names, r.nominal, r.estimate, r.std_error):
         t = truth[n]
@@ -164,7 +181,35 @@ def _tool_error(robot: _core.Robot, data: DataSet) -> float:
 
 
 def tracking_time(t: np.ndarray, value: np.ndarray, new: float, step: float, at: float) -> float:
-    """Seconds from `at` until |value − new| stays below 0.2·|step| to the end (inf if it never does)."""
+    """Seconds from `at` until an online estimate settles within 20 % of a step at its new value.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n_samples,)
+        Sample times (s).
+    value : ndarray, shape (n_samples,)
+        The estimate per sample.
+    new : float
+        The value after the step.
+    step : float
+        The size of the step (new − old).
+    at : float
+        When the step happened (s).
+
+    Returns
+    -------
+    float
+        The time (s) after `at` from which |value − new| < 0.2 |step| to the end; 0 if it
+        always is, inf if it never settles.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from flexrobot.reproduce_identification import tracking_time
+    >>> t = np.arange(10.0)
+    >>> tracking_time(t, np.where(t < 6, 0.0, 1.0), new=1.0, step=1.0, at=2.0)
+    4.0
+    """
     bad = np.where((t >= at) & (np.abs(value - new) > 0.2 * abs(step)))[0]
     if len(bad) and bad[-1] == len(t) - 1:
         return float("inf")

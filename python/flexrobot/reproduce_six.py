@@ -432,7 +432,7 @@ def _compute(
             say(f"six-axis: tuning λ1…λ5 of the paper-style EKF on {scenarios[0]} (IMU), budget {budget} evaluations")
             tuning = pool.submit(
                 tune, [sims[scenarios[0]]], kind="ekf", scheme="euler", noise="additive", budget=budget,
-                n_samples=max(1, min(6, budget - 1)), n_starts=1, seed=seed, robot=imu,
+                n_samples=min(6, budget - 1), n_starts=1, seed=seed, robot=imu,
             )
         jobs = {}
         for key in ESTIMATORS:

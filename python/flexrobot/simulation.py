@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from . import _core
 from .data import DataSet
-from .errors import DataError
+from .errors import DataError, ShapeError
 
 __all__ = ["simulate", "scenario", "tool_deflection"]
 
@@ -68,8 +68,8 @@ def simulate(
 
     The loop runs in Rust with the GIL released: the truth is integrated with RK4 at
     the scenario's ts / substeps (0.05 ms for the built-in scenarios) with u held over
-    each sample, torque disturbances w = (va, vm) drawn once per sample, and encoder
-    and accelerometer noise added to z. The same seed gives bit-identical data on the
+    each sample, torque disturbances w = (va, vm) drawn once per sample, and encoder,
+    accelerometer and (where the robot has one) gyro noise added to z. The same seed gives bit-identical data on the
     same build.
 
     Parameters
@@ -135,6 +135,8 @@ def tool_deflection(robot: _core.Robot, data: DataSet) -> NDArray[np.float64]:
     ------
     DataError
         If `data` has no true state.
+    ShapeError
+        If `data`'s true state is not of `robot` (``4 * n_joints`` columns).
 
     Examples
     --------
@@ -147,6 +149,11 @@ def tool_deflection(robot: _core.Robot, data: DataSet) -> NDArray[np.float64]:
     if data.x_true is None:
         raise DataError("tool deflection needs the true state (a simulated data set)")
     n = robot.n_joints
+    if data.x_true.shape[1] != 4 * n:
+        raise ShapeError(
+            f"data.x_true has {data.x_true.shape[1]} columns, but the robot of {n} joints has a "
+            f"state of {4 * n}: give the robot the data was simulated with"
+        )
     p_arm = robot.tool_position(data.x_true[:, :n])
     p_motor = robot.tool_position(data.x_true[:, n : 2 * n])
     return np.linalg.norm(p_arm - p_motor, axis=1)

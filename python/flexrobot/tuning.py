@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .data import DataSet
+from .data import DataSet, _common_ts
 from .errors import DataError, NotIdentifiableError, ParameterError
 from .estimation import Filter, default_noise, initial_state
 
@@ -239,7 +239,8 @@ def tune(
         gyro).
     progress : callable, optional
         Called as the search goes with a dict: ``evaluations`` (int), ``best`` (the
-        best objective so far, mm) and ``phase`` (str). If it raises, the exception is
+        best objective so far, mm) and ``phase`` (str: "global search", or "local run 0,
+        iteration 3"). If it raises, the exception is
         printed and the search stops with the best so far.
     initial : (array_like or None, array_like or None), optional
         The initial guess (Q̃, R̃) at θ = 1: Q̃ of shape (4 * n_joints, 4 * n_joints)
@@ -259,7 +260,7 @@ def tune(
         If `kind` is not "ekf", `parameterisation` does not fit `noise`, a setting
         is unknown or out of range, or no embedded robot fits the data (give `robot`).
     DataError
-        If there is no data set, or one has no ``p_true``.
+        If there is no data set, one has no ``p_true``, or they differ in sample time.
     ShapeError
         If a data set or an `initial` covariance does not fit the robot's sizes.
 
@@ -287,7 +288,7 @@ def tune(
         parameterisation = "torque" if noise == "torque" else "lambda"
     if (parameterisation == "torque") != (noise == "torque"):
         raise ParameterError(f"parameterisation {parameterisation!r} does not fit noise={noise!r}")
-    ts = datasets[0].ts if datasets else 5e-4
+    ts = _common_ts(datasets)
     raw = []
     for d in datasets:
         if d.p_true is None:

@@ -18,11 +18,13 @@ MODULES = [
     "flexrobot._estimates",
     "flexrobot.simulation",
     "flexrobot.tuning",
+    "flexrobot.identification",
     "flexrobot.studies",
     "flexrobot.plots",
     "flexrobot.cli",
     "flexrobot.reproduce",
     "flexrobot.reproduce_six",
+    "flexrobot.reproduce_identification",
     "flexrobot.study_engine",
     "flexrobot.study_engine.spec",
     "flexrobot.study_engine.design",
@@ -65,6 +67,36 @@ def test_every_module_declares_all(modname):
     assert isinstance(mod.__all__, list) and mod.__all__, f"{modname} has no __all__"
     missing = [n for n in mod.__all__ if not hasattr(mod, n)]
     assert not missing, f"{modname}.__all__ names what it lacks: {missing}"
+
+
+@pytest.mark.parametrize("modname", MODULES)
+def test_every_public_function_and_class_is_in_all(modname):
+    mod = importlib.import_module(modname)
+    left_out = [
+        name for name, obj in vars(mod).items()
+        if not name.startswith("_") and (inspect.isfunction(obj) or inspect.isclass(obj))
+        and getattr(obj, "__module__", None) == modname and name not in mod.__all__
+    ]
+    assert not left_out, f"{modname} defines public names that its __all__ leaves out: {left_out}"
+
+
+def test_the_package_namespace_has_no_stray_names():
+    import subprocess
+    import sys
+
+    import flexrobot
+
+    stray = [n for n in vars(flexrobot) if not n.startswith("_") and n not in flexrobot.__all__
+             and not inspect.ismodule(getattr(flexrobot, n))]
+    assert not stray, f"flexrobot exposes names outside its __all__: {stray}"
+    # in a fresh interpreter: the plots and reports load on first use, not at import
+    code = (
+        "import sys, flexrobot\n"
+        "assert 'flexrobot.plots' not in sys.modules and 'flexrobot.reproduce' not in sys.modules\n"
+        "assert callable(flexrobot.plots.plot_path) and callable(flexrobot.reproduce.run)\n"
+        "assert 'flexrobot.plots' in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
 
 
 @pytest.mark.parametrize("qualname, obj", list(public_objects()), ids=lambda v: v if isinstance(v, str) else "")

@@ -99,6 +99,7 @@ __all__ = [
     "Design",
     "StudySpec",
     "load_study",
+    "spec_from_toml",
 ]
 
 #: Estimator name → keyword arguments of :class:`flexrobot.Filter`.

@@ -33,7 +33,7 @@ from .. import _core
 from ..errors import FlexrobotError
 from .spec import ESTIMATORS, StudySpec
 
-__all__ = ["build_truth", "build_path", "build_scenario", "run_task", "metric_columns"]
+__all__ = ["nominal_robot", "build_truth", "build_noise", "build_path", "build_scenario", "run_task", "metric_columns"]
 
 #: The joint quantities and link masses an individual draws.
 INDIVIDUAL_QUANTITIES = ("k1", "k3", "d", "fv", "fc", "jm", "mass")
