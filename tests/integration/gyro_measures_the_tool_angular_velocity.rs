@@ -157,7 +157,8 @@ fn a_bad_gyro_table_is_a_named_error() {
         ("axes = [\"w\"]\nnoise_std = 1e-3\n", "gyro.axes"),
         ("axes = [\"x\", \"x\"]\nnoise_std = 1e-3\n", "repeated"),
         ("axes = [\"x\"]\nnoise_std = -1.0\n", "gyro noise_std"),
-        ("rotation = [[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\naxes = [\"x\"]\nnoise_std = 1e-3\n", "gyro rotation"),
+        ("rotation = [[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\naxes = [\"x\"]\nnoise_std = 1e-3\n", "gyro rotation ‖RᵀR − I‖ = 3:"),
+        ("rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]\naxes = [\"x\"]\nnoise_std = 1e-3\n", "gyro rotation det R = -1:"),
         ("axes = [\"x\"]\nnoise_std = 1e-3\nscale = 2.0\n", "scale"),
     ];
     for (table, expected) in cases {

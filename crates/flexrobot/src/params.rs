@@ -236,9 +236,15 @@ fn validate_mounting(
     ekf::check::check_finite(bias_name, bias.as_slice())?;
     let err = (rotation.transpose() * rotation - Matrix3::identity()).norm();
     if err > 1e-9 || rotation.determinant() < 0.0 {
+        // what was found: how far from orthonormal, or (orthonormal) a reflection
+        let (what, value) = if err > 1e-9 {
+            ("‖RᵀR − I‖", err)
+        } else {
+            ("det R", rotation.determinant())
+        };
         return Err(Error::InvalidParameter {
-            name: rotation_name.into(),
-            value: err,
+            name: format!("{rotation_name} {what}"),
+            value,
             reason: "must be a proper rotation matrix (RᵀR = I, det R = +1)",
         });
     }
