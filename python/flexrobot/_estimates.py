@@ -128,9 +128,7 @@ class Smoothed(_ToolEstimate):
     Attributes
     ----------
     x : ndarray, shape (n_samples, n_state)
-        x̂_{k|M}: (qa, qm, qa_dot, qm_dot) in rad and rad/s, then any estimated
-        parameters (ln θ) and bias states (accelerometer axes in m/s², then gyro axes in
-        rad/s).
+        x̂_{k|M}, its states in the order and units of :attr:`Estimate.x`.
     p_diag : ndarray, shape (n_samples, n_state)
         The diagonal of the smoothed covariance P_{k|M}.
     tool : ndarray, shape (n_samples, n_task)
