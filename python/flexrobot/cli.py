@@ -152,7 +152,6 @@ def _identify(args: argparse.Namespace) -> int:
 
     if bool(args.urdf) != bool(args.flex):
         raise ValueError("--urdf and --flex go together")
-    from .errors import ParameterError
     from .tuning import robot_of
 
     data = [DataSet.load(p) for p in args.data]

@@ -142,26 +142,16 @@ impl OptimiserArgs {
         budget: Int<usize>, n_samples: Int<usize>, n_starts: Int<usize>, seed: Int<u64>,
         seed_name: &str,
     ) -> PyResult<Self> {
-        let args = Self {
+        Ok(Self {
             budget: budget.get("budget")?,
             n_samples: n_samples.get("n_samples")?,
             n_starts: n_starts.get("n_starts")?,
             seed: seed.get(seed_name)?,
-        };
-        if args.budget <= args.n_samples {
-            return Err(ParameterError(format!(
-                "budget = {} must be more than n_samples = {}: the global search spends \
-                 n_samples evaluations before the local runs get any",
-                args.budget, args.n_samples
-            )));
-        }
-        if args.n_starts == 0 {
-            return Err(ParameterError("n_starts must be at least 1".to_string()));
-        }
-        Ok(args)
+        })
     }
 
-    /// Set in the optimiser's settings.
+    /// Set in the optimiser's settings, as given: the optimiser's own validation refuses
+    /// a budget not above `n_samples` and zero starts, naming both.
     pub(crate) fn apply(&self, optimiser: &mut MultiStartSettings) {
         optimiser.max_evals = self.budget;
         optimiser.n_samples = self.n_samples;

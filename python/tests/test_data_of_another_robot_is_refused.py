@@ -123,7 +123,7 @@ def test_messages_name_the_argument_and_what_it_needs():
         six.dynamics(np.zeros((3, 24)), np.zeros((3, 1)))
     with pytest.raises(ParameterError, match=r"^substeps = -1 is out of range: it is negative or above"):
         flexrobot.DiscreteModel(six, "rk4", 5e-4, -1)
-    with pytest.raises(ParameterError, match=r"budget = 0 must be more than n_samples = 24"):
+    with pytest.raises(ParameterError, match=r"max_evals: the budget 0 must be more than n_samples = 24"):
         flexrobot.tune(flexrobot.simulate("sim1", seed=1).slice(0, 100), budget=0)
 
 

@@ -73,7 +73,8 @@ impl MultiStartSettings {
             return Err(Error::InvalidSetting {
                 name: "max_evals",
                 reason: format!(
-                    "{} leaves nothing for the local runs after {} samples",
+                    "the budget {} must be more than n_samples = {}: the global search \
+                     spends n_samples evaluations before the local runs get any",
                     self.max_evals, self.n_samples
                 ),
             });
