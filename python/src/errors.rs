@@ -61,7 +61,10 @@ pub(crate) fn to_py(e: flexrobot::Error, row: Option<usize>) -> PyErr {
         | E::InvalidSetting { .. }
         | E::Unreachable { .. }
         | E::Singular { .. }
-        | E::UnstableController { .. } => ParameterError(msg),
+        | E::UnstableController { .. }
+        | E::NegativeVariance { .. }
+        | E::NotSymmetric { .. }
+        | E::CorrelationAboveOne { .. } => ParameterError(msg),
         E::Description { .. } | E::Urdf(_) | E::Toml(_) | E::Io { .. } => DescriptionError(msg),
         E::MassMatrixNotPositiveDefinite { .. } => NumericalError(msg),
         E::MissingData { .. } => DataError(msg),
@@ -85,6 +88,7 @@ pub(crate) fn ek(e: ekf::Error) -> PyErr {
         | E::NegativeVariance { .. }
         | E::CholeskyFailed { .. }
         | E::NotSymmetric { .. }
+        | E::CorrelationAboveOne { .. }
         | E::Unphysical { .. } => ParameterError(msg),
         E::InvalidSetting { .. } => ParameterError(msg),
         E::Diverged { .. } => DivergenceError(msg),
@@ -103,7 +107,9 @@ pub(crate) fn tk(e: tuner::Error) -> PyErr {
     match e {
         E::EmptyData { .. } | E::LengthMismatch { .. } => DataError(msg),
         E::NonFinite { .. } => NonFiniteError(msg),
-        E::InvalidBounds { .. } | E::InvalidSetting { .. } => ParameterError(msg),
+        E::InvalidBounds { .. } | E::InvalidSetting { .. } | E::NotCovariance(_) => {
+            ParameterError(msg)
+        }
         E::NotIdentifiable { .. } => NotIdentifiableError(msg),
         E::OutputDiverged { .. } => DivergenceError(msg),
         E::Ekf(e) => ek(e),

@@ -75,17 +75,17 @@ def test_matrices_that_are_not_covariances_are_refused_where_a_covariance_is_tak
     six = flexrobot.Robot.six_axis()
     m = flexrobot.DiscreteModel(six, "rk4", 5e-4, 1)
     x, u, qa = six_log.x_true[0], six_log.u[0], six_log.x_true[0, :6]
-    with pytest.raises(ParameterError, match=r"Qv: not a covariance: the variance of va of joint 1 \(entry 0\) is -1e0"):
+    with pytest.raises(ParameterError, match=r"Qv is not positive semi-definite: the variance of va of joint 1 \(entry 0\) is -1e0"):
         m.process_noise(x, u, -np.eye(12))
-    with pytest.raises(ParameterError, match=r"Qv: not symmetric: entry \(0, 1\) is 1e0 but \(1, 0\) is 0e0"):
+    with pytest.raises(ParameterError, match=r"Qv is not symmetric: entry \(0, 1\) is 1e0 but \(1, 0\) is 0e0"):
         m.process_noise(x, u, np.triu(np.ones((12, 12))))
     corr = np.eye(12)
     corr[0, 1] = corr[1, 0] = 2.0  # a correlation of 2
-    with pytest.raises(ParameterError, match=r"the covariance of va of joint 1 and va of joint 2 is 2e0"):
+    with pytest.raises(ParameterError, match=r"Qv is not positive semi-definite: the covariance of va of joint 1 and va of joint 2 is 2e0, beyond √\(product of their variances\) = 1e0"):
         m.process_noise(x, u, corr)
-    with pytest.raises(ParameterError, match=r"P: not a covariance: the variance of qa of joint 1"):
+    with pytest.raises(ParameterError, match=r"P is not positive semi-definite: the variance of qa of joint 1"):
         six.tool_pose_covariance(qa, -np.eye(24))
-    with pytest.raises(ParameterError, match="P: not symmetric"):
+    with pytest.raises(ParameterError, match=r"P is not symmetric: entry \(0, 1\)"):
         six.tool_pose_covariance(qa, np.triu(np.ones((24, 24))))
     # a covariance passes, and its pose covariance is J P Jᵀ
     q = m.process_noise(x, u, np.eye(12))

@@ -52,18 +52,74 @@ pub enum Invalid<'a> {
         /// Its value.
         value: f64,
     },
+    /// A covariance has a negative variance on its diagonal (so it is not positive
+    /// semi-definite, let alone definite).
+    #[error("{what} is not positive {kind}definite: the variance of {name} (entry {index}) is {value:e}")]
+    NegativeVariance {
+        /// Which matrix.
+        what: &'a str,
+        /// "" or "semi-": what the matrix had to be.
+        kind: &'static str,
+        /// The diagonal index.
+        index: usize,
+        /// What that row is, e.g. "q̇a of joint 1".
+        name: String,
+        /// The variance.
+        value: f64,
+    },
+    /// A covariance is not symmetric; the pair of entries named is the one that differs
+    /// most.
+    #[error("{what} is not symmetric: entry ({row}, {column}) is {value:e} but ({column}, {row}) is {transposed:e}")]
+    NotSymmetric {
+        /// Which matrix.
+        what: &'a str,
+        /// The row of the entry above the diagonal.
+        row: usize,
+        /// Its column.
+        column: usize,
+        /// $m_{rc}$.
+        value: f64,
+        /// $m_{cr}$.
+        transposed: f64,
+    },
+    /// Two rows of a covariance correlate beyond ±1, $m_{ij}^2 > m_{ii} m_{jj}$: their
+    /// 2 × 2 block, and so the whole matrix, has a negative eigenvalue.
+    #[error(
+        "{what} is not positive semi-definite: the covariance of {} and {} is {covariance:e}, \
+         beyond √(product of their variances) = {bound:e}",
+        .names[0],
+        .names[1]
+    )]
+    CorrelationAboveOne {
+        /// Which matrix.
+        what: &'a str,
+        /// The two rows, $i < j$.
+        rows: [usize; 2],
+        /// What they are, e.g. "qa of joint 1".
+        names: [String; 2],
+        /// $m_{ij}$.
+        covariance: f64,
+        /// $\sqrt{m_{ii} m_{jj}}$.
+        bound: f64,
+    },
 }
 
-/// `impl From<Invalid<'static>> for $error`, for a crate error whose
-/// `DimensionMismatch { what, expected, got }` and `NonFinite { what, index, name, value }`
-/// keep the fields of [`Invalid`] as they are (`ekf`'s and `flexrobot`'s): one
-/// conversion, written once.
+/// `impl From<Invalid<'static>> for $error`, for a crate error with a variant of each
+/// of [`Invalid`]'s names that keeps its fields as they are (`ekf`'s and `flexrobot`'s):
+/// one conversion, written once.
 ///
 /// ```
 /// #[derive(Debug)]
 /// enum Error {
 ///     DimensionMismatch { what: &'static str, expected: String, got: String },
 ///     NonFinite { what: &'static str, index: usize, name: Option<String>, value: f64 },
+///     NegativeVariance {
+///         what: &'static str, kind: &'static str, index: usize, name: String, value: f64,
+///     },
+///     NotSymmetric { what: &'static str, row: usize, column: usize, value: f64, transposed: f64 },
+///     CorrelationAboveOne {
+///         what: &'static str, rows: [usize; 2], names: [String; 2], covariance: f64, bound: f64,
+///     },
 /// }
 /// ekf::impl_from_invalid!(Error);
 /// fn check(x: &[f64]) -> Result<(), Error> {
@@ -97,6 +153,45 @@ macro_rules! impl_from_invalid {
                         index,
                         name,
                         value,
+                    },
+                    Invalid::NegativeVariance {
+                        what,
+                        kind,
+                        index,
+                        name,
+                        value,
+                    } => Self::NegativeVariance {
+                        what,
+                        kind,
+                        index,
+                        name,
+                        value,
+                    },
+                    Invalid::NotSymmetric {
+                        what,
+                        row,
+                        column,
+                        value,
+                        transposed,
+                    } => Self::NotSymmetric {
+                        what,
+                        row,
+                        column,
+                        value,
+                        transposed,
+                    },
+                    Invalid::CorrelationAboveOne {
+                        what,
+                        rows,
+                        names,
+                        covariance,
+                        bound,
+                    } => Self::CorrelationAboveOne {
+                        what,
+                        rows,
+                        names,
+                        covariance,
+                        bound,
                     },
                 }
             }
@@ -210,6 +305,90 @@ fn named_non_finite<'a>(
     first_non_finite(what, v, Some(name(index)))
 }
 
+/// Check, without allocating, the conditions on an `n × n` covariance that its entries
+/// show: the shape, finite entries, symmetry (to $10^{-9}\max|m_{ij}|$), variances
+/// $m_{ii} \ge -10^{-12}\max|m_{ij}|$, and correlations at most one,
+/// $m_{ij}^2 \le m_{ii}m_{jj}$ (to rounding). These are necessary for positive
+/// semi-definiteness and not sufficient for $n \ge 3$ (a matrix of pairwise correlations
+/// −0.9 passes), so that a call per sample stays cheap; `crate::error::check_covariance`
+/// decomposes the matrix as well. Rows are named by `name` (called only on failure).
+///
+/// ```
+/// use ekf::check::{check_covariance_entries, Invalid};
+/// let names = |i: usize| ["position", "velocity"][i].to_string();
+/// let p = nalgebra::dmatrix![1.0, 3.0; 3.0, 4.0];
+/// let e = check_covariance_entries("P", &p, 2, names).unwrap_err();
+/// assert!(matches!(e, Invalid::CorrelationAboveOne { rows: [0, 1], .. }));
+/// assert_eq!(
+///     e.to_string(),
+///     "P is not positive semi-definite: the covariance of position and velocity is 3e0, \
+///      beyond √(product of their variances) = 2e0"
+/// );
+/// ```
+pub fn check_covariance_entries<'a>(
+    what: &'a str, m: &DMatrix<f64>, n: usize, name: impl Fn(usize) -> String,
+) -> Result<(), Invalid<'a>> {
+    let scale = check_variances_and_symmetry(what, m, n, false, &name)?;
+    for c in 0..n {
+        for r in 0..c {
+            let covariance = m[(r, c)];
+            let bound = (m[(r, r)].max(0.0) * m[(c, c)].max(0.0)).sqrt();
+            if covariance.abs() > bound * (1.0 + 1e-9) + 1e-12 * scale {
+                return Err(Invalid::CorrelationAboveOne {
+                    what,
+                    rows: [r, c],
+                    names: [name(r), name(c)],
+                    covariance,
+                    bound,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The shape, finite entries, variances at least $-10^{-12}\max|m_{ij}|$ (at least 0
+/// with `strict`) and symmetry to $10^{-9}\max|m_{ij}|$ of an `n × n` covariance, without
+/// allocating; `Ok` holds $\max|m_{ij}|$ (at least the smallest positive `f64`), the
+/// scale of both tolerances.
+pub(crate) fn check_variances_and_symmetry<'a>(
+    what: &'a str, m: &DMatrix<f64>, n: usize, strict: bool, name: &impl Fn(usize) -> String,
+) -> Result<f64, Invalid<'a>> {
+    check_shape(what, m, n, n)?;
+    check_finite_named(what, m.as_slice(), |i| covariance_entry(name, n, i))?;
+    let scale = m.amax().max(f64::MIN_POSITIVE);
+    let floor = if strict { 0.0 } else { -1e-12 * scale };
+    if let Some(index) = (0..n).find(|&i| m[(i, i)] < floor) {
+        return Err(Invalid::NegativeVariance {
+            what,
+            kind: if strict { "" } else { "semi-" },
+            index,
+            name: name(index),
+            value: m[(index, index)],
+        });
+    }
+    let (mut worst, mut at) = (0.0, (0, 0));
+    for c in 0..n {
+        for r in 0..c {
+            let d = (m[(r, c)] - m[(c, r)]).abs();
+            if d > worst {
+                (worst, at) = (d, (r, c));
+            }
+        }
+    }
+    if worst > 1e-9 * scale {
+        let (row, column) = at;
+        return Err(Invalid::NotSymmetric {
+            what,
+            row,
+            column,
+            value: m[(row, column)],
+            transposed: m[(column, row)],
+        });
+    }
+    Ok(scale)
+}
+
 /// The name of the column-major entry `index` of an $n × n$ covariance whose rows and
 /// columns are named by `name`: "the variance of q̇a of joint 1" on the diagonal, "the
 /// covariance of qa of joint 1 and qm of joint 2" off it.
@@ -268,5 +447,66 @@ mod tests {
             "∂(r1)/∂(c2)"
         );
         assert_eq!(column_entry(|r| format!("r{r}"), 2, 5), "r1 in column 2");
+    }
+
+    #[test]
+    fn covariance_entries_are_refused_at_the_entries_that_are_wrong() {
+        let name = |i: usize| format!("s{i}");
+        // correlations of exactly one and zero variances are admissible
+        let ones = DMatrix::from_element(3, 3, 2.0);
+        assert_eq!(check_covariance_entries("P", &ones, 3, name), Ok(()));
+        assert_eq!(
+            check_covariance_entries("P", &DMatrix::zeros(3, 3), 3, name),
+            Ok(())
+        );
+        let mut p = DMatrix::<f64>::identity(3, 3);
+        p[(2, 2)] = -0.5;
+        assert_eq!(
+            check_covariance_entries("P", &p, 3, name),
+            Err(Invalid::NegativeVariance {
+                what: "P",
+                kind: "semi-",
+                index: 2,
+                name: "s2".into(),
+                value: -0.5
+            })
+        );
+        // a rounding-sized negative variance passes
+        p[(2, 2)] = -1e-13;
+        assert_eq!(check_covariance_entries("P", &p, 3, name), Ok(()));
+        let mut p = DMatrix::<f64>::identity(3, 3);
+        p[(0, 1)] = 0.1;
+        p[(1, 2)] = 0.3;
+        let e = check_covariance_entries("P", &p, 3, name).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Invalid::NotSymmetric {
+                    row: 1,
+                    column: 2,
+                    ..
+                }
+            ),
+            "the larger difference is named: {e}"
+        );
+        let mut p = DMatrix::<f64>::identity(3, 3);
+        p[(0, 2)] = -1.5;
+        p[(2, 0)] = -1.5;
+        let e = check_covariance_entries("P", &p, 3, name).unwrap_err();
+        assert_eq!(
+            e,
+            Invalid::CorrelationAboveOne {
+                what: "P",
+                rows: [0, 2],
+                names: ["s0".into(), "s2".into()],
+                covariance: -1.5,
+                bound: 1.0
+            }
+        );
+        // the check is necessary, not sufficient: pairwise correlations of −0.9 pass,
+        // though the matrix has a negative eigenvalue (1 − 2·0.9)
+        let p = DMatrix::from_fn(3, 3, |r, c| if r == c { 1.0 } else { -0.9 });
+        assert!(p.clone().symmetric_eigenvalues().min() < 0.0);
+        assert_eq!(check_covariance_entries("P", &p, 3, name), Ok(()));
     }
 }

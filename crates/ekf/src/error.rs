@@ -67,13 +67,40 @@ pub enum Error {
         /// The smallest eigenvalue.
         value: f64,
     },
-    /// A covariance is not symmetric.
-    #[error("{what} is not symmetric (largest |A − Aᵀ| is {asymmetry:e})")]
+    /// A covariance is not symmetric; the pair of entries named is the one that differs
+    /// most.
+    #[error("{what} is not symmetric: entry ({row}, {column}) is {value:e} but ({column}, {row}) is {transposed:e}")]
     NotSymmetric {
         /// Which matrix.
         what: &'static str,
-        /// $\max|A - A^\top|$.
-        asymmetry: f64,
+        /// The row of the entry above the diagonal.
+        row: usize,
+        /// Its column.
+        column: usize,
+        /// $m_{rc}$.
+        value: f64,
+        /// $m_{cr}$.
+        transposed: f64,
+    },
+    /// Two rows of a covariance correlate beyond ±1 (found by
+    /// [`crate::check::check_covariance_entries`], the check that does not allocate).
+    #[error(
+        "{what} is not positive semi-definite: the covariance of {} and {} is {covariance:e}, \
+         beyond √(product of their variances) = {bound:e}",
+        .names[0],
+        .names[1]
+    )]
+    CorrelationAboveOne {
+        /// Which matrix.
+        what: &'static str,
+        /// The two rows, $i < j$.
+        rows: [usize; 2],
+        /// What they are, e.g. "qa of joint 1".
+        names: [String; 2],
+        /// $m_{ij}$.
+        covariance: f64,
+        /// $\sqrt{m_{ii} m_{jj}}$.
+        bound: f64,
     },
     /// A setting is impossible.
     #[error("invalid setting {name}: {reason}")]
@@ -146,32 +173,17 @@ pub fn check_covariance(
 
 /// [`check_covariance`] with `name(i)` saying what row `i` is ("q̇a of joint 1"): a
 /// NaN is [`Error::NonFinite`] naming the (co)variance, a negative variance
-/// [`Error::NegativeVariance`], and only a matrix whose variances are all admissible
+/// [`Error::NegativeVariance`], asymmetry [`Error::NotSymmetric`] at the pair that
+/// differs most, and only a matrix whose variances are all admissible
 /// is decomposed, its smallest eigenvalue reported as [`Error::NotPositiveDefinite`].
 pub fn check_covariance_named(
     what: &'static str, m: &nalgebra::DMatrix<f64>, n: usize, strict: bool,
     name: impl Fn(usize) -> String,
 ) -> Result<()> {
-    use crate::check::{check_finite_named, check_shape, covariance_entry};
-    check_shape(what, m, n, n)?;
-    check_finite_named(what, m.as_slice(), |i| covariance_entry(&name, n, i))?;
+    let scale = crate::check::check_variances_and_symmetry(what, m, n, strict, &name)?;
     let kind = if strict { "" } else { "semi-" };
-    let scale = m.amax().max(f64::MIN_POSITIVE);
-    // the eigenvalue test's tolerance: what it accepts, this accepts too
+    // the variances' tolerance: what they accept, the eigenvalue test accepts too
     let floor = if strict { 0.0 } else { -1e-12 * scale };
-    if let Some(index) = (0..n).find(|&i| m[(i, i)] < floor) {
-        return Err(Error::NegativeVariance {
-            what,
-            kind,
-            index,
-            name: name(index),
-            value: m[(index, index)],
-        });
-    }
-    let asymmetry = (m - m.transpose()).amax();
-    if asymmetry > 1e-9 * scale {
-        return Err(Error::NotSymmetric { what, asymmetry });
-    }
     if n == 0 {
         return Ok(());
     }

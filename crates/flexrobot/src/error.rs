@@ -104,6 +104,55 @@ pub enum Error {
         /// The sample time (s).
         ts: f64,
     },
+    /// A covariance has a negative variance (from [`ekf::check`]).
+    #[error("{what} is not positive {kind}definite: the variance of {name} (entry {index}) is {value:e}")]
+    NegativeVariance {
+        /// Which matrix.
+        what: &'static str,
+        /// "" or "semi-": what the matrix had to be.
+        kind: &'static str,
+        /// The diagonal index.
+        index: usize,
+        /// What that row is, e.g. "va of joint 1".
+        name: String,
+        /// The variance.
+        value: f64,
+    },
+    /// A covariance is not symmetric, at the pair of entries that differs most (from
+    /// [`ekf::check`]).
+    #[error("{what} is not symmetric: entry ({row}, {column}) is {value:e} but ({column}, {row}) is {transposed:e}")]
+    NotSymmetric {
+        /// Which matrix.
+        what: &'static str,
+        /// The row of the entry above the diagonal.
+        row: usize,
+        /// Its column.
+        column: usize,
+        /// $m_{rc}$.
+        value: f64,
+        /// $m_{cr}$.
+        transposed: f64,
+    },
+    /// Two rows of a covariance correlate beyond ±1, $m_{ij}^2 > m_{ii}m_{jj}$ (from
+    /// [`ekf::check::check_covariance_entries`]).
+    #[error(
+        "{what} is not positive semi-definite: the covariance of {} and {} is {covariance:e}, \
+         beyond √(product of their variances) = {bound:e}",
+        .names[0],
+        .names[1]
+    )]
+    CorrelationAboveOne {
+        /// Which matrix.
+        what: &'static str,
+        /// The two rows, $i < j$.
+        rows: [usize; 2],
+        /// What they are.
+        names: [String; 2],
+        /// $m_{ij}$.
+        covariance: f64,
+        /// $\sqrt{m_{ii} m_{jj}}$.
+        bound: f64,
+    },
     /// The arm's mass matrix is not positive definite at this configuration.
     #[error("mass matrix is not positive definite (pivot {pivot})")]
     MassMatrixNotPositiveDefinite {
@@ -154,50 +203,3 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 // A failed check of [`ekf::check`] as this crate's error.
 ekf::impl_from_invalid!(Error);
-
-/// Check, without allocating, what every `n × n` covariance satisfies: finite entries,
-/// symmetry (to $10^{-9}\max|m_{ij}|$), variances $m_{ii} \ge 0$ and correlations at
-/// most one, $m_{ij}^2 \le m_{ii}m_{jj}$ (to rounding). These are necessary for positive
-/// semi-definiteness, not sufficient for $n \ge 3$ (a matrix of pairwise correlations
-/// $-0.9$ passes), so that a per-sample call stays cheap; rows are named by `name`. A
-/// wrong size or a NaN is [`Error::DimensionMismatch`] or [`Error::NonFinite`], the rest
-/// an [`Error::InvalidSetting`] of `what` that says which entries are wrong.
-pub(crate) fn check_covariance_entries(
-    what: &'static str, m: &nalgebra::DMatrix<f64>, n: usize, name: impl Fn(usize) -> String,
-) -> Result<()> {
-    ekf::check::check_shape(what, m, n, n)?;
-    ekf::check::check_finite_named(what, m.as_slice(), |i| {
-        ekf::check::covariance_entry(&name, n, i)
-    })?;
-    let scale = m.amax().max(f64::MIN_POSITIVE);
-    let invalid = |reason: String| Error::InvalidSetting { name: what, reason };
-    for i in 0..n {
-        if m[(i, i)] < -1e-12 * scale {
-            return Err(invalid(format!(
-                "not a covariance: the variance of {} (entry {i}) is {:e}",
-                name(i),
-                m[(i, i)]
-            )));
-        }
-    }
-    for c in 0..n {
-        for r in 0..c {
-            let (a, b) = (m[(r, c)], m[(c, r)]);
-            if (a - b).abs() > 1e-9 * scale {
-                return Err(invalid(format!(
-                    "not symmetric: entry ({r}, {c}) is {a:e} but ({c}, {r}) is {b:e}"
-                )));
-            }
-            let bound = (m[(r, r)].max(0.0) * m[(c, c)].max(0.0)).sqrt();
-            if a.abs() > bound * (1.0 + 1e-9) + 1e-12 * scale {
-                return Err(invalid(format!(
-                    "not a covariance: the covariance of {} and {} is {a:e}, beyond the \
-                     √(product of their variances) = {bound:e}",
-                    name(r),
-                    name(c)
-                )));
-            }
-        }
-    }
-    Ok(())
-}

@@ -49,6 +49,11 @@ pub enum Error {
         /// Number of unknowns.
         parameters: usize,
     },
+    /// A matrix that must be a covariance is not one, as [`ekf::check`] found it (a
+    /// negative variance, asymmetry or a correlation beyond one; the message names the
+    /// entries).
+    #[error("{0}")]
+    NotCovariance(String),
     /// A setting outside its valid range.
     #[error("invalid setting {name}: {reason}")]
     InvalidSetting {
@@ -142,6 +147,9 @@ impl From<ekf::check::Invalid<'_>> for Error {
                 index,
                 value,
             },
+            covariance @ (Invalid::NegativeVariance { .. }
+            | Invalid::NotSymmetric { .. }
+            | Invalid::CorrelationAboveOne { .. }) => Error::NotCovariance(covariance.to_string()),
         }
     }
 }

@@ -18,10 +18,11 @@
 pub mod euler;
 pub mod rk4;
 
-use crate::error::{check_covariance_entries, Error, Result};
+use crate::error::{Error, Result};
 use crate::robot::{Robot, RobotData};
 use ekf::check::{
-    check_finite_named, check_len, check_shape, column_entry, covariance_entry, jacobian_entry,
+    check_covariance_entries, check_finite_named, check_len, check_shape, column_entry,
+    covariance_entry, jacobian_entry,
 };
 use ekf::linalg::gemm;
 use nalgebra::{DMatrix, DVector};
@@ -508,7 +509,9 @@ impl DiscreteRobot {
     /// $Q = B(x)\,Q_v\,B(x)^\top$ (4N × 4N) with $B = \partial F/\partial w$ at $(x, u)$ and
     /// $Q_v$ (2N × 2N) the covariance of $w = (v_a, v_m)$ held over the sample: finite,
     /// symmetric, with variances ≥ 0 and correlations at most one (checked without
-    /// allocating, [`crate::error`]'s covariance check), else [`Error::InvalidSetting`].
+    /// allocating by [`ekf::check::check_covariance_entries`]), else
+    /// [`Error::NegativeVariance`], [`Error::NotSymmetric`] or
+    /// [`Error::CorrelationAboveOne`].
     pub fn process_noise(
         &self, d: &mut DiscreteData, x: &[f64], u: &[f64], qv: &DMatrix<f64>, q: &mut DMatrix<f64>,
     ) -> Result<()> {
@@ -566,22 +569,32 @@ mod tests {
                 .process_noise(&mut d, &x, &u, &qv, &mut q)
                 .unwrap_err();
             match e {
-                crate::Error::InvalidSetting { name: "Qv", reason } => reason,
+                crate::Error::NegativeVariance { what: "Qv", .. }
+                | crate::Error::NotSymmetric { what: "Qv", .. }
+                | crate::Error::CorrelationAboveOne { what: "Qv", .. } => e.to_string(),
                 other => panic!("{other}"),
             }
         };
         let negative = -DMatrix::<f64>::identity(4, 4);
-        assert!(refused(negative).contains("the variance of va of joint 1 (entry 0) is -1e0"));
+        assert_eq!(
+            refused(negative),
+            "Qv is not positive semi-definite: the variance of va of joint 1 (entry 0) is -1e0"
+        );
+        // the pair named is the one that differs most, not the first
         let mut lopsided = DMatrix::<f64>::identity(4, 4);
+        lopsided[(0, 1)] = 0.25;
         lopsided[(0, 3)] = 0.5;
-        assert!(
-            refused(lopsided).starts_with("not symmetric: entry (0, 3) is 5e-1 but (3, 0) is 0e0")
+        assert_eq!(
+            refused(lopsided),
+            "Qv is not symmetric: entry (0, 3) is 5e-1 but (3, 0) is 0e0"
         );
         let mut too_correlated = DMatrix::<f64>::identity(4, 4);
         too_correlated[(1, 2)] = 1.5;
         too_correlated[(2, 1)] = 1.5;
-        assert!(
-            refused(too_correlated).contains("the covariance of va of joint 2 and vm of joint 1")
+        assert_eq!(
+            refused(too_correlated),
+            "Qv is not positive semi-definite: the covariance of va of joint 2 and vm of joint 1 \
+             is 1.5e0, beyond √(product of their variances) = 1e0"
         );
         // a covariance with the largest correlation there can be (one) passes, and gives a
         // symmetric Q

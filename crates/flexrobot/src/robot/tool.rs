@@ -3,8 +3,10 @@
 //! 6 × N pose Jacobian; and the pose error between two tool poses.
 
 use super::{Robot, RobotData};
-use crate::error::{check_covariance_entries, Result};
-use ekf::check::{check_finite, check_finite_named, check_len, check_shape};
+use crate::error::Result;
+use ekf::check::{
+    check_covariance_entries, check_finite, check_finite_named, check_len, check_shape,
+};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 impl Robot {
@@ -93,7 +95,8 @@ impl Robot {
     /// (at least N × N; its leading N × N block is that of $q_a$): $J P_{q_a} J^\top$ with
     /// the full tool Jacobian of [`Self::tool_pose_jacobian`] at `qa`. `p` must look like
     /// a covariance — square, finite, symmetric, variances ≥ 0, correlations at most one
-    /// (checked without allocating) — else [`crate::Error::InvalidSetting`].
+    /// (checked without allocating by [`ekf::check::check_covariance_entries`]) — else
+    /// that check's error.
     pub fn tool_pose_covariance(
         &self, d: &mut RobotData, qa: &[f64], p: &DMatrix<f64>, cov: &mut DMatrix<f64>,
     ) -> Result<()> {
