@@ -26,7 +26,9 @@ echo "== rustdoc (the crates' docs build, every link resolving)"
 # them all again: four minutes against one)
 RUSTDOCFLAGS="-D warnings" cargo doc --profile ci --no-deps --quiet -p ekf -p flexrobot -p tuner
 
-echo "== pytest (Python package)"
-python -m pytest -q
+echo "== pytest (Python package, two processes)"
+# a test file to a process (`loadfile`), so each module's fixtures are built once: the
+# suite takes about 220 s so, against 320 s in one process, on the project's two cores
+python -m pytest -q -n 2 --dist loadfile
 
 echo "== all tests passed in $(( $(date +%s) - start )) s"
