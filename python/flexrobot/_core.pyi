@@ -172,7 +172,7 @@ class SpatialTrajectory:
                  ts: float = 5e-4) -> SpatialTrajectory:
         """Rest-to-rest moves through `points` (k, 3), any array-like; raises if not (k, 3) and finite."""
     @staticmethod
-    def circle(center: tuple[float, float, float], radius: float, turns: float = 1.0, tilt: float = 0.0,
+    def circle(center: Sequence[float], radius: float, turns: float = 1.0, tilt: float = 0.0,
                orientation: ArrayLike | None = None, v_max: float = 1.0, a_max: float = 10.0,
                j_max: float = 500.0, rest: float = 0.2, ts: float = 5e-4) -> SpatialTrajectory: ...
     @property
@@ -210,13 +210,13 @@ class Trajectory:
                  j_max: float = 500.0, rest: float = 0.2, ts: float = 5e-4) -> Trajectory:
         """Rest-to-rest moves through `waypoints` (k, 2) of (x, z), any array-like."""
     @staticmethod
-    def circle(center: tuple[float, float], radius: float, turns: float = 1.0, v_max: float = 1.0,
+    def circle(center: Sequence[float], radius: float, turns: float = 1.0, v_max: float = 1.0,
                a_max: float = 10.0, j_max: float = 500.0, rest: float = 0.2, ts: float = 5e-4) -> Trajectory: ...
     @staticmethod
-    def figure_eight(center: tuple[float, float], half_width: float, height: float, v_max: float = 1.0,
+    def figure_eight(center: Sequence[float], half_width: float, height: float, v_max: float = 1.0,
                      a_max: float = 10.0, j_max: float = 500.0, rest: float = 0.2, ts: float = 5e-4) -> Trajectory: ...
     @staticmethod
-    def random_moves(robot: Robot, lo: tuple[float, float], hi: tuple[float, float], n_moves: int, seed: int = 0,
+    def random_moves(robot: Robot, lo: Sequence[float], hi: Sequence[float], n_moves: int, seed: int = 0,
                      v_max: float = 1.0, a_max: float = 10.0, j_max: float = 500.0, rest: float = 0.2,
                      ts: float = 5e-4) -> Trajectory: ...
     @property
@@ -253,7 +253,7 @@ class Excitation:
     @staticmethod
     def multisine(robot: Robot, amplitude: list[float], center: list[float] | None = None, base_frequency: float = 0.2,
                   harmonics: int = 3, periods: int = 1, ramp: float = 0.5, ts: float = 5e-4, seed: int = 0,
-                  position_limits: list[tuple[float, float]] | None = None, velocity_limits: list[float] | None = None,
+                  position_limits: Sequence[Sequence[float]] | None = None, velocity_limits: list[float] | None = None,
                   torque_limits: list[float] | None = None) -> Excitation: ...
     @property
     def ts(self) -> float: ...

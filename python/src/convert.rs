@@ -423,6 +423,17 @@ pub(crate) fn log_of(
     Ok((m, u, z))
 }
 
+/// A point given as any sequence of `N` numbers (a tuple, a list, a NumPy array), as the
+/// core takes it; another length is a [`ShapeError`] that names the argument.
+pub(crate) fn point<const N: usize>(name: &str, v: &[f64]) -> PyResult<[f64; N]> {
+    <[f64; N]>::try_from(v).map_err(|_| {
+        ShapeError(format!(
+            "{name} has length {}, expected length {N}",
+            v.len()
+        ))
+    })
+}
+
 /// A vector of length `n`, checked as [`rows_of`] checks rows: NaN is allowed (a
 /// missing measurement) where `nan_ok`, ±inf never.
 pub(crate) fn vector_of(

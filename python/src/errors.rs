@@ -62,9 +62,7 @@ pub(crate) fn to_py(e: flexrobot::Error, row: Option<usize>) -> PyErr {
         | E::Unreachable { .. }
         | E::Singular { .. }
         | E::UnstableController { .. }
-        | E::NegativeVariance { .. }
-        | E::NotSymmetric { .. }
-        | E::CorrelationAboveOne { .. } => ParameterError(msg),
+        | E::NotCovariance(_) => ParameterError(msg),
         E::Description { .. } | E::Urdf(_) | E::Toml(_) | E::Io { .. } => DescriptionError(msg),
         E::MassMatrixNotPositiveDefinite { .. } => NumericalError(msg),
         E::MissingData { .. } => DataError(msg),
@@ -85,10 +83,8 @@ pub(crate) fn ek(e: ekf::Error) -> PyErr {
         E::DimensionMismatch { .. } => ShapeError(msg),
         E::NonFinite { .. } => NonFiniteError(msg),
         E::NotPositiveDefinite { .. }
-        | E::NegativeVariance { .. }
+        | E::NotCovariance(_)
         | E::CholeskyFailed { .. }
-        | E::NotSymmetric { .. }
-        | E::CorrelationAboveOne { .. }
         | E::Unphysical { .. } => ParameterError(msg),
         E::InvalidSetting { .. } => ParameterError(msg),
         E::Diverged { .. } => DivergenceError(msg),

@@ -1,7 +1,7 @@
 //! `flexrobot._core.Excitation`: multisine joint references for identification
 //! (`flexrobot::sim::excitation`), simulated like a trajectory.
 
-use crate::convert::{rows_array, Int, Mat};
+use crate::convert::{point, rows_array, Int, Mat};
 use crate::errors::*;
 use crate::robot::PyRobot;
 use flexrobot::sim::{default_center, multisine, Excitation, JointLimits, MultisineSettings};
@@ -52,7 +52,7 @@ excitation_pymethods! {
     fn multisine(
         robot: &PyRobot, amplitude: Vec<f64>, center: Option<Vec<f64>>, base_frequency: f64,
         harmonics: Int<usize>, periods: Int<usize>, ramp: f64, ts: f64, seed: Int<u64>,
-        position_limits: Option<Vec<(f64, f64)>>, velocity_limits: Option<Vec<f64>>,
+        position_limits: Option<Vec<Vec<f64>>>, velocity_limits: Option<Vec<f64>>,
         torque_limits: Option<Vec<f64>>,
     ) -> PyResult<Self> {
         let harmonics = harmonics.get("harmonics")?;
@@ -73,8 +73,16 @@ excitation_pymethods! {
             ts,
             seed,
         };
+        let position = position_limits
+            .map(|rows| {
+                rows.iter()
+                    .enumerate()
+                    .map(|(i, r)| point(&format!("position_limits[{i}]"), r).map(|[lo, hi]| (lo, hi)))
+                    .collect::<PyResult<Vec<_>>>()
+            })
+            .transpose()?;
         let limits = JointLimits {
-            position: position_limits,
+            position,
             velocity: velocity_limits,
             torque: torque_limits,
         };

@@ -1,7 +1,7 @@
 //! `flexrobot._core.SpatialTrajectory`: jerk-limited 3-D tool paths with a held tool
 //! orientation, for six-axis robots (MODEL6.md).
 
-use crate::convert::{mat, matrix_from, rows_of, Arr, Mat};
+use crate::convert::{mat, matrix_from, point, rows_of, Arr, Mat};
 use crate::errors::*;
 use crate::robot::PyRobot;
 use crate::trajectory::{path_pymethods, settings};
@@ -78,11 +78,11 @@ path_pymethods! {
     #[pyo3(signature = (center, radius, turns=1.0, tilt=0.0, orientation=None, v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
     #[allow(clippy::too_many_arguments)]
     fn circle(
-        center: (f64, f64, f64), radius: f64, turns: f64, tilt: f64, orientation: Option<Arr<'_>>,
+        center: Vec<f64>, radius: f64, turns: f64, tilt: f64, orientation: Option<Arr<'_>>,
         v_max: f64, a_max: f64, j_max: f64, rest: f64, ts: f64,
     ) -> PyResult<Self> {
-        let plane = Plane::tilted_about_x(Vector3::new(center.0, center.1, center.2), tilt)
-            .map_err(robot_err)?;
+        let center = Vector3::from(point::<3>("center", &center)?);
+        let plane = Plane::tilted_about_x(center, tilt).map_err(robot_err)?;
         let r = self::orientation(orientation)?;
         let s = settings(v_max, a_max, j_max, rest, ts);
         Self::made(SpatialTrajectory::circle(&plane, radius, turns, &r, &s))

@@ -1,7 +1,7 @@
 //! `flexrobot._core.Trajectory`: jerk-limited tool paths in the task plane, and the
 //! inverse kinematics of task-space points.
 
-use crate::convert::{array, fmt_shape, rows_of, Arr, Int, Out};
+use crate::convert::{array, fmt_shape, point, rows_of, Arr, Int, Out};
 use crate::errors::*;
 use crate::robot::PyRobot;
 use flexrobot::sim::{
@@ -78,11 +78,6 @@ macro_rules! path_pymethods {
 }
 pub(crate) use path_pymethods;
 
-/// A point (x, z) as Python gives it, as the core takes it.
-fn xz((x, z): (f64, f64)) -> [f64; 2] {
-    [x, z]
-}
-
 /// A sampled reference trajectory of the tool in the (x, z) plane.
 #[pyclass(module = "flexrobot._core", name = "Trajectory", frozen)]
 pub struct PyTrajectory {
@@ -135,11 +130,12 @@ path_pymethods! {
     #[pyo3(signature = (center, radius, turns=1.0, v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
     #[allow(clippy::too_many_arguments)]
     fn circle(
-        center: (f64, f64), radius: f64, turns: f64, v_max: f64, a_max: f64, j_max: f64, rest: f64,
+        center: Vec<f64>, radius: f64, turns: f64, v_max: f64, a_max: f64, j_max: f64, rest: f64,
         ts: f64,
     ) -> PyResult<Self> {
+        let center = point("center", &center)?;
         let s = settings(v_max, a_max, j_max, rest, ts);
-        Self::made(Trajectory::circle(xz(center), radius, turns, &s))
+        Self::made(Trajectory::circle(center, radius, turns, &s))
     }
 
     /// Gerono's figure-eight about `center`.
@@ -147,11 +143,12 @@ path_pymethods! {
     #[pyo3(signature = (center, half_width, height, v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
     #[allow(clippy::too_many_arguments)]
     fn figure_eight(
-        center: (f64, f64), half_width: f64, height: f64, v_max: f64, a_max: f64, j_max: f64,
+        center: Vec<f64>, half_width: f64, height: f64, v_max: f64, a_max: f64, j_max: f64,
         rest: f64, ts: f64,
     ) -> PyResult<Self> {
+        let center = point("center", &center)?;
         let s = settings(v_max, a_max, j_max, rest, ts);
-        Self::made(Trajectory::figure_eight(xz(center), half_width, height, &s))
+        Self::made(Trajectory::figure_eight(center, half_width, height, &s))
     }
 
     /// `n_moves` seeded random point-to-point moves inside the box lo–hi (x, z).
@@ -159,7 +156,7 @@ path_pymethods! {
     #[pyo3(signature = (robot, lo, hi, n_moves, seed=Int::new(0), v_max=1.0, a_max=10.0, j_max=500.0, rest=0.2, ts=5e-4))]
     #[allow(clippy::too_many_arguments)]
     fn random_moves(
-        robot: &PyRobot, lo: (f64, f64), hi: (f64, f64), n_moves: Int<usize>, seed: Int<u64>,
+        robot: &PyRobot, lo: Vec<f64>, hi: Vec<f64>, n_moves: Int<usize>, seed: Int<u64>,
         v_max: f64, a_max: f64, j_max: f64, rest: f64, ts: f64,
     ) -> PyResult<Self> {
         let n_moves = n_moves.get("n_moves")?;
@@ -167,8 +164,8 @@ path_pymethods! {
         let s = settings(v_max, a_max, j_max, rest, ts);
         Self::made(random_moves(
             &robot.robot,
-            xz(lo),
-            xz(hi),
+            point("lo", &lo)?,
+            point("hi", &hi)?,
             n_moves,
             &s,
             seed,

@@ -75,7 +75,7 @@ def test_matrices_that_are_not_covariances_are_refused_where_a_covariance_is_tak
     six = flexrobot.Robot.six_axis()
     m = flexrobot.DiscreteModel(six, "rk4", 5e-4, 1)
     x, u, qa = six_log.x_true[0], six_log.u[0], six_log.x_true[0, :6]
-    with pytest.raises(ParameterError, match=r"Qv is not positive semi-definite: the variance of va of joint 1 \(entry 0\) is -1e0"):
+    with pytest.raises(ParameterError, match=r"Qv is not positive semi-definite: the variance of va of joint 1 \(row 0\) is -1e0"):
         m.process_noise(x, u, -np.eye(12))
     with pytest.raises(ParameterError, match=r"Qv is not symmetric: entry \(0, 1\) is 1e0 but \(1, 0\) is 0e0"):
         m.process_noise(x, u, np.triu(np.ones((12, 12))))

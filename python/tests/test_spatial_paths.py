@@ -40,6 +40,22 @@ def test_model6_path_is_the_default_six_axis_reference():
     assert np.array_equal(ds.z, flexrobot.simulate("six1", seed=3).z)
 
 
+def test_points_are_taken_as_any_sequence_and_a_wrong_length_names_the_argument():
+    # a tuple, a list and a NumPy array are the same point
+    made = [flexrobot.SpatialTrajectory.circle(c, 0.1) for c in ((1.6, 0.0, 1.1), [1.6, 0.0, 1.1], np.array([1.6, 0.0, 1.1]))]
+    assert all(np.array_equal(m.position, made[0].position) for m in made[1:])
+    planar = [flexrobot.Trajectory.circle(c, 0.1) for c in ((1.3, 0.9), np.array([1.3, 0.9]))]
+    assert np.array_equal(planar[0].position, planar[1].position)
+    with pytest.raises(flexrobot.ShapeError, match="center has length 2, expected length 3"):
+        flexrobot.SpatialTrajectory.circle((1.6, 0.0), 0.1)
+    with pytest.raises(flexrobot.ShapeError, match="center has length 3, expected length 2"):
+        flexrobot.Trajectory.figure_eight((1.3, 0.9, 0.0), 0.1, 0.05)
+    with pytest.raises(flexrobot.ShapeError, match="hi has length 1, expected length 2"):
+        flexrobot.Trajectory.random_moves(flexrobot.Robot.nominal(), (1.15, 0.65), [1.5], 2)
+    with pytest.raises(flexrobot.ShapeError, match=r"position_limits\[1\] has length 3, expected length 2"):
+        flexrobot.multisine_excitation(position_limits=[np.array([-1.0, 1.0]), (-1.0, 1.0, 0.0)])
+
+
 def test_bad_paths_and_mismatched_data_are_named_errors():
     robot = flexrobot.Robot.six_axis()
     far = flexrobot.SpatialTrajectory.polyline([(5.0, 0.0, 1.0), (5.1, 0.0, 1.0)])

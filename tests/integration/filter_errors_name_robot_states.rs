@@ -176,12 +176,12 @@ fn a_negative_variance_names_the_robot_state() {
     p0[(4, 4)] = -1e-5;
     let e = f.prior(est.x.as_slice(), p0).unwrap_err();
     assert!(
-        matches!(&e, Error::NegativeVariance { what: "P0", index: 4, name, .. } if name == "q̇a of joint 1"),
+        matches!(&e, Error::NotCovariance(ekf::check::NotCovariance::NegativeVariance { what: "P0", index: 4, name, .. }) if name == "q̇a of joint 1"),
         "{e:?}"
     );
     assert_eq!(
         e.to_string(),
-        "P0 is not positive semi-definite: the variance of q̇a of joint 1 (entry 4) is -1e-5"
+        "P0 is not positive semi-definite: the variance of q̇a of joint 1 (row 4) is -1e-5"
     );
 
     // one in the P a step is given, named there by the EKF and the UKF alike — not as
@@ -198,7 +198,7 @@ fn a_negative_variance_names_the_robot_state() {
         ] {
             assert_eq!(
                 e.to_string(),
-                "P is not positive semi-definite: the variance of q̇a of joint 2 (entry 5) is -1e0"
+                "P is not positive semi-definite: the variance of q̇a of joint 2 (row 5) is -1e0"
             );
         }
         // a rounding-sized one is left to the step's own checks: the EKF's products take
@@ -210,7 +210,7 @@ fn a_negative_variance_names_the_robot_state() {
             _ => assert!(r
                 .unwrap_err()
                 .to_string()
-                .ends_with("the Cholesky pivot of q̇a of joint 2 (entry 5) is -1e-22")),
+                .ends_with("the Cholesky pivot of q̇a of joint 2 (row 5) is -1e-22")),
         }
     }
 
@@ -232,7 +232,7 @@ fn a_negative_variance_names_the_robot_state() {
     .unwrap_err();
     assert_eq!(
         e.to_string(),
-        "Qv is not positive semi-definite: the variance of vm of joint 1 (entry 2) is -1e0"
+        "Qv is not positive semi-definite: the variance of vm of joint 1 (row 2) is -1e0"
     );
 }
 
@@ -247,7 +247,7 @@ fn bias_states_are_named_after_their_measurement_row() {
     let e = f.prior(est.x.as_slice(), p0).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "P0 is not positive semi-definite: the variance of bias of measurement row 2 (entry 8) is -1e-6"
+        "P0 is not positive semi-definite: the variance of bias of measurement row 2 (row 8) is -1e-6"
     );
 }
 
@@ -268,9 +268,8 @@ fn cholesky_failed(e: &Error, what: &str, index: usize, name: &str, pivot: f64) 
         }
         e => panic!("expected {what}'s Cholesky to fail at {name}: {e:?}"),
     }
-    let message = format!(
-        "{what} is not positive definite: the Cholesky pivot of {name} (entry {index}) is -"
-    );
+    let message =
+        format!("{what} is not positive definite: the Cholesky pivot of {name} (row {index}) is -");
     assert!(e.to_string().starts_with(&message), "{e}");
 }
 

@@ -52,12 +52,24 @@ pub enum Invalid<'a> {
         /// Its value.
         value: f64,
     },
+    /// A matrix that must be a covariance is not one, as its entries show.
+    #[error(transparent)]
+    NotCovariance(NotCovariance),
+}
+
+/// What the entries of a matrix that must be a covariance show wrong: the one
+/// definition of these errors, which every crate's error holds whole (its
+/// `NotCovariance` variant).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NotCovariance {
     /// A covariance has a negative variance on its diagonal (so it is not positive
     /// semi-definite, let alone definite).
-    #[error("{what} is not positive {kind}definite: the variance of {name} (entry {index}) is {value:e}")]
+    #[error(
+        "{what} is not positive {kind}definite: the variance of {name} (row {index}) is {value:e}"
+    )]
     NegativeVariance {
         /// Which matrix.
-        what: &'a str,
+        what: &'static str,
         /// "" or "semi-": what the matrix had to be.
         kind: &'static str,
         /// The diagonal index.
@@ -72,7 +84,7 @@ pub enum Invalid<'a> {
     #[error("{what} is not symmetric: entry ({row}, {column}) is {value:e} but ({column}, {row}) is {transposed:e}")]
     NotSymmetric {
         /// Which matrix.
-        what: &'a str,
+        what: &'static str,
         /// The row of the entry above the diagonal.
         row: usize,
         /// Its column.
@@ -92,7 +104,7 @@ pub enum Invalid<'a> {
     )]
     CorrelationAboveOne {
         /// Which matrix.
-        what: &'a str,
+        what: &'static str,
         /// The two rows, $i < j$.
         rows: [usize; 2],
         /// What they are, e.g. "qa of joint 1".
@@ -113,13 +125,7 @@ pub enum Invalid<'a> {
 /// enum Error {
 ///     DimensionMismatch { what: &'static str, expected: String, got: String },
 ///     NonFinite { what: &'static str, index: usize, name: Option<String>, value: f64 },
-///     NegativeVariance {
-///         what: &'static str, kind: &'static str, index: usize, name: String, value: f64,
-///     },
-///     NotSymmetric { what: &'static str, row: usize, column: usize, value: f64, transposed: f64 },
-///     CorrelationAboveOne {
-///         what: &'static str, rows: [usize; 2], names: [String; 2], covariance: f64, bound: f64,
-///     },
+///     NotCovariance(ekf::check::NotCovariance),
 /// }
 /// ekf::impl_from_invalid!(Error);
 /// fn check(x: &[f64]) -> Result<(), Error> {
@@ -154,45 +160,7 @@ macro_rules! impl_from_invalid {
                         name,
                         value,
                     },
-                    Invalid::NegativeVariance {
-                        what,
-                        kind,
-                        index,
-                        name,
-                        value,
-                    } => Self::NegativeVariance {
-                        what,
-                        kind,
-                        index,
-                        name,
-                        value,
-                    },
-                    Invalid::NotSymmetric {
-                        what,
-                        row,
-                        column,
-                        value,
-                        transposed,
-                    } => Self::NotSymmetric {
-                        what,
-                        row,
-                        column,
-                        value,
-                        transposed,
-                    },
-                    Invalid::CorrelationAboveOne {
-                        what,
-                        rows,
-                        names,
-                        covariance,
-                        bound,
-                    } => Self::CorrelationAboveOne {
-                        what,
-                        rows,
-                        names,
-                        covariance,
-                        bound,
-                    },
+                    Invalid::NotCovariance(c) => Self::NotCovariance(c),
                 }
             }
         }
@@ -314,33 +282,36 @@ fn named_non_finite<'a>(
 /// decomposes the matrix as well. Rows are named by `name` (called only on failure).
 ///
 /// ```
-/// use ekf::check::{check_covariance_entries, Invalid};
+/// use ekf::check::{check_covariance_entries, Invalid, NotCovariance};
 /// let names = |i: usize| ["position", "velocity"][i].to_string();
 /// let p = nalgebra::dmatrix![1.0, 3.0; 3.0, 4.0];
 /// let e = check_covariance_entries("P", &p, 2, names).unwrap_err();
-/// assert!(matches!(e, Invalid::CorrelationAboveOne { rows: [0, 1], .. }));
+/// assert!(matches!(
+///     e,
+///     Invalid::NotCovariance(NotCovariance::CorrelationAboveOne { rows: [0, 1], .. })
+/// ));
 /// assert_eq!(
 ///     e.to_string(),
 ///     "P is not positive semi-definite: the covariance of position and velocity is 3e0, \
 ///      beyond √(product of their variances) = 2e0"
 /// );
 /// ```
-pub fn check_covariance_entries<'a>(
-    what: &'a str, m: &DMatrix<f64>, n: usize, name: impl Fn(usize) -> String,
-) -> Result<(), Invalid<'a>> {
+pub fn check_covariance_entries(
+    what: &'static str, m: &DMatrix<f64>, n: usize, name: impl Fn(usize) -> String,
+) -> Result<(), Invalid<'static>> {
     let scale = check_variances_and_symmetry(what, m, n, false, &name)?;
     for c in 0..n {
         for r in 0..c {
             let covariance = m[(r, c)];
             let bound = (m[(r, r)].max(0.0) * m[(c, c)].max(0.0)).sqrt();
             if covariance.abs() > bound * (1.0 + 1e-9) + 1e-12 * scale {
-                return Err(Invalid::CorrelationAboveOne {
+                return Err(Invalid::NotCovariance(NotCovariance::CorrelationAboveOne {
                     what,
                     rows: [r, c],
                     names: [name(r), name(c)],
                     covariance,
                     bound,
-                });
+                }));
             }
         }
     }
@@ -351,21 +322,21 @@ pub fn check_covariance_entries<'a>(
 /// with `strict`) and symmetry to $10^{-9}\max|m_{ij}|$ of an `n × n` covariance, without
 /// allocating; `Ok` holds $\max|m_{ij}|$ (at least the smallest positive `f64`), the
 /// scale of both tolerances.
-pub(crate) fn check_variances_and_symmetry<'a>(
-    what: &'a str, m: &DMatrix<f64>, n: usize, strict: bool, name: &impl Fn(usize) -> String,
-) -> Result<f64, Invalid<'a>> {
+pub(crate) fn check_variances_and_symmetry(
+    what: &'static str, m: &DMatrix<f64>, n: usize, strict: bool, name: &impl Fn(usize) -> String,
+) -> Result<f64, Invalid<'static>> {
     check_shape(what, m, n, n)?;
     check_finite_named(what, m.as_slice(), |i| covariance_entry(name, n, i))?;
     let scale = m.amax().max(f64::MIN_POSITIVE);
     let floor = if strict { 0.0 } else { -1e-12 * scale };
     if let Some(index) = (0..n).find(|&i| m[(i, i)] < floor) {
-        return Err(Invalid::NegativeVariance {
+        return Err(Invalid::NotCovariance(NotCovariance::NegativeVariance {
             what,
             kind: if strict { "" } else { "semi-" },
             index,
             name: name(index),
             value: m[(index, index)],
-        });
+        }));
     }
     let (mut worst, mut at) = (0.0, (0, 0));
     for c in 0..n {
@@ -378,13 +349,13 @@ pub(crate) fn check_variances_and_symmetry<'a>(
     }
     if worst > 1e-9 * scale {
         let (row, column) = at;
-        return Err(Invalid::NotSymmetric {
+        return Err(Invalid::NotCovariance(NotCovariance::NotSymmetric {
             what,
             row,
             column,
             value: m[(row, column)],
             transposed: m[(column, row)],
-        });
+        }));
     }
     Ok(scale)
 }
@@ -463,13 +434,13 @@ mod tests {
         p[(2, 2)] = -0.5;
         assert_eq!(
             check_covariance_entries("P", &p, 3, name),
-            Err(Invalid::NegativeVariance {
+            Err(Invalid::NotCovariance(NotCovariance::NegativeVariance {
                 what: "P",
                 kind: "semi-",
                 index: 2,
                 name: "s2".into(),
                 value: -0.5
-            })
+            }))
         );
         // a rounding-sized negative variance passes
         p[(2, 2)] = -1e-13;
@@ -481,11 +452,11 @@ mod tests {
         assert!(
             matches!(
                 e,
-                Invalid::NotSymmetric {
+                Invalid::NotCovariance(NotCovariance::NotSymmetric {
                     row: 1,
                     column: 2,
                     ..
-                }
+                })
             ),
             "the larger difference is named: {e}"
         );
@@ -495,13 +466,13 @@ mod tests {
         let e = check_covariance_entries("P", &p, 3, name).unwrap_err();
         assert_eq!(
             e,
-            Invalid::CorrelationAboveOne {
+            Invalid::NotCovariance(NotCovariance::CorrelationAboveOne {
                 what: "P",
                 rows: [0, 2],
                 names: ["s0".into(), "s2".into()],
                 covariance: -1.5,
                 bound: 1.0
-            }
+            })
         );
         // the check is necessary, not sufficient: pairwise correlations of −0.9 pass,
         // though the matrix has a negative eigenvalue (1 − 2·0.9)

@@ -28,24 +28,15 @@ pub enum Error {
         /// Its value.
         value: f64,
     },
-    /// A covariance has a negative variance on its diagonal (so it is not positive
-    /// semi-definite, let alone definite).
-    #[error("{what} is not positive {kind}definite: the variance of {name} (entry {index}) is {value:e}")]
-    NegativeVariance {
-        /// Which matrix.
-        what: &'static str,
-        /// "" or "semi-": what the matrix had to be.
-        kind: &'static str,
-        /// The diagonal index.
-        index: usize,
-        /// What that row is, e.g. "q̇a of joint 1".
-        name: String,
-        /// The variance.
-        value: f64,
-    },
+    /// A covariance has a negative variance, is not symmetric, or correlates two rows
+    /// beyond ±1 ([`crate::check::NotCovariance`]).
+    #[error(transparent)]
+    NotCovariance(#[from] crate::check::NotCovariance),
     /// The Cholesky factorisation of a covariance failed: the pivot at `index` (the
     /// diagonal entry less what the rows before it explain) is not positive.
-    #[error("{what} is not positive definite: the Cholesky pivot of {name} (entry {index}) is {value:e}")]
+    #[error(
+        "{what} is not positive definite: the Cholesky pivot of {name} (row {index}) is {value:e}"
+    )]
     CholeskyFailed {
         /// Which matrix.
         what: &'static str,
@@ -66,41 +57,6 @@ pub enum Error {
         kind: &'static str,
         /// The smallest eigenvalue.
         value: f64,
-    },
-    /// A covariance is not symmetric; the pair of entries named is the one that differs
-    /// most.
-    #[error("{what} is not symmetric: entry ({row}, {column}) is {value:e} but ({column}, {row}) is {transposed:e}")]
-    NotSymmetric {
-        /// Which matrix.
-        what: &'static str,
-        /// The row of the entry above the diagonal.
-        row: usize,
-        /// Its column.
-        column: usize,
-        /// $m_{rc}$.
-        value: f64,
-        /// $m_{cr}$.
-        transposed: f64,
-    },
-    /// Two rows of a covariance correlate beyond ±1 (found by
-    /// [`crate::check::check_covariance_entries`], the check that does not allocate).
-    #[error(
-        "{what} is not positive semi-definite: the covariance of {} and {} is {covariance:e}, \
-         beyond √(product of their variances) = {bound:e}",
-        .names[0],
-        .names[1]
-    )]
-    CorrelationAboveOne {
-        /// Which matrix.
-        what: &'static str,
-        /// The two rows, $i < j$.
-        rows: [usize; 2],
-        /// What they are, e.g. "qa of joint 1".
-        names: [String; 2],
-        /// $m_{ij}$.
-        covariance: f64,
-        /// $\sqrt{m_{ii} m_{jj}}$.
-        bound: f64,
     },
     /// A setting is impossible.
     #[error("invalid setting {name}: {reason}")]
@@ -172,9 +128,8 @@ pub fn check_covariance(
 }
 
 /// [`check_covariance`] with `name(i)` saying what row `i` is ("q̇a of joint 1"): a
-/// NaN is [`Error::NonFinite`] naming the (co)variance, a negative variance
-/// [`Error::NegativeVariance`], asymmetry [`Error::NotSymmetric`] at the pair that
-/// differs most, and only a matrix whose variances are all admissible
+/// NaN is [`Error::NonFinite`] naming the (co)variance, a negative variance or
+/// asymmetry (at the pair that differs most) [`Error::NotCovariance`], and only a matrix whose variances are all admissible
 /// is decomposed, its smallest eigenvalue reported as [`Error::NotPositiveDefinite`].
 pub fn check_covariance_named(
     what: &'static str, m: &nalgebra::DMatrix<f64>, n: usize, strict: bool,

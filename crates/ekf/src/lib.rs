@@ -13,7 +13,7 @@
 //! Sizes are checked at the door and errors name what was wrong ([`check`], defined here
 //! once for the whole workspace); a model may name its entries
 //! ([`model::SystemModel::state_name`], …) so that a filter's errors say which component
-//! failed ("P0 is not positive semi-definite: the variance of q̇a of joint 1 (entry 4) is
+//! failed ("P0 is not positive semi-definite: the variance of q̇a of joint 1 (row 4) is
 //! -1e-5").
 //!
 //! The robots of the `flexrobot` crate implement these traits (as any user's model

@@ -104,55 +104,10 @@ pub enum Error {
         /// The sample time (s).
         ts: f64,
     },
-    /// A covariance has a negative variance (from [`ekf::check`]).
-    #[error("{what} is not positive {kind}definite: the variance of {name} (entry {index}) is {value:e}")]
-    NegativeVariance {
-        /// Which matrix.
-        what: &'static str,
-        /// "" or "semi-": what the matrix had to be.
-        kind: &'static str,
-        /// The diagonal index.
-        index: usize,
-        /// What that row is, e.g. "va of joint 1".
-        name: String,
-        /// The variance.
-        value: f64,
-    },
-    /// A covariance is not symmetric, at the pair of entries that differs most (from
-    /// [`ekf::check`]).
-    #[error("{what} is not symmetric: entry ({row}, {column}) is {value:e} but ({column}, {row}) is {transposed:e}")]
-    NotSymmetric {
-        /// Which matrix.
-        what: &'static str,
-        /// The row of the entry above the diagonal.
-        row: usize,
-        /// Its column.
-        column: usize,
-        /// $m_{rc}$.
-        value: f64,
-        /// $m_{cr}$.
-        transposed: f64,
-    },
-    /// Two rows of a covariance correlate beyond ±1, $m_{ij}^2 > m_{ii}m_{jj}$ (from
-    /// [`ekf::check::check_covariance_entries`]).
-    #[error(
-        "{what} is not positive semi-definite: the covariance of {} and {} is {covariance:e}, \
-         beyond √(product of their variances) = {bound:e}",
-        .names[0],
-        .names[1]
-    )]
-    CorrelationAboveOne {
-        /// Which matrix.
-        what: &'static str,
-        /// The two rows, $i < j$.
-        rows: [usize; 2],
-        /// What they are.
-        names: [String; 2],
-        /// $m_{ij}$.
-        covariance: f64,
-        /// $\sqrt{m_{ii} m_{jj}}$.
-        bound: f64,
-    },
+    /// A matrix that must be a covariance is not one: a negative variance, asymmetry or
+    /// a correlation beyond ±1 ([`ekf::check::check_covariance_entries`]).
+    #[error(transparent)]
+    NotCovariance(#[from] ekf::check::NotCovariance),
     /// The arm's mass matrix is not positive definite at this configuration.
     #[error("mass matrix is not positive definite (pivot {pivot})")]
     MassMatrixNotPositiveDefinite {

@@ -52,8 +52,8 @@ pub enum Error {
     /// A matrix that must be a covariance is not one, as [`ekf::check`] found it (a
     /// negative variance, asymmetry or a correlation beyond one; the message names the
     /// entries).
-    #[error("{0}")]
-    NotCovariance(String),
+    #[error(transparent)]
+    NotCovariance(ekf::check::NotCovariance),
     /// A setting outside its valid range.
     #[error("invalid setting {name}: {reason}")]
     InvalidSetting {
@@ -147,9 +147,7 @@ impl From<ekf::check::Invalid<'_>> for Error {
                 index,
                 value,
             },
-            covariance @ (Invalid::NegativeVariance { .. }
-            | Invalid::NotSymmetric { .. }
-            | Invalid::CorrelationAboveOne { .. }) => Error::NotCovariance(covariance.to_string()),
+            Invalid::NotCovariance(c) => Error::NotCovariance(c),
         }
     }
 }

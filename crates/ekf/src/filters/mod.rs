@@ -4,7 +4,7 @@
 pub mod ekf;
 pub mod ukf;
 
-use crate::check::{check_finite_named, check_len, check_shape, covariance_entry};
+use crate::check::{check_finite_named, check_len, check_shape, covariance_entry, NotCovariance};
 use crate::error::{check_covariance_named, cholesky_failed, Error, Result};
 use crate::linalg::{
     all_finite, cholesky_in_place, cholesky_solve_right, copy_lower_to_upper, forward_substitute,
@@ -32,7 +32,7 @@ impl Gaussian {
 
     /// [`Gaussian::new`] with `name(i)` saying what state entry `i` is, e.g.
     /// [`SystemModel::state_name`]: "P0 is not positive semi-definite: the variance of
-    /// q̇a of joint 1 (entry 12) is -1e-5".
+    /// q̇a of joint 1 (row 12) is -1e-5".
     pub fn new_named(x: &[f64], p: DMatrix<f64>, name: impl Fn(usize) -> String) -> Result<Self> {
         check_finite_named("x0", x, &name)?;
         check_covariance_named("P0", &p, x.len(), false, &name)?;
@@ -340,13 +340,13 @@ pub(crate) fn check_given<S: SystemModel>(est: &Gaussian, sys: &S) -> Result<()>
     let scale = (0..nx).fold(f64::MIN_POSITIVE, |m, i| m.max(est.p[(i, i)].abs()));
     match (0..nx).find(|&i| est.p[(i, i)] < -1e-12 * scale) {
         None => Ok(()),
-        Some(index) => Err(Error::NegativeVariance {
+        Some(index) => Err(Error::NotCovariance(NotCovariance::NegativeVariance {
             what: "P",
             kind: "semi-",
             index,
             name: sys.state_name(index),
             value: est.p[(index, index)],
-        }),
+        })),
     }
 }
 
@@ -399,13 +399,13 @@ pub(crate) fn check_estimate<S: SystemModel>(
     for i in 0..est.x.len() {
         // NaN was caught above, so a failed `>= 0` is a negative variance
         if est.p[(i, i)] < 0.0 {
-            return Err(Error::NegativeVariance {
+            return Err(Error::NotCovariance(NotCovariance::NegativeVariance {
                 what: what.1,
                 kind: "semi-",
                 index: i,
                 name: sys.state_name(i),
                 value: est.p[(i, i)],
-            });
+            }));
         }
     }
     Ok(())

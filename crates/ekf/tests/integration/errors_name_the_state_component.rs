@@ -6,6 +6,7 @@
 //! was computed — the smallest eigenvalue.
 
 use ekf::bias::{BiasMeasurement, BiasSystem};
+use ekf::check::NotCovariance;
 use ekf::linear::{LinearMeasurement, LinearSystem};
 use ekf::run::{run, RunOptions};
 use ekf::smoother::rts_smooth;
@@ -145,14 +146,14 @@ fn a_negative_variance_is_reported_as_one() {
     assert!(
         matches!(
             &e,
-            Error::NegativeVariance { what: "P0", index: 1, name, value, .. }
+            Error::NotCovariance(NotCovariance::NegativeVariance { what: "P0", index: 1, name, value, .. })
                 if name == "x[1]" && *value == -1e-5
         ),
         "{e:?}"
     );
     assert_eq!(
         e.to_string(),
-        "P0 is not positive semi-definite: the variance of x[1] (entry 1) is -1e-5"
+        "P0 is not positive semi-definite: the variance of x[1] (row 1) is -1e-5"
     );
     // the estimator's prior: same check, sizes of the estimator
     let f = ekf();
@@ -181,14 +182,14 @@ fn a_negative_variance_is_reported_as_one() {
     .unwrap_err();
     assert_eq!(
         e.to_string(),
-        "Qv is not positive semi-definite: the variance of w[0] (entry 0) is -2e0"
+        "Qv is not positive semi-definite: the variance of w[0] (row 0) is -2e0"
     );
     // a P given with one is named as given, before the step's products spoil it
     let mut est = prior();
     est.p[(1, 1)] = -0.5;
     assert_eq!(
         predict_error(&ekf(), &mut est),
-        "P is not positive semi-definite: the variance of x[1] (entry 1) is -5e-1"
+        "P is not positive semi-definite: the variance of x[1] (row 1) is -5e-1"
     );
     // and a step that leaves one (from an indefinite P whose diagonal is positive: the
     // position's variance 1e-8 + 2 T_s (−1) < 0 after A P Aᵀ) says which step
@@ -197,7 +198,7 @@ fn a_negative_variance_is_reported_as_one() {
     let e = predict_error(&ekf(), &mut est);
     assert!(
         e.starts_with(
-            "P after the prediction is not positive semi-definite: the variance of x[0] (entry 0) is -"
+            "P after the prediction is not positive semi-definite: the variance of x[0] (row 0) is -"
         ),
         "{e}"
     );
@@ -221,7 +222,7 @@ fn a_negative_variance_is_reported_as_one() {
             .to_string();
         assert!(
             e.starts_with(
-                "P after the update is not positive semi-definite: the variance of x[1] (entry 1) is -2.99"
+                "P after the update is not positive semi-definite: the variance of x[1] (row 1) is -2.99"
             ),
             "{e}"
         );
@@ -265,19 +266,19 @@ fn a_failed_cholesky_names_the_pivot_and_its_value() {
     }
     assert!(e
         .to_string()
-        .starts_with("innovation covariance S is not positive definite: the Cholesky pivot of z[1] (entry 1) is -2.99"));
+        .starts_with("innovation covariance S is not positive definite: the Cholesky pivot of z[1] (row 1) is -2.99"));
 
     // the UKF's sigma points of that P
     let f = ukf(ProcessNoise::Additive(DMatrix::identity(2, 2) * 1e-8));
     assert_eq!(
         predict_error(&f, &mut est),
-        "P (for the sigma points) is not positive definite: the Cholesky pivot of x[1] (entry 1) is -3e0"
+        "P (for the sigma points) is not positive definite: the Cholesky pivot of x[1] (row 1) is -3e0"
     );
     // the augmented UKF's blockdiag(P, Qv)
     let f = ukf(ProcessNoise::Input(dmatrix![1.0]));
     assert_eq!(
         predict_error(&f, &mut est),
-        "blockdiag(P, Qv) (for the sigma points) is not positive definite: the Cholesky pivot of x[1] (entry 1) is -3e0"
+        "blockdiag(P, Qv) (for the sigma points) is not positive definite: the Cholesky pivot of x[1] (row 1) is -3e0"
     );
     // a public sigma_points call names the entries x[i] too
     let w = ekf::SigmaWeights::new(2, &UkfSettings::default()).unwrap();
@@ -313,7 +314,7 @@ fn singular_covariances_of_a_run_name_their_pivot() {
     .unwrap_err();
     assert_eq!(
         e.to_string(),
-        "the filter diverged at sample 0: P (for the NEES) is not positive definite: the Cholesky pivot of x[0] (entry 0) is 0e0"
+        "the filter diverged at sample 0: P (for the NEES) is not positive definite: the Cholesky pivot of x[0] (row 0) is 0e0"
     );
     let opts = RunOptions {
         store_for_smoother: true,
@@ -323,14 +324,14 @@ fn singular_covariances_of_a_run_name_their_pivot() {
     let e = rts_smooth(&out).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "P_{k+1|k} (smoother) is not positive definite: the Cholesky pivot of x[0] (entry 0) is 0e0"
+        "P_{k+1|k} (smoother) is not positive definite: the Cholesky pivot of x[0] (row 0) is 0e0"
     );
     // with the model's names, as a robot filter gives them
     let e =
         ekf::smoother::rts_smooth_named(&out, |i| ["position", "velocity"][i].into()).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "P_{k+1|k} (smoother) is not positive definite: the Cholesky pivot of position (entry 0) is 0e0"
+        "P_{k+1|k} (smoother) is not positive definite: the Cholesky pivot of position (row 0) is 0e0"
     );
 }
 
@@ -353,7 +354,7 @@ fn bias_states_are_named_after_their_measurement_row() {
     let e = f.prior(&[0.0, 1.0, 0.0], p0).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "P0 is not positive semi-definite: the variance of bias of measurement row 1 (entry 2) is -1e-6"
+        "P0 is not positive semi-definite: the variance of bias of measurement row 1 (row 2) is -1e-6"
     );
     let e = Ekf::new(
         BiasSystem::for_rows(system(), vec![1]),
@@ -365,7 +366,7 @@ fn bias_states_are_named_after_their_measurement_row() {
     .unwrap_err();
     assert_eq!(
         e.to_string(),
-        "Qv is not positive semi-definite: the variance of random walk of the bias of measurement row 1 (entry 1) is -1e0"
+        "Qv is not positive semi-definite: the variance of random walk of the bias of measurement row 1 (row 1) is -1e0"
     );
     // without the rows, the bias states are numbered
     let sys = BiasSystem::new(system(), 1);

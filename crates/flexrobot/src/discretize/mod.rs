@@ -510,8 +510,7 @@ impl DiscreteRobot {
     /// $Q_v$ (2N × 2N) the covariance of $w = (v_a, v_m)$ held over the sample: finite,
     /// symmetric, with variances ≥ 0 and correlations at most one (checked without
     /// allocating by [`ekf::check::check_covariance_entries`]), else
-    /// [`Error::NegativeVariance`], [`Error::NotSymmetric`] or
-    /// [`Error::CorrelationAboveOne`].
+    /// [`Error::NotCovariance`].
     pub fn process_noise(
         &self, d: &mut DiscreteData, x: &[f64], u: &[f64], qv: &DMatrix<f64>, q: &mut DMatrix<f64>,
     ) -> Result<()> {
@@ -569,16 +568,18 @@ mod tests {
                 .process_noise(&mut d, &x, &u, &qv, &mut q)
                 .unwrap_err();
             match e {
-                crate::Error::NegativeVariance { what: "Qv", .. }
-                | crate::Error::NotSymmetric { what: "Qv", .. }
-                | crate::Error::CorrelationAboveOne { what: "Qv", .. } => e.to_string(),
+                crate::Error::NotCovariance(
+                    ekf::check::NotCovariance::NegativeVariance { what: "Qv", .. }
+                    | ekf::check::NotCovariance::NotSymmetric { what: "Qv", .. }
+                    | ekf::check::NotCovariance::CorrelationAboveOne { what: "Qv", .. },
+                ) => e.to_string(),
                 other => panic!("{other}"),
             }
         };
         let negative = -DMatrix::<f64>::identity(4, 4);
         assert_eq!(
             refused(negative),
-            "Qv is not positive semi-definite: the variance of va of joint 1 (entry 0) is -1e0"
+            "Qv is not positive semi-definite: the variance of va of joint 1 (row 0) is -1e0"
         );
         // the pair named is the one that differs most, not the first
         let mut lopsided = DMatrix::<f64>::identity(4, 4);

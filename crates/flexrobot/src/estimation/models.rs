@@ -6,7 +6,7 @@
 //! 2N), so $B(x) = \partial F/\partial w$ gives the paper's (4.2). The models name their
 //! entries ([`Robot::state_name`], [`Robot::measurement_name`], …), so that a filter's
 //! errors say which component failed: "P after the prediction is not positive
-//! semi-definite: the variance of q̇a of joint 1 (entry 4) is -1e-5".
+//! semi-definite: the variance of q̇a of joint 1 (row 4) is -1e-5".
 //!
 //! ```
 //! use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise};
