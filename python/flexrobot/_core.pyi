@@ -48,7 +48,7 @@ class Robot:
     @staticmethod
     def two_axis(
         arm: dict[str, float] | None = None,
-        joints: list[dict[str, float]] | None = None,
+        joints: Sequence[dict[str, Any]] | None = None,
         accelerometer: dict[str, Any] | None = None,
         encoder_noise_std: float | None = None,
     ) -> Robot:
@@ -75,7 +75,7 @@ class Robot:
     @staticmethod
     def six_axis_description() -> tuple[str, str]:
         """The shipped URDF and flexibility TOML text of the six-axis robot."""
-    def with_joints(self, joints: list[dict[str, float]]) -> Robot: ...
+    def with_joints(self, joints: Sequence[dict[str, Any]]) -> Robot: ...
     def with_accelerometer(self, accelerometer: dict[str, Any]) -> Robot: ...
     def with_gyro(self, gyro: dict[str, Any] | None) -> Robot:
         """The robot with a gyro (rotation, bias, axes, noise_std over the present or nominal one), or none."""
@@ -130,7 +130,7 @@ class Robot:
         """Kinetic + gravity + spring energy (J), (…,)."""
     def static_equilibrium(self, qa: ArrayLike) -> tuple[F64, F64]:
         """(x at rest (…, 4N), holding torque u = G(qa) (…, N))."""
-    def modes(self, qa: Sequence[float]) -> list[ModeDict]:
+    def modes(self, qa: ArrayLike) -> list[ModeDict]:
         """Oscillatory modes of the linearisation at the static pose qa, by frequency."""
 
 class DiscreteModel:
@@ -153,7 +153,7 @@ class DiscreteModel:
         """Q = B(x) Qv B(x)ᵀ (…, 4N, 4N) for Qv (2N, 2N): the paper's (4.2)."""
 
 def discretisation_study(
-    robot: Robot, ts: Sequence[float], variants: Sequence[tuple[str, int]] | None = None, seed: int = 0
+    robot: Robot, ts: float | Sequence[float], variants: Sequence[Sequence[str | int]] | None = None, seed: int = 0
 ) -> list[StudyRow]:
     """One-sample error against a fine RK4 reference and stability per (Ts, scheme, n)."""
 

@@ -6,8 +6,8 @@ use crate::convert::{
     map_rows_matrix, map_rows_one, matrix_from, parse_scheme, scheme_name, state_inputs, Arr, Int,
     Out, Shape,
 };
-use crate::errors::robot_err;
-use crate::fields::{dict_list, py_dict};
+use crate::errors::{robot_err, ParameterError};
+use crate::fields::{dict_list, py_dict, sequence_items};
 use crate::robot::{with_jacobians, PyRobot};
 use flexrobot::{DiscreteData, DiscreteRobot, Discretization};
 use pyo3::prelude::*;
@@ -113,20 +113,50 @@ impl PyDiscreteModel {
 }
 
 /// The discretisation study: one-sample error against a fine RK4 reference and
-/// stability, for every sample time and (scheme, substeps) variant. Returns a list of
+/// stability, for every sample time (`ts`: one or a sequence) and (scheme, substeps)
+/// variant (each any pair, e.g. `("rk4", 2)` or `["euler", 1]`). Returns a list of
 /// dicts; `variants=None` uses the default set.
 #[pyfunction]
 #[pyo3(signature = (robot, ts, variants=None, seed=Int::new(0)))]
 pub(crate) fn discretisation_study<'py>(
-    py: Python<'py>, robot: &PyRobot, ts: Vec<f64>, variants: Option<Vec<(String, Int<usize>)>>,
+    py: Python<'py>, robot: &PyRobot, ts: &Bound<'py, PyAny>, variants: Option<&Bound<'py, PyAny>>,
     seed: Int<u64>,
 ) -> PyResult<Bound<'py, PyList>> {
     let seed = seed.get("seed")?;
+    let ts: Vec<f64> = match ts.extract::<f64>() {
+        Ok(one) => vec![one],
+        Err(_) => sequence_items("ts", ts)?
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                t.extract()
+                    .map_err(|_| ParameterError(format!("ts[{i}] must be a number, got {t}")))
+            })
+            .collect::<PyResult<_>>()?,
+    };
     let variants = match variants {
         None => flexrobot::study::default_variants(),
-        Some(v) => v
-            .into_iter()
-            .map(|(s, n)| Ok((parse_scheme(&s)?, n.get("variants' substeps")?)))
+        Some(v) => sequence_items("variants", v)?
+            .iter()
+            .enumerate()
+            .map(|(i, pair)| {
+                let name = format!("variants[{i}]");
+                let bad = || {
+                    ParameterError(format!(
+                        "{name} must be a pair (scheme, substeps), got {pair}"
+                    ))
+                };
+                let pair = sequence_items(&name, pair)?;
+                let [scheme, substeps] = pair.as_slice() else {
+                    return Err(bad());
+                };
+                let scheme: String = scheme.extract().map_err(|_| bad())?;
+                let substeps: Int<usize> = substeps.extract().map_err(|_| bad())?;
+                Ok((
+                    parse_scheme(&scheme)?,
+                    substeps.get(&format!("{name}'s substeps"))?,
+                ))
+            })
             .collect::<PyResult<Vec<_>>>()?,
     };
     let r = &robot.robot;

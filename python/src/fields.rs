@@ -5,7 +5,7 @@ use crate::errors::{DataError, ParameterError, ShapeError};
 use flexrobot::{Accelerometer, Gyro};
 use nalgebra::{Matrix3, Vector3};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyString};
 use pythonize::{depythonize, pythonize};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -48,6 +48,26 @@ where
     })
 }
 
+/// The items of the sequence argument `name` (a list, a tuple, a NumPy array, …): a
+/// string, a dict or anything that cannot be iterated is a `ParameterError` naming it.
+pub(crate) fn sequence_items<'py>(
+    name: &str, obj: &Bound<'py, PyAny>,
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let refused = || {
+        ParameterError(format!(
+            "{name} must be a sequence (a list or a tuple), got {}",
+            obj.get_type()
+                .name()
+                .map_or_else(|_| "?".to_string(), |n| n.to_string())
+        ))
+    };
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyDict>() {
+        return Err(refused());
+    }
+    // any iterable: a NumPy array is no `collections.abc.Sequence`
+    obj.try_iter().map_err(|_| refused())?.collect()
+}
+
 /// The entry `key` of `d`, the `i`-th `what` ("log", "data set") of a list: a missing
 /// one is a `DataError` ("log 2 has no \"u\"").
 pub(crate) fn required_item<'py>(
@@ -66,7 +86,8 @@ pub(crate) fn to_dict<'py, T: Serialize>(py: Python<'py>, v: &T) -> PyResult<Bou
 
 /// `base` with the entries of `d` over it: a key that is not one of the struct's fields,
 /// or a value of the wrong type, is a `ParameterError` naming it (`what` says which
-/// parameters: "joint", "arm", …).
+/// parameters: "joint 1", "arm", …). NumPy arrays and scalars are taken as the lists and
+/// numbers they hold.
 pub(crate) fn updated<T: Serialize + DeserializeOwned>(
     what: &str, d: &Bound<'_, PyDict>, base: &T,
 ) -> PyResult<T> {
@@ -80,9 +101,37 @@ pub(crate) fn updated<T: Serialize + DeserializeOwned>(
                 known.join(", ")
             )));
         }
-        full.set_item(k, v)?;
+        full.set_item(k, plain(&v)?)?;
     }
-    depythonize::<T>(full.as_any()).map_err(|e| ParameterError(format!("{what} parameters: {e}")))
+    depythonize::<T>(full.as_any()).map_err(|e| {
+        // the whole struct failed: name the first entry of `d` that fails alone
+        let culprit = d.iter().find_map(|(k, v)| {
+            let one = to_dict(d.py(), base).ok()?;
+            one.set_item(&k, plain(&v).ok()?).ok()?;
+            depythonize::<T>(one.as_any()).err().map(|e| (k, v, e))
+        });
+        match culprit {
+            Some((k, v, e)) => ParameterError(format!(
+                "{what} parameter {k} = {}: {e}",
+                v.repr().map_or_else(|_| "?".to_string(), |r| r.to_string())
+            )),
+            None => ParameterError(format!("{what} parameters: {e}")),
+        }
+    })
+}
+
+/// A NumPy array or scalar as the Python list or number it holds (`.tolist()`); any
+/// other value as it is.
+fn plain<'py>(v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let numpy = v
+        .get_type()
+        .module()
+        .is_ok_and(|m| m.to_str().is_ok_and(|m| m == "numpy"));
+    if numpy && v.hasattr("tolist")? {
+        v.call_method0("tolist")
+    } else {
+        Ok(v.clone())
+    }
 }
 
 /// A dict's key `key` as 3 numbers, or `base`.

@@ -2,13 +2,13 @@
 //! each on one sample or a batch of rows.
 
 use crate::convert::{
-    array, fmt_shape, map_rows, map_rows_matrix, map_rows_one, state_inputs, Arr, Input, Out,
-    RowOut, Shape,
+    array, fmt_shape, map_rows, map_rows_matrix, map_rows_one, state_inputs, vector_of, Arr, Input,
+    Out, RowOut, Shape,
 };
-use crate::errors::{robot_err, NonFiniteError, ShapeError};
+use crate::errors::{robot_err, NonFiniteError, ParameterError, ShapeError};
 use crate::fields::{
-    accelerometer_dict, accelerometer_updated, dict_items, dict_list, gyro_dict, gyro_updated,
-    py_dict, to_dict, updated,
+    accelerometer_dict, accelerometer_updated, dict_list, gyro_dict, gyro_updated, py_dict,
+    sequence_items, to_dict, updated,
 };
 use flexrobot::{Arm, Gyro, JointParams, Robot, RobotData, Sensors, TwoAxisParams};
 use nalgebra::DMatrix;
@@ -32,10 +32,11 @@ impl PyRobot {
         self.robot.new_data()
     }
 
-    /// `joints` (a list of dicts, one per joint) over `base`.
+    /// `joints` (a sequence of dicts, one per joint) over `base`.
     fn joints_updated(
-        joints: &Bound<'_, PyList>, base: &[JointParams],
+        joints: &Bound<'_, PyAny>, base: &[JointParams],
     ) -> PyResult<Vec<JointParams>> {
+        let joints = sequence_items("joints", joints)?;
         if joints.len() != base.len() {
             return Err(ShapeError(format!(
                 "joints has {} entries, the robot has {}",
@@ -43,9 +44,16 @@ impl PyRobot {
                 base.len()
             )));
         }
-        dict_items("joints", joints)
+        joints
+            .iter()
             .zip(base)
-            .map(|(item, b)| updated("joint", &item?.1, b))
+            .enumerate()
+            .map(|(i, (item, b))| {
+                let d = item
+                    .downcast::<PyDict>()
+                    .map_err(|_| ParameterError(format!("joints[{i}] must be a dict")))?;
+                updated(&format!("joint {}", i + 1), d, b)
+            })
             .collect()
     }
 
@@ -109,7 +117,7 @@ robot_pymethods! {
     #[staticmethod]
     #[pyo3(signature = (arm=None, joints=None, accelerometer=None, encoder_noise_std=None))]
     fn two_axis(
-        arm: Option<&Bound<'_, PyDict>>, joints: Option<&Bound<'_, PyList>>,
+        arm: Option<&Bound<'_, PyDict>>, joints: Option<&Bound<'_, PyAny>>,
         accelerometer: Option<&Bound<'_, PyDict>>, encoder_noise_std: Option<f64>,
     ) -> PyResult<Self> {
         let arm = match arm {
@@ -184,9 +192,9 @@ robot_pymethods! {
         )
     }
 
-    /// The same robot with other joint parameters (a list of dicts, missing keys keep
-    /// their values).
-    fn with_joints(&self, joints: &Bound<'_, PyList>) -> PyResult<Self> {
+    /// The same robot with other joint parameters (a sequence of dicts, one per joint;
+    /// missing keys keep their values).
+    fn with_joints(&self, joints: &Bound<'_, PyAny>) -> PyResult<Self> {
         let jp = Self::joints_updated(joints, self.robot.joints())?;
         Self::made(self.robot.with_joints(jp))
     }
@@ -509,7 +517,8 @@ robot_pymethods! {
 
     /// Modes of the dynamics linearised at the static equilibrium at qa (N,): a list of
     /// dicts with frequency_hz, damping_ratio, re, im, sorted by frequency.
-    fn modes<'py>(&self, py: Python<'py>, qa: Vec<f64>) -> PyResult<Bound<'py, PyList>> {
+    fn modes<'py>(&self, py: Python<'py>, qa: Arr<'py>) -> PyResult<Bound<'py, PyList>> {
+        let qa = vector_of("qa", &qa, self.robot.n_joints(), false)?;
         let modes = self.robot.modes(&qa).map_err(robot_err)?;
         dict_list(py, modes, |m| {
             py_dict!(py, {

@@ -44,7 +44,7 @@ def test_invalid_parameters_are_rejected_by_name():
         flexrobot.Robot.two_axis(arm={"m2": -1.0})
     with pytest.raises(ParameterError, match="joint 2 k1"):
         flexrobot.Robot.two_axis(joints=[{}, {"k1": 0.0}])
-    with pytest.raises(ParameterError, match='unknown joint parameter "stiffness"'):
+    with pytest.raises(ParameterError, match='unknown joint 1 parameter "stiffness"'):
         flexrobot.Robot.two_axis(joints=[{"stiffness": 1.0}, {}])
     with pytest.raises(ParameterError, match="gear_ratio"):
         flexrobot.Robot.two_axis(joints=[{"gear_ratio": float("nan")}, {}])
