@@ -514,5 +514,16 @@ mod multisine {
             .unwrap_err()
             .to_string();
         assert!(e.contains("sample rate"), "{e}");
+        let none = MultisineSettings {
+            harmonics_per_joint: 0,
+            ..settings(2)
+        };
+        let e = multisine(&robot, &none, &JointLimits::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.ends_with("harmonics_per_joint (0) and periods (2) must be >= 1"),
+            "{e}"
+        );
     }
 }

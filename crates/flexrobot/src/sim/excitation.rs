@@ -119,7 +119,10 @@ impl MultisineSettings {
         if self.harmonics_per_joint == 0 || self.periods == 0 {
             return Err(invalid(
                 "multisine",
-                "harmonics_per_joint and periods must be >= 1".into(),
+                format!(
+                    "harmonics_per_joint ({}) and periods ({}) must be >= 1",
+                    self.harmonics_per_joint, self.periods
+                ),
             ));
         }
         let duration = self.periods as f64 / self.base_frequency + 2.0 * self.ramp;
