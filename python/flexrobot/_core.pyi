@@ -375,7 +375,7 @@ def tune_raw(robot: Robot, datasets: list[dict[str, Any]], scheme: str = "euler"
              r_tilde: ArrayLike | None = None) -> dict[str, Any]:
     """Tune on data sets, each a dict with u (M, N), z (M, nz), p_true (M, n_task), from
     the guess (q_tilde: Q̃v (2N, 2N) for "torque", else Q̃ (4N, 4N); r_tilde (nz, nz)) at
-    θ = 0, the robot's default noise where None."""
+    θ = 1, the robot's default noise where None."""
 def tune_scenario(name: str, seed: int, samples: int | None = None, scheme: str = "euler",
                   parameterisation: str = "lambda", metric: str = "norm2", budget: int = 600, n_samples: int = 24,
                   n_starts: int = 3, opt_seed: int = 0, progress: Any = None) -> dict[str, Any]:

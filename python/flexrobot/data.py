@@ -1,20 +1,27 @@
 """Data sets: what a simulation returns and what a robot log must look like.
 
 A data set holds, one row per sample k (sample time ``ts``); M is ``n_samples``, N
-``n_joints`` and n_a ``n_acc``, the number of accelerometer axes:
+``n_joints``, n_a ``n_acc``, the number of IMU rows (the accelerometer's axes, then the
+gyro's where the robot has one), and n_task the tool coordinates:
 
 ========== ============ ======================================================
 ``t``      (M,)         time (s)
 ``u``      (M, N)       applied motor torques, arm side, without disturbances (Nm)
-``z``      (M, N + n_a) measured motor angles (rad) and accelerations (m/s²);
-                        NaN marks a value not measured
+``z``      (M, N + n_a) measured motor angles (rad), then the IMU rows:
+                        accelerations (m/s²) and, where the robot has a gyro,
+                        angular rates (rad/s); NaN marks a value not measured
 ``x_true`` (M, 4N)      true state (qa, qm, qa_dot, qm_dot) (rad, rad/s) —
                         simulations only
 ``p_true`` (M, n_task)  true tool position (m) — simulations, or a laser tracker
-``a_true`` (M, n_a)     accelerometer signal without noise (m/s²) — simulations only
-``p_ref``  (M, 2)       reference tool path (m) — optional
+``a_true`` (M, n_a)     the IMU rows of ``z`` without noise (m/s², rad/s) —
+                        simulations only
+``p_ref``  (M, n_task)  reference tool path (m) — optional
 ``w``      (M, 2N)      torque disturbances drawn (va, vm) (Nm) — simulations only
 ========== ============ ======================================================
+
+The two-axis robot has N = 2, n_a = 2 (an accelerometer's x and z) and n_task = 2
+(x, z); the six-axis robot N = 6, n_a = 6 (accelerometer and gyro, 3 axes each) and
+n_task = 3 (x, y, z).
 
 Only ``t``, ``u`` and ``z`` are required, so a real robot's log fits the same shape.
 Files are NPZ (NumPy) or CSV with one header row naming the columns (``t``, ``u0``,
@@ -38,6 +45,8 @@ from __future__ import annotations
 import ast
 import csv
 import dataclasses
+import math
+import numbers
 import os
 import re
 from typing import Optional, Sequence, Union
@@ -98,6 +107,116 @@ def _comment_line(path: str, line: str) -> tuple[Optional[float], str]:
     if not isinstance(description, str):
         raise DataError(f"{path}: the description on the first line is not a string")
     return ts, description
+
+
+def _suffix(path: str) -> str:
+    """``".csv"`` or ``".npz"`` if `path` ends in it, in any case; else ``""``."""
+    low = path.lower()
+    return next((s for s in (".csv", ".npz") if low.endswith(s)), "")
+
+
+def _given_ts(ts: object) -> float:
+    """`ts` as a float, or the DataError :class:`DataSet` raises for it."""
+    if isinstance(ts, (bool, np.bool_)) or not isinstance(ts, (numbers.Real, np.integer, np.floating)):
+        raise DataError(f"ts must be a number of seconds, got {ts!r}")
+    ts = float(ts)
+    if not (math.isfinite(ts) and ts > 0):
+        raise DataError(f"ts must be finite and > 0, got {ts}")
+    return ts
+
+
+def _shortest_within(x: float, tol: float) -> float:
+    """The decimal of the fewest significant digits within `tol` of `x` (`x` itself at worst)."""
+    for digits in range(1, 18):
+        r = float(f"{x:.{digits - 1}e}")
+        if abs(r - x) <= tol:
+            return r
+    return x
+
+
+def _sample_time(path: str, t_raw: object, dtype: np.dtype, ts: Optional[float]) -> Optional[float]:
+    """The sample time (s) of a file's time column `t_raw`, whose stamps were held as
+    `dtype`: `ts` if given, checked against the column; else inferred from it (None
+    from fewer than two samples). A column that :class:`DataSet` will refuse (not
+    real, not 1-D, not finite) is left to it.
+
+    A stamp is exact to an ulp of the largest |t| in its dtype (1.2e-7 s for float32
+    stamps up to 2 s), and so is each step between two stamps. Inferred, ts is the
+    median step; when every step is within two ulps of it (a log without gaps or
+    jitter), the line through the first and last stamps, which is exact to an ulp over
+    M - 1, rounded to the shortest decimal within that: float32 stamps of a 2 kHz log
+    give 0.0005, not their median step 0.000500001, and stamps of 1/1024 s keep it.
+    """
+    placeholder = ts if ts is not None else 1.0  # for a column DataSet refuses, naming why
+    try:
+        t = _real_array("t", t_raw)
+    except DataError:
+        return placeholder
+    if t.ndim != 1 or not np.all(np.isfinite(t)):
+        return placeholder
+    if len(t) < 2:
+        return ts
+    with np.errstate(all="ignore"):
+        steps = np.diff(t)
+        ulp = float(np.spacing(np.asarray(np.max(np.abs(t)), dtype=dtype))) if dtype.kind == "f" else 0.0
+        if ts is not None:
+            bad = np.flatnonzero(~(np.abs(steps - ts) <= 2 * ulp + 1e-9 * ts))
+            if bad.size:
+                k = int(bad[0])
+                raise DataError(
+                    f"{path}: ts={ts!r} s was given, but t steps by {float(steps[k])!r} s from sample {k} to "
+                    f"{k + 1} ({dtype.name} stamps up to {float(np.max(np.abs(t))):.4g} s are exact to {ulp:.2g} s): "
+                    "give the ts the log was sampled at, or resample it"
+                )
+            return ts
+        median = float(np.median(steps))
+        if not np.all(np.abs(steps - median) <= 2 * ulp):
+            return median
+        line = float((t[-1] - t[0]) / (len(t) - 1))
+        return _shortest_within(line, max(ulp / (len(t) - 1), 4 * np.finfo(np.float64).eps * abs(line)))
+
+
+def _csv_time_dtype(t: NDArray[np.float64]) -> np.dtype:
+    """float32 if every stamp of a CSV's time column is a float32 value (a float32 log
+    written in full), else float64: the precision the stamps were held at."""
+    with np.errstate(all="ignore"):
+        fits = bool(np.all(np.isfinite(t)) and np.all(np.abs(t) < 3e38) and np.array_equal(t.astype(np.float32), t))
+    return np.dtype(np.float32 if fits else np.float64)
+
+
+def _csv_columns(path: str, header: list[str]) -> dict[str, list[int]]:
+    """Field -> the header positions of its columns, ordered by their number (``u0``,
+    ``u1``, …); a DataError naming the columns if one is given twice or one is left out."""
+    out: dict[str, list[int]] = {}
+    for n in REQUIRED + OPTIONAL:
+        bare = [i for i, h in enumerate(header) if h == n]
+        numbered: dict[int, list[int]] = {}
+        if n != "t":
+            for i, h in enumerate(header):
+                m = re.fullmatch(rf"{n}([0-9]+)", h)
+                if m:
+                    numbered.setdefault(int(m.group(1)), []).append(i)
+        twice = [f"{n} appears {len(bare)} times"] if len(bare) > 1 else []
+        for j, pos in sorted(numbered.items()):
+            spelt = sorted({header[i] for i in pos})
+            if len(spelt) > 1:
+                twice.append(f"{' and '.join(spelt)} are {'both' if len(spelt) == 2 else 'all'} {n}{j}")
+            elif len(pos) > 1:
+                twice.append(f"{spelt[0]} appears {len(pos)} times")
+        if twice:
+            raise DataError(f"{path}: {'; '.join(twice)}: give each column once")
+        if bare and numbered:
+            raise DataError(f"{path}: columns {n} and {n}{min(numbered)}: name the {n} columns {n}0, {n}1, … only")
+        if numbered:
+            have = sorted(numbered)
+            gap = next(j for j in range(len(have) + 1) if j not in numbered)
+            if gap < len(have):
+                names = ", ".join(header[numbered[j][0]] for j in have)
+                raise DataError(f"{path}: columns {names} but no {n}{gap}: number the {n} columns from 0 without gaps")
+            out[n] = [numbered[j][0] for j in have]
+        elif bare:
+            out[n] = bare
+    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -250,11 +369,12 @@ class DataSet:
         Parameters
         ----------
         path : str or os.PathLike
-            The file to write (overwritten). ``.npz`` is appended to a name that ends
-            in neither ``.npz`` nor ``.csv``. The write is atomic: the data go to a
-            temporary file beside it, flushed to disk and renamed over ``path``, so a
-            crash or an error part-way leaves the old file (or none) in place, never a
-            torn one.
+            The file to write (overwritten). The suffix is read in any case (``.CSV``
+            is CSV); ``.npz`` is appended to a name that ends in neither ``.npz`` nor
+            ``.csv``, and :meth:`load` finds the file by the name without it. The
+            write is atomic: the data go to a temporary file beside it, flushed to disk
+            and renamed over ``path``, so a crash or an error part-way leaves the old
+            file (or none) in place, never a torn one.
 
         Raises
         ------
@@ -274,9 +394,9 @@ class DataSet:
         (0.0005, True)
         """
         path = os.fspath(path)
-        if path.endswith(".csv"):
+        if _suffix(path) == ".csv":
             return write_atomically(path, "w", self._write_csv)
-        if not path.endswith(".npz"):
+        if not _suffix(path):
             path += ".npz"  # as np.savez names the file it is given by name
         arrays = {n: getattr(self, n) for n in REQUIRED + OPTIONAL if getattr(self, n) is not None}
         write_atomically(
@@ -286,17 +406,29 @@ class DataSet:
         )
 
     @classmethod
-    def load(cls, path: Union[str, os.PathLike[str]]) -> DataSet:
+    def load(cls, path: Union[str, os.PathLike[str]], ts: Optional[float] = None) -> DataSet:
         """Read a data set from an NPZ or CSV file, written by :meth:`save` or a logger.
-
-        Without a stored ``ts`` (an NPZ without the entry, a CSV without the comment
-        line) the sample time is the median spacing of ``t``.
 
         Parameters
         ----------
         path : str or os.PathLike
-            An ``.npz`` file with arrays named as the fields, or a ``.csv`` file with a
-            header row naming the columns (``t``, ``u0``, ``u1``, ``z0``, …).
+            An ``.npz`` file with arrays named as the fields, or a ``.csv`` file (the
+            suffix in any case) with a header row naming the columns (``t``, ``u0``,
+            ``u1``, ``z0``, …, in any order: ``u1`` is the second column of ``u``
+            wherever it stands); columns of other names are ignored. An empty CSV cell
+            in a ``z`` column is a measurement not taken (NaN); ``t``, ``u`` and the
+            other columns must be complete. A name without a suffix that is not a file
+            is read as the ``.npz`` file :meth:`save` writes for it.
+        ts : float, optional
+            The sample time (s), in place of any the file stores; every step of ``t``
+            must agree with it to the precision of ``t``'s own stamps (an ulp of its
+            largest value in its dtype: 1.2e-7 s for float32 stamps up to 2 s).
+            Without it, the file's stored ``ts`` (an NPZ entry, the CSV comment line
+            :meth:`save` writes), else the sample time of ``t``: its median step, or,
+            when every step is within two ulps of that, the line through the first and
+            last stamps rounded to the shortest decimal within that line's precision
+            (float32 stamps of a 2 kHz log give 0.0005, not the 0.000500001 of their
+            steps).
 
         Returns
         -------
@@ -305,15 +437,36 @@ class DataSet:
         Raises
         ------
         DataError
-            If the file does not exist, cannot be parsed, lacks ``t``, ``u`` or ``z``,
-            or its arrays fail the checks of :class:`DataSet`; the message names the
-            file.
+            If the file does not exist, cannot be parsed (the message names the line
+            and column of a bad CSV cell), lacks ``t``, ``u`` or ``z``, gives a column
+            twice or leaves one out (``u0``, ``u2`` without ``u1``), its time column
+            disagrees with `ts`, or its arrays fail the checks of :class:`DataSet`; the
+            message names the file. Also if `ts` is not a finite positive number.
+
+        Examples
+        --------
+        A logger's CSV with its columns in another order and a measurement not taken:
+
+        >>> import os, tempfile
+        >>> import flexrobot
+        >>> path = os.path.join(tempfile.mkdtemp(), "robot.csv")
+        >>> with open(path, "w") as f:
+        ...     _ = f.write("t,u1,u0,z0,z1,z2,z3\\n0.0,2,1,0.1,0.2,,9.8\\n0.001,2,1,0.1,0.2,0.0,9.8\\n")
+        >>> d = flexrobot.DataSet.load(path, ts=1e-3)
+        >>> d.u[0].tolist(), d.z[0].tolist(), d.ts
+        ([1.0, 2.0], [0.1, 0.2, nan, 9.8], 0.001)
         """
+        if ts is not None:
+            ts = _given_ts(ts)
         path = os.fspath(path)
         if not os.path.exists(path):
-            raise DataError(f"{path}: no such file")
-        if path.endswith(".csv"):
-            return cls._load_csv(path)
+            if not _suffix(path) and os.path.isfile(path + ".npz"):
+                path += ".npz"  # the file save() wrote for this name
+            else:
+                also = "" if _suffix(path) else f" (nor {os.path.basename(path)}.npz)"
+                raise DataError(f"{path}: no such file{also}")
+        if _suffix(path) == ".csv":
+            return cls._load_csv(path, ts)
         try:
             # our own handle, closed whatever np.load makes of the file
             with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as f:
@@ -322,14 +475,20 @@ class DataSet:
                 if missing:
                     raise DataError(f"{path}: missing column(s) {', '.join(missing)}")
                 kw = {n: f[n] for n in REQUIRED + OPTIONAL if n in files}
-                ts = float(f["ts"]) if "ts" in files else float(np.median(np.diff(kw["t"])))
+                stored = float(f["ts"]) if "ts" in files and ts is None else None
                 description = str(f["description"]) if "description" in files else ""
         except DataError:
             raise
         except Exception as e:  # a file that is not an NPZ
             raise DataError(f"{path}: not a readable NPZ data set ({e})") from None
+        t = kw["t"]
+        dtype = t.dtype if isinstance(t, np.ndarray) and t.dtype.kind in "biuf" else np.dtype(np.float64)
+        if stored is None:
+            stored = _sample_time(path, t, dtype, ts)
+            if stored is None:
+                raise DataError(f"{path}: fewer than two samples and no stored ts: give load(path, ts=...)")
         try:
-            return cls(ts=ts, description=description, **kw)
+            return cls(ts=stored, description=description, **kw)
         except DataError as e:
             raise DataError(f"{path}: {e}") from None
 
@@ -346,44 +505,70 @@ class DataSet:
         w.writerows(np.hstack(cols).tolist())
 
     @classmethod
-    def _load_csv(cls, path: str) -> DataSet:
-        ts, description = None, ""
+    def _load_csv(cls, path: str, ts: Optional[float] = None) -> DataSet:
+        stored, description = None, ""
         try:
             with open(path, newline="", encoding="utf-8") as f:
                 first = f.readline()
                 if first.startswith("#"):
-                    ts, description = _comment_line(path, first)
+                    stored, description = _comment_line(path, first)
+                    line0 = 1
                 else:
                     f.seek(0)
+                    line0 = 0
                 reader = csv.reader(f)
                 try:
-                    header = next(reader)
+                    header = [h.strip() for h in next(reader)]
                 except StopIteration:
                     raise DataError(f"{path}: empty file") from None
-                try:
-                    rows = [[float(v) for v in r] for r in reader if r]
-                except ValueError as e:
-                    raise DataError(f"{path}: {e}") from None
+                # (line of the file, cells) of each data row
+                rows = [(line0 + reader.line_num, r) for r in reader if r]
         except (UnicodeDecodeError, csv.Error) as e:
             raise DataError(f"{path}: not a readable CSV data set ({e})") from None
-        if any(len(r) != len(header) for r in rows):
-            k = next(i for i, r in enumerate(rows) if len(r) != len(header))
-            raise DataError(f"{path}: row {k + 1} has {len(rows[k])} values, the header {len(header)}")
-        data = np.array(rows, dtype=np.float64).reshape(len(rows), len(header))
-        kw = {}
+        for line, r in rows:
+            if len(r) != len(header):
+                raise DataError(f"{path}: line {line} has {len(r)} values, the header {len(header)}")
+        columns = _csv_columns(path, header)
+        missing = [n for n in REQUIRED if n not in columns]
+        if missing:
+            n = missing[0]
+            raise DataError(f"{path}: missing column(s) {n}" + ("" if n == "t" else f" ({n}0, {n}1, …)"))
+        used = [(n, i) for n in REQUIRED + OPTIONAL for i in columns.get(n, [])]
+        pos = [i for _, i in used]
+        data = np.empty((len(rows), len(used)))
+        for k, (line, r) in enumerate(rows):
+            try:
+                data[k] = [float(r[i]) for i in pos]
+            except ValueError:
+                data[k] = [_csv_cell(path, line, header[i], r[i], n) for n, i in used]
+        kw, c = {}, 0
         for n in REQUIRED + OPTIONAL:
-            idx = [i for i, h in enumerate(header) if h == n or re.fullmatch(rf"{n}\d+", h)]
-            if n == "t":
-                idx = [i for i, h in enumerate(header) if h == "t"]
-            if not idx:
-                if n in REQUIRED:
-                    raise DataError(f"{path}: missing column(s) {n}" + ("" if n == "t" else f" ({n}0, {n}1, …)"))
-                continue
-            kw[n] = data[:, idx[0]] if n == "t" else data[:, idx]
-        if ts is None:
-            ts = float(np.median(np.diff(kw["t"]))) if len(kw["t"]) > 1 else 1.0
+            if n in columns:
+                w = len(columns[n])
+                kw[n] = data[:, c] if n == "t" else data[:, c : c + w]
+                c += w
+        if ts is not None or stored is None:
+            stored = _sample_time(path, kw["t"], _csv_time_dtype(kw["t"]), ts)
+            stored = 1.0 if stored is None else stored
         try:
-            return cls(ts=ts, description=description, **kw)
+            return cls(ts=stored, description=description, **kw)
         except DataError as e:
             raise DataError(f"{path}: {e}") from None
 
+
+def _csv_cell(path: str, line: int, column: str, cell: str, field: str) -> float:
+    """A CSV cell of `field` as a number: an empty one is NaN in ``z`` (a measurement
+    not taken), a DataError naming the file, line and column elsewhere or if the cell is
+    not a number."""
+    if not cell.strip():
+        if field == "z":
+            return math.nan
+        complete = "t and u" if field in ("t", "u") else f"t, u and {field}"
+        raise DataError(
+            f"{path}: line {line}, column {column!r} is empty: {complete} must be complete "
+            "(only a z cell may be empty: a measurement not taken)"
+        )
+    try:
+        return float(cell)
+    except ValueError:
+        raise DataError(f"{path}: line {line}, column {column!r}: {cell!r} is not a number") from None

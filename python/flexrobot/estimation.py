@@ -22,7 +22,9 @@ True
 
 from __future__ import annotations
 
-from typing import Any, Optional, Sequence
+import collections.abc
+import math
+from typing import Any, Optional, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -121,12 +123,19 @@ def initial_state(robot: _core.Robot, z0: ArrayLike) -> NDArray[np.float64]:
 
 
 def _divergence_pair(divergence: object, name: str = "divergence") -> Optional[tuple[float, int]]:
-    """`divergence` as (NIS threshold, samples), or None; a ParameterError naming it otherwise."""
+    """`divergence` as (NIS threshold, samples), or None; a ParameterError naming it otherwise.
+
+    Any pair will do: a tuple, a list, an array of two (whose samples are then a float).
+    """
     if divergence is None:
         return None
-    if not isinstance(divergence, (tuple, list)) or len(divergence) != 2:
+    if isinstance(divergence, np.ndarray):
+        pair = divergence.ndim == 1
+    else:
+        pair = isinstance(divergence, collections.abc.Sequence) and not isinstance(divergence, (str, bytes))
+    if not pair or len(divergence) != 2:  # type: ignore[arg-type]
         raise ParameterError(f"{name} is None or a pair (NIS threshold, samples), got {divergence!r}")
-    threshold, samples = divergence
+    threshold, samples = divergence  # type: ignore[misc]
     try:
         threshold = float(threshold)
     except (TypeError, ValueError):
@@ -135,10 +144,31 @@ def _divergence_pair(divergence: object, name: str = "divergence") -> Optional[t
 
 
 def _count(v: object, name: str) -> int:
-    """`v` as a whole number, or a ParameterError naming it."""
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+    """`v` as a whole number: an int, a NumPy integer or an integral float (100.0); a
+    ParameterError naming it otherwise."""
+    if isinstance(v, (float, np.floating)) and math.isfinite(v) and float(v).is_integer():
+        return int(v)
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
         raise ParameterError(f"{name} is a whole number, got {v!r}")
     return int(v)
+
+
+def _parameter_names(estimate: object) -> Optional[list[str]]:
+    """`estimate` as a list of names (one name is ``[name]``), or None; a ParameterError
+    naming it if it is not names."""
+    if estimate is None:
+        return None
+    if isinstance(estimate, str):
+        return [estimate]
+    if isinstance(estimate, np.ndarray):
+        names = list(estimate) if estimate.ndim == 1 else None
+    elif isinstance(estimate, collections.abc.Sequence) and not isinstance(estimate, bytes):
+        names = list(estimate)
+    else:
+        names = None
+    if names is None or not all(isinstance(e, str) for e in names):
+        raise ParameterError(f"estimate is a list of parameter names such as ['fv[0]'], got {estimate!r}")
+    return [str(e) for e in names]
 
 
 class Filter:
@@ -188,12 +218,13 @@ class Filter:
         None. Used with ``bias=True`` on a robot with a gyro.
     alpha, beta, kappa : float, default 1.0, 2.0, 0.0
         The UKF's sigma-point spread, prior-distribution and secondary scaling.
-    estimate : sequence of str, optional
+    estimate : str or sequence of str, optional
         Joint parameters to estimate online, as random-walk states after the robot's
         4N (the joint state and parameter EKF/UKF): ``"fv"`` (every joint's) or
-        ``"fv[0]"`` (one joint's) of k1, k3, d, fv, fc, jm. The filter's model follows
-        the estimate, with exact derivatives through the integration, so slowly drifting
-        parameters (friction as the gearbox warms, a stiffness) are tracked. Read them
+        ``"fv[0]"`` (one joint's) of k1, k3, d, fv, fc, jm; one name, or a list, tuple
+        or array of them. The filter's model follows the estimate, with exact
+        derivatives through the integration, so slowly drifting parameters (friction
+        as the gearbox warms, a stiffness) are tracked. Read them
         with :meth:`parameter_estimates`. The states are the parameters' logarithms
         ln θ, so they stay positive and their spreads are relative.
     parameter_walk : float, default 0.05
@@ -206,6 +237,8 @@ class Filter:
         The monitor of :meth:`step`: this many consecutive samples with a NIS per
         measured row above the threshold are a divergence (a consistent filter's is
         about 1; sim2's model errors reach a few hundred). None: only a failed step.
+        Any pair will do (a tuple, list or array), its samples a whole number (100 or
+        100.0).
     on_divergence : {"raise", "inflate", "reinitialize"}, default "raise"
         What :meth:`step` does on a divergence (a detected run, or a failed step): raise
         :class:`DivergenceError` naming the sample (then :meth:`reset`); multiply P by
@@ -265,10 +298,10 @@ class Filter:
         alpha: float = 1.0,
         beta: float = 2.0,
         kappa: float = 0.0,
-        estimate: Optional[Sequence[str]] = None,
+        estimate: Optional[Union[str, Sequence[str]]] = None,
         parameter_walk: float = 0.05,
         parameter_prior: float = 0.2,
-        divergence: Optional[tuple[float, int]] = (1e4, 100),
+        divergence: Optional[Sequence[float]] = (1e4, 100),
         on_divergence: str = "raise",
         inflation: float = 100.0,
     ) -> None:
@@ -282,11 +315,7 @@ class Filter:
         Q = Q if Q is not None else q0
         R = R if R is not None else r0
         self.settings = dict(kind=kind, scheme=scheme, ts=ts, substeps=substeps, noise=noise, joseph=joseph, bias=bias)
-        if isinstance(estimate, str):
-            estimate = [estimate]
-        elif estimate is not None:
-            if not isinstance(estimate, (list, tuple)) or not all(isinstance(e, str) for e in estimate):
-                raise ParameterError(f"estimate is a list of parameter names such as ['fv[0]'], got {estimate!r}")
+        estimate = _parameter_names(estimate)
         divergence = _divergence_pair(divergence)
         try:
             inflation = float(inflation)
@@ -297,7 +326,7 @@ class Filter:
         self._f = _core.Filter(
             self.robot, kind, scheme, ts, substeps, noise, Q if noise == "additive" else Qv, R, joseph,
             bias_walk if bias else None, gyro_bias_walk if bias else None, alpha, beta, kappa,
-            list(estimate) if estimate is not None else None, parameter_walk, parameter_prior,
+            estimate, parameter_walk, parameter_prior,
             None if divergence is None else divergence[0],
             100 if divergence is None else divergence[1], str(on_divergence), inflation,
         )
@@ -440,7 +469,7 @@ class Filter:
         P0: Optional[ArrayLike] = None,
         store_covariance: bool = False,
         parallel: bool = True,
-        divergence: Optional[tuple[float, int]] = None,
+        divergence: Optional[Sequence[float]] = None,
     ) -> Estimate:
         """Filter a whole log in one call into Rust (the GIL is released meanwhile).
 
@@ -468,8 +497,9 @@ class Filter:
             always run on the calling thread.
         divergence : (float, int), optional
             Stop with :class:`DivergenceError` where the NIS per measured row has been
-            above the threshold for that many samples, e.g. ``(1e4, 100)``; by default
-            only a non-finite state stops a run (an overconfident filter can still track).
+            above the threshold for that many samples, e.g. ``(1e4, 100)`` (any pair, as
+            the filter's `divergence`); by default only a non-finite state stops a run
+            (an overconfident filter can still track).
 
         Returns
         -------

@@ -15,6 +15,7 @@ and torque limits for any robot.
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from typing import Any, Callable, Optional, Sequence, Union
 
 import numpy as np
@@ -22,10 +23,32 @@ from numpy.typing import NDArray
 
 from . import _core
 from .data import DataSet, _common_ts
-from .errors import DataError
+from .errors import DataError, ParameterError
 from .tuning import robot_of
 
 __all__ = ["identify", "IdentifyResult", "excitation_information", "plan_excitation", "ExcitationInfo", "multisine_excitation"]
+
+
+def _names(params: Union[str, Sequence[str]]) -> list[str]:
+    """`params` as a list of names: a single name is ``[name]`` (as ``"k1"`` for
+    ``["k1"]``); a ParameterError naming `params` if they are not names."""
+    if isinstance(params, str):
+        return [params]
+    try:
+        names = list(params)  # type: ignore[arg-type]
+    except TypeError:
+        names = None
+    if names is None or not all(isinstance(p, str) for p in names):
+        raise ParameterError(f"params is a parameter name or a sequence of them, such as ['k1', 'fv[0]'], got {params!r}")
+    return [str(p) for p in names]
+
+
+def _per_joint(v: Any, n: int) -> Any:
+    """A number as `n` copies of it (one per joint), else `v` as a list; the core reads
+    and checks the values (a value that is not a number is its TypeError)."""
+    if isinstance(v, (numbers.Number, str, bytes)) or (isinstance(v, np.ndarray) and v.ndim == 0):
+        return [v.item() if isinstance(v, np.ndarray) else v] * n
+    return list(v)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -129,7 +152,7 @@ class IdentifyResult:
 
 def identify(
     datasets: Union[Sequence[DataSet], DataSet],
-    params: Sequence[str],
+    params: Union[str, Sequence[str]],
     robot: Optional[_core.Robot] = None,
     bound_factor: float = 2.0,
     budget: int = 400,
@@ -162,10 +185,11 @@ def identify(
     ----------
     datasets : DataSet or sequence of DataSet
         The logs, sampled at the same ts; only ``u`` and ``z`` are used.
-    params : sequence of str
-        What to identify: ``"k1"``, ``"k3"``, ``"d"``, ``"fv"``, ``"fc"``, ``"jm"``
-        (every joint's gear stiffnesses, damping, viscous and Coulomb friction, motor
-        inertia), ``"mass"`` (every link's mass, its inertia scaled with it),
+    params : str or sequence of str
+        What to identify (one name is a list of that one): ``"k1"``, ``"k3"``, ``"d"``,
+        ``"fv"``, ``"fc"``, ``"jm"`` (every joint's gear stiffnesses, damping, viscous
+        and Coulomb friction, motor inertia), ``"mass"`` (every link's mass, its inertia
+        scaled with it),
         ``"com_x"``, ``"com_y"``, ``"com_z"`` (every link's centre of mass along its
         frame's axes, m; the planar arm's along the link only), ``"inertia_xx"``,
         ``"inertia_yy"``, ``"inertia_zz"`` (every link's moments of inertia about its
@@ -255,7 +279,7 @@ def identify(
     logs = [dict(u=d.u, z=d.z) for d in datasets]
     noise = [noise] if isinstance(noise, str) else list(noise or ())
     out = _core.identify_raw(
-        robot, logs, list(params), ts, bound_factor, budget, n_samples, n_starts, seed, progress,
+        robot, logs, _names(params), ts, bound_factor, budget, n_samples, n_starts, seed, progress,
         [str(n) for n in noise], substeps, check_discretisation, score_lag,
     )
     if out["noise"] is not None:
@@ -307,7 +331,7 @@ class ExcitationInfo:
 
 
 def excitation_information(
-    datasets: Union[Sequence[DataSet], DataSet], params: Sequence[str], robot: Optional[_core.Robot] = None,
+    datasets: Union[Sequence[DataSet], DataSet], params: Union[str, Sequence[str]], robot: Optional[_core.Robot] = None,
 ) -> ExcitationInfo:
     """How well logs determine `params` of the nominal robot, without a search.
 
@@ -318,7 +342,7 @@ def excitation_information(
     ----------
     datasets : DataSet or sequence of DataSet
         The logs (of the robot, or simulated along a candidate experiment).
-    params : sequence of str
+    params : str or sequence of str
         The parameters, as for :func:`identify`.
     robot : Robot, optional
         The nominal robot; if None, the embedded robot of the data's sizes.
@@ -348,7 +372,7 @@ def excitation_information(
     empty = [i for i, d in enumerate(datasets) if len(d) == 0]
     if empty:
         raise DataError(f"data set(s) {empty} have no samples")
-    out = _core.information_raw(robot, [dict(u=d.u, z=d.z) for d in datasets], list(params), ts)
+    out = _core.information_raw(robot, [dict(u=d.u, z=d.z) for d in datasets], _names(params), ts)
     return ExcitationInfo(
         names=out["names"], condition=float(out["condition"]), std_error=np.asarray(out["std_error"], dtype=float),
         not_identifiable=out["not_identifiable"], fisher=np.asarray(out["fisher"], dtype=float),
@@ -367,8 +391,8 @@ def multisine_excitation(
     ts: float = 5e-4,
     seed: int = 0,
     position_limits: Optional[Sequence[tuple[float, float]]] = None,
-    velocity_limits: Optional[Sequence[float]] = None,
-    torque_limits: Optional[Sequence[float]] = None,
+    velocity_limits: Union[float, Sequence[float], None] = None,
+    torque_limits: Union[float, Sequence[float], None] = None,
 ) -> _core.Excitation:
     """A multisine joint reference for an identification experiment, within joint and torque limits.
 
@@ -404,10 +428,10 @@ def multisine_excitation(
         Seed of the phase offsets.
     position_limits : sequence of (float, float), optional
         (lower, upper) per joint (rad): the centre ± amplitude must stay inside.
-    velocity_limits : sequence of float, optional
-        |q̇| limit per joint (rad/s).
-    torque_limits : sequence of float, optional
-        Arm-side motor torque limit per joint (Nm).
+    velocity_limits : float or sequence of float, optional
+        |q̇| limit per joint (rad/s); one number for every joint.
+    torque_limits : float or sequence of float, optional
+        Arm-side motor torque limit per joint (Nm); one number for every joint.
 
     Returns
     -------
@@ -433,19 +457,18 @@ def multisine_excitation(
     True
     """
     robot = robot if robot is not None else _core.Robot.nominal()
-    # the core reads the numbers (a value that is not a number is its TypeError) and checks them
-    amp = [amplitude] * robot.n_joints if np.isscalar(amplitude) else list(amplitude)  # type: ignore[arg-type]
+    n = robot.n_joints
     return _core.Excitation.multisine(
-        robot, amp, None if center is None else list(center), base_frequency, harmonics, periods,
+        robot, _per_joint(amplitude, n), None if center is None else list(center), base_frequency, harmonics, periods,
         ramp, ts, seed,
         None if position_limits is None else [tuple(p) for p in position_limits],
-        None if velocity_limits is None else list(velocity_limits),
-        None if torque_limits is None else list(torque_limits),
+        None if velocity_limits is None else _per_joint(velocity_limits, n),
+        None if torque_limits is None else _per_joint(torque_limits, n),
     )
 
 
 def plan_excitation(
-    params: Sequence[str],
+    params: Union[str, Sequence[str]],
     robot: Optional[_core.Robot] = None,
     moves: int = 12,
     candidates: int = 4,
@@ -469,7 +492,7 @@ def plan_excitation(
 
     Parameters
     ----------
-    params : sequence of str
+    params : str or sequence of str
         The parameters to identify, as for :func:`identify`.
     robot : Robot, optional
         The nominal robot (default :meth:`Robot.nominal`).
@@ -506,9 +529,9 @@ def plan_excitation(
     >>> plan.trajectory is not None, plan.not_identifiable
     (True, [])
     """
-    from .errors import ParameterError
     from .simulation import simulate
 
+    params = _names(params)  # before the first simulation
     robot = robot if robot is not None else _core.Robot.nominal()
     kind = kind if kind is not None else ("moves" if robot.n_joints == 2 else "multisine")
     if kind not in ("moves", "multisine"):

@@ -16,6 +16,7 @@ See :func:`tune` and :func:`als` for examples.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import numbers
 from typing import Any, Callable, Optional, Sequence, Union
@@ -257,7 +258,8 @@ def tune(
     Raises
     ------
     ParameterError
-        If `kind` is not "ekf", `parameterisation` does not fit `noise`, a setting
+        If `kind` is not "ekf", `noise` is neither "additive" nor "torque" (as
+        :class:`Filter` refuses it), `parameterisation` does not fit `noise`, a setting
         is unknown or out of range, or no embedded robot fits the data (give `robot`).
     DataError
         If there is no data set, one has no ``p_true``, or they differ in sample time.
@@ -283,6 +285,10 @@ def tune(
         datasets = [datasets]
     if not datasets:
         raise DataError("no data sets to tune on")
+    if not isinstance(noise, str) or noise not in ("additive", "torque"):
+        # the Filter's refusal (python/src/filters.rs) word for word: TuneResult.filter makes one
+        shown = json.dumps(noise, ensure_ascii=False) if isinstance(noise, str) else repr(noise)
+        raise ParameterError(f'noise {shown}: expected "additive" or "torque"')
     robot = robot if robot is not None else robot_of(datasets)
     if parameterisation is None:
         parameterisation = "torque" if noise == "torque" else "lambda"
@@ -421,8 +427,8 @@ def als(
     ParameterError
         If `form` is unknown or `lags` < 1 (time-varying form).
     DataError
-        If the log is empty, or not longer than ``burn_in + lags`` samples (time-varying
-        form).
+        If `data` is not one DataSet (a list of them, say), the log is empty, or not
+        longer than ``burn_in + lags`` samples (time-varying form).
     NotIdentifiableError
         If the ALS matrix is rank deficient: the data do not determine every variance.
 
@@ -437,6 +443,10 @@ def als(
     >>> np.sqrt(np.diag(a.Qv))[2:].round().tolist()  # motor-side torque σ (Nm), true 5
     [4.0, 4.0]
     """
+    if not isinstance(data, DataSet):
+        what = (f"a {type(data).__name__} of {len(data)}" if isinstance(data, (list, tuple))
+                else type(data).__name__)
+        raise DataError(f"als takes one DataSet, got {what}: run it on each log (als(data[0]))")
     if len(data) == 0:
         raise DataError("the data set is empty")
     if not (isinstance(guess, numbers.Real) and math.isfinite(guess) and 0 < guess <= 1e12):
