@@ -506,21 +506,20 @@ mod multisine {
             ..settings(2)
         };
         assert!(multisine(&robot, &bad, &JointLimits::default()).is_err());
-        let fast = MultisineSettings {
+        let refused = |s: MultisineSettings| {
+            multisine(&robot, &s, &JointLimits::default())
+                .unwrap_err()
+                .to_string()
+        };
+        let e = refused(MultisineSettings {
             base_frequency: 300.0,
             ..settings(2)
-        };
-        let e = multisine(&robot, &fast, &JointLimits::default())
-            .unwrap_err()
-            .to_string();
+        });
         assert!(e.contains("sample rate"), "{e}");
-        let none = MultisineSettings {
+        let e = refused(MultisineSettings {
             harmonics_per_joint: 0,
             ..settings(2)
-        };
-        let e = multisine(&robot, &none, &JointLimits::default())
-            .unwrap_err()
-            .to_string();
+        });
         assert!(
             e.ends_with("harmonics_per_joint (0) and periods (2) must be >= 1"),
             "{e}"
