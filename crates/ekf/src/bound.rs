@@ -3,7 +3,7 @@
 //!
 //! For $x_{k+1} = F(x_k,u_k) + v_k$, $v_k \sim \mathcal N(0, Q_k)$ and
 //! $z_k = h(x_k,u_k) + e_k$, $e_k \sim \mathcal N(0,R)$, the information recursion is
-//! $J_{k+1} = D^{22}_k - D^{21}_k(J_k + D^{11}_k)^{-1}D^{12}_k$ with
+//! $J_{k+1} = D^{22}\_k - D^{21}\_k(J_k + D^{11}\_k)^{-1}D^{12}\_k$ with
 //! $D^{11} = A^\top Q^{-1}A$, $D^{12} = -A^\top Q^{-1}$, $D^{22} = Q^{-1} + H^\top R^{-1}H$.
 //! By the matrix inversion lemma this is $J_{k+1} = (A J_k^{-1}A^\top + Q)^{-1} + H^\top R^{-1} H$:
 //! the Riccati recursion of the Kalman filter with $A_k$, $H_k$ taken at the *true*
@@ -44,7 +44,7 @@ pub fn posterior_crb<E: Estimator, O: OutputModel>(
             reason: "needs a linearising estimator (the EKF)".into(),
         });
     }
-    let m = crate::run::samples(u, nu)?;
+    let m = crate::run::samples(u, nu, ("truth", truth, nx))?;
     check_len("truth (M × nx)", truth, m * nx)?;
     crate::error::check_covariance_named("P0", p0, nx, false, |i| est.state_name(i))?;
     let ny = output.map_or(0, |o| o.ny());

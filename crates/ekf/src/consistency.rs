@@ -2,6 +2,13 @@
 //! Kirubarajan §5.4). A consistent filter's average NEES over R independent samples of a
 //! χ²(n) statistic lies in $[\chi^2_{Rn}(0.025), \chi^2_{Rn}(0.975)]/R$ with 95 %
 //! probability.
+//!
+//! **Independent** samples: the R of a Monte Carlo test are runs, one NEES per run and
+//! sample time. The NEES series of one run is not that: its samples are correlated
+//! over the filter's time constants, so their time average spreads far wider than this
+//! interval says (a consistent 2-state filter's average over 1800 samples of one run
+//! fell outside its 95 % interval in 88 of 100 runs). Average over runs, or take R as
+//! the run's length over its correlation time.
 
 use crate::error::{Error, Result};
 use statrs::distribution::{ChiSquared, ContinuousCDF, Normal};

@@ -87,7 +87,8 @@ pub use filters::ekf::{Ekf, EkfSettings, EkfWorkspace};
 pub use filters::ukf::{sigma_points, SigmaWeights, Ukf, UkfSettings, UkfWorkspace};
 pub use filters::{Estimator, Gaussian, ProcessNoise, UpdateInfo};
 pub use model::{
-    LinearizedMeasurementModel, LinearizedSystemModel, MeasurementModel, OutputModel, SystemModel,
+    LinearizedMeasurementModel, LinearizedSystemModel, MeasurementModel, NoOutput, OutputModel,
+    SystemModel,
 };
 pub use monitor::{DivergenceMonitor, DivergenceSettings};
 /// The linear algebra of every matrix in this crate's API, re-exported so that a user

@@ -26,8 +26,10 @@ pub trait SystemModel {
     fn nx(&self) -> usize;
     /// Input length $n_u$.
     fn nu(&self) -> usize;
-    /// Noise-input length $n_w$.
-    fn nw(&self) -> usize;
+    /// Noise-input length $n_w$ (default 0: a model whose noise is additive only).
+    fn nw(&self) -> usize {
+        0
+    }
     /// What state entry `i` is, for error messages (default `x[i]`).
     fn state_name(&self, i: usize) -> String {
         format!("x[{i}]")
@@ -153,4 +155,108 @@ pub trait OutputModel {
     fn output(
         &self, d: &mut Self::Data, x: &[f64], y: &mut [f64], jac: Option<&mut DMatrix<f64>>,
     ) -> Result<()>;
+}
+
+/// The output of a run or bound that reports none: [`crate::run::NO_OUTPUT`] is the
+/// `None` whose type a plain `None` would leave the compiler to guess.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NoOutput;
+
+impl OutputModel for NoOutput {
+    type Data = ();
+    fn new_data(&self) {}
+    fn ny(&self) -> usize {
+        0
+    }
+    fn output(
+        &self, _d: &mut (), _x: &[f64], _y: &mut [f64], _jac: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        Ok(())
+    }
+}
+
+// A model lent to a filter: `Ekf::new(&model, …)` and `Ukf::new(&model, …)` share one
+// model, every method (the defaults a model overrides too) its own.
+impl<T: SystemModel + ?Sized> SystemModel for &T {
+    type Data = T::Data;
+    fn new_data(&self) -> T::Data {
+        (**self).new_data()
+    }
+    fn nx(&self) -> usize {
+        (**self).nx()
+    }
+    fn nu(&self) -> usize {
+        (**self).nu()
+    }
+    fn nw(&self) -> usize {
+        (**self).nw()
+    }
+    fn state_name(&self, i: usize) -> String {
+        (**self).state_name(i)
+    }
+    fn state_limit(&self, i: usize) -> f64 {
+        (**self).state_limit(i)
+    }
+    fn input_name(&self, i: usize) -> String {
+        (**self).input_name(i)
+    }
+    fn noise_name(&self, i: usize) -> String {
+        (**self).noise_name(i)
+    }
+    fn transition(
+        &self, d: &mut T::Data, x: &[f64], u: &[f64], w: Option<&[f64]>, x_next: &mut [f64],
+    ) -> Result<()> {
+        (**self).transition(d, x, u, w, x_next)
+    }
+    fn transition_columns(
+        &self, d: &mut T::Data, x: &DMatrix<f64>, u: &[f64], x_next: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        (**self).transition_columns(d, x, u, x_next)
+    }
+    fn transition_noise_columns(
+        &self, d: &mut T::Data, xw: &DMatrix<f64>, u: &[f64], x_next: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        (**self).transition_noise_columns(d, xw, u, x_next)
+    }
+}
+
+impl<T: LinearizedSystemModel + ?Sized> LinearizedSystemModel for &T {
+    fn transition_jacobians(
+        &self, d: &mut T::Data, x: &[f64], u: &[f64], x_next: &mut [f64], a: &mut DMatrix<f64>,
+        b: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        (**self).transition_jacobians(d, x, u, x_next, a, b)
+    }
+}
+
+impl<T: MeasurementModel + ?Sized> MeasurementModel for &T {
+    type Data = T::Data;
+    fn new_data(&self) -> T::Data {
+        (**self).new_data()
+    }
+    fn nx(&self) -> usize {
+        (**self).nx()
+    }
+    fn nz(&self) -> usize {
+        (**self).nz()
+    }
+    fn measurement_name(&self, i: usize) -> String {
+        (**self).measurement_name(i)
+    }
+    fn measure(&self, d: &mut T::Data, x: &[f64], u: &[f64], z: &mut [f64]) -> Result<()> {
+        (**self).measure(d, x, u, z)
+    }
+    fn measure_columns(
+        &self, d: &mut T::Data, x: &DMatrix<f64>, u: &[f64], z: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        (**self).measure_columns(d, x, u, z)
+    }
+}
+
+impl<T: LinearizedMeasurementModel + ?Sized> LinearizedMeasurementModel for &T {
+    fn measure_jacobian(
+        &self, d: &mut T::Data, x: &[f64], u: &[f64], z: &mut [f64], h: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        (**self).measure_jacobian(d, x, u, z, h)
+    }
 }

@@ -101,7 +101,9 @@ impl DivergenceMonitor {
         self.peak = 0.0;
     }
 
-    /// Take one sample's update.
+    /// Take one sample's update. A sample with nothing measured (every row of z NaN,
+    /// `n_active` = 0) is no evidence either way and leaves the count as it is: a
+    /// sensor stuck at NaN is not seen here; watch `n_active` for that.
     ///
     /// # Errors
     /// [`Error::Inconsistent`] when this sample completes a run of

@@ -4,7 +4,7 @@
 use crate::check::check_len;
 use crate::error::{cholesky_failed, Error, Result};
 use crate::filters::{Estimator, Gaussian};
-use crate::model::OutputModel;
+use crate::model::{NoOutput, OutputModel};
 use crate::monitor::{DivergenceMonitor, DivergenceSettings};
 use nalgebra::DMatrix;
 
@@ -74,9 +74,15 @@ pub struct SmootherInput {
     pub a: Vec<f64>,
 }
 
+/// No output model: `run(&ekf, NO_OUTPUT, …)`, where a plain `None` leaves its type
+/// unknown.
+pub const NO_OUTPUT: Option<&NoOutput> = None;
+
 /// Run `est` over M samples: at each k the measurement update with $z_k$ and $u_k$
 /// (3.4), then the time update with $u_k$ (3.5), from the prior $(x_0, P_0)$ at $k = 0$.
-/// `u` is M × $n_u$, `z` M × $n_z$ (NaN = not measured), `truth` (optional) M × $n_x$.
+/// `u` is M × $n_u$ (empty for a model without inputs: M is then that of `z`), `z`
+/// M × $n_z$ (NaN = not measured), `truth` (optional) M × $n_x$; `output` the quantity
+/// to report with its covariance, or [`NO_OUTPUT`].
 /// A failure at sample k is reported as [`Error::Diverged`] with k, as is a run of
 /// inconsistent innovations completed at k (see [`RunOptions::divergence`]).
 pub fn run<E: Estimator, O: OutputModel>(
@@ -85,7 +91,7 @@ pub fn run<E: Estimator, O: OutputModel>(
 ) -> Result<RunOutput> {
     let (nx, nu, nz) = (est.nx(), est.nu(), est.nz());
     check_len("x0", prior.x.as_slice(), nx)?;
-    let m = samples(u, nu)?;
+    let m = samples(u, nu, ("z", z, nz))?;
     check_len("z (M × nz)", z, m * nz)?;
     if let Some(t) = truth {
         check_len("truth (M × nx)", t, m * nx)?;
@@ -195,16 +201,33 @@ pub fn run<E: Estimator, O: OutputModel>(
     Ok(out)
 }
 
-/// The number of samples M of a row-major M × `nu` input array.
-pub(crate) fn samples(u: &[f64], nu: usize) -> Result<usize> {
-    if nu == 0 || !u.len().is_multiple_of(nu) {
-        return Err(Error::DimensionMismatch {
-            what: "u",
-            expected: format!("M × {nu} values"),
-            got: format!("{} values", u.len()),
-        });
+/// The number of samples M of a row-major M × `nu` input array; for a model without
+/// inputs (`nu` = 0, `u` empty), of `rows`, the other M × `width` array (`name`) that
+/// the call takes.
+pub(crate) fn samples(u: &[f64], nu: usize, rows: (&'static str, &[f64], usize)) -> Result<usize> {
+    let mismatch = |what, expected: String, got: usize| Error::DimensionMismatch {
+        what,
+        expected,
+        got: format!("{got} values"),
+    };
+    let (name, rows, width) = rows;
+    if nu > 0 {
+        if !u.len().is_multiple_of(nu) {
+            return Err(mismatch("u", format!("M × {nu} values"), u.len()));
+        }
+        return Ok(u.len() / nu);
     }
-    Ok(u.len() / nu)
+    if !u.is_empty() {
+        return Err(mismatch(
+            "u",
+            "no values (the model has no inputs)".into(),
+            u.len(),
+        ));
+    }
+    if width == 0 || !rows.len().is_multiple_of(width) {
+        return Err(mismatch(name, format!("M × {width} values"), rows.len()));
+    }
+    Ok(rows.len() / width)
 }
 
 fn diverged(step: usize, e: Error) -> Error {

@@ -53,6 +53,41 @@ pub struct EkfWorkspace<S: LinearizedSystemModel, M: LinearizedMeasurementModel>
     up: UpdateScratch,
 }
 
+// by hand: a derive would ask `S: Clone`, not the workspaces' `S::Data: Clone`
+impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Clone for EkfWorkspace<S, M>
+where
+    S::Data: Clone,
+    M::Data: Clone,
+{
+    fn clone(&self) -> Self {
+        Self {
+            sys: self.sys.clone(),
+            meas: self.meas.clone(),
+            x_next: self.x_next.clone(),
+            a: self.a.clone(),
+            b: self.b.clone(),
+            bq: self.bq.clone(),
+            ap: self.ap.clone(),
+            h: self.h.clone(),
+            up: self.up.clone(),
+        }
+    }
+}
+
+/// Its sizes (the scratch itself is of no interest), so that a struct holding one can
+/// derive `Debug`.
+impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> std::fmt::Debug
+    for EkfWorkspace<S, M>
+{
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EkfWorkspace")
+            .field("nx", &self.x_next.len())
+            .field("nw", &self.b.ncols())
+            .field("nz", &self.h.nrows())
+            .finish_non_exhaustive()
+    }
+}
+
 impl<S: LinearizedSystemModel, M: LinearizedMeasurementModel> Ekf<S, M> {
     /// Validate sizes and covariances ($Q$ or $Q_v$ PSD, $R$ positive definite).
     pub fn new(

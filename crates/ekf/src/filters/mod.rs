@@ -35,6 +35,13 @@ impl Gaussian {
     /// q̇a of joint 1 (row 12) is -1e-5".
     pub fn new_named(x: &[f64], p: DMatrix<f64>, name: impl Fn(usize) -> String) -> Result<Self> {
         check_finite_named("x0", x, &name)?;
+        if p.shape() != (x.len(), x.len()) {
+            return Err(Error::DimensionMismatch {
+                what: "P0",
+                expected: format!("shape {n}×{n}, as x0 has length {n}", n = x.len()),
+                got: format!("shape {}×{}", p.nrows(), p.ncols()),
+            });
+        }
         check_covariance_named("P0", &p, x.len(), false, &name)?;
         Ok(Self {
             x: DVector::from_column_slice(x),
@@ -326,7 +333,10 @@ pub(crate) const AFTER_PREDICTION: (&str, &str) =
     ("x̂ after the prediction", "P after the prediction");
 
 /// The estimate a step is given: sizes of the system, finite, no negative variance (its
-/// fields are public, so it may not be what the last step left).
+/// fields are public, so it may not be what the last step left). Only the diagonal is
+/// checked here, in O(n); an indefinite P with a positive diagonal is found at the next
+/// factorisation that needs it (the UKF's sigma points, the EKF's innovation covariance
+/// or its updated P), and named there.
 pub(crate) fn check_given<S: SystemModel>(est: &Gaussian, sys: &S) -> Result<()> {
     let nx = sys.nx();
     check_len("x̂", est.x.as_slice(), nx)?;

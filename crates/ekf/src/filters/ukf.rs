@@ -181,6 +181,43 @@ pub struct UkfWorkspace<S: SystemModel, M: MeasurementModel> {
     up: UpdateScratch,
 }
 
+// by hand: a derive would ask `S: Clone`, not the workspaces' `S::Data: Clone`
+impl<S: SystemModel, M: MeasurementModel> Clone for UkfWorkspace<S, M>
+where
+    S::Data: Clone,
+    M::Data: Clone,
+{
+    fn clone(&self) -> Self {
+        Self {
+            sys: self.sys.clone(),
+            meas: self.meas.clone(),
+            l: self.l.clone(),
+            chi: self.chi.clone(),
+            y: self.y.clone(),
+            zs: self.zs.clone(),
+            p_aug: self.p_aug.clone(),
+            l_aug: self.l_aug.clone(),
+            chi_aug: self.chi_aug.clone(),
+            mean: self.mean.clone(),
+            wy: self.wy.clone(),
+            wz: self.wz.clone(),
+            up: self.up.clone(),
+        }
+    }
+}
+
+/// Its sizes (the scratch itself is of no interest), so that a struct holding one can
+/// derive `Debug`.
+impl<S: SystemModel, M: MeasurementModel> std::fmt::Debug for UkfWorkspace<S, M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("UkfWorkspace")
+            .field("nx", &self.chi.nrows())
+            .field("sigma_points", &self.chi.ncols())
+            .field("nz", &self.zs.nrows())
+            .finish_non_exhaustive()
+    }
+}
+
 impl<S: SystemModel, M: MeasurementModel> Ukf<S, M> {
     /// With [`ProcessNoise::Additive`] the plain UKF; with [`ProcessNoise::Input`] the
     /// augmented UKF.

@@ -2,8 +2,9 @@
 //! Kalman filter written here, independently, with explicit inverses, agree to 1e-10;
 //! the smoother agrees with an independent RTS; missing rows are left out.
 
+use ekf::bound::posterior_crb;
 use ekf::linear::{LinearMeasurement, LinearSystem};
-use ekf::run::{run, RunOptions};
+use ekf::run::{run, RunOptions, NO_OUTPUT};
 use ekf::smoother::rts_smooth;
 use ekf::{Ekf, EkfSettings, Estimator, Gaussian, ProcessNoise, Ukf, UkfSettings};
 use nalgebra::{DMatrix, DVector};
@@ -311,4 +312,122 @@ fn smoother_equals_the_exact_rts_smoother() {
     let tr = |v: &[f64], k: usize| (0..4).map(|i| v[16 * k + 5 * i]).sum::<f64>();
     let sp = out.smoother.as_ref().unwrap();
     assert!((0..p.m - 1).all(|k| tr(&sm.p, k) <= tr(&sp.p_filt, k) + 1e-15));
+}
+
+#[test]
+fn a_system_without_inputs_runs_as_one_whose_inputs_are_zero() {
+    // M comes from z (or, for the bound, the truth) when the model has no inputs
+    let p = problem(3, 200);
+    let filter = |bu: DMatrix<f64>| {
+        let nu = bu.ncols();
+        Ekf::new(
+            LinearSystem::new(p.a.clone(), bu, p.g.clone()).unwrap(),
+            LinearMeasurement::new(p.c.clone(), DMatrix::zeros(3, nu)).unwrap(),
+            ProcessNoise::Input(p.qv.clone()),
+            p.r.clone(),
+            EkfSettings::default(),
+        )
+        .unwrap()
+    };
+    let (none, zero) = (filter(DMatrix::zeros(4, 0)), filter(p.bu.clone()));
+    let prior = Gaussian::new(p.x0.as_slice(), p.p0.clone()).unwrap();
+    let zeros = vec![0.0; p.m];
+    let opts = RunOptions::default;
+    let a = run(&none, NO_OUTPUT, &prior, &[], &p.z, None, opts()).unwrap();
+    let b = run(&zero, NO_OUTPUT, &prior, &zeros, &p.z, None, opts()).unwrap();
+    assert_eq!(a.len, p.m);
+    assert_eq!((a.x.clone(), a.p_diag.clone()), (b.x, b.p_diag));
+    // a state trajectory with no input is the truth the bound is taken along
+    let truth: Vec<f64> = a.x.clone();
+    let ba = posterior_crb(&none, NO_OUTPUT, &p.p0, &truth, &[]).unwrap();
+    let bb = posterior_crb(&zero, NO_OUTPUT, &p.p0, &truth, &zeros).unwrap();
+    assert_eq!((ba.len, &ba.p_diag), (p.m, &bb.p_diag));
+    // inputs given to a model that has none are refused by name
+    let e = run(&none, NO_OUTPUT, &prior, &zeros, &p.z, None, opts()).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "u has {} values, expected no values (the model has no inputs)",
+            p.m
+        )
+    );
+}
+
+#[test]
+fn filters_on_borrowed_models_equal_filters_on_owned_ones() {
+    // one model lent to an EKF and a UKF at once gives each the results of its own copy
+    let p = problem(4, 100);
+    let sys = LinearSystem::new(p.a.clone(), p.bu.clone(), p.g.clone()).unwrap();
+    let meas = LinearMeasurement::new(p.c.clone(), DMatrix::zeros(3, 1)).unwrap();
+    let noise = || ProcessNoise::Input(p.qv.clone());
+    let prior = Gaussian::new(p.x0.as_slice(), p.p0.clone()).unwrap();
+    fn states<E: Estimator>(f: &E, prior: &Gaussian, p: &Problem) -> Vec<f64> {
+        run(f, NO_OUTPUT, prior, &p.u, &p.z, None, RunOptions::default())
+            .unwrap()
+            .x
+    }
+    let settings = EkfSettings::default();
+    let owned = Ekf::new(sys.clone(), meas.clone(), noise(), p.r.clone(), settings).unwrap();
+    let lent = Ekf::new(&sys, &meas, noise(), p.r.clone(), settings).unwrap();
+    assert_eq!(states(&owned, &prior, &p), states(&lent, &prior, &p));
+    let settings = UkfSettings::default();
+    let owned = Ukf::new(sys.clone(), meas.clone(), noise(), p.r.clone(), settings).unwrap();
+    let lent = Ukf::new(&sys, &meas, noise(), p.r.clone(), settings).unwrap();
+    assert_eq!(states(&owned, &prior, &p), states(&lent, &prior, &p));
+}
+
+#[test]
+fn a_cloned_workspace_steps_as_the_original_and_shows_its_sizes() {
+    let p = problem(5, 40);
+    let sys = LinearSystem::new(p.a.clone(), p.bu.clone(), p.g.clone()).unwrap();
+    let meas = LinearMeasurement::new(p.c.clone(), DMatrix::zeros(3, 1)).unwrap();
+    let ekf = Ekf::new(
+        &sys,
+        &meas,
+        ProcessNoise::Input(p.qv.clone()),
+        p.r.clone(),
+        EkfSettings::default(),
+    )
+    .unwrap();
+    let ukf = Ukf::new(
+        &sys,
+        &meas,
+        ProcessNoise::Input(p.qv.clone()),
+        p.r.clone(),
+        UkfSettings::default(),
+    )
+    .unwrap();
+    fn steps<E: Estimator>(
+        f: &E, ws: &mut E::Workspace, g: &mut Gaussian, p: &Problem, k: std::ops::Range<usize>,
+    ) {
+        for k in k {
+            f.update(g, ws, &p.z[3 * k..3 * k + 3], &p.u[k..k + 1])
+                .unwrap();
+            f.predict(g, ws, &p.u[k..k + 1]).unwrap();
+        }
+    }
+    fn check<E: Estimator>(f: &E, p: &Problem)
+    where
+        E::Workspace: Clone,
+    {
+        let mut g = Gaussian::new(p.x0.as_slice(), p.p0.clone()).unwrap();
+        let mut ws = f.new_workspace();
+        steps(f, &mut ws, &mut g, p, 0..20);
+        let (mut g2, mut ws2) = (g.clone(), ws.clone());
+        steps(f, &mut ws, &mut g, p, 20..40);
+        steps(f, &mut ws2, &mut g2, p, 20..40);
+        assert_eq!((g.x, g.p), (g2.x, g2.p));
+    }
+    check(&ekf, &p);
+    check(&ukf, &p);
+    let shown = format!("{:?}", ekf.new_workspace());
+    assert!(
+        shown.starts_with("EkfWorkspace { nx: 4, nw: 2, nz: 3"),
+        "{shown}"
+    );
+    let shown = format!("{:?}", ukf.new_workspace());
+    assert!(
+        shown.starts_with("UkfWorkspace { nx: 4, sigma_points: 9, nz: 3"),
+        "{shown}"
+    );
 }
