@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._files import write_atomically
-from .errors import DataError
+from .errors import DataError, ParameterError
 
 __all__ = ["DataSet"]
 
@@ -82,14 +82,36 @@ def _real_array(name: str, v: object) -> NDArray[np.float64]:
         raise DataError(f"{name} holds values that are not real numbers ({e})") from None
 
 
+_TS_RTOL = 1e-9
+"""Two sample times within this of each other, relatively, are one: a filter's and its
+log's, two logs', a given ts and its log's steps."""
+
+
 def _common_ts(datasets: Sequence[DataSet]) -> float:
-    """The one sample time (s) of the logs `datasets` (to a relative 1e-9, as a filter
+    """The one sample time (s) of the logs `datasets` (to ``_TS_RTOL``, as a filter
     compares its own with a log's), the first log's; a DataError if they differ."""
     ts = datasets[0].ts
-    times = sorted({d.ts for d in datasets if abs(d.ts - ts) > 1e-9 * ts} | {ts})
+    times = sorted({d.ts for d in datasets if abs(d.ts - ts) > _TS_RTOL * ts} | {ts})
     if len(times) > 1:
         raise DataError(f"the logs have different sample times {times} (s); give logs of one ts")
     return ts
+
+
+def _names(value: object, argument: str, example: str) -> list[str]:
+    """`value` as a list of names: one str is ``[value]``, a list, tuple or 1-D array of
+    str its items; anything else (a dict, a set, a generator, whose order is not the
+    caller's) a ParameterError naming `argument`, with `example` of what it takes."""
+    if isinstance(value, str):
+        return [value]
+    if isinstance(value, np.ndarray):
+        items = list(value) if value.ndim == 1 else None
+    elif isinstance(value, (list, tuple)):
+        items = list(value)
+    else:
+        items = None
+    if items is None or not all(isinstance(v, str) for v in items):
+        raise ParameterError(f"{argument} is a parameter name or a list of them, such as {example}, got {value!r}")
+    return [str(v) for v in items]
 
 
 def _comment_line(path: str, line: str) -> tuple[Optional[float], str]:
@@ -134,7 +156,9 @@ def _shortest_within(x: float, tol: float) -> float:
     return x
 
 
-def _sample_time(path: str, t_raw: object, dtype: np.dtype, ts: Optional[float]) -> Optional[float]:
+def _sample_time(
+    path: str, t_raw: object, dtype: np.dtype, ts: Optional[float], decimals: Optional[int] = None
+) -> Optional[float]:
     """The sample time (s) of a file's time column `t_raw`, whose stamps were held as
     `dtype`: `ts` if given, checked against the column; else inferred from it (None
     from fewer than two samples). A column that :class:`DataSet` will refuse (not
@@ -158,14 +182,18 @@ def _sample_time(path: str, t_raw: object, dtype: np.dtype, ts: Optional[float])
         return ts
     with np.errstate(all="ignore"):
         steps = np.diff(t)
-        ulp = float(np.spacing(np.asarray(np.max(np.abs(t)), dtype=dtype))) if dtype.kind == "f" else 0.0
+        if decimals is not None:  # stamps written in fixed point: a unit of their last digit
+            ulp, held = 10.0**-decimals, f"stamps written to {decimals} decimals"
+        else:
+            ulp = float(np.spacing(np.asarray(np.max(np.abs(t)), dtype=dtype))) if dtype.kind == "f" else 0.0
+            held = f"{dtype.name} stamps up to {float(np.max(np.abs(t))):.4g} s"
         if ts is not None:
-            bad = np.flatnonzero(~(np.abs(steps - ts) <= 2 * ulp + 1e-9 * ts))
+            bad = np.flatnonzero(~(np.abs(steps - ts) <= 2 * ulp + _TS_RTOL * ts))
             if bad.size:
                 k = int(bad[0])
                 raise DataError(
                     f"{path}: ts={ts!r} s was given, but t steps by {float(steps[k])!r} s from sample {k} to "
-                    f"{k + 1} ({dtype.name} stamps up to {float(np.max(np.abs(t))):.4g} s are exact to {ulp:.2g} s): "
+                    f"{k + 1} ({held} are exact to {ulp:.2g} s): "
                     "give the ts the log was sampled at, or resample it"
                 )
             return ts
@@ -174,6 +202,17 @@ def _sample_time(path: str, t_raw: object, dtype: np.dtype, ts: Optional[float])
             return median
         line = float((t[-1] - t[0]) / (len(t) - 1))
         return _shortest_within(line, max(ulp / (len(t) - 1), 4 * np.finfo(np.float64).eps * abs(line)))
+
+
+def _written_decimals(cells: Sequence[str]) -> Optional[int]:
+    """The decimals every cell is written with, where all are written in fixed point
+    with the same number (``%.6f``): the stamps are then exact to a unit of that digit,
+    not to a float's ulp. None for cells of varied decimals (the shortest form that
+    reads back, which is exact) or in exponent notation."""
+    counts = {len(c.strip().partition(".")[2]) for c in cells if "e" not in c.lower()}
+    if len(counts) != 1 or any("e" in c.lower() for c in cells):
+        return None
+    return counts.pop()
 
 
 def _csv_time_dtype(t: NDArray[np.float64]) -> np.dtype:
@@ -541,6 +580,14 @@ class DataSet:
                 data[k] = [float(r[i]) for i in pos]
             except ValueError:
                 data[k] = [_csv_cell(path, line, header[i], r[i], n) for n, i in used]
+        # a value that parsed but is no measurement: ±inf anywhere, NaN outside z
+        bad = np.isinf(data) | (np.isnan(data) & np.array([n != "z" for n, _ in used]))
+        if bad.any():
+            k, j = (int(v) for v in np.argwhere(bad)[0])
+            line, r = rows[k]
+            n, i = used[j]
+            where = "a measurement that was not taken is NaN or empty" if n == "z" else f"{n} must be finite"
+            raise DataError(f"{path}: line {line}, column {header[i]!r} is {r[i].strip()!r}: {where}")
         kw, c = {}, 0
         for n in REQUIRED + OPTIONAL:
             if n in columns:
@@ -548,8 +595,10 @@ class DataSet:
                 kw[n] = data[:, c] if n == "t" else data[:, c : c + w]
                 c += w
         if ts is not None or stored is None:
-            stored = _sample_time(path, kw["t"], _csv_time_dtype(kw["t"]), ts)
-            stored = 1.0 if stored is None else stored
+            decimals = _written_decimals([r[columns["t"][0]] for _, r in rows])
+            stored = _sample_time(path, kw["t"], _csv_time_dtype(kw["t"]), ts, decimals)
+            if stored is None:
+                raise DataError(f"{path}: fewer than two samples and no stored ts: give load(path, ts=...)")
         try:
             return cls(ts=stored, description=description, **kw)
         except DataError as e:

@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._estimates import CramerRaoBound, Estimate, Smoothed
-from .data import DataSet
+from .data import _TS_RTOL, DataSet, _names
 from .errors import DataError, ParameterError, ShapeError
 
 __all__ = ["Filter", "Estimate", "Smoothed", "CramerRaoBound", "default_noise", "initial_state"]
@@ -153,24 +153,6 @@ def _count(v: object, name: str) -> int:
     return int(v)
 
 
-def _parameter_names(estimate: object) -> Optional[list[str]]:
-    """`estimate` as a list of names (one name is ``[name]``), or None; a ParameterError
-    naming it if it is not names."""
-    if estimate is None:
-        return None
-    if isinstance(estimate, str):
-        return [estimate]
-    if isinstance(estimate, np.ndarray):
-        names = list(estimate) if estimate.ndim == 1 else None
-    elif isinstance(estimate, collections.abc.Sequence) and not isinstance(estimate, bytes):
-        names = list(estimate)
-    else:
-        names = None
-    if names is None or not all(isinstance(e, str) for e in names):
-        raise ParameterError(f"estimate is a list of parameter names such as ['fv[0]'], got {estimate!r}")
-    return [str(e) for e in names]
-
-
 class Filter:
     """An EKF or UKF on a robot model, for whole logs and for online use.
 
@@ -233,7 +215,7 @@ class Filter:
         noisier.
     parameter_prior : float, default 0.2
         The prior standard deviation of each ln θ (about 20 % of the robot's value).
-    divergence : (float, int) or None, default (1e4, 100)
+    divergence : pair (float, int) or None, default (1e4, 100)
         The monitor of :meth:`step`: this many consecutive samples with a NIS per
         measured row above the threshold are a divergence (a consistent filter's is
         about 1; sim2's model errors reach a few hundred). None: only a failed step.
@@ -315,7 +297,7 @@ class Filter:
         Q = Q if Q is not None else q0
         R = R if R is not None else r0
         self.settings = dict(kind=kind, scheme=scheme, ts=ts, substeps=substeps, noise=noise, joseph=joseph, bias=bias)
-        estimate = _parameter_names(estimate)
+        estimate = None if estimate is None else _names(estimate, "estimate", "['fv[0]']")
         divergence = _divergence_pair(divergence)
         try:
             inflation = float(inflation)
@@ -446,7 +428,7 @@ class Filter:
                 "(make one with flexrobot.DataSet(u=..., z=..., ts=...))"
             )
         ts = self.settings["ts"]
-        if abs(data.ts - ts) > 1e-9 * ts:
+        if abs(data.ts - ts) > _TS_RTOL * ts:
             raise ParameterError(f"the data set is sampled at {data.ts} s but the filter's model at ts = {ts} s")
 
     def _robot_truth(self, data: DataSet, full: bool = False) -> Optional[NDArray[np.float64]]:
@@ -495,7 +477,7 @@ class Filter:
             it); the estimates are the same to the bit. False keeps the run on the
             calling thread, e.g. to time it with ``time.thread_time``. Other filters
             always run on the calling thread.
-        divergence : (float, int), optional
+        divergence : pair (float, int), optional
             Stop with :class:`DivergenceError` where the NIS per measured row has been
             above the threshold for that many samples, e.g. ``(1e4, 100)`` (any pair, as
             the filter's `divergence`); by default only a non-finite state stops a run

@@ -22,25 +22,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
-from .data import DataSet, _common_ts
+from .data import DataSet, _common_ts, _names
 from .errors import DataError, ParameterError
 from .tuning import robot_of
 
 __all__ = ["identify", "IdentifyResult", "excitation_information", "plan_excitation", "ExcitationInfo", "multisine_excitation"]
-
-
-def _names(params: Union[str, Sequence[str]]) -> list[str]:
-    """`params` as a list of names: a single name is ``[name]`` (as ``"k1"`` for
-    ``["k1"]``); a ParameterError naming `params` if they are not names."""
-    if isinstance(params, str):
-        return [params]
-    try:
-        names = list(params)  # type: ignore[arg-type]
-    except TypeError:
-        names = None
-    if names is None or not all(isinstance(p, str) for p in names):
-        raise ParameterError(f"params is a parameter name or a sequence of them, such as ['k1', 'fv[0]'], got {params!r}")
-    return [str(p) for p in names]
 
 
 def _per_joint(v: Any, n: int) -> Any:
@@ -279,7 +265,7 @@ def identify(
     logs = [dict(u=d.u, z=d.z) for d in datasets]
     noise = [noise] if isinstance(noise, str) else list(noise or ())
     out = _core.identify_raw(
-        robot, logs, _names(params), ts, bound_factor, budget, n_samples, n_starts, seed, progress,
+        robot, logs, _names(params, "params", "['k1', 'fv[0]']"), ts, bound_factor, budget, n_samples, n_starts, seed, progress,
         [str(n) for n in noise], substeps, check_discretisation, score_lag,
     )
     if out["noise"] is not None:
@@ -372,7 +358,7 @@ def excitation_information(
     empty = [i for i, d in enumerate(datasets) if len(d) == 0]
     if empty:
         raise DataError(f"data set(s) {empty} have no samples")
-    out = _core.information_raw(robot, [dict(u=d.u, z=d.z) for d in datasets], _names(params), ts)
+    out = _core.information_raw(robot, [dict(u=d.u, z=d.z) for d in datasets], _names(params, "params", "['k1', 'fv[0]']"), ts)
     return ExcitationInfo(
         names=out["names"], condition=float(out["condition"]), std_error=np.asarray(out["std_error"], dtype=float),
         not_identifiable=out["not_identifiable"], fisher=np.asarray(out["fisher"], dtype=float),
@@ -390,7 +376,7 @@ def multisine_excitation(
     ramp: float = 0.5,
     ts: float = 5e-4,
     seed: int = 0,
-    position_limits: Optional[Sequence[tuple[float, float]]] = None,
+    position_limits: Optional[Sequence[Sequence[float]]] = None,
     velocity_limits: Union[float, Sequence[float], None] = None,
     torque_limits: Union[float, Sequence[float], None] = None,
 ) -> _core.Excitation:
@@ -461,7 +447,7 @@ def multisine_excitation(
     return _core.Excitation.multisine(
         robot, _per_joint(amplitude, n), None if center is None else list(center), base_frequency, harmonics, periods,
         ramp, ts, seed,
-        None if position_limits is None else [tuple(p) for p in position_limits],
+        None if position_limits is None else [list(p) for p in position_limits],
         None if velocity_limits is None else _per_joint(velocity_limits, n),
         None if torque_limits is None else _per_joint(torque_limits, n),
     )
@@ -531,7 +517,7 @@ def plan_excitation(
     """
     from .simulation import simulate
 
-    params = _names(params)  # before the first simulation
+    params = _names(params, "params", "['k1', 'fv[0]']")  # before the first simulation
     robot = robot if robot is not None else _core.Robot.nominal()
     kind = kind if kind is not None else ("moves" if robot.n_joints == 2 else "multisine")
     if kind not in ("moves", "multisine"):

@@ -49,9 +49,9 @@ impl PyRobot {
             .zip(base)
             .enumerate()
             .map(|(i, (item, b))| {
-                let d = item
-                    .downcast::<PyDict>()
-                    .map_err(|_| ParameterError(format!("joints[{i}] must be a dict")))?;
+                let d = item.downcast::<PyDict>().map_err(|_| {
+                    ParameterError(format!("joints[{i}] (joint {}) must be a dict", i + 1))
+                })?;
                 updated(&format!("joint {}", i + 1), d, b)
             })
             .collect()

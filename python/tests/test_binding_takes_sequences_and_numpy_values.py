@@ -35,7 +35,7 @@ def test_a_bad_parameter_names_the_joint_and_the_key():
         flexrobot.Robot.two_axis(joints=[{"kk": 1.0}, {}])
     with pytest.raises(ParameterError, match=r"joints must be a sequence \(a list or a tuple\), got str"):
         flexrobot.Robot.two_axis(joints="k1")
-    with pytest.raises(ParameterError, match=r"joints\[1\] must be a dict"):
+    with pytest.raises(ParameterError, match=r"joints\[1\] \(joint 2\) must be a dict"):
         flexrobot.Robot.two_axis(joints=[{}, 3])
     with pytest.raises(ShapeError, match="joints has 3 entries, the robot has 2"):
         flexrobot.Robot.two_axis(joints=[{}, {}, {}])

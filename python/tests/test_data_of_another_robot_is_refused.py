@@ -100,7 +100,7 @@ def test_filter_settings_of_the_wrong_type_are_parameter_errors():
         (dict(divergence=1e4), "divergence is None or a pair"),
         (dict(divergence=(1e4, 2.5)), "divergence's samples is a whole number, got 2.5"),
         (dict(divergence=("x", 100)), "divergence's NIS threshold is a number, got 'x'"),
-        (dict(estimate=42), r"estimate is a list of parameter names such as \['fv\[0\]'\], got 42"),
+        (dict(estimate=42), r"estimate is a parameter name or a list of them, such as \['fv\[0\]'\], got 42"),
         (dict(inflation="x"), "inflation is a number"),
     ]:
         with pytest.raises(ParameterError, match=match):

@@ -245,7 +245,7 @@ def test_divergence_and_estimate_take_numpy_values(sim1_short):
     f = flexrobot.Filter(estimate=np.array(["fv"]))
     assert f.parameters == ["fv[0]", "fv[1]"]
     assert flexrobot.Filter(estimate=("fv[0]",)).parameters == ["fv[0]"]
-    with pytest.raises(ParameterError, match="estimate is a list of parameter names"):
+    with pytest.raises(ParameterError, match=r"estimate is a parameter name or a list of them"):
         flexrobot.Filter(estimate=np.array([1.0]))
 
 
@@ -278,3 +278,53 @@ def test_the_tuners_guess_is_at_theta_one_in_the_stub():
     flat = " ".join(doc.split())
     assert "θ = 1" in flat and "θ = 0" not in flat, flat
     assert "θ = 1" in " ".join(flexrobot.tune.__doc__.split())  # tune documents the same guess
+
+
+# -- found by the review of this change ------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "cell, match",
+    [
+        ((2, 1, "inf"), r"line 4, column 'u0' is 'inf': u must be finite"),
+        ((1, 0, "nan"), r"line 3, column 't' is 'nan': t must be finite"),
+        ((3, 6, "-inf"), r"line 5, column 'z3' is '-inf': a measurement that was not taken is NaN or empty"),
+    ],
+)
+def test_cells_that_parse_but_are_not_values_are_named_by_line_and_column(tmp_path, cell, match):
+    with pytest.raises(DataError, match=match):
+        DataSet.load(write_csv(tmp_path / "odd.csv", HEADER, rows_with(cell)))
+
+
+def test_stamps_written_to_fixed_decimals_are_exact_to_their_last_digit(tmp_path):
+    # a 3 kHz log written with %.6f: its steps are 0.000333 or 0.000334 s, each within a
+    # unit of the sixth decimal of 1/3000 s, so ts = 1/3000 is accepted and is what the
+    # stamps give, to the precision the last digit allows over the whole log
+    m = 3000
+    rows = [[f"{k / 3000:.6f}", "1.5", "-2.5", "0.1", "0.2", "0.3", "0.4"] for k in range(m)]
+    path = write_csv(tmp_path / "fixed.csv", HEADER, rows)
+    assert DataSet.load(path, ts=1 / 3000).ts == 1 / 3000
+    inferred = DataSet.load(path).ts
+    assert abs(inferred - 1 / 3000) <= 1e-6 / (m - 1), inferred
+    # a ts two units of the last digit away from every step is refused, naming the digits
+    with pytest.raises(DataError, match=r"stamps written to 6 decimals are exact to 1e-06 s"):
+        DataSet.load(path, ts=1 / 3000 + 3e-6)
+
+
+def test_one_sample_without_a_ts_is_refused_in_either_format(tmp_path, sim1_short):
+    one = sim1_short.slice(0, 1)
+    csv = write_csv(tmp_path / "one.csv", HEADER, rows_with((0, 0, "0.0"))[:1])
+    with pytest.raises(DataError, match=r"one\.csv: fewer than two samples and no stored ts"):
+        DataSet.load(csv)
+    assert DataSet.load(csv, ts=one.ts).ts == one.ts
+    np.savez(tmp_path / "one.npz", t=one.t, u=one.u, z=one.z)
+    with pytest.raises(DataError, match=r"one\.npz: fewer than two samples and no stored ts"):
+        DataSet.load(tmp_path / "one.npz")
+
+
+@pytest.mark.parametrize("names", [{"k1": 1}, {"k1", "fv"}, (n for n in ["k1"])])
+def test_parameter_names_in_no_order_of_the_callers_are_refused(sim1_short, names):
+    with pytest.raises(ParameterError, match=r"params is a parameter name or a list of them"):
+        flexrobot.excitation_information(sim1_short, names)
+    with pytest.raises(ParameterError, match=r"estimate is a parameter name or a list of them"):
+        flexrobot.Filter(estimate=names)

@@ -61,6 +61,7 @@ pub enum Invalid<'a> {
 /// definition of these errors, which every crate's error holds whole (its
 /// `NotCovariance` variant).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum NotCovariance {
     /// A covariance has a negative variance on its diagonal (so it is not positive
     /// semi-definite, let alone definite).

@@ -224,7 +224,13 @@ pub(crate) fn samples(u: &[f64], nu: usize, rows: (&'static str, &[f64], usize))
             u.len(),
         ));
     }
-    if width == 0 || !rows.len().is_multiple_of(width) {
+    if width == 0 {
+        return Err(Error::InvalidSetting {
+            name: "run",
+            reason: "a model with neither inputs nor measurements has no samples to count".into(),
+        });
+    }
+    if !rows.len().is_multiple_of(width) {
         return Err(mismatch(name, format!("M × {width} values"), rows.len()));
     }
     Ok(rows.len() / width)

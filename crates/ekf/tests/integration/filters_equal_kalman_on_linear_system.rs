@@ -414,6 +414,11 @@ fn a_cloned_workspace_steps_as_the_original_and_shows_its_sizes() {
         let mut ws = f.new_workspace();
         steps(f, &mut ws, &mut g, p, 0..20);
         let (mut g2, mut ws2) = (g.clone(), ws.clone());
+        // the clone holds the last update's innovation and its covariance (a fresh
+        // workspace holds zeros)
+        assert!(f.innovation(&ws).iter().any(|&v| v != 0.0));
+        assert_eq!(f.innovation(&ws2), f.innovation(&ws));
+        assert_eq!(f.innovation_covariance(&ws2), f.innovation_covariance(&ws));
         steps(f, &mut ws, &mut g, p, 20..40);
         steps(f, &mut ws2, &mut g2, p, 20..40);
         assert_eq!((g.x, g.p), (g2.x, g2.p));

@@ -173,10 +173,19 @@ fn bad_inputs_are_named_errors() {
         solve_dare(&a, &c, &q, &dmatrix![0.0]),
         Err(Error::InvalidSetting { name: "R", .. })
     ));
-    assert!(matches!(
-        solve_dare(&a, &c, &dmatrix![-1.0], &dmatrix![1.0]),
-        Err(Error::InvalidSetting { name: "Q", .. })
-    ));
+    // a negative variance is the ekf crate's covariance error, held whole
+    let e = solve_dare(&a, &c, &dmatrix![-1.0], &dmatrix![1.0]).unwrap_err();
+    assert!(
+        matches!(
+            &e,
+            Error::NotCovariance(ekf::check::NotCovariance::NegativeVariance { what: "Q", .. })
+        ),
+        "{e:?}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "Q is not positive semi-definite: the variance of row 0 (row 0) is -1e0"
+    );
     assert!(matches!(
         solve_dare(&a, &dmatrix![1.0, 0.0], &q, &dmatrix![1.0]),
         Err(Error::LengthMismatch { .. })

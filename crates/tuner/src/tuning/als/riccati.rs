@@ -72,6 +72,7 @@ fn check_cov(what: &'static str, m: &DMatrix<f64>, n: usize, strict: bool) -> Re
             index,
             value,
         },
+        ekf::Error::NotCovariance(c) => Error::NotCovariance(c),
         other => Error::InvalidSetting {
             name: what,
             reason: other.to_string(),
