@@ -176,7 +176,9 @@ fn a_negative_variance_names_the_robot_state() {
     p0[(4, 4)] = -1e-5;
     let e = f.prior(est.x.as_slice(), p0).unwrap_err();
     assert!(
-        matches!(&e, Error::NotCovariance(ekf::check::NotCovariance::NegativeVariance { what: "P0", index: 4, name, .. }) if name == "q̇a of joint 1"),
+        matches!(&e, Error::NotCovariance(c) if matches!(&**c,
+            ekf::check::NotCovariance::NegativeVariance { what: "P0", index: 4, name, .. }
+                if name == "q̇a of joint 1")),
         "{e:?}"
     );
     assert_eq!(

@@ -54,7 +54,7 @@ pub enum Invalid<'a> {
     },
     /// A matrix that must be a covariance is not one, as its entries show.
     #[error(transparent)]
-    NotCovariance(NotCovariance),
+    NotCovariance(Box<NotCovariance>),
 }
 
 /// What the entries of a matrix that must be a covariance show wrong: the one
@@ -126,7 +126,7 @@ pub enum NotCovariance {
 /// enum Error {
 ///     DimensionMismatch { what: &'static str, expected: String, got: String },
 ///     NonFinite { what: &'static str, index: usize, name: Option<String>, value: f64 },
-///     NotCovariance(ekf::check::NotCovariance),
+///     NotCovariance(Box<ekf::check::NotCovariance>),
 /// }
 /// ekf::impl_from_invalid!(Error);
 /// fn check(x: &[f64]) -> Result<(), Error> {
@@ -288,8 +288,8 @@ fn named_non_finite<'a>(
 /// let p = nalgebra::dmatrix![1.0, 3.0; 3.0, 4.0];
 /// let e = check_covariance_entries("P", &p, 2, names).unwrap_err();
 /// assert!(matches!(
-///     e,
-///     Invalid::NotCovariance(NotCovariance::CorrelationAboveOne { rows: [0, 1], .. })
+///     &e,
+///     Invalid::NotCovariance(c) if matches!(**c, NotCovariance::CorrelationAboveOne { rows: [0, 1], .. })
 /// ));
 /// assert_eq!(
 ///     e.to_string(),
@@ -306,13 +306,15 @@ pub fn check_covariance_entries(
             let covariance = m[(r, c)];
             let bound = (m[(r, r)].max(0.0) * m[(c, c)].max(0.0)).sqrt();
             if covariance.abs() > bound * (1.0 + 1e-9) + 1e-12 * scale {
-                return Err(Invalid::NotCovariance(NotCovariance::CorrelationAboveOne {
-                    what,
-                    rows: [r, c],
-                    names: [name(r), name(c)],
-                    covariance,
-                    bound,
-                }));
+                return Err(Invalid::NotCovariance(Box::new(
+                    NotCovariance::CorrelationAboveOne {
+                        what,
+                        rows: [r, c],
+                        names: [name(r), name(c)],
+                        covariance,
+                        bound,
+                    },
+                )));
             }
         }
     }
@@ -331,13 +333,15 @@ pub(crate) fn check_variances_and_symmetry(
     let scale = m.amax().max(f64::MIN_POSITIVE);
     let floor = if strict { 0.0 } else { -1e-12 * scale };
     if let Some(index) = (0..n).find(|&i| m[(i, i)] < floor) {
-        return Err(Invalid::NotCovariance(NotCovariance::NegativeVariance {
-            what,
-            kind: if strict { "" } else { "semi-" },
-            index,
-            name: name(index),
-            value: m[(index, index)],
-        }));
+        return Err(Invalid::NotCovariance(Box::new(
+            NotCovariance::NegativeVariance {
+                what,
+                kind: if strict { "" } else { "semi-" },
+                index,
+                name: name(index),
+                value: m[(index, index)],
+            },
+        )));
     }
     let (mut worst, mut at) = (0.0, (0, 0));
     for c in 0..n {
@@ -350,13 +354,15 @@ pub(crate) fn check_variances_and_symmetry(
     }
     if worst > 1e-9 * scale {
         let (row, column) = at;
-        return Err(Invalid::NotCovariance(NotCovariance::NotSymmetric {
-            what,
-            row,
-            column,
-            value: m[(row, column)],
-            transposed: m[(column, row)],
-        }));
+        return Err(Invalid::NotCovariance(Box::new(
+            NotCovariance::NotSymmetric {
+                what,
+                row,
+                column,
+                value: m[(row, column)],
+                transposed: m[(column, row)],
+            },
+        )));
     }
     Ok(scale)
 }
@@ -435,13 +441,15 @@ mod tests {
         p[(2, 2)] = -0.5;
         assert_eq!(
             check_covariance_entries("P", &p, 3, name),
-            Err(Invalid::NotCovariance(NotCovariance::NegativeVariance {
-                what: "P",
-                kind: "semi-",
-                index: 2,
-                name: "s2".into(),
-                value: -0.5
-            }))
+            Err(Invalid::NotCovariance(Box::new(
+                NotCovariance::NegativeVariance {
+                    what: "P",
+                    kind: "semi-",
+                    index: 2,
+                    name: "s2".into(),
+                    value: -0.5
+                }
+            )))
         );
         // a rounding-sized negative variance passes
         p[(2, 2)] = -1e-13;
@@ -452,12 +460,9 @@ mod tests {
         let e = check_covariance_entries("P", &p, 3, name).unwrap_err();
         assert!(
             matches!(
-                e,
-                Invalid::NotCovariance(NotCovariance::NotSymmetric {
-                    row: 1,
-                    column: 2,
-                    ..
-                })
+                &e,
+                Invalid::NotCovariance(c)
+                    if matches!(**c, NotCovariance::NotSymmetric { row: 1, column: 2, .. })
             ),
             "the larger difference is named: {e}"
         );
@@ -467,13 +472,13 @@ mod tests {
         let e = check_covariance_entries("P", &p, 3, name).unwrap_err();
         assert_eq!(
             e,
-            Invalid::NotCovariance(NotCovariance::CorrelationAboveOne {
+            Invalid::NotCovariance(Box::new(NotCovariance::CorrelationAboveOne {
                 what: "P",
                 rows: [0, 2],
                 names: ["s0".into(), "s2".into()],
                 covariance: -1.5,
                 bound: 1.0
-            })
+            }))
         );
         // the check is necessary, not sufficient: pairwise correlations of −0.9 pass,
         // though the matrix has a negative eigenvalue (1 − 2·0.9)

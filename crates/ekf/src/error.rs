@@ -31,7 +31,7 @@ pub enum Error {
     /// A covariance has a negative variance, is not symmetric, or correlates two rows
     /// beyond ±1 ([`crate::check::NotCovariance`]).
     #[error(transparent)]
-    NotCovariance(#[from] crate::check::NotCovariance),
+    NotCovariance(Box<crate::check::NotCovariance>),
     /// The Cholesky factorisation of a covariance failed: the pivot at `index` (the
     /// diagonal entry less what the rows before it explain) is not positive.
     #[error(
@@ -117,6 +117,12 @@ pub enum Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 crate::impl_from_invalid!(Error);
+
+impl From<crate::check::NotCovariance> for Error {
+    fn from(c: crate::check::NotCovariance) -> Self {
+        Self::NotCovariance(Box::new(c))
+    }
+}
 
 /// Check that `m` is a finite, symmetric, positive semi-definite (or, with `strict`,
 /// definite) `n × n` covariance. Allocates: for construction, not for the loop. Its

@@ -107,7 +107,7 @@ pub enum Error {
     /// A matrix that must be a covariance is not one: a negative variance, asymmetry or
     /// a correlation beyond ±1 ([`ekf::check::check_covariance_entries`]).
     #[error(transparent)]
-    NotCovariance(#[from] ekf::check::NotCovariance),
+    NotCovariance(Box<ekf::check::NotCovariance>),
     /// The arm's mass matrix is not positive definite at this configuration.
     #[error("mass matrix is not positive definite (pivot {pivot})")]
     MassMatrixNotPositiveDefinite {

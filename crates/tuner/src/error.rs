@@ -53,7 +53,7 @@ pub enum Error {
     /// negative variance, asymmetry or a correlation beyond one; the message names the
     /// entries).
     #[error(transparent)]
-    NotCovariance(#[from] ekf::check::NotCovariance),
+    NotCovariance(Box<ekf::check::NotCovariance>),
     /// A setting outside its valid range.
     #[error("invalid setting {name}: {reason}")]
     InvalidSetting {

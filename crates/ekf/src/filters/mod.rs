@@ -350,7 +350,7 @@ pub(crate) fn check_given<S: SystemModel>(est: &Gaussian, sys: &S) -> Result<()>
     let scale = (0..nx).fold(f64::MIN_POSITIVE, |m, i| m.max(est.p[(i, i)].abs()));
     match (0..nx).find(|&i| est.p[(i, i)] < -1e-12 * scale) {
         None => Ok(()),
-        Some(index) => Err(Error::NotCovariance(NotCovariance::NegativeVariance {
+        Some(index) => Err(Error::from(NotCovariance::NegativeVariance {
             what: "P",
             kind: "semi-",
             index,
@@ -409,7 +409,7 @@ pub(crate) fn check_estimate<S: SystemModel>(
     for i in 0..est.x.len() {
         // NaN was caught above, so a failed `>= 0` is a negative variance
         if est.p[(i, i)] < 0.0 {
-            return Err(Error::NotCovariance(NotCovariance::NegativeVariance {
+            return Err(Error::from(NotCovariance::NegativeVariance {
                 what: what.1,
                 kind: "semi-",
                 index: i,

@@ -146,8 +146,9 @@ fn a_negative_variance_is_reported_as_one() {
     assert!(
         matches!(
             &e,
-            Error::NotCovariance(NotCovariance::NegativeVariance { what: "P0", index: 1, name, value, .. })
-                if name == "x[1]" && *value == -1e-5
+            Error::NotCovariance(c) if matches!(&**c,
+                NotCovariance::NegativeVariance { what: "P0", index: 1, name, value, .. }
+                    if name == "x[1]" && *value == -1e-5)
         ),
         "{e:?}"
     );

@@ -568,11 +568,16 @@ mod tests {
                 .process_noise(&mut d, &x, &u, &qv, &mut q)
                 .unwrap_err();
             match e {
-                crate::Error::NotCovariance(
-                    ekf::check::NotCovariance::NegativeVariance { what: "Qv", .. }
-                    | ekf::check::NotCovariance::NotSymmetric { what: "Qv", .. }
-                    | ekf::check::NotCovariance::CorrelationAboveOne { what: "Qv", .. },
-                ) => e.to_string(),
+                crate::Error::NotCovariance(ref c)
+                    if matches!(
+                        **c,
+                        ekf::check::NotCovariance::NegativeVariance { what: "Qv", .. }
+                            | ekf::check::NotCovariance::NotSymmetric { what: "Qv", .. }
+                            | ekf::check::NotCovariance::CorrelationAboveOne { what: "Qv", .. }
+                    ) =>
+                {
+                    e.to_string()
+                }
                 other => panic!("{other}"),
             }
         };

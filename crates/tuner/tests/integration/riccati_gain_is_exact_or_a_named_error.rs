@@ -178,7 +178,8 @@ fn bad_inputs_are_named_errors() {
     assert!(
         matches!(
             &e,
-            Error::NotCovariance(ekf::check::NotCovariance::NegativeVariance { what: "Q", .. })
+            Error::NotCovariance(c)
+                if matches!(**c, ekf::check::NotCovariance::NegativeVariance { what: "Q", .. })
         ),
         "{e:?}"
     );
