@@ -353,12 +353,19 @@ fn a_system_without_inputs_runs_as_one_whose_inputs_are_zero() {
     );
 }
 
+/// The problem's system and measurement models.
+fn models(p: &Problem) -> (LinearSystem, LinearMeasurement) {
+    (
+        LinearSystem::new(p.a.clone(), p.bu.clone(), p.g.clone()).unwrap(),
+        LinearMeasurement::new(p.c.clone(), DMatrix::zeros(3, 1)).unwrap(),
+    )
+}
+
 #[test]
 fn filters_on_borrowed_models_equal_filters_on_owned_ones() {
     // one model lent to an EKF and a UKF at once gives each the results of its own copy
     let p = problem(4, 100);
-    let sys = LinearSystem::new(p.a.clone(), p.bu.clone(), p.g.clone()).unwrap();
-    let meas = LinearMeasurement::new(p.c.clone(), DMatrix::zeros(3, 1)).unwrap();
+    let (sys, meas) = models(&p);
     let noise = || ProcessNoise::Input(p.qv.clone());
     let prior = Gaussian::new(p.x0.as_slice(), p.p0.clone()).unwrap();
     fn states<E: Estimator>(f: &E, prior: &Gaussian, p: &Problem) -> Vec<f64> {
@@ -379,24 +386,10 @@ fn filters_on_borrowed_models_equal_filters_on_owned_ones() {
 #[test]
 fn a_cloned_workspace_steps_as_the_original_and_shows_its_sizes() {
     let p = problem(5, 40);
-    let sys = LinearSystem::new(p.a.clone(), p.bu.clone(), p.g.clone()).unwrap();
-    let meas = LinearMeasurement::new(p.c.clone(), DMatrix::zeros(3, 1)).unwrap();
-    let ekf = Ekf::new(
-        &sys,
-        &meas,
-        ProcessNoise::Input(p.qv.clone()),
-        p.r.clone(),
-        EkfSettings::default(),
-    )
-    .unwrap();
-    let ukf = Ukf::new(
-        &sys,
-        &meas,
-        ProcessNoise::Input(p.qv.clone()),
-        p.r.clone(),
-        UkfSettings::default(),
-    )
-    .unwrap();
+    let (sys, meas) = models(&p);
+    let noise = || ProcessNoise::Input(p.qv.clone());
+    let ekf = Ekf::new(&sys, &meas, noise(), p.r.clone(), EkfSettings::default()).unwrap();
+    let ukf = Ukf::new(&sys, &meas, noise(), p.r.clone(), UkfSettings::default()).unwrap();
     fn steps<E: Estimator>(
         f: &E, ws: &mut E::Workspace, g: &mut Gaussian, p: &Problem, k: std::ops::Range<usize>,
     ) {
