@@ -429,3 +429,121 @@ fn a_cloned_workspace_steps_as_the_original_and_shows_its_sizes() {
         "{shown}"
     );
 }
+
+/// The problem's models with names, a limit and batch evaluations of their own, each
+/// counted: what a filter on `&Named` must reach through the lent model.
+#[derive(Debug)]
+struct Named {
+    sys: LinearSystem,
+    meas: LinearMeasurement,
+    batches: std::cell::Cell<usize>,
+}
+
+impl ekf::SystemModel for Named {
+    type Data = ();
+    fn new_data(&self) {}
+    fn nx(&self) -> usize {
+        4
+    }
+    fn nu(&self) -> usize {
+        1
+    }
+    fn nw(&self) -> usize {
+        2
+    }
+    fn state_name(&self, i: usize) -> String {
+        ["θ1", "ω1", "θ2", "ω2"][i].into()
+    }
+    fn state_limit(&self, _: usize) -> f64 {
+        10.0
+    }
+    fn input_name(&self, _: usize) -> String {
+        "torque".into()
+    }
+    fn noise_name(&self, i: usize) -> String {
+        format!("disturbance {i}")
+    }
+    fn transition(
+        &self, d: &mut (), x: &[f64], u: &[f64], w: Option<&[f64]>, x_next: &mut [f64],
+    ) -> ekf::Result<()> {
+        self.sys.transition(d, x, u, w, x_next)
+    }
+    fn transition_noise_columns(
+        &self, d: &mut (), xw: &DMatrix<f64>, u: &[f64], x_next: &mut DMatrix<f64>,
+    ) -> ekf::Result<()> {
+        self.batches.set(self.batches.get() + 1);
+        self.sys.transition_noise_columns(d, xw, u, x_next)
+    }
+}
+
+impl ekf::MeasurementModel for Named {
+    type Data = ();
+    fn new_data(&self) {}
+    fn nx(&self) -> usize {
+        4
+    }
+    fn nz(&self) -> usize {
+        3
+    }
+    fn measurement_name(&self, i: usize) -> String {
+        format!("sensor {i}")
+    }
+    fn measure(&self, d: &mut (), x: &[f64], u: &[f64], z: &mut [f64]) -> ekf::Result<()> {
+        self.meas.measure(d, x, u, z)
+    }
+    fn measure_columns(
+        &self, d: &mut (), x: &DMatrix<f64>, u: &[f64], z: &mut DMatrix<f64>,
+    ) -> ekf::Result<()> {
+        self.batches.set(self.batches.get() + 1);
+        self.meas.measure_columns(d, x, u, z)
+    }
+}
+
+#[test]
+fn a_lent_model_answers_with_its_own_names_limits_and_batches() {
+    let p = problem(6, 10);
+    let (sys, meas) = models(&p);
+    let model = Named {
+        sys,
+        meas,
+        batches: Default::default(),
+    };
+    // one struct as both models, lent twice: the methods it overrides are the ones used
+    let ukf = Ukf::new(
+        &model,
+        &model,
+        ProcessNoise::Input(p.qv.clone()),
+        p.r.clone(),
+        UkfSettings::default(),
+    )
+    .unwrap();
+    let e = ukf.prior(&[0.0, 20.0, 0.0, 0.0], p.p0.clone()).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("ω1 (entry 1) is 2e1, beyond the physical limit ±1e1"),
+        "{e}"
+    );
+    let mut g = ukf.prior(p.x0.as_slice(), p.p0.clone()).unwrap();
+    let mut ws = ukf.new_workspace();
+    let e = ukf
+        .update(&mut g, &mut ws, &[0.0, f64::INFINITY, 0.0], &[0.0])
+        .unwrap_err();
+    assert!(e.to_string().contains("sensor 1"), "{e}");
+    let e = ukf.predict(&mut g, &mut ws, &[f64::NAN]).unwrap_err();
+    assert!(e.to_string().contains("torque"), "{e}");
+    ukf.update(&mut g, &mut ws, &p.z[..3], &p.u[..1]).unwrap();
+    ukf.predict(&mut g, &mut ws, &p.u[..1]).unwrap();
+    assert!(
+        model.batches.get() >= 2,
+        "the model's batch evaluations were not called"
+    );
+    let e = Ukf::new(
+        &model,
+        &model,
+        ProcessNoise::Input(-DMatrix::identity(2, 2)),
+        p.r.clone(),
+        UkfSettings::default(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("disturbance 0"), "{e}");
+}
