@@ -209,10 +209,10 @@ def _written_decimals(cells: Sequence[str]) -> Optional[int]:
     with the same number (``%.6f``): the stamps are then exact to a unit of that digit,
     not to a float's ulp. None for cells of varied decimals (the shortest form that
     reads back, which is exact) or in exponent notation."""
-    counts = {len(c.strip().partition(".")[2]) for c in cells if "e" not in c.lower()}
-    if len(counts) != 1 or any("e" in c.lower() for c in cells):
+    if any("e" in c.lower() for c in cells):
         return None
-    return counts.pop()
+    counts = {len(c.strip().partition(".")[2]) for c in cells}
+    return counts.pop() if len(counts) == 1 else None
 
 
 def _csv_time_dtype(t: NDArray[np.float64]) -> np.dtype:

@@ -567,17 +567,9 @@ mod tests {
             let e = model
                 .process_noise(&mut d, &x, &u, &qv, &mut q)
                 .unwrap_err();
+            // the messages asserted below name the matrix ("Qv …")
             match e {
-                crate::Error::NotCovariance(ref c)
-                    if matches!(
-                        **c,
-                        ekf::check::NotCovariance::NegativeVariance { what: "Qv", .. }
-                            | ekf::check::NotCovariance::NotSymmetric { what: "Qv", .. }
-                            | ekf::check::NotCovariance::CorrelationAboveOne { what: "Qv", .. }
-                    ) =>
-                {
-                    e.to_string()
-                }
+                crate::Error::NotCovariance(_) => e.to_string(),
                 other => panic!("{other}"),
             }
         };
